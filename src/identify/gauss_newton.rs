@@ -1,0 +1,361 @@
+//! Gauss–Newton identification with HFTI steps, model-based column scaling,
+//! Armijo backtracking line search and model-based stopping (DESIGN §3;
+//! Dennis & Schnabel, *Numerical Methods for Unconstrained Optimization*, 1983,
+//! algorithm A6.3.1).
+
+use crate::error::{Error, Result};
+use crate::identify::hfti::{Hfti, hfti};
+use faer::Mat;
+use serde::Serialize;
+
+/// A nonlinear least-squares problem in scaled form: residuals in units of the
+/// TCP scale (µm) and the Jacobian with columns scaled so that a unit step moves
+/// a parameter by its scale.
+pub trait LeastSquares {
+    /// Number of residuals.
+    fn rows(&self) -> usize;
+    /// Scaled residuals at `p`.
+    fn residuals(&self, p: &[f64], out: &mut Vec<f64>);
+    /// Scaled residuals and scaled Jacobian for the parameters `cols`.
+    fn jacobian(&self, p: &[f64], cols: &[usize], jac: &mut Mat<f64>, res: &mut Vec<f64>);
+    /// Scale of every parameter (parameter units per scaled unit).
+    fn scales(&self) -> Vec<f64>;
+}
+
+/// Options of the identification.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GnOptions {
+    /// Absolute pseudo-rank tolerance `τ` on `|R_jj|` of the scaled Jacobian: a
+    /// parameter whose independent effect over all residuals is below `τ` µm per
+    /// scale unit (≈ 1 µm of TCP effect) is unidentifiable.
+    pub rank_tolerance: f64,
+    /// Converged when every parameter change is below this many scale units.
+    pub step_tolerance: f64,
+    /// Converged when the RMS of the predicted TCP change of a step is below
+    /// this fraction of the RMS residual (far below the measurement noise).
+    pub predicted_change_tolerance: f64,
+    /// Iteration cap.
+    pub max_iterations: usize,
+    /// Cap on residual evaluations (line search included).
+    pub max_evaluations: usize,
+}
+
+impl Default for GnOptions {
+    fn default() -> Self {
+        GnOptions {
+            rank_tolerance: 1e-3,
+            step_tolerance: 1e-2,
+            predicted_change_tolerance: 1e-6,
+            max_iterations: 50,
+            max_evaluations: 500,
+        }
+    }
+}
+
+/// Why the iteration stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// Every parameter change was below the step tolerance (converged).
+    ParameterChangeBelowTolerance,
+    /// The predicted TCP change was far below the residual level (converged).
+    PredictedChangeBelowNoise,
+    /// The Gauss–Newton direction gave no descent: at a minimum (converged).
+    NoDescentDirection,
+    /// The line search could not decrease the objective (not converged).
+    LineSearchFailed,
+    /// The iteration cap was reached (not converged).
+    IterationCap,
+    /// The evaluation cap was reached (not converged).
+    EvaluationCap,
+    /// Nothing to identify.
+    NoParameters,
+}
+
+impl Termination {
+    /// Whether the termination means convergence.
+    pub fn converged(self) -> bool {
+        matches!(
+            self,
+            Termination::ParameterChangeBelowTolerance
+                | Termination::PredictedChangeBelowNoise
+                | Termination::NoDescentDirection
+                | Termination::NoParameters
+        )
+    }
+}
+
+/// Result of [`identify`].
+#[derive(Debug, Clone)]
+pub struct GnResult {
+    /// Final parameter vector (all parameters).
+    pub p: Vec<f64>,
+    /// Parameters that were identified (free and independent).
+    pub identified: Vec<usize>,
+    /// Free parameters found dependent by the rank analysis, kept at their start values.
+    pub unidentifiable: Vec<usize>,
+    /// Pseudo-rank of the scaled Jacobian of the free parameters.
+    pub rank: usize,
+    /// Why the iteration stopped.
+    pub termination: Termination,
+    /// Gauss–Newton iterations done.
+    pub iterations: usize,
+    /// Residual evaluations (Jacobians included).
+    pub evaluations: usize,
+    /// HFTI of the final scaled Jacobian of the identified parameters.
+    pub final_qr: Hfti,
+    /// Final scaled Jacobian of the identified parameters.
+    pub final_jacobian: Mat<f64>,
+    /// Final scaled residuals.
+    pub final_residuals: Vec<f64>,
+    /// `|R_jj|` of the rank analysis, in pivot order, with the parameter index.
+    pub rank_spectrum: Vec<(usize, f64)>,
+}
+
+fn half_sq(r: &[f64]) -> f64 {
+    0.5 * r.iter().map(|v| v * v).sum::<f64>()
+}
+
+/// Identifies the parameters `free` of `problem`, starting from `p0`.
+///
+/// 1. Rank analysis: HFTI of the scaled Jacobian at `p0`; the pivoted-out
+///    columns are unidentifiable and stay at their start values.
+/// 2. Gauss–Newton on the rest: HFTI step, Armijo backtracking (quadratic,
+///    then cubic interpolation, each step between a tenth and a half of the
+///    previous one), model-based stopping, iteration and evaluation caps.
+pub fn identify(
+    problem: &dyn LeastSquares,
+    p0: &[f64],
+    free: &[usize],
+    opts: &GnOptions,
+) -> Result<GnResult> {
+    let rows = problem.rows();
+    if free.len() > rows {
+        return Err(Error::Identification(format!(
+            "{rows} residuals for {} parameters: at least as many residuals as parameters are needed",
+            free.len()
+        )));
+    }
+    if p0.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Identification("start parameters are not finite".into()));
+    }
+    let scales = problem.scales();
+    let mut p = p0.to_vec();
+    let mut jac = Mat::<f64>::zeros(0, 0);
+    let mut res = Vec::new();
+    problem.jacobian(&p, free, &mut jac, &mut res);
+    if res.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Identification(
+            "residuals at the start are not finite".into(),
+        ));
+    }
+    let mut evaluations = 1;
+    let neg: Vec<f64> = res.iter().map(|v| -v).collect();
+    let analysis = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
+    let rank = analysis.rank;
+    let rank_spectrum: Vec<(usize, f64)> = analysis
+        .perm
+        .iter()
+        .zip(&analysis.r_diag)
+        .map(|(&j, &d)| (free[j], d))
+        .collect();
+    let mut unidentifiable: Vec<usize> = analysis.dependent().iter().map(|&j| free[j]).collect();
+    unidentifiable.sort_unstable();
+    let identified: Vec<usize> = free
+        .iter()
+        .copied()
+        .filter(|i| !unidentifiable.contains(i))
+        .collect();
+    let mut termination = Termination::NoParameters;
+    let mut iterations = 0;
+    if !identified.is_empty() {
+        problem.jacobian(&p, &identified, &mut jac, &mut res);
+        evaluations += 1;
+        let mut trial = Vec::new();
+        let mut ptry = p.clone();
+        loop {
+            if iterations >= opts.max_iterations {
+                termination = Termination::IterationCap;
+                break;
+            }
+            let f0 = half_sq(&res);
+            let neg: Vec<f64> = res.iter().map(|v| -v).collect();
+            let step = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
+            let delta = &step.x;
+            // Predicted change J δ and the slope ∇f·δ = rᵀ J δ.
+            let mut jd = vec![0.0; rows];
+            for (c, d) in delta.iter().enumerate() {
+                if *d != 0.0 {
+                    for (i, v) in jd.iter_mut().enumerate() {
+                        *v += jac[(i, c)] * d;
+                    }
+                }
+            }
+            let slope: f64 = res.iter().zip(&jd).map(|(a, b)| a * b).sum();
+            if slope >= 0.0 || delta.iter().all(|d| *d == 0.0) {
+                termination = Termination::NoDescentDirection;
+                break;
+            }
+            // Line search on λ.
+            let mut lambda = 1.0;
+            let mut prev: Option<(f64, f64)> = None; // (λ, f) of the previous trial
+            let accepted;
+            loop {
+                if evaluations >= opts.max_evaluations {
+                    accepted = None;
+                    termination = Termination::EvaluationCap;
+                    break;
+                }
+                for (c, &i) in identified.iter().enumerate() {
+                    ptry[i] = p[i] + lambda * delta[c] * scales[i];
+                }
+                problem.residuals(&ptry, &mut trial);
+                evaluations += 1;
+                let f = half_sq(&trial);
+                if f.is_finite() && f <= f0 + 1e-4 * lambda * slope {
+                    accepted = Some(lambda);
+                    break;
+                }
+                let next = if !f.is_finite() {
+                    0.1 * lambda
+                } else {
+                    match prev {
+                        None => -slope / (2.0 * (f - f0 - slope)),
+                        Some((lp, fp)) => {
+                            // Cubic through f0, slope, (λ, f), (λp, fp).
+                            let r1 = f - f0 - lambda * slope;
+                            let r2 = fp - f0 - lp * slope;
+                            let d = lambda - lp;
+                            let a = (r1 / (lambda * lambda) - r2 / (lp * lp)) / d;
+                            let b = (-lp * r1 / (lambda * lambda) + lambda * r2 / (lp * lp)) / d;
+                            if a.abs() < 1e-300 {
+                                -slope / (2.0 * b)
+                            } else {
+                                let disc = b * b - 3.0 * a * slope;
+                                (-b + disc.max(0.0).sqrt()) / (3.0 * a)
+                            }
+                        }
+                    }
+                };
+                prev = Some((lambda, f));
+                let next = if next.is_finite() { next } else { 0.1 * lambda };
+                lambda = next.clamp(0.1 * lambda, 0.5 * lambda);
+                if lambda < 1e-10 {
+                    accepted = None;
+                    termination = Termination::LineSearchFailed;
+                    break;
+                }
+            }
+            let Some(lambda) = accepted else { break };
+            for &i in &identified {
+                p[i] = ptry[i];
+            }
+            iterations += 1;
+            let max_step = delta.iter().fold(0.0f64, |m, d| m.max((lambda * d).abs()));
+            let rms_pred = (jd.iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt() * lambda;
+            let rms_res = (2.0 * f0 / rows as f64).sqrt();
+            problem.jacobian(&p, &identified, &mut jac, &mut res);
+            evaluations += 1;
+            if max_step < opts.step_tolerance {
+                termination = Termination::ParameterChangeBelowTolerance;
+                break;
+            }
+            if rms_pred < opts.predicted_change_tolerance * rms_res {
+                termination = Termination::PredictedChangeBelowNoise;
+                break;
+            }
+        }
+    }
+    // Final factorisation for covariances (jac/res are at p).
+    if identified.is_empty() {
+        problem.jacobian(&p, &identified, &mut jac, &mut res);
+    }
+    let neg: Vec<f64> = res.iter().map(|v| -v).collect();
+    let final_qr = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
+    Ok(GnResult {
+        p,
+        identified,
+        unidentifiable,
+        rank,
+        termination,
+        iterations,
+        evaluations,
+        final_qr,
+        final_jacobian: jac,
+        final_residuals: res,
+        rank_spectrum,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Exponential fit y = a exp(b t) + c: recovers known parameters; a
+    /// duplicated parameter is found dependent and kept at its start.
+    struct Exp {
+        t: Vec<f64>,
+        y: Vec<f64>,
+    }
+    impl Exp {
+        fn model(p: &[f64], t: f64) -> f64 {
+            // p[3] enters exactly like p[2]: c + d.
+            p[0] * (p[1] * t).exp() + p[2] + p[3]
+        }
+    }
+    impl LeastSquares for Exp {
+        fn rows(&self) -> usize {
+            self.t.len()
+        }
+        fn residuals(&self, p: &[f64], out: &mut Vec<f64>) {
+            out.clear();
+            out.extend(self.t.iter().zip(&self.y).map(|(t, y)| Self::model(p, *t) - y));
+        }
+        fn jacobian(&self, p: &[f64], cols: &[usize], jac: &mut Mat<f64>, res: &mut Vec<f64>) {
+            self.residuals(p, res);
+            *jac = Mat::from_fn(self.t.len(), cols.len(), |i, j| {
+                let t = self.t[i];
+                match cols[j] {
+                    0 => (p[1] * t).exp(),
+                    1 => p[0] * t * (p[1] * t).exp(),
+                    _ => 1.0,
+                }
+            });
+        }
+        fn scales(&self) -> Vec<f64> {
+            vec![1.0; 4]
+        }
+    }
+
+    #[test]
+    fn recovers_known_parameters_and_reports_dependence() {
+        let truth = [2.0, -0.7, 0.5, 0.0];
+        let t: Vec<f64> = (0..30).map(|i| i as f64 * 0.2).collect();
+        let y: Vec<f64> = t.iter().map(|t| Exp::model(&truth, *t)).collect();
+        let pb = Exp { t, y };
+        // Unit scales here, so the step tolerance is set far below them.
+        let opts = GnOptions {
+            step_tolerance: 1e-10,
+            ..GnOptions::default()
+        };
+        let r = identify(&pb, &[1.0, -0.2, 0.0, 0.0], &[0, 1, 2, 3], &opts).unwrap();
+        assert!(r.termination.converged(), "{:?} {:?}", r.termination, r.p);
+        assert_eq!(r.rank, 3);
+        assert_eq!(r.unidentifiable.len(), 1);
+        let dep = r.unidentifiable[0];
+        assert!(dep == 2 || dep == 3);
+        assert_eq!(r.p[dep], 0.0, "dependent parameter kept at its start value");
+        assert!((r.p[0] - 2.0).abs() < 1e-8 && (r.p[1] + 0.7).abs() < 1e-8, "{:?} {:?} {}", r.p, r.termination, r.iterations);
+        assert!((r.p[2] + r.p[3] - 0.5).abs() < 1e-8);
+    }
+
+    #[test]
+    fn too_few_residuals_is_an_error() {
+        let pb = Exp {
+            t: vec![0.0, 1.0],
+            y: vec![1.0, 2.0],
+        };
+        let e = identify(&pb, &[1.0, 0.0, 0.0, 0.0], &[0, 1, 2], &GnOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("2 residuals for 3 parameters"), "{e}");
+    }
+}

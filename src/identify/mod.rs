@@ -1,0 +1,8 @@
+//! Identification (DESIGN §3): HFTI, line-search Gauss–Newton, registration,
+//! and the identification report.
+
+pub mod gauss_newton;
+pub mod hfti;
+pub mod problem;
+pub mod registration;
+pub mod stats;

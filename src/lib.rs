@@ -1,0 +1,9 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod identify;
+pub mod io;
+pub mod model;
+
+pub use error::{Error, Result};

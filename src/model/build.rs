@@ -1,0 +1,289 @@
+//! Generation of the internal model from a polygon model (DESIGN §2.1): the
+//! joint transformation form of every joint, its nominal parameters, the base
+//! and tool parameters, names, groups and model-based scales.
+
+use crate::model::chain::{Chain, ChainJoint, Element, JointForm, ToolPoint};
+use crate::model::params::{Group, Param, ParamSet, Quantity, TCP_SCALE};
+use crate::model::polygon::{JointKind, LINE_TOLERANCE, Polygon};
+use crate::model::transform::{Axis, Elementary, Frame};
+use nalgebra::{Matrix3, Point3, Vector3};
+
+/// The calibration model of a robot: its chain and its parameter vector.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KinematicModel {
+    /// The polygon model the chain was generated from.
+    pub polygon: Polygon,
+    /// The chain of elementary transforms.
+    pub chain: Chain,
+    /// Names, groups, nominal values and scales of the parameters.
+    pub params: ParamSet,
+}
+
+/// Characteristic length of the robot (m): the sum of all nominal translations
+/// plus the largest tool offset; an upper bound of the reach, used to scale
+/// angular parameters (an angle of `TCP_SCALE / L` moves the TCP by about
+/// `TCP_SCALE`).
+fn characteristic_length(params: &ParamSet) -> f64 {
+    let l: f64 = params
+        .params
+        .iter()
+        .filter(|p| p.quantity == Quantity::Length && !p.registration)
+        .map(|p| p.nominal.abs())
+        .sum();
+    l.max(0.1)
+}
+
+/// Builds a frame with `z` along `dir` at `origin`, its x axis the projection of
+/// `hint` (or another axis if `hint` is parallel to `dir`).
+fn frame_on_axis(origin: Point3<f64>, dir: Vector3<f64>, hint: Vector3<f64>) -> Frame {
+    let z = dir.normalize();
+    let mut x = hint - z * hint.dot(&z);
+    if x.norm() < 1e-6 {
+        let alt = if z.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        };
+        x = alt - z * alt.dot(&z);
+    }
+    let x = x.normalize();
+    let y = z.cross(&x);
+    Frame::new(Matrix3::from_columns(&[x, y, z]), origin)
+}
+
+/// Signed angle from `a` to `b` about `axis` (all unit, `a`, `b` ⟂ `axis`).
+fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
+    a.cross(b).dot(axis).atan2(a.dot(b))
+}
+
+/// Closest points of two non-parallel lines `o1 + t d1`, `o2 + u d2`: (t, u).
+fn closest_params(
+    o1: &Point3<f64>,
+    d1: &Vector3<f64>,
+    o2: &Point3<f64>,
+    d2: &Vector3<f64>,
+) -> (f64, f64) {
+    let w0 = o1 - o2;
+    let b = d1.dot(d2);
+    let d = d1.dot(&w0);
+    let e = d2.dot(&w0);
+    let den = 1.0 - b * b;
+    ((b * e - d) / den, (e - b * d) / den)
+}
+
+struct Builder {
+    params: ParamSet,
+    elements: Vec<Element>,
+}
+
+impl Builder {
+    fn param(&mut self, name: String, group: Group, quantity: Quantity, nominal: f64) -> usize {
+        self.params.push(Param {
+            name,
+            group,
+            quantity,
+            nominal,
+            scale: 0.0,
+            registration: false,
+        })
+    }
+    fn elem(&mut self, kind: Elementary, param: usize, joint: Option<usize>) {
+        self.elements.push(Element { kind, param, joint });
+    }
+}
+
+impl KinematicModel {
+    /// Generates the model from a validated polygon model.
+    ///
+    /// For each joint `i` with frame `F_i` on its axis, the nominal parameters
+    /// are computed so that `F_i · A_i(0)` lies on axis `i+1` at the point given
+    /// in the description, with z along that axis (forms (a), (b), (c)).
+    pub fn from_polygon(polygon: Polygon) -> KinematicModel {
+        let mut b = Builder {
+            params: ParamSet::default(),
+            elements: Vec::new(),
+        };
+        // Base correction Tx Ty Tz Rz Ry Rx, nominal zero, around `base_pre`.
+        let base_kinds = [
+            ("x", Elementary::Trans(Axis::X), Quantity::Length),
+            ("y", Elementary::Trans(Axis::Y), Quantity::Length),
+            ("z", Elementary::Trans(Axis::Z), Quantity::Length),
+            ("rz", Elementary::Rot(Axis::Z), Quantity::Angle),
+            ("ry", Elementary::Rot(Axis::Y), Quantity::Angle),
+            ("rx", Elementary::Rot(Axis::X), Quantity::Angle),
+        ];
+        for (n, k, qty) in base_kinds {
+            let i = b.param(format!("base.{n}"), Group::Kinematic, qty, 0.0);
+            b.params.params[i].registration = true;
+            b.elem(k, i, None);
+        }
+        let js = &polygon.joints;
+        let n = js.len();
+        let base_post = frame_on_axis(js[0].point, js[0].direction, Vector3::x());
+        // Frame of joint i in the robot frame at q = 0.
+        let mut f = base_post;
+        let mut joints = Vec::with_capacity(n);
+        let cos_par = polygon.parallel_threshold.cos();
+        for i in 0..n {
+            let start = b.elements.len();
+            let jn = i + 1;
+            let name = |s: &str| format!("j{jn}.{s}");
+            let kind = js[i].kind;
+            let z = f.axis(Axis::Z);
+            let o = f.origin;
+            let x = f.axis(Axis::X);
+            let form;
+            if i + 1 == n {
+                form = match kind {
+                    JointKind::Revolute => {
+                        let t = b.param(name("theta"), Group::Kinematic, Quantity::Angle, 0.0);
+                        b.elem(Elementary::Rot(Axis::Z), t, Some(i));
+                        JointForm::LastRevolute
+                    }
+                    JointKind::Prismatic => {
+                        let d = b.param(name("d"), Group::Kinematic, Quantity::Length, 0.0);
+                        b.elem(Elementary::Trans(Axis::Z), d, Some(i));
+                        JointForm::LastPrismatic
+                    }
+                };
+            } else {
+                let pn = js[i + 1].point;
+                let zn = js[i + 1].direction;
+                let parallel = z.dot(&zn).abs() >= cos_par;
+                match (kind, parallel) {
+                    (JointKind::Revolute, false) => {
+                        form = JointForm::A;
+                        let nrm = z.cross(&zn).normalize();
+                        let (t, u) = closest_params(&o, &z, &pn, &zn);
+                        let foot_i = o + z * t;
+                        let foot_n = pn + zn * u;
+                        let theta = signed_angle(&x, &nrm, &z);
+                        let a = (foot_n - foot_i).dot(&nrm);
+                        let alpha = signed_angle(&z, &zn, &nrm);
+                        let s = (pn - foot_n).dot(&zn);
+                        let pt = b.param(name("theta"), Group::Kinematic, Quantity::Angle, theta);
+                        let pd = b.param(name("d"), Group::Kinematic, Quantity::Length, t);
+                        let pa = b.param(name("a"), Group::Kinematic, Quantity::Length, a);
+                        let pal = b.param(name("alpha"), Group::Kinematic, Quantity::Angle, alpha);
+                        let ps = b.param(name("s"), Group::Structural, Quantity::Length, s);
+                        b.elem(Elementary::Rot(Axis::Z), pt, Some(i));
+                        b.elem(Elementary::Trans(Axis::Z), pd, None);
+                        b.elem(Elementary::Trans(Axis::X), pa, None);
+                        b.elem(Elementary::Rot(Axis::X), pal, None);
+                        b.elem(Elementary::Trans(Axis::Z), ps, None);
+                    }
+                    (JointKind::Revolute, true) => {
+                        form = JointForm::B;
+                        // Point of axis i+1 in the plane through o perpendicular to z.
+                        let t = -(pn - o).dot(&z) / zn.dot(&z);
+                        let q = pn + zn * t;
+                        let v = q - o;
+                        let (theta, a) = if v.norm() > LINE_TOLERANCE {
+                            (signed_angle(&x, &v.normalize(), &z), v.norm())
+                        } else {
+                            (0.0, 0.0)
+                        };
+                        let fr = f.then(Elementary::Rot(Axis::Z), theta);
+                        let u = fr.rot.transpose() * zn;
+                        let beta = u.x.clamp(-1.0, 1.0).asin();
+                        let alpha = (-u.y).atan2(u.z);
+                        let s = (pn - q).dot(&zn);
+                        let pt = b.param(name("theta"), Group::Kinematic, Quantity::Angle, theta);
+                        let pa = b.param(name("a"), Group::Kinematic, Quantity::Length, a);
+                        let pal = b.param(name("alpha"), Group::Kinematic, Quantity::Angle, alpha);
+                        let pb = b.param(name("beta"), Group::Kinematic, Quantity::Angle, beta);
+                        let ps = b.param(name("s"), Group::Structural, Quantity::Length, s);
+                        b.elem(Elementary::Rot(Axis::Z), pt, Some(i));
+                        b.elem(Elementary::Trans(Axis::X), pa, None);
+                        b.elem(Elementary::Rot(Axis::X), pal, None);
+                        b.elem(Elementary::Rot(Axis::Y), pb, None);
+                        b.elem(Elementary::Trans(Axis::Z), ps, None);
+                    }
+                    (JointKind::Prismatic, _) => {
+                        form = JointForm::C;
+                        // Rz(θ) Tx(a) reach the line through the next axis
+                        // point parallel to this axis, Tz(d) the point itself;
+                        // Rx(α) Ry(β) turn z onto the next axis (any unit
+                        // vector is reachable, so no parallel special case).
+                        let off = pn - o;
+                        let d = off.dot(&z);
+                        let w = off - z * d;
+                        let (theta, a) = if w.norm() > LINE_TOLERANCE {
+                            (signed_angle(&x, &w.normalize(), &z), w.norm())
+                        } else {
+                            (0.0, 0.0)
+                        };
+                        let fr = f.then(Elementary::Rot(Axis::Z), theta);
+                        let u = fr.rot.transpose() * zn;
+                        let beta = u.x.clamp(-1.0, 1.0).asin();
+                        let alpha = (-u.y).atan2(u.z);
+                        let pt = b.param(name("theta"), Group::Structural, Quantity::Angle, theta);
+                        let pa = b.param(name("a"), Group::Structural, Quantity::Length, a);
+                        let pd = b.param(name("d"), Group::Kinematic, Quantity::Length, d);
+                        let pal = b.param(name("alpha"), Group::Kinematic, Quantity::Angle, alpha);
+                        let pb = b.param(name("beta"), Group::Kinematic, Quantity::Angle, beta);
+                        let ps = b.param(name("s"), Group::Structural, Quantity::Length, 0.0);
+                        b.elem(Elementary::Rot(Axis::Z), pt, None);
+                        b.elem(Elementary::Trans(Axis::X), pa, None);
+                        b.elem(Elementary::Trans(Axis::Z), pd, Some(i));
+                        b.elem(Elementary::Rot(Axis::X), pal, None);
+                        b.elem(Elementary::Rot(Axis::Y), pb, None);
+                        b.elem(Elementary::Trans(Axis::Z), ps, None);
+                    }
+                }
+            }
+            joints.push(ChainJoint {
+                name: js[i].name.clone(),
+                kind,
+                form,
+                elements: start..b.elements.len(),
+                limits: js[i].limits,
+            });
+            for e in &b.elements[start..] {
+                let v = b.params.params[e.param].nominal;
+                f.apply(e.kind, v);
+            }
+        }
+        // Tool points in the flange frame.
+        let finv = f.inverse();
+        let mut tools = Vec::new();
+        for (k, t) in polygon.tools.iter().enumerate() {
+            let local = finv.transform_point(&t.point);
+            let mut idx = [0; 3];
+            for (a, ax) in ["x", "y", "z"].iter().enumerate() {
+                let i = b.param(
+                    format!("tool{}.{ax}", k + 1),
+                    Group::Kinematic,
+                    Quantity::Length,
+                    local[a],
+                );
+                b.params.params[i].registration = true;
+                idx[a] = i;
+            }
+            tools.push(ToolPoint {
+                name: t.name.clone(),
+                params: idx,
+            });
+        }
+        let l = characteristic_length(&b.params);
+        for p in &mut b.params.params {
+            p.scale = match p.quantity {
+                Quantity::Length => TCP_SCALE,
+                Quantity::Angle => TCP_SCALE / l,
+            };
+        }
+        let chain = Chain {
+            base_pre: polygon.base,
+            base_elements: 6,
+            base_post,
+            elements: b.elements,
+            joints,
+            tools,
+        };
+        KinematicModel {
+            polygon,
+            chain,
+            params: b.params,
+        }
+    }
+}

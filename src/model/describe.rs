@@ -1,0 +1,284 @@
+//! Robot descriptions in TOML: reading a polygon model, writing one back
+//! (used for `calibrated.toml`), and loading either TOML or URDF by extension.
+//!
+//! Units: metres and radians. Everything is given at the zero position of all
+//! joints, in the robot's base frame:
+//!
+//! ```toml
+//! name = "my_robot"
+//! parallel_threshold_deg = 10.0        # optional: form (b) below this angle
+//! [base]                               # optional: robot base in the measuring frame
+//! xyz = [0.0, 0.0, 0.0]
+//! rpy = [0.0, 0.0, 0.0]                # URDF convention, Rz(y) Ry(p) Rx(r)
+//! [[joints]]
+//! name = "j1"
+//! type = "revolute"                    # or "prismatic"
+//! point = [0.0, 0.0, 0.0]              # a point on the axis (m)
+//! direction = [0.0, 0.0, 1.0]          # axis direction, any length > 0
+//! limits = [-3.0, 3.0]                 # optional (rad or m)
+//! [[tool]]
+//! name = "tcp"
+//! point = [1.0, 0.0, 0.5]              # measured point (m)
+//! ```
+
+use crate::error::{Error, Result};
+use crate::model::polygon::{
+    DEFAULT_PARALLEL_THRESHOLD_DEG, JointKind, PolyJoint, PolyTool, Polygon,
+};
+use crate::model::transform::Frame;
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The robot base frame in the measuring frame.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseToml {
+    /// Translation (m).
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw (rad), `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    pub rpy: [f64; 3],
+}
+
+/// One joint of a robot TOML.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JointToml {
+    /// Joint name.
+    pub name: String,
+    /// `revolute` or `prismatic`.
+    #[serde(rename = "type")]
+    pub kind: JointKind,
+    /// A point on the axis at the zero position (m).
+    pub point: [f64; 3],
+    /// Axis direction at the zero position.
+    pub direction: [f64; 3],
+    /// Joint limits (rad or m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub limits: Option<[f64; 2]>,
+    /// Name of the link this joint moves (for URDF output).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<String>,
+}
+
+/// A measured point of a robot TOML.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToolToml {
+    /// Point name.
+    pub name: String,
+    /// Position at the zero position (m).
+    pub point: [f64; 3],
+}
+
+/// A robot TOML file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotToml {
+    /// Robot name.
+    pub name: String,
+    /// Threshold between forms (a) and (b), degrees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parallel_threshold_deg: Option<f64>,
+    /// Name of the root link (for URDF output).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub root_link: Option<String>,
+    /// Base frame in the measuring frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<BaseToml>,
+    /// Joints from base to tip.
+    pub joints: Vec<JointToml>,
+    /// Measured points.
+    pub tool: Vec<ToolToml>,
+}
+
+impl RobotToml {
+    /// Converts to a validated polygon model; `file` names the source in errors.
+    pub fn into_polygon(self, file: &str) -> Result<Polygon> {
+        let base = match &self.base {
+            Some(b) => {
+                if !b.xyz.iter().chain(&b.rpy).all(|v| v.is_finite()) {
+                    return Err(Error::description(file, "key 'base': values must be finite"));
+                }
+                Frame::from_xyz_rpy(b.xyz, b.rpy)
+            }
+            None => Frame::identity(),
+        };
+        let mut links = Vec::new();
+        if let Some(r) = &self.root_link {
+            links.push(r.clone());
+            for j in &self.joints {
+                links.push(j.link.clone().unwrap_or_else(|| format!("{}_link", j.name)));
+            }
+        }
+        let mut p = Polygon {
+            name: self.name,
+            joints: self
+                .joints
+                .into_iter()
+                .map(|j| PolyJoint {
+                    name: j.name,
+                    kind: j.kind,
+                    point: Point3::from(j.point),
+                    direction: Vector3::from(j.direction),
+                    limits: j.limits,
+                })
+                .collect(),
+            tools: self
+                .tool
+                .into_iter()
+                .map(|t| PolyTool {
+                    name: t.name,
+                    point: Point3::from(t.point),
+                })
+                .collect(),
+            base,
+            parallel_threshold: self
+                .parallel_threshold_deg
+                .unwrap_or(DEFAULT_PARALLEL_THRESHOLD_DEG)
+                .to_radians(),
+            links,
+        };
+        p.validate(file)?;
+        Ok(p)
+    }
+
+    /// The TOML form of a polygon model.
+    pub fn from_polygon(p: &Polygon) -> RobotToml {
+        let link = |i: usize| p.links.get(i + 1).cloned();
+        RobotToml {
+            name: p.name.clone(),
+            parallel_threshold_deg: Some(p.parallel_threshold.to_degrees()),
+            root_link: p.links.first().cloned(),
+            base: Some(BaseToml {
+                xyz: p.base.origin.coords.into(),
+                rpy: p.base.rpy(),
+            }),
+            joints: p
+                .joints
+                .iter()
+                .enumerate()
+                .map(|(i, j)| JointToml {
+                    name: j.name.clone(),
+                    kind: j.kind,
+                    point: j.point.coords.into(),
+                    direction: j.direction.into(),
+                    limits: j.limits,
+                    link: link(i),
+                })
+                .collect(),
+            tool: p
+                .tools
+                .iter()
+                .map(|t| ToolToml {
+                    name: t.name.clone(),
+                    point: t.point.coords.into(),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Parses a robot TOML from a string; `file` names it in errors.
+pub fn parse_toml(text: &str, file: &str) -> Result<Polygon> {
+    let t: RobotToml = toml::from_str(text).map_err(|e| {
+        let msg = e.message().to_string();
+        let loc = e
+            .span()
+            .map(|s| {
+                let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                format!("line {line}: ")
+            })
+            .unwrap_or_default();
+        Error::description(file, format!("{loc}{msg}"))
+    })?;
+    t.into_polygon(file)
+}
+
+/// Writes a polygon model as robot TOML text.
+pub fn to_toml_string(p: &Polygon, header: &str) -> String {
+    let body = toml::to_string(&RobotToml::from_polygon(p)).unwrap_or_default();
+    let mut s = String::new();
+    for l in header.lines() {
+        s.push_str("# ");
+        s.push_str(l);
+        s.push('\n');
+    }
+    s.push_str(&body);
+    s
+}
+
+/// Loads a robot description: `.toml` (polygon model) or `.urdf` (with optional
+/// `root` and `tip` links).
+pub fn load_robot(path: &Path, root: Option<&str>, tip: Option<&str>) -> Result<Polygon> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("toml") => {
+            if root.is_some() || tip.is_some() {
+                return Err(Error::description(
+                    &file,
+                    "--root and --tip apply to URDF descriptions only",
+                ));
+            }
+            parse_toml(&text, &file)
+        }
+        Some("urdf") | Some("xml") => crate::model::urdf::parse_urdf(&text, &file, root, tip),
+        _ => Err(Error::description(
+            &file,
+            "unknown description format: use a .toml or .urdf file",
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = r#"
+name = "rr"
+[[joints]]
+name = "a"
+type = "revolute"
+point = [0, 0, 0]
+direction = [0, 0, 1]
+[[joints]]
+name = "b"
+type = "revolute"
+point = [0, 0, 0.5]
+direction = [0, 1, 0]
+[[tool]]
+name = "tcp"
+point = [1, 0, 0.5]
+"#;
+
+    #[test]
+    fn parses_a_small_robot() {
+        let p = parse_toml(SMALL, "rr.toml").unwrap();
+        assert_eq!(p.joints.len(), 2);
+        assert_eq!(p.tools.len(), 1);
+    }
+
+    #[test]
+    fn unknown_key_names_key_and_line() {
+        let bad = SMALL.replace("direction = [0, 1, 0]", "direction = [0, 1, 0]\nstiffnes = 3");
+        let e = parse_toml(&bad, "rr.toml").unwrap_err().to_string();
+        assert!(e.starts_with("rr.toml: line 13"), "{e}");
+        assert!(e.contains("stiffnes"), "{e}");
+    }
+
+    #[test]
+    fn zero_axis_is_an_error() {
+        let bad = SMALL.replace("direction = [0, 1, 0]", "direction = [0, 0, 0]");
+        let e = parse_toml(&bad, "rr.toml").unwrap_err().to_string();
+        assert!(e.contains("joint 'b': axis direction has zero length"), "{e}");
+    }
+
+    #[test]
+    fn coincident_axes_are_an_error() {
+        let bad = SMALL.replace("direction = [0, 1, 0]", "direction = [0, 0, 1]");
+        let bad = bad.replace("point = [0, 0, 0.5]", "point = [0, 0, 0.7]");
+        let e = parse_toml(&bad, "rr.toml").unwrap_err().to_string();
+        assert!(e.contains("coincide"), "{e}");
+    }
+}

@@ -1,0 +1,11 @@
+//! The calibration model: what the identification fits (DESIGN §2).
+
+pub mod build;
+pub mod chain;
+pub mod describe;
+pub mod params;
+pub mod polygon;
+pub mod transform;
+pub mod urdf;
+
+pub use build::KinematicModel;

@@ -1,0 +1,248 @@
+//! URDF import (joint origins and axes become the polygon model; fixed joints
+//! are folded) and export of a calibrated kinematic model with corrected joint
+//! origins.
+
+use crate::error::{Error, Result};
+use crate::model::build::KinematicModel;
+use crate::model::polygon::{
+    DEFAULT_PARALLEL_THRESHOLD_DEG, JointKind, PolyJoint, PolyTool, Polygon,
+};
+use crate::model::transform::{Elementary, Frame};
+use nalgebra::{Point3, Vector3};
+use std::collections::HashMap;
+use std::fmt::Write;
+
+/// Parses a URDF into a polygon model of the chain from `root` (default: the
+/// URDF's root link) to `tip` (default: the only leaf of a serial robot).
+/// The tip link's origin is the single measured point.
+pub fn parse_urdf(text: &str, file: &str, root: Option<&str>, tip: Option<&str>) -> Result<Polygon> {
+    let err = |m: String| Error::description(file, m);
+    let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("invalid URDF: {e}")))?;
+    let links: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
+    let has_link = |n: &str| links.contains(&n);
+    let root = match root {
+        Some(r) => {
+            if !has_link(r) {
+                return Err(err(format!("unknown link '{r}' (--root)")));
+            }
+            r.to_string()
+        }
+        None => {
+            let roots: Vec<&str> = links
+                .iter()
+                .copied()
+                .filter(|l| !parent_joint.contains_key(l))
+                .collect();
+            match roots.as_slice() {
+                [r] => r.to_string(),
+                _ => return Err(err("cannot find a unique root link; give --root".into())),
+            }
+        }
+    };
+    let tip = match tip {
+        Some(t) => {
+            if !has_link(t) {
+                return Err(err(format!("unknown link '{t}' (--tip)")));
+            }
+            t.to_string()
+        }
+        None => {
+            let parents: std::collections::HashSet<&str> =
+                robot.joints.iter().map(|j| j.parent.link.as_str()).collect();
+            let leaves: Vec<&str> = links
+                .iter()
+                .copied()
+                .filter(|l| !parents.contains(l))
+                .collect();
+            match leaves.as_slice() {
+                [t] => t.to_string(),
+                _ => {
+                    return Err(err(format!(
+                        "the URDF has {} leaf links; give --tip",
+                        leaves.len()
+                    )));
+                }
+            }
+        }
+    };
+    // Walk from the tip up to the root.
+    let mut path = Vec::new();
+    let mut cur = tip.as_str();
+    while cur != root {
+        let Some(j) = parent_joint.get(cur) else {
+            return Err(err(format!("tip link '{tip}' is not below root link '{root}'")));
+        };
+        path.push(*j);
+        cur = j.parent.link.as_str();
+        if path.len() > robot.joints.len() {
+            return Err(err("the URDF's joints form a cycle".into()));
+        }
+    }
+    path.reverse();
+    let mut t = Frame::identity();
+    let mut joints = Vec::new();
+    let mut chain_links = vec![root.clone()];
+    for j in path {
+        t = t.compose(&Frame::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0));
+        let kind = match j.joint_type {
+            urdf_rs::JointType::Fixed => continue,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
+            urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+            ref other => {
+                return Err(err(format!(
+                    "joint '{}': type {other:?} cannot be modelled (revolute, continuous, prismatic or fixed only)",
+                    j.name
+                )));
+            }
+        };
+        let axis = Vector3::from(j.axis.xyz.0);
+        let limits = match j.joint_type {
+            urdf_rs::JointType::Continuous => None,
+            _ if j.limit.lower < j.limit.upper => Some([j.limit.lower, j.limit.upper]),
+            _ => None,
+        };
+        joints.push(PolyJoint {
+            name: j.name.clone(),
+            kind,
+            point: t.origin,
+            direction: t.rot * axis,
+            limits,
+        });
+        chain_links.push(j.child.link.clone());
+    }
+    let mut p = Polygon {
+        name: robot.name.clone(),
+        joints,
+        tools: vec![PolyTool {
+            name: tip.clone(),
+            point: t.origin,
+        }],
+        base: Frame::identity(),
+        parallel_threshold: DEFAULT_PARALLEL_THRESHOLD_DEG.to_radians(),
+        links: chain_links,
+    };
+    p.validate(file)?;
+    Ok(p)
+}
+
+/// Writes the kinematic model at parameters `p` as a URDF: a `measuring_frame`
+/// root, the identified base as the fixed joint `base_registration`, every
+/// movable joint with its corrected origin and axis `0 0 1`, and one fixed
+/// child link per measured point.
+pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
+    let chain = &model.chain;
+    let poly = &model.polygon;
+    let link_name = |i: usize| -> String {
+        poly.links.get(i).cloned().unwrap_or_else(|| {
+            if i == 0 {
+                "base_link".to_string()
+            } else {
+                format!("{}_link", chain.joints[i - 1].name)
+            }
+        })
+    };
+    // Robot frame = base_pre · base correction.
+    let mut robot = chain.base_pre;
+    for e in &chain.elements[..chain.base_elements] {
+        robot.apply(e.kind, p[e.param]);
+    }
+    // Joint frames J_i (frame right after the joint-variable element at q = 0), robot frame.
+    let mut f = chain.base_post;
+    let mut jframes = Vec::new();
+    for (i, e) in chain.elements.iter().enumerate().skip(chain.base_elements) {
+        if e.joint.is_some() {
+            // The joint frame is the frame *before* the variable element with its
+            // constant part applied; URDF rotates/translates about its z.
+            let _ = i;
+            f.apply(e.kind, p[e.param]);
+            jframes.push(f);
+        } else {
+            f.apply(e.kind, p[e.param]);
+        }
+    }
+    let num = |v: f64| if v == 0.0 { "0".to_string() } else { format!("{v}") };
+    let origin = |fr: &Frame| {
+        let x = fr.origin;
+        let r = fr.rpy();
+        format!(
+            "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
+            num(x.x),
+            num(x.y),
+            num(x.z),
+            num(r[0]),
+            num(r[1]),
+            num(r[2])
+        )
+    };
+    let mut s = String::new();
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        s,
+        "<!-- calibrated by calbench {}: joint origins from the identified kinematic parameters -->",
+        env!("CARGO_PKG_VERSION")
+    );
+    let _ = writeln!(s, "<robot name=\"{}\">", poly.name);
+    let _ = writeln!(s, "  <link name=\"measuring_frame\"/>");
+    let _ = writeln!(s, "  <link name=\"{}\"/>", link_name(0));
+    let _ = writeln!(
+        s,
+        "  <joint name=\"base_registration\" type=\"fixed\"><parent link=\"measuring_frame\"/><child link=\"{}\"/>{}</joint>",
+        link_name(0),
+        origin(&robot)
+    );
+    let mut prev = Frame::identity();
+    for (i, j) in chain.joints.iter().enumerate() {
+        let rel = prev.inverse().compose(&jframes[i]);
+        // The joint rotates/translates about z of J_i, which is J_i without its variable part.
+        let kind = match j.kind {
+            JointKind::Revolute if j.limits.is_none() => "continuous",
+            JointKind::Revolute => "revolute",
+            JointKind::Prismatic => "prismatic",
+        };
+        let limit = j
+            .limits
+            .map(|[lo, hi]| {
+                format!(
+                    "<limit lower=\"{}\" upper=\"{}\" effort=\"0\" velocity=\"0\"/>",
+                    num(lo),
+                    num(hi)
+                )
+            })
+            .unwrap_or_default();
+        let _ = writeln!(s, "  <link name=\"{}\"/>", link_name(i + 1));
+        let _ = writeln!(
+            s,
+            "  <joint name=\"{}\" type=\"{kind}\"><parent link=\"{}\"/><child link=\"{}\"/>{}<axis xyz=\"0 0 1\"/>{limit}</joint>",
+            j.name,
+            link_name(i),
+            link_name(i + 1),
+            origin(&rel)
+        );
+        prev = jframes[i];
+    }
+    // Tool points after the last joint's remaining elements (none for the last joint form).
+    let last = link_name(chain.joints.len());
+    for t in &chain.tools {
+        let local = Point3::new(p[t.params[0]], p[t.params[1]], p[t.params[2]]);
+        let fr = Frame::new(nalgebra::Matrix3::identity(), local);
+        let name = if poly.links.contains(&t.name) {
+            format!("{}_point", t.name)
+        } else {
+            t.name.clone()
+        };
+        let _ = writeln!(s, "  <link name=\"{name}\"/>");
+        let _ = writeln!(
+            s,
+            "  <joint name=\"{name}_joint\" type=\"fixed\"><parent link=\"{last}\"/><child link=\"{name}\"/>{}</joint>",
+            origin(&fr)
+        );
+    }
+    let _ = writeln!(s, "</robot>");
+    let _ = Elementary::Rot;
+    s
+}
