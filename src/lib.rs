@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod calibrate;
 pub mod error;
 pub mod identify;
 pub mod io;

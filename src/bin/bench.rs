@@ -1,1 +1,165 @@
-fn main() {}
+//! `bench`: the calbench command line.
+
+use anyhow::{Context, Result, bail};
+use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::identify::gauss_newton::GnOptions;
+use calbench::io::measurements::{Split, Units, read_csv};
+use calbench::io::report::{render, write_all};
+use calbench::model::KinematicModel;
+use calbench::model::describe::load_robot;
+use calbench::model::params::GroupSet;
+use calbench::model::polygon::PolyTool;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// calbench: a virtual robot calibration bench (Duelen & Schröer, 1991).
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Calibrate a robot on measured data: identify, verify, write a report and
+    /// the calibrated robot description.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(clap::Args)]
+struct CalibrateArgs {
+    /// Robot description: a polygon-model TOML or a URDF.
+    #[arg(long)]
+    robot: PathBuf,
+    /// URDF root link of the measured chain (default: the URDF's root).
+    #[arg(long)]
+    root: Option<String>,
+    /// URDF tip link (default: the only leaf of a serial robot).
+    #[arg(long)]
+    tip: Option<String>,
+    /// Measurement CSV (rows with split = verif are verification poses).
+    #[arg(long)]
+    data: PathBuf,
+    /// Extra verification CSV (all its rows are verification poses).
+    #[arg(long)]
+    verify: Option<PathBuf>,
+    /// Groups to identify: names (kinematic,joint_elasticity) or a bit code (00001).
+    #[arg(long, default_value = "kinematic")]
+    groups: String,
+    /// Length unit of the CSV files: m or mm.
+    #[arg(long, default_value = "m")]
+    length_unit: String,
+    /// Angle unit of the CSV files: rad or deg.
+    #[arg(long, default_value = "rad")]
+    angle_unit: String,
+    /// Pseudo-rank tolerance on |R_jj| of the scaled Jacobian (µm per scale unit).
+    #[arg(long, default_value_t = GnOptions::default().rank_tolerance)]
+    rank_tolerance: f64,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
+    let groups = GroupSet::parse(&a.groups)?;
+    let units = Units::parse(&a.length_unit, &a.angle_unit)?;
+    if !(a.rank_tolerance.is_finite() && a.rank_tolerance > 0.0) {
+        bail!("--rank-tolerance must be a positive number");
+    }
+    let mut poly = load_robot(&a.robot, a.root.as_deref(), a.tip.as_deref())?;
+    let data = read_csv(&a.data, &poly, units)?;
+    let ident = data.of(Split::Ident);
+    let mut verif = data.of(Split::Verif);
+    if let Some(v) = &a.verify {
+        let vd = read_csv(v, &poly, units)?;
+        if vd.points != data.points {
+            bail!(
+                "{}: {} measured points per pose, {} has {}",
+                v.display(),
+                vd.points,
+                a.data.display(),
+                data.points
+            );
+        }
+        verif.extend(vd.rows.into_iter().map(|(_, o)| o));
+    }
+    // Measured points: a description with one point stands for all of them.
+    if poly.tools.len() != data.points {
+        if poly.tools.len() == 1 {
+            let t = poly.tools[0].clone();
+            poly.tools = (1..=data.points)
+                .map(|k| PolyTool {
+                    name: format!("point{k}"),
+                    point: t.point,
+                })
+                .collect();
+        } else {
+            bail!(
+                "{}: the robot describes {} measured points (key 'tool'), {} has {} per pose",
+                a.robot.display(),
+                poly.tools.len(),
+                a.data.display(),
+                data.points
+            );
+        }
+    }
+    let model = KinematicModel::from_polygon(poly);
+    let opts = CalibrateOptions {
+        groups,
+        gn: GnOptions {
+            rank_tolerance: a.rank_tolerance,
+            ..GnOptions::default()
+        },
+        ..CalibrateOptions::default()
+    };
+    let cal = calibrate(model, &ident, &verif, &opts)
+        .with_context(|| format!("calibrating on {}", a.data.display()))?;
+    let files = render(&cal)?;
+    write_all(&a.out, &files)?;
+    let r = &cal.report;
+    println!(
+        "{}: code {} — rank {} of {} selected, {} unidentifiable, condition {:.1}, {} after {} iterations ({:.2} ms)",
+        r.robot,
+        r.code,
+        r.rank,
+        r.rank + r.unidentifiable.len(),
+        r.unidentifiable.len(),
+        r.condition_number,
+        serde_json::to_string(&r.termination)?.trim_matches('"'),
+        r.iterations,
+        r.timing.identify_ms
+    );
+    println!(
+        "identification: {} poses, RMS {:.4} mm (before {:.4} mm)",
+        r.identification.poses, r.identification.rms_mm, r.identification.before.rms_mm
+    );
+    if let Some(v) = &r.verification {
+        println!(
+            "verification:   {} poses, RMS {:.4} mm, mean {:.4}, max {:.4} (before: RMS {:.4}, mean {:.4}, max {:.4})",
+            v.after.poses,
+            v.after.rms_mm,
+            v.after.mean_mm,
+            v.after.max_mm,
+            v.before.rms_mm,
+            v.before.mean_mm,
+            v.before.max_mm
+        );
+    }
+    if !r.converged {
+        eprintln!("warning: the identification did not converge ({:?})", r.termination);
+    }
+    println!("wrote {}", a.out.display());
+    Ok(())
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Calibrate(a) => run_calibrate(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -90,7 +90,7 @@ impl Termination {
 pub struct GnResult {
     /// Final parameter vector (all parameters).
     pub p: Vec<f64>,
-    /// Parameters that were identified (free and independent).
+    /// Parameters that were identified (free and independent), in `free` order.
     pub identified: Vec<usize>,
     /// Free parameters found dependent by the rank analysis, kept at their start values.
     pub unidentifiable: Vec<usize>,
@@ -102,14 +102,26 @@ pub struct GnResult {
     pub iterations: usize,
     /// Residual evaluations (Jacobians included).
     pub evaluations: usize,
-    /// HFTI of the final scaled Jacobian of the identified parameters.
+    /// HFTI of the scaled Jacobian at the last linearisation point (which
+    /// differs from the solution by less than the last step); its pivot
+    /// positions `..rank` are the identified columns.
     pub final_qr: Hfti,
-    /// Final scaled Jacobian of the identified parameters.
-    pub final_jacobian: Mat<f64>,
-    /// Final scaled residuals.
+    /// Parameter index of every column of `final_qr`.
+    pub final_cols: Vec<usize>,
+    /// Final scaled residuals (at `p`).
     pub final_residuals: Vec<f64>,
     /// `|R_jj|` of the rank analysis, in pivot order, with the parameter index.
     pub rank_spectrum: Vec<(usize, f64)>,
+}
+
+impl GnResult {
+    /// `(J_sᵀ J_s)⁻¹` of the identified parameters in scaled units, as
+    /// (parameter indices, matrix) in the same order.
+    pub fn scaled_covariance_factor(&self) -> (Vec<usize>, Mat<f64>) {
+        let k = self.final_qr.rank;
+        let cols = self.final_qr.perm[..k].iter().map(|&j| self.final_cols[j]).collect();
+        (cols, self.final_qr.inverse_normal_matrix())
+    }
 }
 
 fn half_sq(r: &[f64]) -> f64 {
@@ -119,10 +131,14 @@ fn half_sq(r: &[f64]) -> f64 {
 /// Identifies the parameters `free` of `problem`, starting from `p0`.
 ///
 /// 1. Rank analysis: HFTI of the scaled Jacobian at `p0`; the pivoted-out
-///    columns are unidentifiable and stay at their start values.
-/// 2. Gauss–Newton on the rest: HFTI step, Armijo backtracking (quadratic,
-///    then cubic interpolation, each step between a tenth and a half of the
-///    previous one), model-based stopping, iteration and evaluation caps.
+///    columns are unidentifiable and stay at their start values. The same
+///    factorisation gives the first step (the basic solution over the
+///    independent columns).
+/// 2. Gauss–Newton on the identified parameters: HFTI step, Armijo
+///    backtracking (quadratic, then cubic interpolation, each step between a
+///    tenth and a half of the previous one), model-based stopping, iteration
+///    and evaluation caps. The full step is tried with a Jacobian evaluation,
+///    which is the next linearisation when it is accepted.
 pub fn identify(
     problem: &dyn LeastSquares,
     p0: &[f64],
@@ -151,127 +167,135 @@ pub fn identify(
     }
     let mut evaluations = 1;
     let neg: Vec<f64> = res.iter().map(|v| -v).collect();
-    let analysis = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
-    let rank = analysis.rank;
-    let rank_spectrum: Vec<(usize, f64)> = analysis
+    let mut qr = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
+    let rank = qr.rank;
+    let rank_spectrum: Vec<(usize, f64)> = qr
         .perm
         .iter()
-        .zip(&analysis.r_diag)
+        .zip(&qr.r_diag)
         .map(|(&j, &d)| (free[j], d))
         .collect();
-    let mut unidentifiable: Vec<usize> = analysis.dependent().iter().map(|&j| free[j]).collect();
+    let mut unidentifiable: Vec<usize> = qr.dependent().iter().map(|&j| free[j]).collect();
     unidentifiable.sort_unstable();
     let identified: Vec<usize> = free
         .iter()
         .copied()
         .filter(|i| !unidentifiable.contains(i))
         .collect();
+    // Step over `cols` (parameter indices); first the basic solution over `free`.
+    let mut cols: Vec<usize> = free.to_vec();
+    let mut delta = qr.basic_solution();
     let mut termination = Termination::NoParameters;
     let mut iterations = 0;
-    if !identified.is_empty() {
-        problem.jacobian(&p, &identified, &mut jac, &mut res);
-        evaluations += 1;
-        let mut trial = Vec::new();
-        let mut ptry = p.clone();
+    let mut tjac = Mat::<f64>::zeros(0, 0);
+    let mut tres = Vec::new();
+    let mut ptry = p.clone();
+    while !identified.is_empty() {
+        if iterations >= opts.max_iterations {
+            termination = Termination::IterationCap;
+            break;
+        }
+        let f0 = half_sq(&res);
+        // Predicted change J δ and the slope ∇f·δ = rᵀ J δ.
+        let mut jd = vec![0.0; rows];
+        for (c, d) in delta.iter().enumerate() {
+            if *d != 0.0 {
+                let col = jac.col(c);
+                for (i, v) in jd.iter_mut().enumerate() {
+                    *v += col[i] * d;
+                }
+            }
+        }
+        let slope: f64 = res.iter().zip(&jd).map(|(a, b)| a * b).sum();
+        if slope >= 0.0 || delta.iter().all(|d| *d == 0.0) {
+            termination = Termination::NoDescentDirection;
+            break;
+        }
+        // Line search on λ.
+        let mut lambda = 1.0;
+        let mut prev: Option<(f64, f64)> = None; // (λ, f) of the previous trial
+        let mut accepted = None;
         loop {
-            if iterations >= opts.max_iterations {
-                termination = Termination::IterationCap;
+            if evaluations >= opts.max_evaluations {
+                termination = Termination::EvaluationCap;
                 break;
             }
-            let f0 = half_sq(&res);
-            let neg: Vec<f64> = res.iter().map(|v| -v).collect();
-            let step = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
-            let delta = &step.x;
-            // Predicted change J δ and the slope ∇f·δ = rᵀ J δ.
-            let mut jd = vec![0.0; rows];
-            for (c, d) in delta.iter().enumerate() {
-                if *d != 0.0 {
-                    for (i, v) in jd.iter_mut().enumerate() {
-                        *v += jac[(i, c)] * d;
-                    }
-                }
+            for (c, &i) in cols.iter().enumerate() {
+                ptry[i] = p[i] + lambda * delta[c] * scales[i];
             }
-            let slope: f64 = res.iter().zip(&jd).map(|(a, b)| a * b).sum();
-            if slope >= 0.0 || delta.iter().all(|d| *d == 0.0) {
-                termination = Termination::NoDescentDirection;
+            if prev.is_none() {
+                problem.jacobian(&ptry, &identified, &mut tjac, &mut tres);
+            } else {
+                problem.residuals(&ptry, &mut tres);
+            }
+            evaluations += 1;
+            let f = half_sq(&tres);
+            if f.is_finite() && f <= f0 + 1e-4 * lambda * slope {
+                accepted = Some(lambda);
                 break;
             }
-            // Line search on λ.
-            let mut lambda = 1.0;
-            let mut prev: Option<(f64, f64)> = None; // (λ, f) of the previous trial
-            let accepted;
-            loop {
-                if evaluations >= opts.max_evaluations {
-                    accepted = None;
-                    termination = Termination::EvaluationCap;
-                    break;
-                }
-                for (c, &i) in identified.iter().enumerate() {
-                    ptry[i] = p[i] + lambda * delta[c] * scales[i];
-                }
-                problem.residuals(&ptry, &mut trial);
-                evaluations += 1;
-                let f = half_sq(&trial);
-                if f.is_finite() && f <= f0 + 1e-4 * lambda * slope {
-                    accepted = Some(lambda);
-                    break;
-                }
-                let next = if !f.is_finite() {
-                    0.1 * lambda
-                } else {
-                    match prev {
-                        None => -slope / (2.0 * (f - f0 - slope)),
-                        Some((lp, fp)) => {
-                            // Cubic through f0, slope, (λ, f), (λp, fp).
-                            let r1 = f - f0 - lambda * slope;
-                            let r2 = fp - f0 - lp * slope;
-                            let d = lambda - lp;
-                            let a = (r1 / (lambda * lambda) - r2 / (lp * lp)) / d;
-                            let b = (-lp * r1 / (lambda * lambda) + lambda * r2 / (lp * lp)) / d;
-                            if a.abs() < 1e-300 {
-                                -slope / (2.0 * b)
-                            } else {
-                                let disc = b * b - 3.0 * a * slope;
-                                (-b + disc.max(0.0).sqrt()) / (3.0 * a)
-                            }
+            let next = if !f.is_finite() {
+                0.1 * lambda
+            } else {
+                match prev {
+                    None => -slope / (2.0 * (f - f0 - slope)),
+                    Some((lp, fp)) => {
+                        // Cubic through f0, slope, (λ, f), (λp, fp).
+                        let r1 = f - f0 - lambda * slope;
+                        let r2 = fp - f0 - lp * slope;
+                        let d = lambda - lp;
+                        let a = (r1 / (lambda * lambda) - r2 / (lp * lp)) / d;
+                        let b = (-lp * r1 / (lambda * lambda) + lambda * r2 / (lp * lp)) / d;
+                        if a.abs() < 1e-300 {
+                            -slope / (2.0 * b)
+                        } else {
+                            let disc = b * b - 3.0 * a * slope;
+                            (-b + disc.max(0.0).sqrt()) / (3.0 * a)
                         }
                     }
-                };
-                prev = Some((lambda, f));
-                let next = if next.is_finite() { next } else { 0.1 * lambda };
-                lambda = next.clamp(0.1 * lambda, 0.5 * lambda);
-                if lambda < 1e-10 {
-                    accepted = None;
-                    termination = Termination::LineSearchFailed;
-                    break;
                 }
-            }
-            let Some(lambda) = accepted else { break };
-            for &i in &identified {
-                p[i] = ptry[i];
-            }
-            iterations += 1;
-            let max_step = delta.iter().fold(0.0f64, |m, d| m.max((lambda * d).abs()));
-            let rms_pred = (jd.iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt() * lambda;
-            let rms_res = (2.0 * f0 / rows as f64).sqrt();
-            problem.jacobian(&p, &identified, &mut jac, &mut res);
-            evaluations += 1;
-            if max_step < opts.step_tolerance {
-                termination = Termination::ParameterChangeBelowTolerance;
-                break;
-            }
-            if rms_pred < opts.predicted_change_tolerance * rms_res {
-                termination = Termination::PredictedChangeBelowNoise;
+            };
+            prev = Some((lambda, f));
+            let next = if next.is_finite() { next } else { 0.1 * lambda };
+            lambda = next.clamp(0.1 * lambda, 0.5 * lambda);
+            if lambda < 1e-10 {
+                termination = Termination::LineSearchFailed;
                 break;
             }
         }
+        let Some(lambda) = accepted else { break };
+        for &i in &cols {
+            p[i] = ptry[i];
+        }
+        iterations += 1;
+        let max_step = delta.iter().fold(0.0f64, |m, d| m.max((lambda * d).abs()));
+        let rms_pred = (jd.iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt() * lambda;
+        let rms_res = (2.0 * f0 / rows as f64).sqrt();
+        if prev.is_none() {
+            std::mem::swap(&mut jac, &mut tjac);
+            std::mem::swap(&mut res, &mut tres);
+        } else {
+            std::mem::swap(&mut res, &mut tres);
+            problem.jacobian(&p, &identified, &mut jac, &mut res);
+            evaluations += 1;
+        }
+        if max_step < opts.step_tolerance {
+            termination = Termination::ParameterChangeBelowTolerance;
+            break;
+        }
+        if rms_pred < opts.predicted_change_tolerance * rms_res {
+            termination = Termination::PredictedChangeBelowNoise;
+            break;
+        }
+        let neg: Vec<f64> = res.iter().map(|v| -v).collect();
+        qr = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
+        cols.clone_from(&identified);
+        delta = qr.x.clone();
     }
-    // Final factorisation for covariances (jac/res are at p).
     if identified.is_empty() {
-        problem.jacobian(&p, &identified, &mut jac, &mut res);
+        // Nothing identified: the residuals at the start are the result.
+        problem.residuals(&p, &mut res);
     }
-    let neg: Vec<f64> = res.iter().map(|v| -v).collect();
-    let final_qr = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
     Ok(GnResult {
         p,
         identified,
@@ -280,8 +304,8 @@ pub fn identify(
         termination,
         iterations,
         evaluations,
-        final_qr,
-        final_jacobian: jac,
+        final_qr: qr,
+        final_cols: cols,
         final_residuals: res,
         rank_spectrum,
     })

@@ -18,6 +18,8 @@ use faer::{Conj, Mat, MatRef, Par};
 /// The result of an HFTI solve.
 #[derive(Debug, Clone)]
 pub struct Hfti {
+    /// `(Qᵀ b)_{1..k}` for the basic solution.
+    pub c1: Vec<f64>,
     /// Pseudo-rank `k`.
     pub rank: usize,
     /// `perm[j]` is the original column at pivot position `j`; the first `rank`
@@ -37,6 +39,27 @@ impl Hfti {
     /// Original indices of the dependent columns (pivoted out).
     pub fn dependent(&self) -> Vec<usize> {
         self.perm[self.rank..].to_vec()
+    }
+
+    /// The basic solution: least squares over the independent columns only,
+    /// the dependent ones set to zero (`R11 y = (Qᵀb)_{1..k}`). Since the pivoted
+    /// QR of `A` restricted to `perm[..k]` has the factor `R11`, this is the
+    /// least-squares solution of the reduced problem. Original column order.
+    pub fn basic_solution(&self) -> Vec<f64> {
+        let k = self.rank;
+        let mut y = vec![0.0; k];
+        for i in (0..k).rev() {
+            let mut s = self.c1[i];
+            for j in i + 1..k {
+                s -= self.r11[(i, j)] * y[j];
+            }
+            y[i] = s / self.r11[(i, i)];
+        }
+        let mut x = vec![0.0; self.perm.len()];
+        for (j, v) in y.into_iter().enumerate() {
+            x[self.perm[j]] = v;
+        }
+        x
     }
 
     /// `(A_kᵀ A_k)⁻¹` for the independent columns `A_k` (pivot order
@@ -72,6 +95,7 @@ pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
     }
     if n == 0 {
         return Ok(Hfti {
+            c1: vec![],
             rank: 0,
             perm: vec![],
             r_diag: vec![],
@@ -179,6 +203,7 @@ pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
         }
     }
     Ok(Hfti {
+        c1: (0..rank).map(|i| c[(i, 0)]).collect(),
         rank,
         perm,
         r_diag,
@@ -254,6 +279,15 @@ mod tests {
         let n1 = s.x[0] + s.x[1] - s.x[3];
         let n2 = 2.0 * s.x[2] - s.x[5];
         assert!(n1.abs() < 1e-12 && n2.abs() < 1e-12, "{n1} {n2}");
+        // The basic solution keeps the dependent columns at zero and fits as well.
+        let xb = s.basic_solution();
+        for d in &dep {
+            assert_eq!(xb[*d], 0.0);
+        }
+        for i in 0..30 {
+            let r: f64 = (0..6).map(|j| a[(i, j)] * xb[j]).sum::<f64>() - b[i];
+            assert!(r.abs() < 1e-12);
+        }
     }
 
     #[test]

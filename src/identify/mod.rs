@@ -4,5 +4,6 @@
 pub mod gauss_newton;
 pub mod hfti;
 pub mod problem;
+pub mod report;
 pub mod registration;
 pub mod stats;

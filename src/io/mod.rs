@@ -1,1 +1,4 @@
-//! Input and output: measurement CSV files, reports.
+//! Input and output: measurement CSV files, reports, calibrated descriptions.
+
+pub mod measurements;
+pub mod report;

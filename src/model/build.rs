@@ -287,3 +287,206 @@ impl KinematicModel {
         }
     }
 }
+
+impl KinematicModel {
+    /// The robot frame in the measuring frame at parameters `p`:
+    /// `base_pre · Tx Ty Tz Rz Ry Rx`.
+    pub fn robot_frame(&self, p: &[f64]) -> Frame {
+        let mut f = self.chain.base_pre;
+        for e in &self.chain.elements[..self.chain.base_elements] {
+            f.apply(e.kind, p[e.param]);
+        }
+        f
+    }
+
+    /// The polygon model of the robot at parameters `p`: joint axes and measured
+    /// points at the zero position in the robot frame, and the robot frame as
+    /// the base. By the product-of-exponentials form of a serial chain, the
+    /// model generated from it has the same forward kinematics for every `q`.
+    pub fn to_polygon(&self, p: &[f64]) -> Polygon {
+        let robot = self.robot_frame(p);
+        let rinv = robot.inverse();
+        let q0 = vec![0.0; self.chain.dof()];
+        let mut pf = crate::model::chain::PoseFrames::default();
+        self.chain.frames_into(p, &q0, &mut pf);
+        let mut poly = self.polygon.clone();
+        for (j, f) in poly.joints.iter_mut().zip(&pf.joint_frames) {
+            let local = rinv.compose(f);
+            j.point = local.origin;
+            j.direction = local.axis(Axis::Z);
+        }
+        poly.tools = self
+            .chain
+            .tools
+            .iter()
+            .enumerate()
+            .map(|(k, t)| crate::model::polygon::PolyTool {
+                name: t.name.clone(),
+                point: rinv.transform_point(&self.chain.tool_position(&pf, p, k)),
+            })
+            .collect();
+        poly.base = robot;
+        poly
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::model::chain::PoseFrames;
+    use crate::model::describe::parse_toml;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A 6R arm with a parallel pair (j2, j3), a prismatic joint after a rotary
+    /// one and a rotary one after a prismatic one are covered by the robots below.
+    pub(crate) const SIX_R: &str = r#"
+name = "six"
+[[joints]]
+name = "j1"
+type = "revolute"
+point = [0, 0, 0.75]
+direction = [0, 0, 1]
+[[joints]]
+name = "j2"
+type = "revolute"
+point = [0.35, 0, 0.75]
+direction = [0, 1, 0]
+[[joints]]
+name = "j3"
+type = "revolute"
+point = [0.35, 0, 2.0]
+direction = [0, 1, 0]
+[[joints]]
+name = "j4"
+type = "revolute"
+point = [1.0, 0, 2.055]
+direction = [1, 0, 0]
+[[joints]]
+name = "j5"
+type = "revolute"
+point = [1.45, 0, 2.055]
+direction = [0, 1, 0]
+[[joints]]
+name = "j6"
+type = "revolute"
+point = [1.68, 0, 2.055]
+direction = [1, 0, 0]
+[[tool]]
+name = "tcp"
+point = [1.93, 0.05, 2.1]
+[[tool]]
+name = "r2"
+point = [1.8, -0.1, 2.2]
+"#;
+
+    pub(crate) const MIXED: &str = r#"
+name = "mixed"
+[[joints]]
+name = "lift"
+type = "prismatic"
+point = [0.1, 0.0, 0.3]
+direction = [0.05, 0, 1]
+[[joints]]
+name = "r1"
+type = "revolute"
+point = [0.2, 0.1, 0.6]
+direction = [0, 0, 1]
+[[joints]]
+name = "slide"
+type = "prismatic"
+point = [0.6, 0.1, 0.6]
+direction = [0.02, 0.01, 1]
+[[joints]]
+name = "r2"
+type = "revolute"
+point = [0.6, 0.1, 0.4]
+direction = [0, 1, 0.1]
+[[joints]]
+name = "r3"
+type = "revolute"
+point = [0.7, 0.1, 0.4]
+direction = [1, 0, 0]
+[[tool]]
+name = "tcp"
+point = [0.9, 0.15, 0.35]
+"#;
+
+    fn model(text: &str) -> KinematicModel {
+        KinematicModel::from_polygon(parse_toml(text, "test.toml").unwrap())
+    }
+
+    #[test]
+    fn forms_follow_the_axis_geometry() {
+        let m = model(SIX_R);
+        let forms: Vec<JointForm> = m.chain.joints.iter().map(|j| j.form).collect();
+        assert_eq!(forms, vec![
+            JointForm::A,
+            JointForm::B,
+            JointForm::A,
+            JointForm::A,
+            JointForm::A,
+            JointForm::LastRevolute
+        ]);
+        let m = model(MIXED);
+        let forms: Vec<JointForm> = m.chain.joints.iter().map(|j| j.form).collect();
+        assert_eq!(forms, vec![
+            JointForm::C,
+            JointForm::B,
+            JointForm::C,
+            JointForm::A,
+            JointForm::LastRevolute
+        ]);
+    }
+
+    #[test]
+    fn nominal_chain_reproduces_the_polygon() {
+        for text in [SIX_R, MIXED] {
+            let m = model(text);
+            let p = m.params.nominal();
+            let q0 = vec![0.0; m.chain.dof()];
+            let mut pf = PoseFrames::default();
+            m.chain.frames_into(&p, &q0, &mut pf);
+            for (j, f) in m.polygon.joints.iter().zip(&pf.joint_frames) {
+                assert!((f.axis(Axis::Z) - j.direction).norm() < 1e-12, "{}", j.name);
+                let off = j.point - f.origin;
+                let perp = off - j.direction * off.dot(&j.direction);
+                assert!(perp.norm() < 1e-12, "{} off its axis by {}", j.name, perp.norm());
+                if j.kind == crate::model::polygon::JointKind::Revolute {
+                    assert!(off.norm() < 1e-12, "{}: frame at the physical point", j.name);
+                }
+            }
+            for (k, t) in m.polygon.tools.iter().enumerate() {
+                assert!((m.chain.tool_position(&pf, &p, k) - t.point).norm() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn polygon_of_perturbed_parameters_regenerates_the_same_kinematics() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for text in [SIX_R, MIXED] {
+            let mut m = model(text);
+            m.chain.base_pre = Frame::from_xyz_rpy([2.0, -1.0, 0.3], [0.1, 0.2, 0.6]);
+            let mut p = m.params.nominal();
+            for (i, v) in p.iter_mut().enumerate() {
+                let s = match m.params.params[i].quantity {
+                    Quantity::Length => 1e-3,
+                    Quantity::Angle => 1e-3,
+                };
+                *v += rng.random_range(-s..s);
+            }
+            let poly = m.to_polygon(&p);
+            let m2 = KinematicModel::from_polygon(poly);
+            let p2 = m2.params.nominal();
+            for _ in 0..20 {
+                let q: Vec<f64> = (0..m.chain.dof()).map(|_| rng.random_range(-2.0..2.0)).collect();
+                for k in 0..m.chain.tools.len() {
+                    let a = m.chain.point(&p, &q, k);
+                    let b = m2.chain.point(&p2, &q, k);
+                    assert!((a - b).norm() < 1e-12, "{} vs {}", a, b);
+                }
+            }
+        }
+    }
+}

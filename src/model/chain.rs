@@ -162,40 +162,182 @@ impl Chain {
         self.frames_into(p, q, &mut pf);
         self.tool_position(&pf, p, k)
     }
+}
 
-    /// Analytic Jacobian row block (3 × parameters) of tool point `k`.
-    ///
-    /// `column(param)` maps a parameter index to the output column, or `None`
-    /// for parameters that are not differentiated; `put(row, col, value)`
-    /// receives the entries, row 0..3 for x, y, z. Exact derivatives of the
-    /// elementary transforms (see [`crate::model::transform`]).
-    pub fn point_jacobian(
-        &self,
-        frames: &PoseFrames,
-        p: &[f64],
-        k: usize,
-        column: impl Fn(usize) -> Option<usize>,
-        mut put: impl FnMut(usize, usize, f64),
-    ) -> Point3<f64> {
-        let x = self.tool_position(frames, p, k);
-        for (e, ef) in self.elements.iter().zip(&frames.elements) {
-            let Some(c) = column(e.param) else { continue };
-            let d = match e.kind {
-                Elementary::Rot(_) => ef.axis.cross(&(x - ef.origin)),
-                Elementary::Trans(_) => ef.axis,
-            };
-            for r in 0..3 {
-                put(r, c, d[r]);
+/// A constant element inside a run: its axis and origin in the run's start frame.
+#[derive(Debug, Clone, Copy)]
+struct RunElement {
+    index: usize,
+    axis: Vector3<f64>,
+    origin: Point3<f64>,
+}
+
+/// One joint-variable element and the run of constant elements after it.
+#[derive(Debug, Clone)]
+struct Segment {
+    var: usize,
+    kind: Elementary,
+    constant: f64,
+    joint: usize,
+    run: Frame,
+    run_elements: Vec<RunElement>,
+}
+
+/// The chain evaluated at fixed parameters: the constant elements between two
+/// joint-variable elements are multiplied out once, so that a pose costs one
+/// elementary transform per joint plus one frame product per run. Gives the
+/// same frames as [`Chain::frames_into`] (tested), much faster.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    start: Frame,
+    pre: Vec<ElementFrame>,
+    segments: Vec<Segment>,
+    n_elements: usize,
+}
+
+impl Chain {
+    /// Prepares the chain at parameters `p` for many poses.
+    pub fn prepare(&self, p: &[f64]) -> Prepared {
+        let mut f = self.base_pre;
+        let mut pre = Vec::new();
+        let mut segments: Vec<Segment> = Vec::new();
+        // Frame of the current run's start, and the frame within the run.
+        let mut local = Frame::identity();
+        for (i, e) in self.elements.iter().enumerate() {
+            if i == self.base_elements {
+                if segments.is_empty() {
+                    f = f.compose(&self.base_post);
+                } else {
+                    local = local.compose(&self.base_post);
+                }
             }
-        }
-        for (a, &pi) in self.tools[k].params.iter().enumerate() {
-            if let Some(c) = column(pi) {
-                let d = frames.flange.rot.column(a);
-                for r in 0..3 {
-                    put(r, c, d[r]);
+            let axis_of = |fr: &Frame| match e.kind {
+                Elementary::Rot(a) | Elementary::Trans(a) => fr.axis(a),
+            };
+            match e.joint {
+                Some(j) => {
+                    if let Some(last) = segments.last_mut() {
+                        last.run = local;
+                    }
+                    segments.push(Segment {
+                        var: i,
+                        kind: e.kind,
+                        constant: p[e.param],
+                        joint: j,
+                        run: Frame::identity(),
+                        run_elements: Vec::new(),
+                    });
+                    local = Frame::identity();
+                }
+                None => {
+                    if let Some(last) = segments.last_mut() {
+                        last.run_elements.push(RunElement {
+                            index: i,
+                            axis: axis_of(&local),
+                            origin: local.origin,
+                        });
+                        local.apply(e.kind, p[e.param]);
+                    } else {
+                        pre.push(ElementFrame {
+                            axis: axis_of(&f),
+                            origin: f.origin,
+                        });
+                        f.apply(e.kind, p[e.param]);
+                    }
                 }
             }
         }
-        x
+        if self.elements.len() == self.base_elements {
+            f = f.compose(&self.base_post);
+        }
+        if let Some(last) = segments.last_mut() {
+            last.run = local;
+        }
+        Prepared {
+            start: f,
+            pre,
+            segments,
+            n_elements: self.elements.len(),
+        }
+    }
+}
+
+impl Prepared {
+    /// The flange frame at joints `q`.
+    #[inline]
+    pub fn flange(&self, q: &[f64]) -> Frame {
+        let mut w = self.start;
+        for s in &self.segments {
+            w.apply(s.kind, s.constant + q[s.joint]);
+            w = w.compose(&s.run);
+        }
+        w
+    }
+
+    /// Frames before every element and the flange at joints `q` (the
+    /// `joint_frames` of `out` are not filled).
+    pub fn frames_into(&self, q: &[f64], out: &mut PoseFrames) {
+        if out.elements.len() != self.n_elements {
+            out.elements.clear();
+            out.elements.resize(self.n_elements, ElementFrame::default());
+        }
+        out.joint_frames.clear();
+        out.elements[..self.pre.len()].copy_from_slice(&self.pre);
+        let mut w = self.start;
+        for s in &self.segments {
+            out.elements[s.var] = ElementFrame {
+                axis: match s.kind {
+                    Elementary::Rot(a) | Elementary::Trans(a) => w.axis(a),
+                },
+                origin: w.origin,
+            };
+            w.apply(s.kind, s.constant + q[s.joint]);
+            for r in &s.run_elements {
+                out.elements[r.index] = ElementFrame {
+                    axis: w.rot * r.axis,
+                    origin: w.origin + w.rot * r.origin.coords,
+                };
+            }
+            w = w.compose(&s.run);
+        }
+        out.flange = w;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::model::KinematicModel;
+    use crate::model::describe::parse_toml;
+    use crate::model::transform::Frame;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn prepared_chain_matches_the_element_by_element_chain() {
+        use crate::model::build::tests::{MIXED, SIX_R};
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for text in [SIX_R, MIXED] {
+            let mut m = KinematicModel::from_polygon(parse_toml(text, "t.toml").unwrap());
+            m.chain.base_pre = Frame::from_xyz_rpy([1.0, 2.0, 0.5], [0.3, -0.2, 0.9]);
+            let mut p = m.params.nominal();
+            for v in p.iter_mut() {
+                *v += rng.random_range(-1e-2..1e-2);
+            }
+            let prep = m.chain.prepare(&p);
+            let mut a = super::PoseFrames::default();
+            let mut b = super::PoseFrames::default();
+            for _ in 0..10 {
+                let q: Vec<f64> = (0..m.chain.dof()).map(|_| rng.random_range(-3.0..3.0)).collect();
+                m.chain.frames_into(&p, &q, &mut a);
+                prep.frames_into(&q, &mut b);
+                assert!((a.flange.rot - b.flange.rot).norm() < 1e-12);
+                assert!((a.flange.origin - b.flange.origin).norm() < 1e-12);
+                assert!((prep.flange(&q).origin - a.flange.origin).norm() < 1e-12);
+                for (x, y) in a.elements.iter().zip(&b.elements) {
+                    assert!((x.axis - y.axis).norm() < 1e-12);
+                    assert!((x.origin - y.origin).norm() < 1e-12);
+                }
+            }
+        }
     }
 }

@@ -1,0 +1,136 @@
+//! The identification report (the `report.json` schema, documented in the README).
+
+use crate::identify::gauss_newton::Termination;
+use crate::identify::stats::ErrorStats;
+use serde::Serialize;
+
+/// One parameter of the report.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ParamReport {
+    /// Stable name.
+    pub name: String,
+    /// Group name.
+    pub group: String,
+    /// Nominal value (SI: m, rad). Base entries are corrections of
+    /// `base_frame`'s registration and have nominal 0.
+    pub nominal: f64,
+    /// Value after identification (SI).
+    pub value: f64,
+    /// Standard deviation (SI), for identified parameters.
+    pub std: Option<f64>,
+    /// Whether the parameter was identified.
+    pub identified: bool,
+    /// Model-based scale (SI change per µm of TCP effect).
+    pub scale: f64,
+}
+
+/// A strongly correlated pair of identified parameters.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Correlation {
+    /// First parameter.
+    pub a: String,
+    /// Second parameter.
+    pub b: String,
+    /// Correlation coefficient.
+    pub r: f64,
+}
+
+/// Statistics of the identification residuals.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ResidualReport {
+    /// Poses used.
+    pub poses: usize,
+    /// Measured points used.
+    pub points: usize,
+    /// RMS error norm (mm).
+    pub rms_mm: f64,
+    /// Mean error norm (mm).
+    pub mean_mm: f64,
+    /// Largest error norm (mm).
+    pub max_mm: f64,
+    /// Standard deviation of the error norms (mm).
+    pub std_mm: f64,
+    /// 95th percentile (mm).
+    pub p95_mm: f64,
+    /// Estimated measurement noise per coordinate, `‖r‖ / √(m − k)` (mm).
+    pub sigma_mm: f64,
+    /// Before identification (base and tool points fitted only).
+    pub before: ErrorStats,
+}
+
+/// Verification statistics before and after calibration.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct VerificationReport {
+    /// Nominal model with only the base frame and tool points fitted.
+    pub before: ErrorStats,
+    /// Calibrated model.
+    pub after: ErrorStats,
+}
+
+/// Timing of the run.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Timing {
+    /// Registration plus identification, milliseconds.
+    pub identify_ms: f64,
+}
+
+/// The base frame (robot frame in the measuring frame) after calibration.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BaseFrame {
+    /// Translation (m).
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw (rad), `R = Rz(yaw) Ry(pitch) Rx(roll)`.
+    pub rpy: [f64; 3],
+}
+
+/// One entry of the rank analysis.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RankEntry {
+    /// Parameter, in pivot order.
+    pub name: String,
+    /// `|R_jj|` of the pivoted QR of the scaled Jacobian.
+    pub r_diag: f64,
+}
+
+/// The identification report.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Report {
+    /// calbench version.
+    pub version: String,
+    /// Robot name.
+    pub robot: String,
+    /// Table code of the identified groups (e.g. `00001`).
+    pub code: String,
+    /// Names of the identified groups.
+    pub groups: Vec<String>,
+    /// Every parameter.
+    pub parameters: Vec<ParamReport>,
+    /// Pseudo-rank of the scaled Jacobian of the free parameters.
+    pub rank: usize,
+    /// Free parameters found unidentifiable (kept at their start values).
+    pub unidentifiable: Vec<String>,
+    /// Condition number of the scaled Jacobian of the identified parameters.
+    pub condition_number: f64,
+    /// Pseudo-rank tolerance used.
+    pub rank_tolerance: f64,
+    /// Rank analysis spectrum in pivot order.
+    pub rank_spectrum: Vec<RankEntry>,
+    /// Why the iteration stopped.
+    pub termination: Termination,
+    /// Whether the termination means convergence.
+    pub converged: bool,
+    /// Gauss–Newton iterations.
+    pub iterations: usize,
+    /// Pairs of identified parameters with |correlation| above 0.95.
+    pub correlations: Vec<Correlation>,
+    /// Identification residual statistics.
+    pub identification: ResidualReport,
+    /// Verification statistics, if verification poses were given.
+    pub verification: Option<VerificationReport>,
+    /// The identified robot frame in the measuring frame.
+    pub base_frame: BaseFrame,
+    /// Timing.
+    pub timing: Timing,
+    /// Warnings (e.g. a joint form that should be switched at the identified values).
+    pub warnings: Vec<String>,
+}

@@ -1,0 +1,330 @@
+//! Measurement CSV files (the `bench calibrate` format).
+//!
+//! Header row; joint columns named as the robot's joints or `q1..qn`; point
+//! columns `x,y,z` (one point) or `x1,y1,z1,…,xk,yk,zk`; an optional `split`
+//! column (`ident`/`verif`); other columns are ignored. An empty point cell
+//! means that point was not measured at that pose (all three of its cells
+//! empty). Joint values are in the angle unit (revolute) or length unit
+//! (prismatic); points in the length unit.
+
+use crate::error::{Error, Result};
+use crate::identify::problem::Observation;
+use crate::model::polygon::{JointKind, Polygon};
+use nalgebra::Point3;
+use std::path::Path;
+
+/// Units of a measurement file: factors to metres and radians.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Units {
+    /// Metres per length unit (1 for m, 1e-3 for mm).
+    pub length: f64,
+    /// Radians per angle unit (1 for rad, π/180 for deg).
+    pub angle: f64,
+}
+
+impl Default for Units {
+    fn default() -> Self {
+        Units {
+            length: 1.0,
+            angle: 1.0,
+        }
+    }
+}
+
+impl Units {
+    /// Parses `m`/`mm` and `rad`/`deg`.
+    pub fn parse(length: &str, angle: &str) -> Result<Units> {
+        let length = match length {
+            "m" => 1.0,
+            "mm" => 1e-3,
+            o => {
+                return Err(Error::Identification(format!(
+                    "--length-unit '{o}': use m or mm"
+                )));
+            }
+        };
+        let angle = match angle {
+            "rad" => 1.0,
+            "deg" => std::f64::consts::PI / 180.0,
+            o => {
+                return Err(Error::Identification(format!(
+                    "--angle-unit '{o}': use rad or deg"
+                )));
+            }
+        };
+        Ok(Units { length, angle })
+    }
+}
+
+/// Which set a row belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Split {
+    /// Identification pose.
+    Ident,
+    /// Verification pose.
+    Verif,
+}
+
+/// The rows of a measurement file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measurements {
+    /// Every row, with its split (`Ident` where the file has no `split` column).
+    pub rows: Vec<(Split, Observation)>,
+    /// Number of measured points per pose (point columns).
+    pub points: usize,
+    /// Whether the file has a `split` column.
+    pub has_split: bool,
+}
+
+impl Measurements {
+    /// The observations of one split.
+    pub fn of(&self, split: Split) -> Vec<Observation> {
+        self.rows
+            .iter()
+            .filter(|(s, _)| *s == split)
+            .map(|(_, o)| o.clone())
+            .collect()
+    }
+}
+
+/// Reads a measurement CSV for the joints of `robot`.
+pub fn read_csv(path: &Path, robot: &Polygon, units: Units) -> Result<Measurements> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
+    parse_csv(&text, &file, robot, units)
+}
+
+/// Parses measurement CSV text; `file` names it in errors.
+pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Result<Measurements> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(|e| Error::data(file, 1, format!("cannot read the header: {e}")))?
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let n = robot.joints.len();
+    // Joint columns.
+    let mut jcols = Vec::with_capacity(n);
+    for (i, j) in robot.joints.iter().enumerate() {
+        let alt = format!("q{}", i + 1);
+        match col(&j.name).or_else(|| col(&alt)) {
+            Some(c) => jcols.push(c),
+            None => {
+                return Err(Error::data(
+                    file,
+                    1,
+                    format!(
+                        "missing joint column '{}' (or '{alt}'): the robot has {n} joints",
+                        j.name
+                    ),
+                ));
+            }
+        }
+    }
+    let extra = format!("q{}", n + 1);
+    if col(&extra).is_some() {
+        return Err(Error::data(
+            file,
+            1,
+            format!("column '{extra}' but the robot has {n} joints"),
+        ));
+    }
+    // Point columns.
+    let mut pcols: Vec<[usize; 3]> = Vec::new();
+    let xyz = ["x", "y", "z"].map(|a| col(a));
+    if xyz.iter().any(|c| c.is_some()) {
+        match xyz {
+            [Some(a), Some(b), Some(c)] => pcols.push([a, b, c]),
+            _ => {
+                return Err(Error::data(
+                    file,
+                    1,
+                    "point columns x, y, z must all be present".to_string(),
+                ));
+            }
+        }
+        if col("x1").is_some() {
+            return Err(Error::data(
+                file,
+                1,
+                "use either x,y,z or x1,y1,z1,…, not both".to_string(),
+            ));
+        }
+    } else {
+        for k in 1.. {
+            let names = ["x", "y", "z"].map(|a| format!("{a}{k}"));
+            let cs = names.clone().map(|nm| col(&nm));
+            if cs.iter().all(|c| c.is_none()) {
+                break;
+            }
+            match cs {
+                [Some(a), Some(b), Some(c)] => pcols.push([a, b, c]),
+                _ => {
+                    return Err(Error::data(
+                        file,
+                        1,
+                        format!(
+                            "point {k}: columns {} must all be present",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    if pcols.is_empty() {
+        return Err(Error::data(
+            file,
+            1,
+            "missing point columns: x,y,z or x1,y1,z1,…".to_string(),
+        ));
+    }
+    let split_col = col("split");
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map_or(0, |p| p.line() as usize);
+            Error::data(file, line, format!("malformed row: {e}"))
+        })?;
+        let line = rec.position().map_or(0, |p| p.line() as usize);
+        let cell = |c: usize| rec.get(c).unwrap_or("");
+        let number = |c: usize| -> Result<Option<f64>> {
+            let s = cell(c);
+            if s.is_empty() {
+                return Ok(None);
+            }
+            let v: f64 = s.parse().map_err(|_| {
+                Error::data(
+                    file,
+                    line,
+                    format!("column '{}': '{s}' is not a number", header[c]),
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(Error::data(
+                    file,
+                    line,
+                    format!("column '{}': '{s}' is not finite", header[c]),
+                ));
+            }
+            Ok(Some(v))
+        };
+        let mut q = Vec::with_capacity(n);
+        for (i, &c) in jcols.iter().enumerate() {
+            let v = number(c)?.ok_or_else(|| {
+                Error::data(file, line, format!("column '{}': empty joint value", header[c]))
+            })?;
+            q.push(match robot.joints[i].kind {
+                JointKind::Revolute => v * units.angle,
+                JointKind::Prismatic => v * units.length,
+            });
+        }
+        let mut points = Vec::with_capacity(pcols.len());
+        for (k, cs) in pcols.iter().enumerate() {
+            let v = [number(cs[0])?, number(cs[1])?, number(cs[2])?];
+            points.push(match v {
+                [Some(x), Some(y), Some(z)] => Some(Point3::new(x, y, z) * units.length),
+                [None, None, None] => None,
+                _ => {
+                    return Err(Error::data(
+                        file,
+                        line,
+                        format!("point {}: some coordinates are empty, others not", k + 1),
+                    ));
+                }
+            });
+        }
+        let split = match split_col {
+            None => Split::Ident,
+            Some(c) => match cell(c).to_ascii_lowercase().as_str() {
+                "ident" => Split::Ident,
+                "verif" => Split::Verif,
+                o => {
+                    return Err(Error::data(
+                        file,
+                        line,
+                        format!("column 'split': '{o}' is neither 'ident' nor 'verif'"),
+                    ));
+                }
+            },
+        };
+        rows.push((split, Observation { q, points, line }));
+    }
+    if rows.is_empty() {
+        return Err(Error::data(file, 0, "no data rows".to_string()));
+    }
+    Ok(Measurements {
+        rows,
+        points: pcols.len(),
+        has_split: split_col.is_some(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::describe::parse_toml;
+
+    fn robot() -> Polygon {
+        parse_toml(
+            r#"
+name = "rp"
+[[joints]]
+name = "a"
+type = "revolute"
+point = [0, 0, 0]
+direction = [0, 0, 1]
+[[joints]]
+name = "b"
+type = "prismatic"
+point = [0, 0, 0.5]
+direction = [1, 0, 0]
+[[tool]]
+name = "tcp"
+point = [1, 0, 0.5]
+"#,
+            "rp.toml",
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn reads_units_points_and_split() {
+        let text = "a,q2,x1,y1,z1,x2,y2,z2,split\n90,100,1,2,3,,,,ident\n0,0,1,2,3,4,5,6,verif\n";
+        let units = Units::parse("mm", "deg").unwrap();
+        let m = parse_csv(text, "d.csv", &robot(), units).unwrap();
+        assert_eq!(m.points, 2);
+        let id = m.of(Split::Ident);
+        assert_eq!(id.len(), 1);
+        assert!((id[0].q[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+        assert!((id[0].q[1] - 0.1).abs() < 1e-15);
+        assert_eq!(id[0].points[1], None);
+        assert_eq!(m.of(Split::Verif)[0].points[1], Some(Point3::new(0.004, 0.005, 0.006)));
+    }
+
+    #[test]
+    fn bad_files_name_file_line_and_column() {
+        let cases = [
+            ("a,x,y,z\n0,1,2,3\n", "d.csv:1: missing joint column 'b' (or 'q2')"),
+            ("a,b,x,y,z\n0,1,2,oops,3\n", "d.csv:2: column 'y': 'oops' is not a number"),
+            ("a,b,x,y,z\n0,1,2,NaN,3\n", "d.csv:2: column 'y': 'NaN' is not finite"),
+            ("q1,q2,q3,x,y,z\n0,1,2,3,4,5\n", "d.csv:1: column 'q3' but the robot has 2 joints"),
+            ("a,b,x,y\n0,1,2,3\n", "d.csv:1: point columns x, y, z must all be present"),
+            ("a,b,x,y,z\n0,1,2,3\n", "d.csv:2: malformed row"),
+            ("a,b,x,y,z,split\n0,1,2,3,4,test\n", "d.csv:2: column 'split'"),
+        ];
+        for (text, want) in cases {
+            let e = parse_csv(text, "d.csv", &robot(), Units::default())
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with(want), "got '{e}', want '{want}'");
+            assert!(!e.contains('\n'), "one line: {e}");
+        }
+    }
+}
