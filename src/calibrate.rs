@@ -46,6 +46,10 @@ pub struct Calibration {
     pub gn: GnResult,
     /// The report.
     pub report: Report,
+    /// The identification poses.
+    pub ident: Vec<Observation>,
+    /// The verification poses.
+    pub verif: Vec<Observation>,
 }
 
 /// Checks that every observation has the model's joint and point counts.
@@ -217,6 +221,8 @@ pub fn calibrate(
         p,
         gn,
         report,
+        ident: ident.to_vec(),
+        verif: verif.to_vec(),
     })
 }
 

@@ -5,6 +5,7 @@
 
 use crate::calibrate::Calibration;
 use crate::error::{Error, Result};
+use crate::identify::problem::residuals;
 use crate::identify::report::Report;
 use crate::identify::stats::ErrorStats;
 use crate::model::describe::to_toml_string;
@@ -28,9 +29,46 @@ pub fn render(cal: &Calibration) -> Result<Vec<(String, String)>> {
         ("report.md".to_string(), markdown(&cal.report)),
         ("calibrated.toml".to_string(), to_toml_string(&poly, &header)),
     ];
+    files.push(("residuals.csv".to_string(), residuals_csv(cal)));
     // Only kinematic parameters exist in this model, so the URDF is exact.
     files.push(("calibrated.urdf".to_string(), to_urdf_string(&cal.model, &cal.p)));
     Ok(files)
+}
+
+/// Per measured point, the error before and after calibration (mm):
+/// `set,line,point,before_mm,after_mm,ex_mm,ey_mm,ez_mm` (e = predicted − measured, after).
+pub fn residuals_csv(cal: &Calibration) -> String {
+    let mut s = String::from("set,line,point,before_mm,after_mm,ex_mm,ey_mm,ez_mm\n");
+    for (set, obs) in [("ident", &cal.ident), ("verif", &cal.verif)] {
+        let mut before = Vec::new();
+        let mut after = Vec::new();
+        residuals(&cal.model, &cal.p_before, obs, &mut before);
+        residuals(&cal.model, &cal.p, obs, &mut after);
+        let mut row = 0;
+        for o in obs.iter() {
+            for (k, m) in o.points.iter().enumerate() {
+                if m.is_none() {
+                    continue;
+                }
+                let b = &before[row..row + 3];
+                let a = &after[row..row + 3];
+                let norm = |v: &[f64]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() * 1e3;
+                let _ = writeln!(
+                    s,
+                    "{set},{},{},{:.6},{:.6},{:.6},{:.6},{:.6}",
+                    o.line,
+                    k + 1,
+                    norm(b),
+                    norm(a),
+                    a[0] * 1e3,
+                    a[1] * 1e3,
+                    a[2] * 1e3
+                );
+                row += 3;
+            }
+        }
+    }
+    s
 }
 
 /// Writes rendered files into `dir` (created if needed).

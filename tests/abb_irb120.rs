@@ -1,0 +1,78 @@
+//! Acceptance on `../shared/data/abb_irb120_laser_tracker` (real robot, laser
+//! tracker): identify on poses 0–199 with all three reflectors, verify on
+//! 200–999, through the `bench calibrate` command line.
+
+mod common;
+
+use std::path::Path;
+
+/// Writes the dataset as a `bench calibrate` CSV (degrees, mm).
+fn write_csv(dir: &Path, joints: &str, out: &Path) {
+    let j = common::read_table(&dir.join(joints));
+    let s: Vec<Vec<Vec<String>>> = (1..=3)
+        .map(|k| common::read_table(&dir.join(format!("measured_SMR_{k}.txt"))))
+        .collect();
+    let mut text = String::from("q1,q2,q3,q4,q5,q6,x1,y1,z1,x2,y2,z2,x3,y3,z3,split\n");
+    for i in 0..j.len() {
+        let mut row = j[i].clone();
+        for sk in &s {
+            row.extend(sk[i].iter().cloned());
+        }
+        row.push(if i < 200 { "ident" } else { "verif" }.to_string());
+        text.push_str(&row.join(","));
+        text.push('\n');
+    }
+    std::fs::write(out, text).unwrap();
+}
+
+fn run(dir: &Path, joints: &str, tmp: &Path) -> serde_json::Value {
+    let csv = tmp.join(format!("{joints}.csv"));
+    write_csv(dir, joints, &csv);
+    let out = tmp.join(format!("out_{joints}"));
+    let urdf = dir.join("irb120.urdf");
+    let (ok, stdout, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--data",
+        csv.to_str().unwrap(),
+        "--length-unit",
+        "mm",
+        "--angle-unit",
+        "deg",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    eprint!("{stdout}");
+    for f in ["report.json", "report.md", "calibrated.toml", "calibrated.urdf", "residuals.csv"] {
+        assert!(out.join(f).is_file(), "{f} written");
+    }
+    common::report(&out)
+}
+
+#[test]
+fn irb120_geometric_calibration_matches_the_reference() {
+    let Some(dir) = common::dataset("abb_irb120_laser_tracker") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let r = run(&dir, "commanded_joints.txt", tmp.path());
+    assert_eq!(r["rank"], 33, "the 33 identifiable parameters");
+    assert_eq!(r["converged"], true);
+    let v = &r["verification"];
+    let after = v["after"]["rms_mm"].as_f64().unwrap();
+    let before = v["before"]["rms_mm"].as_f64().unwrap();
+    assert_eq!(v["after"]["poses"], 800);
+    assert_eq!(v["after"]["points"], 2400);
+    // Reference (dataset README): before 0.864, geometric 0.290 mm RMS, given
+    // to the µm; the least-squares optimum of the same model is unique.
+    assert!((before - 0.864).abs() < 0.0015, "before {before}");
+    assert!(after <= 0.2905, "geometric verification RMS {after} mm");
+
+    // Read-back joints: limited to about 0.6 mm by the read-back lag.
+    let m = run(&dir, "measured_joints.txt", tmp.path());
+    let after_m = m["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    assert!(after_m > 1.8 * after, "read-back joints are worse: {after_m} mm");
+    eprintln!("irb120: commanded {after:.4} mm, read-back {after_m:.4} mm");
+}

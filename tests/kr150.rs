@@ -1,0 +1,151 @@
+//! Acceptance on `../shared/data/kr150_synthetic` (known truth).
+//!
+//! The true parameters are given in another parameterisation (modified DH with
+//! a different base convention), so they are compared in calbench's own: the
+//! model is fitted to the noise-free true kinematics with the same gauge (the
+//! parameters found unidentifiable stay at the same values), which gives the
+//! true value of every identified parameter in calbench's parameterisation.
+
+mod common;
+
+use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::identify::gauss_newton::{GnOptions, identify};
+use calbench::identify::problem::{KinematicProblem, Observation, error_norms};
+use calbench::io::measurements::{Split, Units, read_csv};
+use calbench::model::KinematicModel;
+use calbench::model::describe::load_robot;
+use calbench::model::transform::{Axis, Elementary, Frame};
+use nalgebra::Point3;
+use serde_json::Value;
+
+/// The dataset's convention: `Trans(x,y,z) Rz Ry Rx · Π Rx(α) Tx(a) Ry(β) Rz(θ+q) Tz(d) · t`.
+fn true_point(truth: &Value, q: &[f64]) -> Point3<f64> {
+    let b = &truth["base"];
+    let g = |v: &Value, k: &str| v[k].as_f64().unwrap();
+    let mut f = Frame::identity()
+        .then(Elementary::Trans(Axis::X), g(b, "x"))
+        .then(Elementary::Trans(Axis::Y), g(b, "y"))
+        .then(Elementary::Trans(Axis::Z), g(b, "z"))
+        .then(Elementary::Rot(Axis::Z), g(b, "rz"))
+        .then(Elementary::Rot(Axis::Y), g(b, "ry"))
+        .then(Elementary::Rot(Axis::X), g(b, "rx"));
+    for (i, j) in truth["joints"].as_array().unwrap().iter().enumerate() {
+        f = f
+            .then(Elementary::Rot(Axis::X), g(j, "alpha"))
+            .then(Elementary::Trans(Axis::X), g(j, "a"))
+            .then(Elementary::Rot(Axis::Y), g(j, "beta"))
+            .then(Elementary::Rot(Axis::Z), g(j, "theta") + q[i])
+            .then(Elementary::Trans(Axis::Z), g(j, "d"));
+    }
+    let t = &truth["tool"];
+    f.transform_point(&Point3::new(g(t, "tx"), g(t, "ty"), g(t, "tz")))
+}
+
+#[test]
+fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let poly = load_robot(&dir.join("kr150_like.urdf"), None, None).unwrap();
+    let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
+    let json: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("six_axis_200.json")).unwrap())
+            .unwrap();
+    let (ident, verif) = (data.of(Split::Ident), data.of(Split::Verif));
+    assert_eq!((ident.len(), verif.len()), (200, 100));
+    let model = KinematicModel::from_polygon(poly);
+    let cal = calibrate(model, &ident, &verif, &CalibrateOptions::default()).unwrap();
+    let r = &cal.report;
+
+    // Rank analysis with no hint: exactly 27 identifiable parameters.
+    assert_eq!(r.rank, 27, "unidentifiable: {:?}", r.unidentifiable);
+    assert_eq!(cal.gn.identified.len(), 27);
+    assert!(r.converged, "{:?}", r.termination);
+
+    // Verification RMS 0.0368 mm (independent tools) within 2 %.
+    let v = r.verification.as_ref().unwrap();
+    assert!(
+        (v.after.rms_mm - 0.0368).abs() <= 0.02 * 0.0368,
+        "verification RMS {} mm",
+        v.after.rms_mm
+    );
+
+    // Against the noise-free verification positions (README: 0.0079 mm RMS).
+    let truth_xyz = json["verif_noise_free_xyz"].as_array().unwrap();
+    let noise_free: Vec<Observation> = verif
+        .iter()
+        .zip(truth_xyz)
+        .map(|(o, t)| {
+            let t: Vec<f64> = t.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            Observation {
+                q: o.q.clone(),
+                points: vec![Some(Point3::new(t[0], t[1], t[2]))],
+                line: o.line,
+            }
+        })
+        .collect();
+    let e = error_norms(&cal.model, &cal.p, &noise_free);
+    let rms_true = (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt() * 1e3;
+    assert!(rms_true < 0.012, "RMS against noise-free positions {rms_true} mm");
+    // The JSON's true model reproduces its own noise-free positions.
+    for (o, t) in noise_free.iter().zip(truth_xyz) {
+        let x = true_point(&json["true"], &o.q);
+        let t: Vec<f64> = t.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert!((x - Point3::new(t[0], t[1], t[2])).norm() < 1e-9, "convention check");
+    }
+
+    // True parameters in calbench's parameterisation and gauge: fit the model
+    // (identified parameters only, the rest as calibrated) to noise-free true
+    // positions at all 300 poses plus 300 more spread over the joint ranges.
+    let mut poses: Vec<Vec<f64>> = ident.iter().chain(&verif).map(|o| o.q.clone()).collect();
+    for i in 0..300 {
+        let q: Vec<f64> = (0..6)
+            .map(|j| {
+                let lo = json["joint_limits_rad"]["min"][j].as_f64().unwrap();
+                let hi = json["joint_limits_rad"]["max"][j].as_f64().unwrap();
+                lo + (hi - lo) * (((i * 7 + j * 13) % 97) as f64 + 0.5) / 97.0
+            })
+            .collect();
+        poses.push(q);
+    }
+    let exact: Vec<Observation> = poses
+        .iter()
+        .map(|q| Observation {
+            q: q.clone(),
+            points: vec![Some(true_point(&json["true"], q))],
+            line: 0,
+        })
+        .collect();
+    let pb = KinematicProblem {
+        model: &cal.model,
+        obs: &exact,
+    };
+    let opts = GnOptions {
+        step_tolerance: 1e-8,
+        ..GnOptions::default()
+    };
+    let fit = identify(&pb, &cal.p, &cal.gn.identified, &opts).unwrap();
+    let resid = error_norms(&cal.model, &fit.p, &exact);
+    let max_resid = resid.iter().cloned().fold(0.0, f64::max);
+    assert!(max_resid < 1e-9, "the model reproduces the truth exactly: {max_resid} m");
+    let mut worst = (String::new(), 0.0);
+    for &i in &cal.gn.identified {
+        let p = &r.parameters[i];
+        let z = (p.value - fit.p[i]).abs() / p.std.unwrap();
+        if z > worst.1 {
+            worst = (p.name.clone(), z);
+        }
+        assert!(
+            z <= 3.0,
+            "{}: identified {} true {} std {} ({z:.2} σ)",
+            p.name,
+            p.value,
+            fit.p[i],
+            p.std.unwrap()
+        );
+    }
+    eprintln!(
+        "kr150: rank {}, verification RMS {:.4} mm ({:.4} mm against noise-free), worst parameter {} at {:.2} σ",
+        r.rank, v.after.rms_mm, rms_true, worst.0, worst.1
+    );
+}
