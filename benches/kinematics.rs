@@ -1,1 +1,81 @@
-fn main(){}
+//! Hot paths of the calibration core on the kr150 dataset (200 poses):
+//! forward kinematics + scaled Jacobian, HFTI, one identification, one full
+//! calibration. Needs `../shared/data/kr150_synthetic`; skips otherwise.
+
+use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::identify::gauss_newton::{GnOptions, LeastSquares, identify};
+use calbench::identify::hfti::hfti;
+use calbench::identify::problem::{KinematicProblem, Observation};
+use calbench::identify::registration::register;
+use calbench::io::measurements::{Split, Units, read_csv};
+use calbench::model::KinematicModel;
+use calbench::model::describe::load_robot;
+use calbench::model::params::GroupSet;
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use std::path::PathBuf;
+
+fn load() -> Option<(KinematicModel, Vec<Observation>, Vec<Observation>)> {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/kr150_synthetic");
+    if !d.is_dir() {
+        eprintln!("SKIPPED: {} is absent", d.display());
+        return None;
+    }
+    let poly = load_robot(&d.join("kr150_like.urdf"), None, None).ok()?;
+    let m = read_csv(&d.join("six_axis_200.csv"), &poly, Units::default()).ok()?;
+    Some((
+        KinematicModel::from_polygon(poly),
+        m.of(Split::Ident),
+        m.of(Split::Verif),
+    ))
+}
+
+fn benches(c: &mut Criterion) {
+    let Some((nominal, ident, verif)) = load() else {
+        return;
+    };
+    let mut model = nominal.clone();
+    let mut p = model.params.nominal();
+    register(&mut model, &mut p, &ident).expect("registration");
+    let free = model.params.selected(GroupSet::KINEMATIC);
+    let pb = KinematicProblem {
+        model: &model,
+        obs: &ident,
+    };
+    let mut jac = faer::Mat::zeros(0, 0);
+    let mut res = Vec::new();
+    c.bench_function("fk_jacobian_kr150_200poses_30params", |b| {
+        b.iter(|| {
+            pb.jacobian(black_box(&p), &free, &mut jac, &mut res);
+            black_box(jac[(0, 0)])
+        })
+    });
+    c.bench_function("fk_residuals_kr150_200poses", |b| {
+        b.iter(|| {
+            pb.residuals(black_box(&p), &mut res);
+            black_box(res[0])
+        })
+    });
+    pb.jacobian(&p, &free, &mut jac, &mut res);
+    c.bench_function("hfti_600x30", |b| {
+        b.iter(|| black_box(hfti(jac.as_ref(), black_box(&res), 1e-3).unwrap().rank))
+    });
+    let opts = GnOptions::default();
+    c.bench_function("identify_kr150_27of30params_200poses", |b| {
+        b.iter(|| black_box(identify(&pb, black_box(&p), &free, &opts).unwrap().rank))
+    });
+    let copts = CalibrateOptions::default();
+    c.bench_function("calibrate_kr150_full_pipeline", |b| {
+        b.iter(|| {
+            black_box(
+                calibrate(nominal.clone(), &ident, &verif, &copts)
+                    .unwrap()
+                    .report
+                    .rank,
+            )
+        })
+    });
+}
+
+criterion_group!(core, benches);
+criterion_main!(core);

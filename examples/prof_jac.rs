@@ -12,8 +12,14 @@ fn main() {
     let ident = m.of(Split::Ident);
     let mut p = model.params.nominal();
     register(&mut model, &mut p, &ident).unwrap();
-    let pb = KinematicProblem { model: &model, obs: &ident };
+    let pb = KinematicProblem {
+        model: &model,
+        obs: &ident,
+    };
     let free = model.params.selected(GroupSet::KINEMATIC);
-    let mut jac = faer::Mat::zeros(0,0); let mut res = vec![];
-    for _ in 0..20000 { pb.jacobian(&p, &free, &mut jac, &mut res); }
+    let mut jac = faer::Mat::zeros(0, 0);
+    let mut res = vec![];
+    for _ in 0..20000 {
+        pb.jacobian(&p, &free, &mut jac, &mut res);
+    }
 }

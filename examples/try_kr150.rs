@@ -7,12 +7,25 @@ fn main() {
     let poly = load_robot(&d.join("kr150_like.urdf"), None, None).unwrap();
     let m = read_csv(&d.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
     let model = KinematicModel::from_polygon(poly);
-    for p in &model.params.params { print!("{}={:.4} ", p.name, p.nominal); }
+    for p in &model.params.params {
+        print!("{}={:.4} ", p.name, p.nominal);
+    }
     println!();
-    let c = calibrate(model, &m.of(Split::Ident), &m.of(Split::Verif), &CalibrateOptions::default()).unwrap();
+    let c = calibrate(
+        model,
+        &m.of(Split::Ident),
+        &m.of(Split::Verif),
+        &CalibrateOptions::default(),
+    )
+    .unwrap();
     let r = &c.report;
-    println!("rank {} unid {:?} cond {:.1} term {:?} it {}", r.rank, r.unidentifiable, r.condition_number, r.termination, r.iterations);
-    for e in &r.rank_spectrum { print!("{}:{:.3e} ", e.name, e.r_diag); }
+    println!(
+        "rank {} unid {:?} cond {:.1} term {:?} it {}",
+        r.rank, r.unidentifiable, r.condition_number, r.termination, r.iterations
+    );
+    for e in &r.rank_spectrum {
+        print!("{}:{:.3e} ", e.name, e.r_diag);
+    }
     println!();
     println!("{:?}", r.identification);
     println!("{:?}", r.verification);

@@ -9,7 +9,7 @@ use crate::identify::report::*;
 use crate::identify::stats::ErrorStats;
 use crate::model::KinematicModel;
 use crate::model::chain::JointForm;
-use crate::model::params::{Group, GroupSet, TCP_SCALE};
+use crate::model::params::{GroupSet, TCP_SCALE};
 use std::time::Instant;
 
 /// Options of a calibration.
@@ -66,7 +66,10 @@ fn check_obs(model: &KinematicModel, obs: &[Observation], what: &str) -> Result<
             )));
         }
         if o.q.iter().any(|v| !v.is_finite())
-            || o.points.iter().flatten().any(|p| !p.coords.iter().all(|v| v.is_finite()))
+            || o.points
+                .iter()
+                .flatten()
+                .any(|p| !p.coords.iter().all(|v| v.is_finite()))
         {
             return Err(Error::Identification(format!(
                 "{what} pose at line {}: values are not finite",
@@ -147,7 +150,8 @@ pub fn calibrate(
     let condition_number = condition(&gn)?;
 
     let warnings = form_warnings(&model, &p);
-    let stats_ident_before = ErrorStats::from_norms_m(&error_norms(&model, &p_before, ident), ident.len());
+    let stats_ident_before =
+        ErrorStats::from_norms_m(&error_norms(&model, &p_before, ident), ident.len());
     let si = ErrorStats::from_norms_m(&error_norms(&model, &p, ident), ident.len());
     let verification = if verif.is_empty() {
         None
@@ -178,7 +182,12 @@ pub fn calibrate(
         version: env!("CARGO_PKG_VERSION").to_string(),
         robot: model.polygon.name.clone(),
         code: opts.groups.code(),
-        groups: opts.groups.groups().iter().map(|g| g.name().to_string()).collect(),
+        groups: opts
+            .groups
+            .groups()
+            .iter()
+            .map(|g| g.name().to_string())
+            .collect(),
         parameters,
         rank: gn.rank,
         unidentifiable: gn.unidentifiable.iter().map(|&i| name(i)).collect(),
@@ -282,6 +291,5 @@ fn form_warnings(model: &KinematicModel, p: &[f64]) -> Vec<String> {
             _ => {}
         }
     }
-    let _ = Group::Kinematic;
     w
 }

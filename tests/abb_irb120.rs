@@ -45,7 +45,13 @@ fn run(dir: &Path, joints: &str, tmp: &Path) -> serde_json::Value {
     ]);
     assert!(ok, "{stderr}");
     eprint!("{stdout}");
-    for f in ["report.json", "report.md", "calibrated.toml", "calibrated.urdf", "residuals.csv"] {
+    for f in [
+        "report.json",
+        "report.md",
+        "calibrated.toml",
+        "calibrated.urdf",
+        "residuals.csv",
+    ] {
         assert!(out.join(f).is_file(), "{f} written");
     }
     common::report(&out)
@@ -73,6 +79,9 @@ fn irb120_geometric_calibration_matches_the_reference() {
     // Read-back joints: limited to about 0.6 mm by the read-back lag.
     let m = run(&dir, "measured_joints.txt", tmp.path());
     let after_m = m["verification"]["after"]["rms_mm"].as_f64().unwrap();
-    assert!(after_m > 1.8 * after, "read-back joints are worse: {after_m} mm");
+    assert!(
+        after_m > 1.8 * after,
+        "read-back joints are worse: {after_m} mm"
+    );
     eprintln!("irb120: commanded {after:.4} mm, read-back {after_m:.4} mm");
 }

@@ -76,7 +76,12 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
         .iter()
         .zip(truth_xyz)
         .map(|(o, t)| {
-            let t: Vec<f64> = t.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+            let t: Vec<f64> = t
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
             Observation {
                 q: o.q.clone(),
                 points: vec![Some(Point3::new(t[0], t[1], t[2]))],
@@ -86,12 +91,23 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
         .collect();
     let e = error_norms(&cal.model, &cal.p, &noise_free);
     let rms_true = (e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64).sqrt() * 1e3;
-    assert!(rms_true < 0.012, "RMS against noise-free positions {rms_true} mm");
+    assert!(
+        rms_true < 0.012,
+        "RMS against noise-free positions {rms_true} mm"
+    );
     // The JSON's true model reproduces its own noise-free positions.
     for (o, t) in noise_free.iter().zip(truth_xyz) {
         let x = true_point(&json["true"], &o.q);
-        let t: Vec<f64> = t.as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
-        assert!((x - Point3::new(t[0], t[1], t[2])).norm() < 1e-9, "convention check");
+        let t: Vec<f64> = t
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert!(
+            (x - Point3::new(t[0], t[1], t[2])).norm() < 1e-9,
+            "convention check"
+        );
     }
 
     // True parameters in calbench's parameterisation and gauge: fit the model
@@ -127,7 +143,10 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
     let fit = identify(&pb, &cal.p, &cal.gn.identified, &opts).unwrap();
     let resid = error_norms(&cal.model, &fit.p, &exact);
     let max_resid = resid.iter().cloned().fold(0.0, f64::max);
-    assert!(max_resid < 1e-9, "the model reproduces the truth exactly: {max_resid} m");
+    assert!(
+        max_resid < 1e-9,
+        "the model reproduces the truth exactly: {max_resid} m"
+    );
     let mut worst = (String::new(), 0.0);
     for &i in &cal.gn.identified {
         let p = &r.parameters[i];

@@ -20,10 +20,12 @@ fn one_marker(src: &Path, k: usize, out: &Path) {
         .map(|(i, _)| i)
         .collect();
     let mut w = csv::Writer::from_path(out).unwrap();
-    w.write_record(keep.iter().map(|&i| h[i].to_string())).unwrap();
+    w.write_record(keep.iter().map(|&i| h[i].to_string()))
+        .unwrap();
     for r in rdr.records() {
         let r = r.unwrap();
-        w.write_record(keep.iter().map(|&i| r[i].to_string())).unwrap();
+        w.write_record(keep.iter().map(|&i| r[i].to_string()))
+            .unwrap();
     }
     w.flush().unwrap();
 }

@@ -147,7 +147,10 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         );
     }
     if !r.converged {
-        eprintln!("warning: the identification did not converge ({:?})", r.termination);
+        eprintln!(
+            "warning: the identification did not converge ({:?})",
+            r.termination
+        );
     }
     println!("wrote {}", a.out.display());
     Ok(())

@@ -45,7 +45,7 @@ impl Default for GnOptions {
         GnOptions {
             rank_tolerance: 1e-3,
             step_tolerance: 1e-2,
-            predicted_change_tolerance: 1e-6,
+            predicted_change_tolerance: 1e-3,
             max_iterations: 50,
             max_evaluations: 500,
         }
@@ -119,7 +119,10 @@ impl GnResult {
     /// (parameter indices, matrix) in the same order.
     pub fn scaled_covariance_factor(&self) -> (Vec<usize>, Mat<f64>) {
         let k = self.final_qr.rank;
-        let cols = self.final_qr.perm[..k].iter().map(|&j| self.final_cols[j]).collect();
+        let cols = self.final_qr.perm[..k]
+            .iter()
+            .map(|&j| self.final_cols[j])
+            .collect();
         (cols, self.final_qr.inverse_normal_matrix())
     }
 }
@@ -153,7 +156,9 @@ pub fn identify(
         )));
     }
     if p0.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Identification("start parameters are not finite".into()));
+        return Err(Error::Identification(
+            "start parameters are not finite".into(),
+        ));
     }
     let scales = problem.scales();
     let mut p = p0.to_vec();
@@ -207,7 +212,21 @@ pub fn identify(
             }
         }
         let slope: f64 = res.iter().zip(&jd).map(|(a, b)| a * b).sum();
-        if slope >= 0.0 || delta.iter().all(|d| *d == 0.0) {
+        // Model-based stopping on the step just computed (at p): every
+        // parameter change below its tolerance in scale units, or a predicted
+        // TCP change far below the residual level. The step is not taken.
+        let max_step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let rms_pred = (jd.iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt();
+        let rms_res = (2.0 * f0 / rows as f64).sqrt();
+        if max_step < opts.step_tolerance {
+            termination = Termination::ParameterChangeBelowTolerance;
+            break;
+        }
+        if rms_pred < opts.predicted_change_tolerance * rms_res {
+            termination = Termination::PredictedChangeBelowNoise;
+            break;
+        }
+        if slope >= 0.0 {
             termination = Termination::NoDescentDirection;
             break;
         }
@@ -263,14 +282,13 @@ pub fn identify(
                 break;
             }
         }
-        let Some(lambda) = accepted else { break };
+        if accepted.is_none() {
+            break;
+        }
         for &i in &cols {
             p[i] = ptry[i];
         }
         iterations += 1;
-        let max_step = delta.iter().fold(0.0f64, |m, d| m.max((lambda * d).abs()));
-        let rms_pred = (jd.iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt() * lambda;
-        let rms_res = (2.0 * f0 / rows as f64).sqrt();
         if prev.is_none() {
             std::mem::swap(&mut jac, &mut tjac);
             std::mem::swap(&mut res, &mut tres);
@@ -278,14 +296,6 @@ pub fn identify(
             std::mem::swap(&mut res, &mut tres);
             problem.jacobian(&p, &identified, &mut jac, &mut res);
             evaluations += 1;
-        }
-        if max_step < opts.step_tolerance {
-            termination = Termination::ParameterChangeBelowTolerance;
-            break;
-        }
-        if rms_pred < opts.predicted_change_tolerance * rms_res {
-            termination = Termination::PredictedChangeBelowNoise;
-            break;
         }
         let neg: Vec<f64> = res.iter().map(|v| -v).collect();
         qr = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
@@ -333,7 +343,12 @@ mod tests {
         }
         fn residuals(&self, p: &[f64], out: &mut Vec<f64>) {
             out.clear();
-            out.extend(self.t.iter().zip(&self.y).map(|(t, y)| Self::model(p, *t) - y));
+            out.extend(
+                self.t
+                    .iter()
+                    .zip(&self.y)
+                    .map(|(t, y)| Self::model(p, *t) - y),
+            );
         }
         fn jacobian(&self, p: &[f64], cols: &[usize], jac: &mut Mat<f64>, res: &mut Vec<f64>) {
             self.residuals(p, res);
@@ -369,7 +384,13 @@ mod tests {
         let dep = r.unidentifiable[0];
         assert!(dep == 2 || dep == 3);
         assert_eq!(r.p[dep], 0.0, "dependent parameter kept at its start value");
-        assert!((r.p[0] - 2.0).abs() < 1e-8 && (r.p[1] + 0.7).abs() < 1e-8, "{:?} {:?} {}", r.p, r.termination, r.iterations);
+        assert!(
+            (r.p[0] - 2.0).abs() < 1e-8 && (r.p[1] + 0.7).abs() < 1e-8,
+            "{:?} {:?} {}",
+            r.p,
+            r.termination,
+            r.iterations
+        );
         assert!((r.p[2] + r.p[3] - 0.5).abs() < 1e-8);
     }
 
@@ -379,7 +400,16 @@ mod tests {
             t: vec![0.0, 1.0],
             y: vec![1.0, 2.0],
         };
-        let e = identify(&pb, &[1.0, 0.0, 0.0, 0.0], &[0, 1, 2], &GnOptions::default()).unwrap_err();
-        assert!(e.to_string().contains("2 residuals for 3 parameters"), "{e}");
+        let e = identify(
+            &pb,
+            &[1.0, 0.0, 0.0, 0.0],
+            &[0, 1, 2],
+            &GnOptions::default(),
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string().contains("2 residuals for 3 parameters"),
+            "{e}"
+        );
     }
 }

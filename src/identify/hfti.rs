@@ -9,6 +9,9 @@
 //! `x = P K [W⁻¹ (Qᵀb)_{1..k}; 0]`. The pivoted-out columns `P e_{k+1..n}` are
 //! the dependent (unidentifiable) columns.
 
+// Triangular solves read best with explicit indices.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::householder;
@@ -83,9 +86,58 @@ impl Hfti {
 
 /// Solves `A x ≈ b` by HFTI with absolute pseudo-rank tolerance `tau`.
 ///
+/// For tall matrices (`m ≥ 2n`) an unpivoted blocked QR `A = Q0 R0` comes
+/// first and the pivoted factorisation runs on the `n × n` `R0` with
+/// `Q0ᵀ b`: column norms and their downdates are invariant under `Q0`, so the
+/// pivot order, `R` and the solution are those of the pivoted QR of `A`
+/// itself (tested), at a fraction of the cost.
+///
 /// Errors: mismatched sizes, non-finite input. Rank deficiency is not an
 /// error: it is reported in [`Hfti::rank`].
 pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
+    let (m, n) = (a.nrows(), a.ncols());
+    if b.len() == m && n > 0 && m >= 2 * n {
+        let finite = (0..n).all(|j| (0..m).all(|i| a[(i, j)].is_finite()))
+            && b.iter().all(|v| v.is_finite());
+        if !finite {
+            return Err(Error::Numerics(
+                "HFTI: matrix or right-hand side is not finite".into(),
+            ));
+        }
+        let bs = no_pivoting::factor::recommended_block_size::<f64>(m, n).max(1);
+        let par = Par::Seq;
+        let req = StackReq::any_of(&[
+            no_pivoting::factor::qr_in_place_scratch::<f64>(m, n, bs, par, Default::default()),
+            householder::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<
+                f64,
+            >(m, bs, 1),
+        ]);
+        let mut buf = MemBuffer::new(req);
+        let stack = MemStack::new(&mut buf);
+        let mut qr = a.to_owned();
+        let mut h = Mat::<f64>::zeros(bs, n);
+        no_pivoting::factor::qr_in_place(qr.as_mut(), h.as_mut(), par, stack, Default::default());
+        let mut c = Mat::<f64>::from_fn(m, 1, |i, _| b[i]);
+        householder::apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
+            qr.as_ref(),
+            h.as_ref(),
+            Conj::No,
+            c.as_mut(),
+            par,
+            stack,
+        );
+        let r0 = Mat::<f64>::from_fn(n, n, |i, j| if i <= j { qr[(i, j)] } else { 0.0 });
+        let c0: Vec<f64> = (0..n).map(|i| c[(i, 0)]).collect();
+        let tail: f64 = (n..m).map(|i| c[(i, 0)] * c[(i, 0)]).sum();
+        let mut s = hfti_direct(r0.as_ref(), &c0, tau)?;
+        s.residual_norm = (s.residual_norm * s.residual_norm + tail).sqrt();
+        return Ok(s);
+    }
+    hfti_direct(a, b, tau)
+}
+
+/// HFTI with the pivoted QR applied to `A` directly.
+pub fn hfti_direct(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
     let (m, n) = (a.nrows(), a.ncols());
     if b.len() != m {
         return Err(Error::Numerics(format!(
@@ -104,9 +156,12 @@ pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
             r11: Mat::zeros(0, 0),
         });
     }
-    let finite = (0..n).all(|j| (0..m).all(|i| a[(i, j)].is_finite())) && b.iter().all(|v| v.is_finite());
+    let finite =
+        (0..n).all(|j| (0..m).all(|i| a[(i, j)].is_finite())) && b.iter().all(|v| v.is_finite());
     if !finite {
-        return Err(Error::Numerics("HFTI: matrix or right-hand side is not finite".into()));
+        return Err(Error::Numerics(
+            "HFTI: matrix or right-hand side is not finite".into(),
+        ));
     }
     let size = m.min(n);
     let bs = no_pivoting::factor::recommended_block_size::<f64>(m, n).max(1);
@@ -229,7 +284,9 @@ mod tests {
         let a = random(40, 6, 1);
         let x0: Vec<f64> = (0..6).map(|i| i as f64 - 2.5).collect();
         let b: Vec<f64> = (0..40)
-            .map(|i| (0..6).map(|j| a[(i, j)] * x0[j]).sum::<f64>() + 1e-3 * ((i * 7 % 5) as f64 - 2.0))
+            .map(|i| {
+                (0..6).map(|j| a[(i, j)] * x0[j]).sum::<f64>() + 1e-3 * ((i * 7 % 5) as f64 - 2.0)
+            })
             .collect();
         let s = hfti(a.as_ref(), &b, 1e-10).unwrap();
         assert_eq!(s.rank, 6);
@@ -247,7 +304,9 @@ mod tests {
                 let v: f64 = (0..6)
                     .map(|k| {
                         inv[(r, k)]
-                            * (0..40).map(|i| a[(i, s.perm[k])] * a[(i, s.perm[c])]).sum::<f64>()
+                            * (0..40)
+                                .map(|i| a[(i, s.perm[k])] * a[(i, s.perm[c])])
+                                .sum::<f64>()
                     })
                     .sum();
                 assert!((v - if r == c { 1.0 } else { 0.0 }).abs() < 1e-10);
@@ -287,6 +346,31 @@ mod tests {
         for i in 0..30 {
             let r: f64 = (0..6).map(|j| a[(i, j)] * xb[j]).sum::<f64>() - b[i];
             assert!(r.abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn tall_path_equals_direct_pivoted_qr() {
+        let mut a = random(90, 8, 5);
+        for i in 0..90 {
+            a[(i, 6)] = a[(i, 1)] - 0.5 * a[(i, 4)];
+        }
+        let b: Vec<f64> = (0..90).map(|i| (i as f64 * 0.3).sin()).collect();
+        let s = hfti(a.as_ref(), &b, 1e-9).unwrap();
+        let d = hfti_direct(a.as_ref(), &b, 1e-9).unwrap();
+        assert_eq!(s.rank, 7);
+        assert_eq!(s.rank, d.rank);
+        assert_eq!(s.perm, d.perm);
+        for (x, y) in s.r_diag.iter().zip(&d.r_diag).take(s.rank) {
+            assert!((x - y).abs() < 1e-12 * x.max(1.0));
+        }
+        for (x, y) in s.x.iter().zip(&d.x) {
+            assert!((x - y).abs() < 1e-10, "{x} {y}");
+        }
+        assert!((s.residual_norm - d.residual_norm).abs() < 1e-12);
+        let (xb, yb) = (s.basic_solution(), d.basic_solution());
+        for (x, y) in xb.iter().zip(&yb) {
+            assert!((x - y).abs() < 1e-10);
         }
     }
 

@@ -4,6 +4,6 @@
 pub mod gauss_newton;
 pub mod hfti;
 pub mod problem;
-pub mod report;
 pub mod registration;
+pub mod report;
 pub mod stats;

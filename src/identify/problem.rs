@@ -81,7 +81,10 @@ pub fn scaled_jacobian(
     }
     res.clear();
     // Which elements and tool coordinates feed which column.
-    let scale: Vec<f64> = cols.iter().map(|&c| model.params.params[c].scale / TCP_SCALE).collect();
+    let scale: Vec<f64> = cols
+        .iter()
+        .map(|&c| model.params.params[c].scale / TCP_SCALE)
+        .collect();
     let mut colmap = vec![None; model.params.len()];
     for (j, &c) in cols.iter().enumerate() {
         colmap[c] = Some(j);
@@ -92,7 +95,13 @@ pub fn scaled_jacobian(
         .iter()
         .enumerate()
         .filter_map(|(i, e)| {
-            colmap[e.param].map(|c| (i, c, matches!(e.kind, crate::model::transform::Elementary::Rot(_))))
+            colmap[e.param].map(|c| {
+                (
+                    i,
+                    c,
+                    matches!(e.kind, crate::model::transform::Elementary::Rot(_)),
+                )
+            })
         })
         .collect();
     let tools: Vec<(Point3<f64>, [Option<usize>; 3])> = model
@@ -116,7 +125,11 @@ pub fn scaled_jacobian(
             let x = pf.flange.transform_point(t);
             for &(i, c, rot) in &elems {
                 let ef = &pf.elements[i];
-                let d = if rot { ef.axis.cross(&(x - ef.origin)) } else { ef.axis };
+                let d = if rot {
+                    ef.axis.cross(&(x - ef.origin))
+                } else {
+                    ef.axis
+                };
                 let col = jac.col_as_slice_mut(c);
                 col[row] += d.x * scale[c];
                 col[row + 1] += d.y * scale[c];
@@ -192,9 +205,17 @@ mod tests {
             let ntool = model.chain.tools.len();
             let obs: Vec<Observation> = (0..8)
                 .map(|i| Observation {
-                    q: (0..model.chain.dof()).map(|_| rng.random_range(-2.5..2.5)).collect(),
+                    q: (0..model.chain.dof())
+                        .map(|_| rng.random_range(-2.5..2.5))
+                        .collect(),
                     points: (0..ntool)
-                        .map(|k| if (i + k) % 3 == 2 { None } else { Some(Point3::new(1.0, 0.5, 0.2)) })
+                        .map(|k| {
+                            if (i + k) % 3 == 2 {
+                                None
+                            } else {
+                                Some(Point3::new(1.0, 0.5, 0.2))
+                            }
+                        })
                         .collect(),
                     line: 0,
                 })

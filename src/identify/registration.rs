@@ -99,7 +99,9 @@ pub fn register(model: &mut KinematicModel, p: &mut [f64], obs: &[Observation]) 
             for (k, m) in o.points.iter().enumerate() {
                 if let Some(m) = m {
                     let t = &chain.tools[k].params;
-                    let x = base.transform_point(&f.transform_point(&Point3::new(p[t[0]], p[t[1]], p[t[2]])));
+                    let x = base.transform_point(
+                        &f.transform_point(&Point3::new(p[t[0]], p[t[1]], p[t[2]])),
+                    );
                     sse += (x - m).norm_squared();
                 }
             }

@@ -137,7 +137,7 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
     }
     // Point columns.
     let mut pcols: Vec<[usize; 3]> = Vec::new();
-    let xyz = ["x", "y", "z"].map(|a| col(a));
+    let xyz = ["x", "y", "z"].map(&col);
     if xyz.iter().any(|c| c.is_some()) {
         match xyz {
             [Some(a), Some(b), Some(c)] => pcols.push([a, b, c]),
@@ -218,7 +218,11 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
         let mut q = Vec::with_capacity(n);
         for (i, &c) in jcols.iter().enumerate() {
             let v = number(c)?.ok_or_else(|| {
-                Error::data(file, line, format!("column '{}': empty joint value", header[c]))
+                Error::data(
+                    file,
+                    line,
+                    format!("column '{}': empty joint value", header[c]),
+                )
             })?;
             q.push(match robot.joints[i].kind {
                 JointKind::Revolute => v * units.angle,
@@ -305,19 +309,40 @@ point = [1, 0, 0.5]
         assert!((id[0].q[0] - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
         assert!((id[0].q[1] - 0.1).abs() < 1e-15);
         assert_eq!(id[0].points[1], None);
-        assert_eq!(m.of(Split::Verif)[0].points[1], Some(Point3::new(0.004, 0.005, 0.006)));
+        assert_eq!(
+            m.of(Split::Verif)[0].points[1],
+            Some(Point3::new(0.004, 0.005, 0.006))
+        );
     }
 
     #[test]
     fn bad_files_name_file_line_and_column() {
         let cases = [
-            ("a,x,y,z\n0,1,2,3\n", "d.csv:1: missing joint column 'b' (or 'q2')"),
-            ("a,b,x,y,z\n0,1,2,oops,3\n", "d.csv:2: column 'y': 'oops' is not a number"),
-            ("a,b,x,y,z\n0,1,2,NaN,3\n", "d.csv:2: column 'y': 'NaN' is not finite"),
-            ("q1,q2,q3,x,y,z\n0,1,2,3,4,5\n", "d.csv:1: column 'q3' but the robot has 2 joints"),
-            ("a,b,x,y\n0,1,2,3\n", "d.csv:1: point columns x, y, z must all be present"),
+            (
+                "a,x,y,z\n0,1,2,3\n",
+                "d.csv:1: missing joint column 'b' (or 'q2')",
+            ),
+            (
+                "a,b,x,y,z\n0,1,2,oops,3\n",
+                "d.csv:2: column 'y': 'oops' is not a number",
+            ),
+            (
+                "a,b,x,y,z\n0,1,2,NaN,3\n",
+                "d.csv:2: column 'y': 'NaN' is not finite",
+            ),
+            (
+                "q1,q2,q3,x,y,z\n0,1,2,3,4,5\n",
+                "d.csv:1: column 'q3' but the robot has 2 joints",
+            ),
+            (
+                "a,b,x,y\n0,1,2,3\n",
+                "d.csv:1: point columns x, y, z must all be present",
+            ),
             ("a,b,x,y,z\n0,1,2,3\n", "d.csv:2: malformed row"),
-            ("a,b,x,y,z,split\n0,1,2,3,4,test\n", "d.csv:2: column 'split'"),
+            (
+                "a,b,x,y,z,split\n0,1,2,3,4,test\n",
+                "d.csv:2: column 'split'",
+            ),
         ];
         for (text, want) in cases {
             let e = parse_csv(text, "d.csv", &robot(), Units::default())

@@ -27,11 +27,17 @@ pub fn render(cal: &Calibration) -> Result<Vec<(String, String)>> {
     let mut files = vec![
         ("report.json".to_string(), json + "\n"),
         ("report.md".to_string(), markdown(&cal.report)),
-        ("calibrated.toml".to_string(), to_toml_string(&poly, &header)),
+        (
+            "calibrated.toml".to_string(),
+            to_toml_string(&poly, &header),
+        ),
     ];
     files.push(("residuals.csv".to_string(), residuals_csv(cal)));
     // Only kinematic parameters exist in this model, so the URDF is exact.
-    files.push(("calibrated.urdf".to_string(), to_urdf_string(&cal.model, &cal.p)));
+    files.push((
+        "calibrated.urdf".to_string(),
+        to_urdf_string(&cal.model, &cal.p),
+    ));
     Ok(files)
 }
 
@@ -99,11 +105,16 @@ pub fn markdown(r: &Report) -> String {
         r.version,
         r.code,
         r.groups.join(", "),
-        serde_json::to_string(&r.termination).unwrap_or_default().trim_matches('"'),
+        serde_json::to_string(&r.termination)
+            .unwrap_or_default()
+            .trim_matches('"'),
         r.iterations,
         r.timing.identify_ms
     );
-    let _ = writeln!(s, "## Accuracy (3-D error norm of every measured point, mm)\n");
+    let _ = writeln!(
+        s,
+        "## Accuracy (3-D error norm of every measured point, mm)\n"
+    );
     let _ = writeln!(s, "| set | poses | points | RMS | mean | std | max | p95 |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
     stats_row(&mut s, "identification, before", &r.identification.before);
@@ -134,7 +145,11 @@ pub fn markdown(r: &Report) -> String {
         let _ = writeln!(
             s,
             "Unidentifiable (kept at their start values): {}.\n",
-            r.unidentifiable.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+            r.unidentifiable
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     if !r.correlations.is_empty() {
@@ -158,7 +173,9 @@ pub fn markdown(r: &Report) -> String {
             p.group,
             p.nominal,
             p.value,
-            p.std.map(|v| format!("{v:.3e}")).unwrap_or_else(|| "–".into()),
+            p.std
+                .map(|v| format!("{v:.3e}"))
+                .unwrap_or_else(|| "–".into()),
             if p.identified { "yes" } else { "no" }
         );
     }

@@ -420,23 +420,29 @@ point = [0.9, 0.15, 0.35]
     fn forms_follow_the_axis_geometry() {
         let m = model(SIX_R);
         let forms: Vec<JointForm> = m.chain.joints.iter().map(|j| j.form).collect();
-        assert_eq!(forms, vec![
-            JointForm::A,
-            JointForm::B,
-            JointForm::A,
-            JointForm::A,
-            JointForm::A,
-            JointForm::LastRevolute
-        ]);
+        assert_eq!(
+            forms,
+            vec![
+                JointForm::A,
+                JointForm::B,
+                JointForm::A,
+                JointForm::A,
+                JointForm::A,
+                JointForm::LastRevolute
+            ]
+        );
         let m = model(MIXED);
         let forms: Vec<JointForm> = m.chain.joints.iter().map(|j| j.form).collect();
-        assert_eq!(forms, vec![
-            JointForm::C,
-            JointForm::B,
-            JointForm::C,
-            JointForm::A,
-            JointForm::LastRevolute
-        ]);
+        assert_eq!(
+            forms,
+            vec![
+                JointForm::C,
+                JointForm::B,
+                JointForm::C,
+                JointForm::A,
+                JointForm::LastRevolute
+            ]
+        );
     }
 
     #[test]
@@ -451,9 +457,18 @@ point = [0.9, 0.15, 0.35]
                 assert!((f.axis(Axis::Z) - j.direction).norm() < 1e-12, "{}", j.name);
                 let off = j.point - f.origin;
                 let perp = off - j.direction * off.dot(&j.direction);
-                assert!(perp.norm() < 1e-12, "{} off its axis by {}", j.name, perp.norm());
+                assert!(
+                    perp.norm() < 1e-12,
+                    "{} off its axis by {}",
+                    j.name,
+                    perp.norm()
+                );
                 if j.kind == crate::model::polygon::JointKind::Revolute {
-                    assert!(off.norm() < 1e-12, "{}: frame at the physical point", j.name);
+                    assert!(
+                        off.norm() < 1e-12,
+                        "{}: frame at the physical point",
+                        j.name
+                    );
                 }
             }
             for (k, t) in m.polygon.tools.iter().enumerate() {
@@ -480,7 +495,9 @@ point = [0.9, 0.15, 0.35]
             let m2 = KinematicModel::from_polygon(poly);
             let p2 = m2.params.nominal();
             for _ in 0..20 {
-                let q: Vec<f64> = (0..m.chain.dof()).map(|_| rng.random_range(-2.0..2.0)).collect();
+                let q: Vec<f64> = (0..m.chain.dof())
+                    .map(|_| rng.random_range(-2.0..2.0))
+                    .collect();
                 for k in 0..m.chain.tools.len() {
                     let a = m.chain.point(&p, &q, k);
                     let b = m2.chain.point(&p2, &q, k);

@@ -279,7 +279,8 @@ impl Prepared {
     pub fn frames_into(&self, q: &[f64], out: &mut PoseFrames) {
         if out.elements.len() != self.n_elements {
             out.elements.clear();
-            out.elements.resize(self.n_elements, ElementFrame::default());
+            out.elements
+                .resize(self.n_elements, ElementFrame::default());
         }
         out.joint_frames.clear();
         out.elements[..self.pre.len()].copy_from_slice(&self.pre);
@@ -327,7 +328,9 @@ mod tests {
             let mut a = super::PoseFrames::default();
             let mut b = super::PoseFrames::default();
             for _ in 0..10 {
-                let q: Vec<f64> = (0..m.chain.dof()).map(|_| rng.random_range(-3.0..3.0)).collect();
+                let q: Vec<f64> = (0..m.chain.dof())
+                    .map(|_| rng.random_range(-3.0..3.0))
+                    .collect();
                 m.chain.frames_into(&p, &q, &mut a);
                 prep.frames_into(&q, &mut b);
                 assert!((a.flange.rot - b.flange.rot).norm() < 1e-12);

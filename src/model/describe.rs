@@ -98,7 +98,10 @@ impl RobotToml {
         let base = match &self.base {
             Some(b) => {
                 if !b.xyz.iter().chain(&b.rpy).all(|v| v.is_finite()) {
-                    return Err(Error::description(file, "key 'base': values must be finite"));
+                    return Err(Error::description(
+                        file,
+                        "key 'base': values must be finite",
+                    ));
                 }
                 Frame::from_xyz_rpy(b.xyz, b.rpy)
             }
@@ -261,7 +264,10 @@ point = [1, 0, 0.5]
 
     #[test]
     fn unknown_key_names_key_and_line() {
-        let bad = SMALL.replace("direction = [0, 1, 0]", "direction = [0, 1, 0]\nstiffnes = 3");
+        let bad = SMALL.replace(
+            "direction = [0, 1, 0]",
+            "direction = [0, 1, 0]\nstiffnes = 3",
+        );
         let e = parse_toml(&bad, "rr.toml").unwrap_err().to_string();
         assert!(e.starts_with("rr.toml: line 13"), "{e}");
         assert!(e.contains("stiffnes"), "{e}");
@@ -271,7 +277,10 @@ point = [1, 0, 0.5]
     fn zero_axis_is_an_error() {
         let bad = SMALL.replace("direction = [0, 1, 0]", "direction = [0, 0, 0]");
         let e = parse_toml(&bad, "rr.toml").unwrap_err().to_string();
-        assert!(e.contains("joint 'b': axis direction has zero length"), "{e}");
+        assert!(
+            e.contains("joint 'b': axis direction has zero length"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -222,10 +222,10 @@ mod tests {
         assert_eq!(Group::Eccentricity.bit(), Some(4));
         assert_eq!(Group::Backlash.bit(), Some(5));
         assert_eq!(Group::Structural.bit(), None);
-        assert_eq!(GroupSet::parse("00101").unwrap().groups(), vec![
-            Group::Kinematic,
-            Group::JointElasticity
-        ]);
+        assert_eq!(
+            GroupSet::parse("00101").unwrap().groups(),
+            vec![Group::Kinematic, Group::JointElasticity]
+        );
         assert_eq!(
             GroupSet::parse("kinematic,joint_elasticity").unwrap(),
             GroupSet::parse("00101").unwrap()

@@ -7,7 +7,7 @@ use crate::model::build::KinematicModel;
 use crate::model::polygon::{
     DEFAULT_PARALLEL_THRESHOLD_DEG, JointKind, PolyJoint, PolyTool, Polygon,
 };
-use crate::model::transform::{Elementary, Frame};
+use crate::model::transform::Frame;
 use nalgebra::{Point3, Vector3};
 use std::collections::HashMap;
 use std::fmt::Write;
@@ -15,7 +15,12 @@ use std::fmt::Write;
 /// Parses a URDF into a polygon model of the chain from `root` (default: the
 /// URDF's root link) to `tip` (default: the only leaf of a serial robot).
 /// The tip link's origin is the single measured point.
-pub fn parse_urdf(text: &str, file: &str, root: Option<&str>, tip: Option<&str>) -> Result<Polygon> {
+pub fn parse_urdf(
+    text: &str,
+    file: &str,
+    root: Option<&str>,
+    tip: Option<&str>,
+) -> Result<Polygon> {
     let err = |m: String| Error::description(file, m);
     let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("invalid URDF: {e}")))?;
     let links: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
@@ -52,8 +57,11 @@ pub fn parse_urdf(text: &str, file: &str, root: Option<&str>, tip: Option<&str>)
             t.to_string()
         }
         None => {
-            let parents: std::collections::HashSet<&str> =
-                robot.joints.iter().map(|j| j.parent.link.as_str()).collect();
+            let parents: std::collections::HashSet<&str> = robot
+                .joints
+                .iter()
+                .map(|j| j.parent.link.as_str())
+                .collect();
             let leaves: Vec<&str> = links
                 .iter()
                 .copied()
@@ -75,7 +83,9 @@ pub fn parse_urdf(text: &str, file: &str, root: Option<&str>, tip: Option<&str>)
     let mut cur = tip.as_str();
     while cur != root {
         let Some(j) = parent_joint.get(cur) else {
-            return Err(err(format!("tip link '{tip}' is not below root link '{root}'")));
+            return Err(err(format!(
+                "tip link '{tip}' is not below root link '{root}'"
+            )));
         };
         path.push(*j);
         cur = j.parent.link.as_str();
@@ -154,18 +164,21 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
     // Joint frames J_i (frame right after the joint-variable element at q = 0), robot frame.
     let mut f = chain.base_post;
     let mut jframes = Vec::new();
-    for (i, e) in chain.elements.iter().enumerate().skip(chain.base_elements) {
+    for e in &chain.elements[chain.base_elements..] {
+        // The joint-variable element at q = 0 carries its constant part; URDF
+        // then rotates (translates) the child link about (along) its z.
+        f.apply(e.kind, p[e.param]);
         if e.joint.is_some() {
-            // The joint frame is the frame *before* the variable element with its
-            // constant part applied; URDF rotates/translates about its z.
-            let _ = i;
-            f.apply(e.kind, p[e.param]);
             jframes.push(f);
-        } else {
-            f.apply(e.kind, p[e.param]);
         }
     }
-    let num = |v: f64| if v == 0.0 { "0".to_string() } else { format!("{v}") };
+    let num = |v: f64| {
+        if v == 0.0 {
+            "0".to_string()
+        } else {
+            format!("{v}")
+        }
+    };
     let origin = |fr: &Frame| {
         let x = fr.origin;
         let r = fr.rpy();
@@ -243,6 +256,5 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
         );
     }
     let _ = writeln!(s, "</robot>");
-    let _ = Elementary::Rot;
     s
 }

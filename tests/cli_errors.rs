@@ -1,0 +1,199 @@
+//! Bad input to `bench calibrate`: a one-line error naming the file and the
+//! line/column or key, a non-zero exit code, no panic, no partial output.
+
+mod common;
+
+use std::path::Path;
+
+const ROBOT: &str = r#"
+name = "rrr"
+[[joints]]
+name = "a"
+type = "revolute"
+point = [0, 0, 0]
+direction = [0, 0, 1]
+[[joints]]
+name = "b"
+type = "revolute"
+point = [0, 0, 0.5]
+direction = [0, 1, 0]
+[[joints]]
+name = "c"
+type = "revolute"
+point = [0.6, 0, 0.5]
+direction = [0, 1, 0]
+[[tool]]
+name = "tcp"
+point = [1.0, 0, 0.5]
+"#;
+
+const URDF: &str = r#"<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/><link name="l1"/><link name="l2"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.3" rpy="0 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.4 0 0" rpy="1.5707963 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>
+"#;
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn good_csv(rows: usize) -> String {
+    let mut s = String::from("a,b,c,x,y,z\n");
+    for i in 0..rows {
+        let t = i as f64 * 0.37;
+        s.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            t.sin(),
+            t.cos(),
+            0.5 * t,
+            1.0 + t,
+            t * t,
+            0.5
+        ));
+    }
+    s
+}
+
+/// Runs calibrate and checks the failure contract; returns stderr.
+fn fails(dir: &Path, robot: &str, data: &str, extra: &[&str]) -> String {
+    let out = dir.join("out");
+    let mut args = vec![
+        "calibrate",
+        "--robot",
+        robot,
+        "--data",
+        data,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (ok, _stdout, stderr) = common::bench(&args);
+    assert!(!ok, "must fail: {stderr}");
+    assert!(!stderr.contains("panicked"), "no panic: {stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "one line: {stderr}");
+    assert!(!out.exists(), "no partial output");
+    stderr
+}
+
+#[test]
+fn bad_csv_files() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(d, "r.toml", ROBOT);
+    let cases = [
+        (
+            "missing.csv",
+            "a,b,x,y,z\n1,2,3,4,5\n",
+            "missing.csv:1: missing joint column 'c' (or 'q3')",
+        ),
+        (
+            "nan.csv",
+            "a,b,c,x,y,z\n1,2,3,4,five,6\n",
+            "nan.csv:2: column 'y': 'five' is not a number",
+        ),
+        (
+            "joints.csv",
+            "q1,q2,q3,q4,x,y,z\n1,2,3,4,5,6,7\n",
+            "joints.csv:1: column 'q4' but the robot has 3 joints",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let data = write(d, name, text);
+        let e = fails(d, &robot, &data, &[]);
+        assert!(e.contains(want), "got {e}");
+    }
+    // Fewer residuals than parameters: 2 poses (6 residuals).
+    let data = write(d, "few.csv", &good_csv(2));
+    let e = fails(d, &robot, &data, &[]);
+    assert!(
+        e.contains("6 residuals") && e.contains("parameters"),
+        "got {e}"
+    );
+}
+
+#[test]
+fn bad_robot_descriptions() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let data = write(d, "d.csv", &good_csv(30));
+    let unknown = write(
+        d,
+        "unknown.toml",
+        &ROBOT.replace("name = \"tcp\"", "name = \"tcp\"\nmass = 3"),
+    );
+    let e = fails(d, &unknown, &data, &[]);
+    assert!(
+        e.contains("unknown.toml: line 20: unknown field `mass`"),
+        "got {e}"
+    );
+    let zero = write(
+        d,
+        "zero.toml",
+        &ROBOT.replace(
+            "direction = [0, 1, 0]\n[[joints]]\nname = \"c\"",
+            "direction = [0, 0, 0]\n[[joints]]\nname = \"c\"",
+        ),
+    );
+    let e = fails(d, &zero, &data, &[]);
+    assert!(
+        e.contains("zero.toml: joint 'b': axis direction has zero length"),
+        "got {e}"
+    );
+    let urdf = write(d, "two.urdf", URDF);
+    let e = fails(d, &urdf, &data, &["--tip", "l7"]);
+    assert!(e.contains("two.urdf: unknown link 'l7' (--tip)"), "got {e}");
+    let e = fails(d, &urdf, &data, &["--root", "l2", "--tip", "l1"]);
+    assert!(
+        e.contains("tip link 'l1' is not below root link 'l2'"),
+        "got {e}"
+    );
+    let e = fails(d, &robot_path(d), &data, &["--groups", "kinematik"]);
+    assert!(e.contains("unknown group 'kinematik'"), "got {e}");
+}
+
+fn robot_path(d: &Path) -> String {
+    write(d, "ok.toml", ROBOT)
+}
+
+#[test]
+fn good_input_writes_every_output() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(d, "r.toml", ROBOT);
+    let data = write(d, "d.csv", &good_csv(30));
+    let out = d.join("out");
+    let (ok, stdout, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        &robot,
+        "--data",
+        &data,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("code 00001"), "{stdout}");
+    let r = common::report(&out);
+    for key in [
+        "parameters",
+        "rank",
+        "unidentifiable",
+        "condition_number",
+        "termination",
+        "iterations",
+        "identification",
+        "verification",
+        "timing",
+    ] {
+        assert!(r.get(key).is_some(), "report.json has '{key}'");
+    }
+    let p = &r["parameters"][0];
+    for key in ["name", "group", "nominal", "value", "std", "identified"] {
+        assert!(p.get(key).is_some(), "parameter entry has '{key}'");
+    }
+    assert!(r["timing"]["identify_ms"].as_f64().unwrap() > 0.0);
+}
