@@ -183,7 +183,7 @@ impl crate::identify::gauss_newton::LeastSquares for KinematicProblem<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::build::tests::{MIXED, SIX_R};
+    use crate::model::build::tests::{MIXED, RRP, SCARA, SIX_R};
     use crate::model::describe::parse_toml;
     use crate::model::transform::Frame;
     use rand::{RngExt, SeedableRng};
@@ -195,7 +195,7 @@ mod tests {
     #[test]
     fn jacobian_matches_central_differences() {
         let mut rng = ChaCha8Rng::seed_from_u64(2024);
-        for text in [SIX_R, MIXED] {
+        for text in [SIX_R, MIXED, SCARA, RRP] {
             let mut model = KinematicModel::from_polygon(parse_toml(text, "t.toml").unwrap());
             model.chain.base_pre = Frame::from_xyz_rpy([2.6, 0.4, -0.2], [0.05, -0.1, 0.61]);
             let mut p = model.params.nominal();

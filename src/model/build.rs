@@ -412,6 +412,57 @@ name = "tcp"
 point = [0.9, 0.15, 0.35]
 "#;
 
+    /// A SCARA-like RRPR whose last but one joint is prismatic, and an RRP
+    /// ending with a prismatic joint.
+    pub(crate) const SCARA: &str = r#"
+name = "scara"
+[[joints]]
+name = "j1"
+type = "revolute"
+point = [0, 0, 0.4]
+direction = [0, 0, 1]
+[[joints]]
+name = "j2"
+type = "revolute"
+point = [0.45, 0, 0.4]
+direction = [0, 0, 1]
+[[joints]]
+name = "j3"
+type = "prismatic"
+point = [0.8, 0, 0.4]
+direction = [0, 0, -1]
+[[joints]]
+name = "j4"
+type = "revolute"
+point = [0.8, 0, 0.4]
+direction = [0, 0, -1]
+[[tool]]
+name = "tcp"
+point = [0.85, 0.02, 0.2]
+"#;
+
+    pub(crate) const RRP: &str = r#"
+name = "rrp"
+[[joints]]
+name = "j1"
+type = "revolute"
+point = [0, 0, 0.3]
+direction = [0, 0, 1]
+[[joints]]
+name = "j2"
+type = "revolute"
+point = [0, 0, 0.5]
+direction = [0, 1, 0]
+[[joints]]
+name = "j3"
+type = "prismatic"
+point = [0.2, 0, 0.5]
+direction = [1, 0, 0]
+[[tool]]
+name = "tcp"
+point = [0.6, 0.05, 0.5]
+"#;
+
     fn model(text: &str) -> KinematicModel {
         KinematicModel::from_polygon(parse_toml(text, "test.toml").unwrap())
     }
@@ -447,7 +498,7 @@ point = [0.9, 0.15, 0.35]
 
     #[test]
     fn nominal_chain_reproduces_the_polygon() {
-        for text in [SIX_R, MIXED] {
+        for text in [SIX_R, MIXED, SCARA, RRP] {
             let m = model(text);
             let p = m.params.nominal();
             let q0 = vec![0.0; m.chain.dof()];
@@ -480,7 +531,7 @@ point = [0.9, 0.15, 0.35]
     #[test]
     fn polygon_of_perturbed_parameters_regenerates_the_same_kinematics() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        for text in [SIX_R, MIXED] {
+        for text in [SIX_R, MIXED, SCARA, RRP] {
             let mut m = model(text);
             m.chain.base_pre = Frame::from_xyz_rpy([2.0, -1.0, 0.3], [0.1, 0.2, 0.6]);
             let mut p = m.params.nominal();

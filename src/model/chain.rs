@@ -315,9 +315,9 @@ mod tests {
 
     #[test]
     fn prepared_chain_matches_the_element_by_element_chain() {
-        use crate::model::build::tests::{MIXED, SIX_R};
+        use crate::model::build::tests::{MIXED, RRP, SCARA, SIX_R};
         let mut rng = ChaCha8Rng::seed_from_u64(11);
-        for text in [SIX_R, MIXED] {
+        for text in [SIX_R, MIXED, SCARA, RRP] {
             let mut m = KinematicModel::from_polygon(parse_toml(text, "t.toml").unwrap());
             m.chain.base_pre = Frame::from_xyz_rpy([1.0, 2.0, 0.5], [0.3, -0.2, 0.9]);
             let mut p = m.params.nominal();
