@@ -18,7 +18,11 @@ use std::fmt::Write;
 use std::path::Path;
 
 fn main() -> anyhow::Result<()> {
-    let poly = load_robot(Path::new("scenarios/robots/six_axis_kinematic.toml"), None, None)?;
+    let poly = load_robot(
+        Path::new("scenarios/robots/six_axis_kinematic.toml"),
+        None,
+        None,
+    )?;
     let mut truth = KinematicModel::from_polygon(poly);
     truth.chain.base_pre = Frame::from_xyz_rpy([2.6, -0.4, 0.1], [0.0, 0.0, 35f64.to_radians()]);
     let mut rng = ChaCha8Rng::seed_from_u64(1991);

@@ -2,11 +2,12 @@
 //! itself: exact recovery without noise, statistically consistent standard
 //! deviations with noise, and rank deficiency reported by name.
 
+mod common;
+
 use calbench::calibrate::{CalibrateOptions, calibrate};
-use calbench::identify::gauss_newton::{GnOptions, identify};
-use calbench::identify::problem::{KinematicProblem, Observation, error_norms};
+use calbench::identify::problem::Observation;
 use calbench::model::KinematicModel;
-use calbench::model::describe::parse_toml;
+use calbench::model::describe::load_robot;
 use calbench::model::params::Quantity;
 use calbench::model::transform::Frame;
 use nalgebra::Point3;
@@ -14,51 +15,12 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
-const ROBOT: &str = r#"
-name = "six"
-[[joints]]
-name = "j1"
-type = "revolute"
-point = [0, 0, 0.75]
-direction = [0, 0, 1]
-limits = [-3.0, 3.0]
-[[joints]]
-name = "j2"
-type = "revolute"
-point = [0.35, 0, 0.75]
-direction = [0, 1, 0]
-[[joints]]
-name = "j3"
-type = "revolute"
-point = [0.35, 0, 2.0]
-direction = [0, 1, 0]
-[[joints]]
-name = "j4"
-type = "revolute"
-point = [1.0, 0, 2.055]
-direction = [1, 0, 0]
-[[joints]]
-name = "j5"
-type = "revolute"
-point = [1.45, 0, 2.055]
-direction = [0, 1, 0]
-[[joints]]
-name = "j6"
-type = "revolute"
-point = [1.68, 0, 2.055]
-direction = [1, 0, 0]
-[[tool]]
-name = "r1"
-point = [1.93, 0.05, 2.1]
-[[tool]]
-name = "r2"
-point = [1.8, -0.1, 2.2]
-"#;
-
 /// Nominal model, and a "true" one: every parameter perturbed (lengths
 /// N(0, 0.5 mm), angles N(0, 0.05°)), measuring frame 2.6 m away, turned 35°.
 fn models(seed: u64) -> (KinematicModel, KinematicModel, Vec<f64>) {
-    let nominal = KinematicModel::from_polygon(parse_toml(ROBOT, "six.toml").unwrap());
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/robots/six_axis_kinematic.toml");
+    let nominal = KinematicModel::from_polygon(load_robot(&path, None, None).unwrap());
     let mut truth = nominal.clone();
     truth.chain.base_pre = Frame::from_xyz_rpy([2.6, -0.4, 0.1], [0.01, -0.02, 35f64.to_radians()]);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -147,22 +109,10 @@ fn with_noise_the_standard_deviations_are_consistent() {
         // Truth in the calibration's gauge: fit the identified parameters to
         // noise-free data (unidentifiable ones stay as calibrated).
         let exact = measure(&truth, &pt, &poses(300, 6, false), 0.0, 0);
-        let pb = KinematicProblem {
-            model: &cal.model,
-            obs: &exact,
-        };
-        let opts = GnOptions {
-            step_tolerance: 1e-8,
-            ..GnOptions::default()
-        };
-        let fit = identify(&pb, &cal.p, &cal.gn.identified, &opts).unwrap();
-        let worst = error_norms(&cal.model, &fit.p, &exact)
-            .into_iter()
-            .fold(0.0, f64::max);
-        assert!(worst < 1e-9, "gauge fit exact: {worst}");
+        let truth = common::truth_in_gauge(&cal.model, &cal.p, &cal.gn.identified, &exact);
         for &i in &cal.gn.identified {
             let p = &cal.report.parameters[i];
-            z2.push(((p.value - fit.p[i]) / p.std.unwrap()).powi(2));
+            z2.push(((p.value - truth[i]) / p.std.unwrap()).powi(2));
         }
     }
     let rms_z = (z2.iter().sum::<f64>() / z2.len() as f64).sqrt();

@@ -9,8 +9,7 @@
 mod common;
 
 use calbench::calibrate::{CalibrateOptions, calibrate};
-use calbench::identify::gauss_newton::{GnOptions, identify};
-use calbench::identify::problem::{KinematicProblem, Observation, error_norms};
+use calbench::identify::problem::{Observation, error_norms};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
 use calbench::model::describe::load_robot;
@@ -132,25 +131,11 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
             line: 0,
         })
         .collect();
-    let pb = KinematicProblem {
-        model: &cal.model,
-        obs: &exact,
-    };
-    let opts = GnOptions {
-        step_tolerance: 1e-8,
-        ..GnOptions::default()
-    };
-    let fit = identify(&pb, &cal.p, &cal.gn.identified, &opts).unwrap();
-    let resid = error_norms(&cal.model, &fit.p, &exact);
-    let max_resid = resid.iter().cloned().fold(0.0, f64::max);
-    assert!(
-        max_resid < 1e-9,
-        "the model reproduces the truth exactly: {max_resid} m"
-    );
+    let truth = common::truth_in_gauge(&cal.model, &cal.p, &cal.gn.identified, &exact);
     let mut worst = (String::new(), 0.0);
     for &i in &cal.gn.identified {
         let p = &r.parameters[i];
-        let z = (p.value - fit.p[i]).abs() / p.std.unwrap();
+        let z = (p.value - truth[i]).abs() / p.std.unwrap();
         if z > worst.1 {
             worst = (p.name.clone(), z);
         }
@@ -159,7 +144,7 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
             "{}: identified {} true {} std {} ({z:.2} σ)",
             p.name,
             p.value,
-            fit.p[i],
+            truth[i],
             p.std.unwrap()
         );
     }

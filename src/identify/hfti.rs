@@ -97,13 +97,7 @@ impl Hfti {
 pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
     let (m, n) = (a.nrows(), a.ncols());
     if b.len() == m && n > 0 && m >= 2 * n {
-        let finite = (0..n).all(|j| (0..m).all(|i| a[(i, j)].is_finite()))
-            && b.iter().all(|v| v.is_finite());
-        if !finite {
-            return Err(Error::Numerics(
-                "HFTI: matrix or right-hand side is not finite".into(),
-            ));
-        }
+        check_finite(a, b)?;
         let bs = no_pivoting::factor::recommended_block_size::<f64>(m, n).max(1);
         let par = Par::Seq;
         let req = StackReq::any_of(&[
@@ -136,6 +130,18 @@ pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
     hfti_direct(a, b, tau)
 }
 
+fn check_finite(a: MatRef<'_, f64>, b: &[f64]) -> Result<()> {
+    let finite = (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)].is_finite()))
+        && b.iter().all(|v| v.is_finite());
+    if finite {
+        Ok(())
+    } else {
+        Err(Error::Numerics(
+            "HFTI: matrix or right-hand side is not finite".into(),
+        ))
+    }
+}
+
 /// HFTI with the pivoted QR applied to `A` directly.
 pub fn hfti_direct(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
     let (m, n) = (a.nrows(), a.ncols());
@@ -156,13 +162,7 @@ pub fn hfti_direct(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
             r11: Mat::zeros(0, 0),
         });
     }
-    let finite =
-        (0..n).all(|j| (0..m).all(|i| a[(i, j)].is_finite())) && b.iter().all(|v| v.is_finite());
-    if !finite {
-        return Err(Error::Numerics(
-            "HFTI: matrix or right-hand side is not finite".into(),
-        ));
-    }
+    check_finite(a, b)?;
     let size = m.min(n);
     let bs = no_pivoting::factor::recommended_block_size::<f64>(m, n).max(1);
     let par = Par::Seq;

@@ -90,6 +90,35 @@ impl Builder {
     fn elem(&mut self, kind: Elementary, param: usize, joint: Option<usize>) {
         self.elements.push(Element { kind, param, joint });
     }
+    /// Appends the elements of joint `joint` (0-based): per element the
+    /// parameter suffix, group, elementary transform, nominal value and
+    /// whether it carries the joint action.
+    fn form(&mut self, joint: usize, spec: &[(&str, Group, Elementary, f64, bool)]) {
+        for &(suffix, group, kind, nominal, action) in spec {
+            let quantity = match kind {
+                Elementary::Rot(_) => Quantity::Angle,
+                Elementary::Trans(_) => Quantity::Length,
+            };
+            let i = self.param(format!("j{}.{suffix}", joint + 1), group, quantity, nominal);
+            self.elem(kind, i, action.then_some(joint));
+        }
+    }
+}
+
+/// `θ` about `z` from `x` to the offset `w` (⟂ `z`) and its length `a`;
+/// zero for a vanishing offset.
+fn offset_angle(x: &Vector3<f64>, z: &Vector3<f64>, w: &Vector3<f64>) -> (f64, f64) {
+    if w.norm() > LINE_TOLERANCE {
+        (signed_angle(x, &w.normalize(), z), w.norm())
+    } else {
+        (0.0, 0.0)
+    }
+}
+
+/// `α`, `β` with `Rx(α) Ry(β) e_z` = `zn` expressed in `f · Rz(θ)`.
+fn alpha_beta(f: &Frame, theta: f64, zn: &Vector3<f64>) -> (f64, f64) {
+    let u = f.then(Elementary::Rot(Axis::Z), theta).rot.transpose() * zn;
+    ((-u.y).atan2(u.z), u.x.clamp(-1.0, 1.0).asin())
 }
 
 impl KinematicModel {
@@ -126,112 +155,93 @@ impl KinematicModel {
         let cos_par = polygon.parallel_threshold.cos();
         for i in 0..n {
             let start = b.elements.len();
-            let jn = i + 1;
-            let name = |s: &str| format!("j{jn}.{s}");
             let kind = js[i].kind;
             let z = f.axis(Axis::Z);
             let o = f.origin;
             let x = f.axis(Axis::X);
-            let form;
-            if i + 1 == n {
-                form = match kind {
+            use Elementary::{Rot, Trans};
+            use Group::{Kinematic as K, Structural as S};
+            let (rx, rz, ry) = (Rot(Axis::X), Rot(Axis::Z), Rot(Axis::Y));
+            let (tx, tz) = (Trans(Axis::X), Trans(Axis::Z));
+            let form = if i + 1 == n {
+                match kind {
                     JointKind::Revolute => {
-                        let t = b.param(name("theta"), Group::Kinematic, Quantity::Angle, 0.0);
-                        b.elem(Elementary::Rot(Axis::Z), t, Some(i));
+                        b.form(i, &[("theta", K, rz, 0.0, true)]);
                         JointForm::LastRevolute
                     }
                     JointKind::Prismatic => {
-                        let d = b.param(name("d"), Group::Kinematic, Quantity::Length, 0.0);
-                        b.elem(Elementary::Trans(Axis::Z), d, Some(i));
+                        b.form(i, &[("d", K, tz, 0.0, true)]);
                         JointForm::LastPrismatic
                     }
-                };
+                }
             } else {
                 let pn = js[i + 1].point;
                 let zn = js[i + 1].direction;
                 let parallel = z.dot(&zn).abs() >= cos_par;
                 match (kind, parallel) {
                     (JointKind::Revolute, false) => {
-                        form = JointForm::A;
+                        // (a): along the common normal to axis i+1.
                         let nrm = z.cross(&zn).normalize();
                         let (t, u) = closest_params(&o, &z, &pn, &zn);
-                        let foot_i = o + z * t;
                         let foot_n = pn + zn * u;
                         let theta = signed_angle(&x, &nrm, &z);
-                        let a = (foot_n - foot_i).dot(&nrm);
+                        let a = (foot_n - (o + z * t)).dot(&nrm);
                         let alpha = signed_angle(&z, &zn, &nrm);
                         let s = (pn - foot_n).dot(&zn);
-                        let pt = b.param(name("theta"), Group::Kinematic, Quantity::Angle, theta);
-                        let pd = b.param(name("d"), Group::Kinematic, Quantity::Length, t);
-                        let pa = b.param(name("a"), Group::Kinematic, Quantity::Length, a);
-                        let pal = b.param(name("alpha"), Group::Kinematic, Quantity::Angle, alpha);
-                        let ps = b.param(name("s"), Group::Structural, Quantity::Length, s);
-                        b.elem(Elementary::Rot(Axis::Z), pt, Some(i));
-                        b.elem(Elementary::Trans(Axis::Z), pd, None);
-                        b.elem(Elementary::Trans(Axis::X), pa, None);
-                        b.elem(Elementary::Rot(Axis::X), pal, None);
-                        b.elem(Elementary::Trans(Axis::Z), ps, None);
+                        b.form(
+                            i,
+                            &[
+                                ("theta", K, rz, theta, true),
+                                ("d", K, tz, t, false),
+                                ("a", K, tx, a, false),
+                                ("alpha", K, rx, alpha, false),
+                                ("s", S, tz, s, false),
+                            ],
+                        );
+                        JointForm::A
                     }
                     (JointKind::Revolute, true) => {
-                        form = JointForm::B;
-                        // Point of axis i+1 in the plane through o perpendicular to z.
-                        let t = -(pn - o).dot(&z) / zn.dot(&z);
-                        let q = pn + zn * t;
-                        let v = q - o;
-                        let (theta, a) = if v.norm() > LINE_TOLERANCE {
-                            (signed_angle(&x, &v.normalize(), &z), v.norm())
-                        } else {
-                            (0.0, 0.0)
-                        };
-                        let fr = f.then(Elementary::Rot(Axis::Z), theta);
-                        let u = fr.rot.transpose() * zn;
-                        let beta = u.x.clamp(-1.0, 1.0).asin();
-                        let alpha = (-u.y).atan2(u.z);
-                        let s = (pn - q).dot(&zn);
-                        let pt = b.param(name("theta"), Group::Kinematic, Quantity::Angle, theta);
-                        let pa = b.param(name("a"), Group::Kinematic, Quantity::Length, a);
-                        let pal = b.param(name("alpha"), Group::Kinematic, Quantity::Angle, alpha);
-                        let pb = b.param(name("beta"), Group::Kinematic, Quantity::Angle, beta);
-                        let ps = b.param(name("s"), Group::Structural, Quantity::Length, s);
-                        b.elem(Elementary::Rot(Axis::Z), pt, Some(i));
-                        b.elem(Elementary::Trans(Axis::X), pa, None);
-                        b.elem(Elementary::Rot(Axis::X), pal, None);
-                        b.elem(Elementary::Rot(Axis::Y), pb, None);
-                        b.elem(Elementary::Trans(Axis::Z), ps, None);
+                        // (b): to the point of axis i+1 in the plane through o
+                        // perpendicular to z.
+                        let q = pn + zn * (-(pn - o).dot(&z) / zn.dot(&z));
+                        let (theta, a) = offset_angle(&x, &z, &(q - o));
+                        let (alpha, beta) = alpha_beta(&f, theta, &zn);
+                        b.form(
+                            i,
+                            &[
+                                ("theta", K, rz, theta, true),
+                                ("a", K, tx, a, false),
+                                ("alpha", K, rx, alpha, false),
+                                ("beta", K, ry, beta, false),
+                                ("s", S, tz, (pn - q).dot(&zn), false),
+                            ],
+                        );
+                        JointForm::B
                     }
                     (JointKind::Prismatic, _) => {
-                        form = JointForm::C;
-                        // Rz(θ) Tx(a) reach the line through the next axis
-                        // point parallel to this axis, Tz(d) the point itself;
-                        // Rx(α) Ry(β) turn z onto the next axis (any unit
-                        // vector is reachable, so no parallel special case).
+                        // (c): Rz(θ) Tx(a) reach the line through the next
+                        // axis point parallel to this axis, Tz(d) the point
+                        // itself; Rx(α) Ry(β) turn z onto the next axis (any
+                        // unit vector is reachable: no parallel special case).
                         let off = pn - o;
                         let d = off.dot(&z);
-                        let w = off - z * d;
-                        let (theta, a) = if w.norm() > LINE_TOLERANCE {
-                            (signed_angle(&x, &w.normalize(), &z), w.norm())
-                        } else {
-                            (0.0, 0.0)
-                        };
-                        let fr = f.then(Elementary::Rot(Axis::Z), theta);
-                        let u = fr.rot.transpose() * zn;
-                        let beta = u.x.clamp(-1.0, 1.0).asin();
-                        let alpha = (-u.y).atan2(u.z);
-                        let pt = b.param(name("theta"), Group::Structural, Quantity::Angle, theta);
-                        let pa = b.param(name("a"), Group::Structural, Quantity::Length, a);
-                        let pd = b.param(name("d"), Group::Kinematic, Quantity::Length, d);
-                        let pal = b.param(name("alpha"), Group::Kinematic, Quantity::Angle, alpha);
-                        let pb = b.param(name("beta"), Group::Kinematic, Quantity::Angle, beta);
-                        let ps = b.param(name("s"), Group::Structural, Quantity::Length, 0.0);
-                        b.elem(Elementary::Rot(Axis::Z), pt, None);
-                        b.elem(Elementary::Trans(Axis::X), pa, None);
-                        b.elem(Elementary::Trans(Axis::Z), pd, Some(i));
-                        b.elem(Elementary::Rot(Axis::X), pal, None);
-                        b.elem(Elementary::Rot(Axis::Y), pb, None);
-                        b.elem(Elementary::Trans(Axis::Z), ps, None);
+                        let (theta, a) = offset_angle(&x, &z, &(off - z * d));
+                        let (alpha, beta) = alpha_beta(&f, theta, &zn);
+                        b.form(
+                            i,
+                            &[
+                                ("theta", S, rz, theta, false),
+                                ("a", S, tx, a, false),
+                                ("d", K, tz, d, true),
+                                ("alpha", K, rx, alpha, false),
+                                ("beta", K, ry, beta, false),
+                                ("s", S, tz, 0.0, false),
+                            ],
+                        );
+                        JointForm::C
                     }
                 }
-            }
+            };
             joints.push(ChainJoint {
                 name: js[i].name.clone(),
                 kind,

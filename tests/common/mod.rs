@@ -45,3 +45,30 @@ pub fn read_table(path: &std::path::Path) -> Vec<Vec<String>> {
         .map(|l| l.split_whitespace().map(|s| s.to_string()).collect())
         .collect()
 }
+
+/// The true parameters in a calibration's parameterisation and gauge: the
+/// identified parameters fitted to noise-free true positions `exact`, the
+/// others kept as calibrated. Panics unless the fit is exact (< 1 nm).
+pub fn truth_in_gauge(
+    model: &calbench::model::KinematicModel,
+    p: &[f64],
+    identified: &[usize],
+    exact: &[calbench::identify::problem::Observation],
+) -> Vec<f64> {
+    use calbench::identify::gauss_newton::{GnOptions, identify};
+    use calbench::identify::problem::{KinematicProblem, error_norms};
+    let pb = KinematicProblem { model, obs: exact };
+    let opts = GnOptions {
+        step_tolerance: 1e-8,
+        ..GnOptions::default()
+    };
+    let fit = identify(&pb, p, identified, &opts).unwrap();
+    let worst = error_norms(model, &fit.p, exact)
+        .into_iter()
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 1e-9,
+        "the model reproduces the truth exactly: {worst} m"
+    );
+    fit.p
+}
