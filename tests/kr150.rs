@@ -153,3 +153,40 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
         r.rank, v.after.rms_mm, rms_true, worst.0, worst.1
     );
 }
+
+/// `calibrated.toml` and `calibrated.urdf` are usable again as `--robot`, and
+/// reproduce the calibrated predictions: their "before" model (base frame and
+/// points re-registered) is as good as the calibrated one.
+#[test]
+fn calibrated_descriptions_round_trip_through_the_cli() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = dir.join("kr150_like.urdf");
+    let csv = dir.join("six_axis_200.csv");
+    let run = |robot: &str, out: &str| {
+        let out = tmp.path().join(out);
+        let (ok, _, stderr) = common::bench(&[
+            "calibrate",
+            "--robot",
+            robot,
+            "--data",
+            csv.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{stderr}");
+        (common::report(&out), out)
+    };
+    let (first, out) = run(urdf.to_str().unwrap(), "first");
+    let after = first["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    for file in ["calibrated.toml", "calibrated.urdf"] {
+        let (again, _) = run(out.join(file).to_str().unwrap(), file);
+        let before = again["verification"]["before"]["rms_mm"].as_f64().unwrap();
+        assert!(
+            (before - after).abs() < 1e-6,
+            "{file}: before {before} mm, calibrated {after} mm"
+        );
+    }
+}
