@@ -5,7 +5,7 @@
 use calbench::calibrate::{CalibrateOptions, calibrate};
 use calbench::identify::gauss_newton::{GnOptions, LeastSquares, identify};
 use calbench::identify::hfti::hfti;
-use calbench::identify::problem::{KinematicProblem, Observation};
+use calbench::identify::problem::{CalibrationProblem, Observation};
 use calbench::identify::registration::register;
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
@@ -38,10 +38,7 @@ fn benches(c: &mut Criterion) {
     let mut p = model.params.nominal();
     register(&mut model, &mut p, &ident).expect("registration");
     let free = model.params.selected(GroupSet::KINEMATIC);
-    let pb = KinematicProblem {
-        model: &model,
-        obs: &ident,
-    };
+    let pb = CalibrationProblem::new(&model, &ident);
     let mut jac = faer::Mat::zeros(0, 0);
     let mut res = Vec::new();
     c.bench_function("fk_jacobian_kr150_200poses_30params", |b| {

@@ -3,7 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::{GnOptions, GnResult, identify};
-use crate::identify::problem::{KinematicProblem, Observation, error_norms, residual_count};
+use crate::identify::problem::{CalibrationProblem, Observation, error_norms, residual_count};
 use crate::identify::registration::register;
 use crate::identify::report::*;
 use crate::identify::stats::ErrorStats;
@@ -106,18 +106,12 @@ pub fn calibrate(
     register(&mut model, &mut p, ident)?;
     let reg = model.params.registration();
     let before = {
-        let pb = KinematicProblem {
-            model: &model,
-            obs: ident,
-        };
+        let pb = CalibrationProblem::new(&model, ident);
         identify(&pb, &p, &reg, &opts.gn)?
     };
     let p_before = before.p.clone();
     let gn = {
-        let pb = KinematicProblem {
-            model: &model,
-            obs: ident,
-        };
+        let pb = CalibrationProblem::new(&model, ident);
         identify(&pb, &p_before, &free, &opts.gn)?
     };
     let identify_ms = t0.elapsed().as_secs_f64() * 1e3;

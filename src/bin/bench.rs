@@ -104,7 +104,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
             );
         }
     }
-    let model = KinematicModel::from_polygon(poly);
+    let model = KinematicModel::new(poly, &a.robot.display().to_string())?;
     let opts = CalibrateOptions {
         groups,
         gn: GnOptions {

@@ -4,8 +4,11 @@
 use crate::model::KinematicModel;
 use crate::model::chain::PoseFrames;
 use crate::model::params::TCP_SCALE;
+use crate::model::polygon::JointKind;
+use crate::model::statics::PoseLoads;
+use crate::model::transform::Elementary;
 use faer::Mat;
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 
 /// One measured pose: joint values (SI) and the measured points (`None` where a
 /// point was not measured), in the measuring frame (m).
@@ -34,23 +37,7 @@ pub fn residual_count(obs: &[Observation]) -> usize {
 /// Predicted minus measured position of every measured point, stacked
 /// (x, y, z per point, poses in order), in metres.
 pub fn residuals(model: &KinematicModel, p: &[f64], obs: &[Observation], out: &mut Vec<f64>) {
-    out.clear();
-    let prep = model.chain.prepare(p);
-    let tools: Vec<Point3<f64>> = model
-        .chain
-        .tools
-        .iter()
-        .map(|t| Point3::new(p[t.params[0]], p[t.params[1]], p[t.params[2]]))
-        .collect();
-    for o in obs {
-        let f = prep.flange(&o.q);
-        for (m, t) in o.points.iter().zip(&tools) {
-            if let Some(m) = m {
-                let x = f.transform_point(t);
-                out.extend_from_slice(&[x.x - m.x, x.y - m.y, x.z - m.z]);
-            }
-        }
-    }
+    CalibrationProblem::new(model, obs).residuals_m(p, out);
 }
 
 /// Error norms `‖T(p, q) − M‖` of every measured point (m).
@@ -62,118 +49,263 @@ pub fn error_norms(model: &KinematicModel, p: &[f64], obs: &[Observation]) -> Ve
         .collect()
 }
 
-/// Residuals (in units of [`TCP_SCALE`], i.e. µm) and the scaled Jacobian
-/// `J_s = J · diag(scale) / TCP_SCALE` for the parameters `cols`, so that a
-/// unit step in column `j` changes parameter `cols[j]` by its scale.
-pub fn scaled_jacobian(
-    model: &KinematicModel,
-    p: &[f64],
-    obs: &[Observation],
-    cols: &[usize],
-    jac: &mut Mat<f64>,
-    res: &mut Vec<f64>,
-) {
-    let rows = residual_count(obs);
-    if jac.nrows() != rows || jac.ncols() != cols.len() {
-        *jac = Mat::zeros(rows, cols.len());
-    } else {
-        jac.fill(0.0);
-    }
-    res.clear();
-    // Which elements and tool coordinates feed which column.
-    let scale: Vec<f64> = cols
-        .iter()
-        .map(|&c| model.params.params[c].scale / TCP_SCALE)
-        .collect();
-    let mut colmap = vec![None; model.params.len()];
-    for (j, &c) in cols.iter().enumerate() {
-        colmap[c] = Some(j);
-    }
-    let elems: Vec<(usize, usize, bool)> = model
-        .chain
-        .elements
-        .iter()
-        .enumerate()
-        .filter_map(|(i, e)| {
-            colmap[e.param].map(|c| {
-                (
-                    i,
-                    c,
-                    matches!(e.kind, crate::model::transform::Elementary::Rot(_)),
-                )
+/// The identification problem: a model, its observations, and the static
+/// loads of every pose (computed once, from the nominal model).
+pub struct CalibrationProblem<'a> {
+    /// The calibration model.
+    pub model: &'a KinematicModel,
+    /// The measured poses (joint columns are motor encoder values `h`).
+    pub obs: &'a [Observation],
+    /// Static loads per pose.
+    pub loads: Vec<PoseLoads>,
+    var_elements: Vec<usize>,
+}
+
+impl<'a> CalibrationProblem<'a> {
+    /// Sets up the problem: loads of every pose.
+    pub fn new(model: &'a KinematicModel, obs: &'a [Observation]) -> Self {
+        let loads = obs.iter().map(|o| model.loads(&o.q)).collect();
+        let var_elements = (0..model.chain.dof())
+            .map(|j| {
+                model
+                    .chain
+                    .elements
+                    .iter()
+                    .position(|e| e.joint == Some(j))
+                    .unwrap_or(0)
             })
+            .collect();
+        CalibrationProblem {
+            model,
+            obs,
+            loads,
+            var_elements,
+        }
+    }
+
+    /// Whether beam deflections must be applied at `p` (some beam compliance
+    /// non-zero, or one of them differentiated); skipping them otherwise is exact.
+    fn beams_active(&self, p: &[f64], cols: &[usize]) -> bool {
+        self.model.beam_params.iter().any(|&(a, b)| {
+            p[a] != 0.0
+                || b.is_some_and(|b| p[b] != 0.0)
+                || cols.contains(&a)
+                || b.is_some_and(|b| cols.contains(&b))
         })
-        .collect();
-    let tools: Vec<(Point3<f64>, [Option<usize>; 3])> = model
-        .chain
-        .tools
-        .iter()
-        .map(|t| {
-            (
-                Point3::new(p[t.params[0]], p[t.params[1]], p[t.params[2]]),
-                t.params.map(|i| colmap[i]),
-            )
-        })
-        .collect();
-    let mut pf = PoseFrames::default();
-    let prep = model.chain.prepare(p);
-    let mut row = 0;
-    for o in obs {
-        prep.frames_into(&o.q, &mut pf);
-        for (m, (t, tcols)) in o.points.iter().zip(&tools) {
-            let Some(m) = m else { continue };
-            let x = pf.flange.transform_point(t);
-            for &(i, c, rot) in &elems {
-                let ef = &pf.elements[i];
-                let d = if rot {
-                    ef.axis.cross(&(x - ef.origin))
-                } else {
-                    ef.axis
-                };
-                let col = jac.col_as_slice_mut(c);
-                col[row] += d.x * scale[c];
-                col[row + 1] += d.y * scale[c];
-                col[row + 2] += d.z * scale[c];
+    }
+
+    /// Beam sub-element values at `p` for the loads of one pose.
+    fn beam_values(&self, p: &[f64], loads: &PoseLoads, out: &mut Vec<[f64; 6]>) {
+        out.clear();
+        for (&(kxy, kz), (bend, tors)) in self.model.beam_params.iter().zip(&loads.beams) {
+            let (a, b) = (p[kxy], kz.map_or(0.0, |k| p[k]));
+            let mut v = [0.0; 6];
+            for c in 0..6 {
+                v[c] = a * bend[c] + b * tors[c];
             }
-            for (a, tc) in tcols.iter().enumerate() {
-                if let Some(c) = *tc {
-                    let d = pf.flange.rot.column(a);
-                    let col = jac.col_as_slice_mut(c);
-                    col[row] += d[0] * scale[c];
-                    col[row + 1] += d[1] * scale[c];
-                    col[row + 2] += d[2] * scale[c];
+            out.push(v);
+        }
+    }
+
+    /// Predicted minus measured positions (m).
+    pub fn residuals_m(&self, p: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        let model = self.model;
+        let beams_on = self.beams_active(p, &[]);
+        let prep = model.chain.prepare(p, beams_on);
+        let tools: Vec<Point3<f64>> = model
+            .chain
+            .tools
+            .iter()
+            .map(|t| Point3::new(p[t.params[0]], p[t.params[1]], p[t.params[2]]))
+            .collect();
+        let mut q = vec![0.0; model.chain.dof()];
+        let mut bv = Vec::new();
+        for (o, l) in self.obs.iter().zip(&self.loads) {
+            model
+                .gear
+                .joint_values(p, &o.q, &l.joint, &l.sign, &mut q, None);
+            if beams_on {
+                self.beam_values(p, l, &mut bv);
+            }
+            let f = prep.flange(&q, &bv);
+            for (m, t) in o.points.iter().zip(&tools) {
+                if let Some(m) = m {
+                    let x = f.transform_point(t);
+                    out.extend_from_slice(&[x.x - m.x, x.y - m.y, x.z - m.z]);
                 }
             }
-            res.extend_from_slice(&[
-                (x.x - m.x) / TCP_SCALE,
-                (x.y - m.y) / TCP_SCALE,
-                (x.z - m.z) / TCP_SCALE,
-            ]);
-            row += 3;
+        }
+    }
+
+    /// Residuals (in units of [`TCP_SCALE`], i.e. µm) and the scaled Jacobian
+    /// `J_s = J · diag(scale) / TCP_SCALE` for the parameters `cols`, so that a
+    /// unit step in column `j` changes parameter `cols[j]` by its scale.
+    /// Chain rule: kinematic parameters through the elementary transforms, gear
+    /// parameters through `∂P/∂q_i · ∂q_i/∂p`, beam compliances through the
+    /// beam's six differential sub-elements.
+    pub fn scaled_jacobian(
+        &self,
+        p: &[f64],
+        cols: &[usize],
+        jac: &mut Mat<f64>,
+        res: &mut Vec<f64>,
+    ) {
+        let model = self.model;
+        let rows = residual_count(self.obs);
+        if jac.nrows() != rows || jac.ncols() != cols.len() {
+            *jac = Mat::zeros(rows, cols.len());
+        } else {
+            jac.fill(0.0);
+        }
+        res.clear();
+        let scale: Vec<f64> = cols
+            .iter()
+            .map(|&c| model.params.params[c].scale / TCP_SCALE)
+            .collect();
+        let mut colmap = vec![None; model.params.len()];
+        for (j, &c) in cols.iter().enumerate() {
+            colmap[c] = Some(j);
+        }
+        let elems: Vec<(usize, usize, bool)> = model
+            .chain
+            .elements
+            .iter()
+            .enumerate()
+            .filter_map(|(i, e)| {
+                colmap[e.param].map(|c| (i, c, matches!(e.kind, Elementary::Rot(_))))
+            })
+            .collect();
+        let tools: Vec<(Point3<f64>, [Option<usize>; 3])> = model
+            .chain
+            .tools
+            .iter()
+            .map(|t| {
+                (
+                    Point3::new(p[t.params[0]], p[t.params[1]], p[t.params[2]]),
+                    t.params.map(|i| colmap[i]),
+                )
+            })
+            .collect();
+        let gear_cols = model.gear.joints.iter().any(|g| {
+            colmap[g.ratio].is_some()
+                || colmap[g.compliance].is_some()
+                || colmap[g.backlash].is_some()
+                || g.couplings.iter().any(|c| colmap[c.1].is_some())
+                || g.eccentricity
+                    .is_some_and(|e| e.iter().any(|&k| colmap[k].is_some()))
+        });
+        let beam_cols: Vec<(usize, Option<usize>, Option<usize>)> = model
+            .beam_params
+            .iter()
+            .enumerate()
+            .map(|(b, &(kxy, kz))| (b, colmap[kxy], kz.and_then(|k| colmap[k])))
+            .filter(|(_, a, b)| a.is_some() || b.is_some())
+            .collect();
+        let beams_on = self.beams_active(p, cols);
+        let mut pf = PoseFrames::default();
+        let prep = model.chain.prepare(p, beams_on);
+        let mut q = vec![0.0; model.chain.dof()];
+        let mut dq: Vec<Vec<(usize, f64)>> = Vec::new();
+        let mut bv = Vec::new();
+        let mut row = 0;
+        for (o, l) in self.obs.iter().zip(&self.loads) {
+            model.gear.joint_values(
+                p,
+                &o.q,
+                &l.joint,
+                &l.sign,
+                &mut q,
+                gear_cols.then_some(&mut dq),
+            );
+            if beams_on {
+                self.beam_values(p, l, &mut bv);
+            }
+            prep.frames_into(&q, &bv, &mut pf);
+            for (m, (t, tcols)) in o.points.iter().zip(&tools) {
+                let Some(m) = m else { continue };
+                let x = pf.flange.transform_point(t);
+                let mut add = |c: usize, d: Vector3<f64>| {
+                    let col = jac.col_as_slice_mut(c);
+                    col[row] += d.x * scale[c];
+                    col[row + 1] += d.y * scale[c];
+                    col[row + 2] += d.z * scale[c];
+                };
+                for &(i, c, rot) in &elems {
+                    let ef = &pf.elements[i];
+                    add(
+                        c,
+                        if rot {
+                            ef.axis.cross(&(x - ef.origin))
+                        } else {
+                            ef.axis
+                        },
+                    );
+                }
+                for (a, tc) in tcols.iter().enumerate() {
+                    if let Some(c) = *tc {
+                        add(c, pf.flange.rot.column(a).into_owned());
+                    }
+                }
+                if gear_cols {
+                    for (j, d) in dq.iter().enumerate() {
+                        let ef = &pf.elements[self.var_elements[j]];
+                        let dpdq = match model.chain.joints[j].kind {
+                            JointKind::Revolute => ef.axis.cross(&(x - ef.origin)),
+                            JointKind::Prismatic => ef.axis,
+                        };
+                        for &(pi, v) in d {
+                            if let Some(c) = colmap[pi] {
+                                add(c, dpdq * v);
+                            }
+                        }
+                    }
+                }
+                for &(b, cxy, cz) in &beam_cols {
+                    let sub = &pf.beam_elements[b];
+                    let dsub = |c: usize| {
+                        let ef = &sub[c];
+                        if c < 3 {
+                            ef.axis
+                        } else {
+                            ef.axis.cross(&(x - ef.origin))
+                        }
+                    };
+                    let (bend, tors) = &l.beams[b];
+                    if let Some(c) = cxy {
+                        let mut d = Vector3::zeros();
+                        for (k, b) in bend.iter().enumerate().take(5) {
+                            d += dsub(k) * *b;
+                        }
+                        add(c, d);
+                    }
+                    if let Some(c) = cz {
+                        add(c, dsub(5) * tors[5]);
+                    }
+                }
+                res.extend_from_slice(&[
+                    (x.x - m.x) / TCP_SCALE,
+                    (x.y - m.y) / TCP_SCALE,
+                    (x.z - m.z) / TCP_SCALE,
+                ]);
+                row += 3;
+            }
         }
     }
 }
 
-/// The kinematic identification problem: a model and its observations.
-pub struct KinematicProblem<'a> {
-    /// The calibration model.
-    pub model: &'a KinematicModel,
-    /// The measured poses.
-    pub obs: &'a [Observation],
-}
-
-impl crate::identify::gauss_newton::LeastSquares for KinematicProblem<'_> {
+impl crate::identify::gauss_newton::LeastSquares for CalibrationProblem<'_> {
     fn rows(&self) -> usize {
         residual_count(self.obs)
     }
     fn residuals(&self, p: &[f64], out: &mut Vec<f64>) {
-        residuals(self.model, p, self.obs, out);
+        self.residuals_m(p, out);
         for v in out.iter_mut() {
             *v /= TCP_SCALE;
         }
     }
     fn jacobian(&self, p: &[f64], cols: &[usize], jac: &mut Mat<f64>, res: &mut Vec<f64>) {
-        scaled_jacobian(self.model, p, self.obs, cols, jac, res);
+        self.scaled_jacobian(p, cols, jac, res);
     }
     fn scales(&self) -> Vec<f64> {
         self.model.params.scales()
@@ -223,7 +355,7 @@ mod tests {
             let all: Vec<usize> = (0..model.params.len()).collect();
             let mut jac = Mat::zeros(0, 0);
             let mut res = Vec::new();
-            scaled_jacobian(&model, &p, &obs, &all, &mut jac, &mut res);
+            CalibrationProblem::new(&model, &obs).scaled_jacobian(&p, &all, &mut jac, &mut res);
             let mut r0 = Vec::new();
             residuals(&model, &p, &obs, &mut r0);
             for (c, &i) in all.iter().enumerate() {

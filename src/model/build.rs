@@ -2,13 +2,18 @@
 //! joint transformation form of every joint, its nominal parameters, the base
 //! and tool parameters, names, groups and model-based scales.
 
-use crate::model::chain::{Chain, ChainJoint, Element, JointForm, ToolPoint};
+use crate::error::{Error, Result};
+use crate::model::chain::{BeamSlot, Chain, ChainJoint, Element, JointForm, ToolPoint};
+use crate::model::gear::{Gear, GearJoint};
 use crate::model::params::{Group, Param, ParamSet, Quantity, TCP_SCALE};
 use crate::model::polygon::{JointKind, LINE_TOLERANCE, Polygon};
+use crate::model::statics::{BeamStatic, MassPoint, Statics, walk};
 use crate::model::transform::{Axis, Elementary, Frame};
 use nalgebra::{Matrix3, Point3, Vector3};
 
-/// The calibration model of a robot: its chain and its parameter vector.
+/// The calibration model of a robot (DESIGN §2): its chain of elementary
+/// transforms with beams, the gear model, the static model and the parameter
+/// vector.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KinematicModel {
     /// The polygon model the chain was generated from.
@@ -17,6 +22,15 @@ pub struct KinematicModel {
     pub chain: Chain,
     /// Names, groups, nominal values and scales of the parameters.
     pub params: ParamSet,
+    /// Encoder values to joint values.
+    pub gear: Gear,
+    /// Masses, beams and load magnitudes.
+    pub statics: Statics,
+    /// What the model generation decided that a user should know (e.g. a beam
+    /// along a rotary axis whose torsion is not identified).
+    pub notes: Vec<String>,
+    /// Per beam: the parameters `k_xy` and (unless along a rotary axis) `k_z`.
+    pub beam_params: Vec<(usize, Option<usize>)>,
 }
 
 /// Characteristic length of the robot (m): the sum of all nominal translations
@@ -122,12 +136,34 @@ fn alpha_beta(f: &Frame, theta: f64, zn: &Vector3<f64>) -> (f64, f64) {
 }
 
 impl KinematicModel {
-    /// Generates the model from a validated polygon model.
+    /// Generates the model from a validated polygon model, with the
+    /// non-geometric parts (gear, statics, beams); `file` names the description
+    /// in errors.
+    /// A beam compliance given for a translation that is not a beam is an error.
+    pub fn new(polygon: Polygon, file: &str) -> Result<KinematicModel> {
+        let mut m = KinematicModel::kinematic(polygon);
+        if let Some(e) = m.add_non_geometric() {
+            return Err(Error::description(file, e));
+        }
+        Ok(m)
+    }
+
+    /// As [`KinematicModel::new`], but a beam compliance given for a
+    /// translation that is not a beam is only noted in [`KinematicModel::notes`].
+    pub fn from_polygon(polygon: Polygon) -> KinematicModel {
+        let mut m = KinematicModel::kinematic(polygon);
+        if let Some(e) = m.add_non_geometric() {
+            m.notes.push(format!("ignored: {e}"));
+        }
+        m
+    }
+
+    /// Generates the kinematic part of the model from a validated polygon model.
     ///
     /// For each joint `i` with frame `F_i` on its axis, the nominal parameters
     /// are computed so that `F_i · A_i(0)` lies on axis `i+1` at the point given
     /// in the description, with z along that axis (forms (a), (b), (c)).
-    pub fn from_polygon(polygon: Polygon) -> KinematicModel {
+    fn kinematic(polygon: Polygon) -> KinematicModel {
         let mut b = Builder {
             params: ParamSet::default(),
             elements: Vec::new(),
@@ -289,12 +325,296 @@ impl KinematicModel {
             elements: b.elements,
             joints,
             tools,
+            beams: Vec::new(),
         };
         KinematicModel {
             polygon,
             chain,
             params: b.params,
+            gear: Gear::default(),
+            statics: Statics::default(),
+            notes: Vec::new(),
+            beam_params: Vec::new(),
         }
+    }
+
+    /// Adds the gear model, the static model and the beams (DESIGN §2.2–2.4);
+    /// returns a message if a given beam compliance names no beam.
+    fn add_non_geometric(&mut self) -> Option<String> {
+        let n = self.chain.dof();
+        let poly = self.polygon.clone();
+        let l_char = characteristic_length(&self.params);
+        let g = poly.gravity;
+        let gn = g.norm();
+        let push = |ps: &mut ParamSet,
+                    name: String,
+                    group: Group,
+                    q: Quantity,
+                    nominal: f64,
+                    scale: f64| {
+            ps.push(Param {
+                name,
+                group,
+                quantity: q,
+                nominal,
+                scale,
+                registration: false,
+            })
+        };
+        let h_typ = |j: usize| {
+            poly.joints[j]
+                .limits
+                .map(|[lo, hi]| lo.abs().max(hi.abs()))
+                .unwrap_or(match poly.joints[j].kind {
+                    JointKind::Revolute => std::f64::consts::PI,
+                    JointKind::Prismatic => 1.0,
+                })
+                .max(1e-3)
+        };
+        // Masses in their link frames (walk at q = 0).
+        let p0 = self.params.nominal();
+        let w0 = walk(self, &p0, &vec![0.0; n]);
+        let mut masses = Vec::new();
+        for (i, j) in poly.joints.iter().enumerate() {
+            if let Some(b) = &j.body {
+                masses.push(MassPoint {
+                    link: i,
+                    local: w0.links[i].inverse().transform_point(&b.cog),
+                    mass: b.mass,
+                });
+            }
+        }
+        if let Some(b) = &poly.payload {
+            masses.push(MassPoint {
+                link: n - 1,
+                local: w0.links[n - 1].inverse().transform_point(&b.cog),
+                mass: b.mass,
+            });
+        }
+        // Typical loads at the zero position (upper bounds of |F_i|).
+        let typical: Vec<f64> = (0..n)
+            .map(|i| {
+                let (_, o) = w0.axes[i];
+                let t: f64 = masses
+                    .iter()
+                    .filter(|m| m.link >= i)
+                    .map(|m| {
+                        let c = w0.links[m.link].transform_point(&m.local);
+                        match poly.joints[i].kind {
+                            JointKind::Revolute => m.mass * gn * (c - o).norm(),
+                            JointKind::Prismatic => m.mass * gn,
+                        }
+                    })
+                    .sum();
+                if t > 0.0 { t } else { 1.0 }
+            })
+            .collect();
+        // Gear parameters.
+        let mut joints = Vec::with_capacity(n);
+        for (i, j) in poly.joints.iter().enumerate() {
+            let jn = i + 1;
+            let rev = j.kind == JointKind::Revolute;
+            let (qty, lever) = if rev {
+                (Quantity::Angle, l_char)
+            } else {
+                (Quantity::Length, 1.0)
+            };
+            let ps = &mut self.params;
+            let ratio = push(
+                ps,
+                format!("j{jn}.ratio"),
+                Group::Transmission,
+                Quantity::Angle,
+                j.gear.ratio,
+                TCP_SCALE / (lever * h_typ(i)),
+            );
+            ps.params[ratio].quantity = qty;
+            let couplings = poly
+                .couplings
+                .iter()
+                .filter(|c| c.joint == i)
+                .map(|c| {
+                    let k = push(
+                        ps,
+                        format!("j{jn}.coupling{}", c.motor + 1),
+                        Group::Transmission,
+                        qty,
+                        c.value,
+                        TCP_SCALE / (lever * h_typ(c.motor)),
+                    );
+                    (c.motor, k)
+                })
+                .collect();
+            let eccentricity = (rev || j.gear.lead.is_some()).then(|| {
+                [0, 1].map(|c| {
+                    push(
+                        ps,
+                        format!("j{jn}.{}", ["ecc_cos", "ecc_sin"][c]),
+                        Group::Eccentricity,
+                        qty,
+                        j.gear.eccentricity[c],
+                        TCP_SCALE / lever,
+                    )
+                })
+            });
+            let compliance = push(
+                ps,
+                format!("j{jn}.compliance"),
+                Group::JointElasticity,
+                qty,
+                j.gear.stiffness.map_or(0.0, |k| 1.0 / k),
+                TCP_SCALE / (lever * typical[i]),
+            );
+            let backlash = push(
+                ps,
+                format!("j{jn}.backlash"),
+                Group::Backlash,
+                qty,
+                j.gear.backlash,
+                TCP_SCALE / lever,
+            );
+            joints.push(GearJoint {
+                kind: j.kind,
+                lead: j.gear.lead,
+                ratio,
+                couplings,
+                eccentricity,
+                compliance,
+                backlash,
+            });
+        }
+        self.gear = Gear { joints };
+        // Beams: clearly non-zero translations of links marked as beams, when
+        // the model has masses to load them.
+        let mut slots = Vec::new();
+        let mut beam_statics = Vec::new();
+        let mut found = Vec::new();
+        if !masses.is_empty() {
+            let mut link: Option<usize> = None;
+            for (ei, e) in self
+                .chain
+                .elements
+                .iter()
+                .enumerate()
+                .skip(self.chain.base_elements)
+            {
+                if let Some(j) = e.joint {
+                    link = Some(j);
+                }
+                let (Elementary::Trans(axis), Some(l)) = (e.kind, link) else {
+                    continue;
+                };
+                if e.joint.is_some() && self.chain.joints[l].kind == JointKind::Prismatic {
+                    // The prismatic joint's own travel is not a link.
+                    continue;
+                }
+                let len = p0[e.param];
+                if len.abs() < poly.beam_min_length || !poly.joints[l].body.is_none_or(|b| b.beam) {
+                    continue;
+                }
+                let stem = self.params.params[e.param].name.clone();
+                // Beam frame: z along the beam, a cyclic permutation of the axes.
+                let sgn = len.signum();
+                let (ex, ey, ez) = match axis {
+                    Axis::X => (Vector3::y() * sgn, Vector3::z(), Vector3::x() * sgn),
+                    Axis::Y => (Vector3::z() * sgn, Vector3::x(), Vector3::y() * sgn),
+                    Axis::Z => (Vector3::x() * sgn, Vector3::y(), Vector3::z() * sgn),
+                };
+                let to_beam = Frame::new(Matrix3::from_columns(&[ex, ey, ez]), Point3::origin());
+                // Collinear with the rotary axis of its own or the next joint?
+                let slot = BeamSlot {
+                    element: ei,
+                    to_beam,
+                };
+                self.chain.beams.push(slot.clone());
+                let wz = walk(self, &p0, &vec![0.0; n]);
+                let end = *wz.beam_ends.last().unwrap_or(&Frame::identity());
+                let dir = end.axis(Axis::Z);
+                let start = end.origin - dir * len.abs();
+                let collinear = [l, l + 1].into_iter().filter(|&k| k < n).find(|&k| {
+                    let (z, o) = w0.axes[k];
+                    let off = start - o;
+                    poly.joints[k].kind == JointKind::Revolute
+                        && 1.0 - z.dot(&dir).abs() < 1e-9
+                        && (off - z * off.dot(&z)).norm() < 1e-9
+                });
+                self.chain.beams.pop();
+                slots.push(slot);
+                let half = poly.joints[l].body.map_or(0.0, |b| 0.5 * b.mass);
+                let f_typ = (gn
+                    * (half
+                        + masses
+                            .iter()
+                            .filter(|m| m.link > l)
+                            .map(|m| m.mass)
+                            .sum::<f64>()))
+                .max(1.0);
+                let given = poly.beams.iter().find(|b| b.name == stem);
+                let l_abs = len.abs();
+                let kxy = push(
+                    &mut self.params,
+                    format!("{stem}.k_xy"),
+                    Group::LinkElasticity,
+                    Quantity::Length,
+                    given.map_or(0.0, |b| b.k_xy),
+                    TCP_SCALE / (f_typ * (l_abs.powi(3) / 3.0 + l_abs * l_abs * l_char / 2.0)),
+                );
+                let kz = match collinear {
+                    Some(k) => {
+                        self.notes.push(format!(
+                            "beam {stem} lies along the rotary axis of joint '{}': its torsion is not separable from that joint's elasticity and is not modelled",
+                            poly.joints[k].name
+                        ));
+                        None
+                    }
+                    None => Some(push(
+                        &mut self.params,
+                        format!("{stem}.k_z"),
+                        Group::LinkElasticity,
+                        Quantity::Length,
+                        given.map_or(0.0, |b| b.k_z),
+                        TCP_SCALE / (f_typ * l_char * l_char * l_abs),
+                    )),
+                };
+                for q in [Some(kxy), kz].into_iter().flatten() {
+                    self.params.params[q].quantity = Quantity::Length;
+                }
+                beam_statics.push(BeamStatic {
+                    link: l,
+                    half_mass: half,
+                });
+                found.push((stem, kxy, kz));
+            }
+        }
+        let mut unknown = None;
+        for b in &poly.beams {
+            if !found.iter().any(|(s, _, _)| *s == b.name) {
+                unknown = Some(format!(
+                    "key 'beams': '{}' is not a beam of this robot (a translation of a loaded link at least beam_min_length = {} m long); beams: {}",
+                    b.name,
+                    poly.beam_min_length,
+                    if found.is_empty() {
+                        "none".to_string()
+                    } else {
+                        found
+                            .iter()
+                            .map(|f| f.0.clone())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    }
+                ));
+            }
+        }
+        self.chain.beams = slots;
+        self.beam_params = found.iter().map(|(_, a, b)| (*a, *b)).collect();
+        self.statics = Statics {
+            gravity: g,
+            masses,
+            beams: beam_statics,
+            typical_load: typical,
+            backlash_threshold: 0.02,
+        };
+        unknown
     }
 }
 

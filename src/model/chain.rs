@@ -59,6 +59,31 @@ pub struct ToolPoint {
     pub params: [usize; 3],
 }
 
+/// A beam (DESIGN §2.3): after the translation element `element`, the
+/// differential transformation of the beam's deflection is applied in the
+/// beam frame (z along the beam), realised as `Tx(dx) Ty(dy) Tz(dz) Rx(εx)
+/// Ry(εy) Rz(εz)`: equal to the DESIGN's `E` to first order in the (µrad)
+/// deflections, and rigid, so that every frame stays orthonormal and every
+/// analytic derivative exact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamSlot {
+    /// Index of the translation element the beam follows.
+    pub element: usize,
+    /// Rotation from the element frame to the beam frame (a cyclic permutation
+    /// of the axes, sign-flipped for a negative translation).
+    pub to_beam: Frame,
+}
+
+/// Order of the six differential sub-elements of a beam.
+pub const BEAM_SUB_ELEMENTS: [Elementary; 6] = [
+    Elementary::Trans(crate::model::transform::Axis::X),
+    Elementary::Trans(crate::model::transform::Axis::Y),
+    Elementary::Trans(crate::model::transform::Axis::Z),
+    Elementary::Rot(crate::model::transform::Axis::X),
+    Elementary::Rot(crate::model::transform::Axis::Y),
+    Elementary::Rot(crate::model::transform::Axis::Z),
+];
+
 /// The kinematic chain.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
@@ -76,6 +101,8 @@ pub struct Chain {
     pub joints: Vec<ChainJoint>,
     /// The measured points.
     pub tools: Vec<ToolPoint>,
+    /// The beams, in chain order.
+    pub beams: Vec<BeamSlot>,
 }
 
 /// The world axis and origin of one element's frame, as needed by the Jacobian.
@@ -96,6 +123,35 @@ pub struct PoseFrames {
     pub flange: Frame,
     /// Per joint, its frame before its first element (on the joint axis).
     pub joint_frames: Vec<Frame>,
+    /// Per beam, the frames before its six sub-elements (when beams are applied).
+    pub beam_elements: Vec<[ElementFrame; 6]>,
+}
+
+/// Applies beam `slot` with sub-element values `v` to frame `f`, recording the
+/// sub-element frames in `rec`.
+#[inline]
+fn apply_beam(f: &mut Frame, slot: &BeamSlot, v: &[f64; 6], rec: Option<&mut [ElementFrame; 6]>) {
+    let mut g = f.compose(&slot.to_beam);
+    match rec {
+        Some(rec) => {
+            for (c, e) in BEAM_SUB_ELEMENTS.iter().enumerate() {
+                let a = match e {
+                    Elementary::Rot(a) | Elementary::Trans(a) => *a,
+                };
+                rec[c] = ElementFrame {
+                    axis: g.axis(a),
+                    origin: g.origin,
+                };
+                g.apply(*e, v[c]);
+            }
+        }
+        None => {
+            for (c, e) in BEAM_SUB_ELEMENTS.iter().enumerate() {
+                g.apply(*e, v[c]);
+            }
+        }
+    }
+    *f = g.compose(&slot.to_beam.inverse());
 }
 
 impl Chain {
@@ -110,11 +166,25 @@ impl Chain {
         p[e.param] + e.joint.map_or(0.0, |j| q[j])
     }
 
-    /// Forward kinematics: fills `out` with the frame before every element and
-    /// the flange frame.
+    /// Forward kinematics of the rigid chain: fills `out` with the frame before
+    /// every element and the flange frame.
     pub fn frames_into(&self, p: &[f64], q: &[f64], out: &mut PoseFrames) {
+        self.frames_with_beams(p, q, &[], out)
+    }
+
+    /// Forward kinematics with beam deflections `beams` (six sub-element values
+    /// per beam, in [`Chain::beams`] order; empty for a rigid chain).
+    pub fn frames_with_beams(
+        &self,
+        p: &[f64],
+        q: &[f64],
+        beams: &[[f64; 6]],
+        out: &mut PoseFrames,
+    ) {
         out.elements.clear();
         out.joint_frames.clear();
+        out.beam_elements.clear();
+        let mut next_beam = 0;
         let mut f = self.base_pre;
         let mut next_joint = 0;
         for (i, e) in self.elements.iter().enumerate() {
@@ -133,6 +203,20 @@ impl Chain {
                 origin: f.origin,
             });
             f.apply(e.kind, Self::value(e, p, q));
+            if !beams.is_empty()
+                && next_beam < self.beams.len()
+                && self.beams[next_beam].element == i
+            {
+                let mut rec = [ElementFrame::default(); 6];
+                apply_beam(
+                    &mut f,
+                    &self.beams[next_beam],
+                    &beams[next_beam],
+                    Some(&mut rec),
+                );
+                out.beam_elements.push(rec);
+                next_beam += 1;
+            }
         }
         if self.elements.len() == self.base_elements {
             f = f.compose(&self.base_post);
@@ -172,37 +256,60 @@ struct RunElement {
     origin: Point3<f64>,
 }
 
-/// One joint-variable element and the run of constant elements after it.
+/// What starts a segment: a joint-variable element or a beam.
+#[derive(Debug, Clone, Copy)]
+enum SegmentStart {
+    Joint {
+        var: usize,
+        kind: Elementary,
+        constant: f64,
+        joint: usize,
+    },
+    Beam(usize),
+}
+
+/// A pose-dependent step and the run of constant elements after it.
 #[derive(Debug, Clone)]
 struct Segment {
-    var: usize,
-    kind: Elementary,
-    constant: f64,
-    joint: usize,
+    start: SegmentStart,
     run: Frame,
     run_elements: Vec<RunElement>,
 }
 
 /// The chain evaluated at fixed parameters: the constant elements between two
-/// joint-variable elements are multiplied out once, so that a pose costs one
-/// elementary transform per joint plus one frame product per run. Gives the
-/// same frames as [`Chain::frames_into`] (tested), much faster.
+/// pose-dependent steps (joint-variable elements, beams) are multiplied out
+/// once, so that a pose costs one elementary transform per joint (and six per
+/// beam) plus one frame product per run. Gives the same frames as
+/// [`Chain::frames_with_beams`] (tested), much faster.
 #[derive(Debug, Clone)]
 pub struct Prepared {
     start: Frame,
     pre: Vec<ElementFrame>,
     segments: Vec<Segment>,
+    beams: Vec<BeamSlot>,
     n_elements: usize,
 }
 
 impl Chain {
-    /// Prepares the chain at parameters `p` for many poses.
-    pub fn prepare(&self, p: &[f64]) -> Prepared {
+    /// Prepares the chain at parameters `p` for many poses; beams are applied
+    /// if `with_beams`.
+    pub fn prepare(&self, p: &[f64], with_beams: bool) -> Prepared {
         let mut f = self.base_pre;
         let mut pre = Vec::new();
         let mut segments: Vec<Segment> = Vec::new();
-        // Frame of the current run's start, and the frame within the run.
         let mut local = Frame::identity();
+        let mut next_beam = 0;
+        let push = |segments: &mut Vec<Segment>, local: &mut Frame, start| {
+            if let Some(last) = segments.last_mut() {
+                last.run = *local;
+            }
+            segments.push(Segment {
+                start,
+                run: Frame::identity(),
+                run_elements: Vec::new(),
+            });
+            *local = Frame::identity();
+        };
         for (i, e) in self.elements.iter().enumerate() {
             if i == self.base_elements {
                 if segments.is_empty() {
@@ -215,20 +322,16 @@ impl Chain {
                 Elementary::Rot(a) | Elementary::Trans(a) => fr.axis(a),
             };
             match e.joint {
-                Some(j) => {
-                    if let Some(last) = segments.last_mut() {
-                        last.run = local;
-                    }
-                    segments.push(Segment {
+                Some(j) => push(
+                    &mut segments,
+                    &mut local,
+                    SegmentStart::Joint {
                         var: i,
                         kind: e.kind,
                         constant: p[e.param],
                         joint: j,
-                        run: Frame::identity(),
-                        run_elements: Vec::new(),
-                    });
-                    local = Frame::identity();
-                }
+                    },
+                ),
                 None => {
                     if let Some(last) = segments.last_mut() {
                         last.run_elements.push(RunElement {
@@ -246,6 +349,10 @@ impl Chain {
                     }
                 }
             }
+            if with_beams && next_beam < self.beams.len() && self.beams[next_beam].element == i {
+                push(&mut segments, &mut local, SegmentStart::Beam(next_beam));
+                next_beam += 1;
+            }
         }
         if self.elements.len() == self.base_elements {
             f = f.compose(&self.base_post);
@@ -257,42 +364,76 @@ impl Chain {
             start: f,
             pre,
             segments,
+            beams: if with_beams {
+                self.beams.clone()
+            } else {
+                Vec::new()
+            },
             n_elements: self.elements.len(),
         }
     }
 }
 
 impl Prepared {
-    /// The flange frame at joints `q`.
+    /// The flange frame at joints `q` with beam sub-element values `beams`
+    /// (ignored when prepared without beams).
     #[inline]
-    pub fn flange(&self, q: &[f64]) -> Frame {
+    pub fn flange(&self, q: &[f64], beams: &[[f64; 6]]) -> Frame {
         let mut w = self.start;
         for s in &self.segments {
-            w.apply(s.kind, s.constant + q[s.joint]);
+            match s.start {
+                SegmentStart::Joint {
+                    kind,
+                    constant,
+                    joint,
+                    ..
+                } => w.apply(kind, constant + q[joint]),
+                SegmentStart::Beam(b) => apply_beam(&mut w, &self.beams[b], &beams[b], None),
+            }
             w = w.compose(&s.run);
         }
         w
     }
 
-    /// Frames before every element and the flange at joints `q` (the
-    /// `joint_frames` of `out` are not filled).
-    pub fn frames_into(&self, q: &[f64], out: &mut PoseFrames) {
+    /// Frames before every element (and beam sub-element) and the flange at
+    /// joints `q` (the `joint_frames` of `out` are not filled).
+    pub fn frames_into(&self, q: &[f64], beams: &[[f64; 6]], out: &mut PoseFrames) {
         if out.elements.len() != self.n_elements {
             out.elements.clear();
             out.elements
                 .resize(self.n_elements, ElementFrame::default());
         }
+        if out.beam_elements.len() != self.beams.len() {
+            out.beam_elements.clear();
+            out.beam_elements
+                .resize(self.beams.len(), [ElementFrame::default(); 6]);
+        }
         out.joint_frames.clear();
         out.elements[..self.pre.len()].copy_from_slice(&self.pre);
         let mut w = self.start;
         for s in &self.segments {
-            out.elements[s.var] = ElementFrame {
-                axis: match s.kind {
-                    Elementary::Rot(a) | Elementary::Trans(a) => w.axis(a),
-                },
-                origin: w.origin,
-            };
-            w.apply(s.kind, s.constant + q[s.joint]);
+            match s.start {
+                SegmentStart::Joint {
+                    var,
+                    kind,
+                    constant,
+                    joint,
+                } => {
+                    out.elements[var] = ElementFrame {
+                        axis: match kind {
+                            Elementary::Rot(a) | Elementary::Trans(a) => w.axis(a),
+                        },
+                        origin: w.origin,
+                    };
+                    w.apply(kind, constant + q[joint]);
+                }
+                SegmentStart::Beam(b) => apply_beam(
+                    &mut w,
+                    &self.beams[b],
+                    &beams[b],
+                    Some(&mut out.beam_elements[b]),
+                ),
+            }
             for r in &s.run_elements {
                 out.elements[r.index] = ElementFrame {
                     axis: w.rot * r.axis,
@@ -324,7 +465,7 @@ mod tests {
             for v in p.iter_mut() {
                 *v += rng.random_range(-1e-2..1e-2);
             }
-            let prep = m.chain.prepare(&p);
+            let prep = m.chain.prepare(&p, false);
             let mut a = super::PoseFrames::default();
             let mut b = super::PoseFrames::default();
             for _ in 0..10 {
@@ -332,10 +473,10 @@ mod tests {
                     .map(|_| rng.random_range(-3.0..3.0))
                     .collect();
                 m.chain.frames_into(&p, &q, &mut a);
-                prep.frames_into(&q, &mut b);
+                prep.frames_into(&q, &[], &mut b);
                 assert!((a.flange.rot - b.flange.rot).norm() < 1e-12);
                 assert!((a.flange.origin - b.flange.origin).norm() < 1e-12);
-                assert!((prep.flange(&q).origin - a.flange.origin).norm() < 1e-12);
+                assert!((prep.flange(&q, &[]).origin - a.flange.origin).norm() < 1e-12);
                 for (x, y) in a.elements.iter().zip(&b.elements) {
                     assert!((x.axis - y.axis).norm() < 1e-12);
                     assert!((x.origin - y.origin).norm() < 1e-12);

@@ -23,7 +23,8 @@
 
 use crate::error::{Error, Result};
 use crate::model::polygon::{
-    DEFAULT_PARALLEL_THRESHOLD_DEG, JointKind, PolyJoint, PolyTool, Polygon,
+    BeamCompliance, Body, Coupling, DEFAULT_BEAM_MIN_LENGTH, DEFAULT_PARALLEL_THRESHOLD_DEG,
+    JointGear, JointKind, PolyJoint, PolyTool, Polygon, STANDARD_GRAVITY,
 };
 use crate::model::transform::Frame;
 use nalgebra::{Point3, Vector3};
@@ -59,6 +60,64 @@ pub struct JointToml {
     /// Name of the link this joint moves (for URDF output).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub link: Option<String>,
+    /// Transmission coefficient, joint units per encoder unit (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratio: Option<f64>,
+    /// Screw lead of a prismatic joint (m per revolution).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lead: Option<f64>,
+    /// Nominal joint stiffness (N·m/rad or N/m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffness: Option<f64>,
+    /// Nominal eccentricity `[cos, sin]` coefficients (rad or m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eccentricity: Option<[f64; 2]>,
+    /// Nominal backlash (rad or m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backlash: Option<f64>,
+    /// Mass data of the link this joint moves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub body: Option<BodyToml>,
+}
+
+/// Mass data of a link or the payload.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyToml {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of gravity at the zero position (m, robot frame).
+    pub cog: [f64; 3],
+    /// Inertia about the cog `[ixx, iyy, izz, ixy, ixz, iyz]` (kg·m²).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<[f64; 6]>,
+    /// Whether the link's long translations are beams (default true; links only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beam: Option<bool>,
+}
+
+/// A coupling entry of the gear matrix.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingToml {
+    /// Driven joint (name).
+    pub joint: String,
+    /// Driving motor (named by its joint).
+    pub motor: String,
+    /// Coefficient (joint units per encoder unit).
+    pub value: f64,
+}
+
+/// A beam's compliance.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamToml {
+    /// Beam name, e.g. `j2.a`.
+    pub name: String,
+    /// Bending compliance (1/(N·m²)).
+    pub k_xy: f64,
+    /// Torsion compliance (1/(N·m²)).
+    pub k_z: f64,
 }
 
 /// A measured point of a robot TOML.
@@ -86,10 +145,43 @@ pub struct RobotToml {
     /// Base frame in the measuring frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base: Option<BaseToml>,
+    /// Gravity in the robot frame (m/s²), default `[0, 0, -9.80665]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<[f64; 3]>,
+    /// Translations at least this long (m) are beams (default 0.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beam_min_length: Option<f64>,
+    /// Payload: mass and centre of gravity at the zero position.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<BodyToml>,
     /// Joints from base to tip.
     pub joints: Vec<JointToml>,
     /// Measured points.
     pub tool: Vec<ToolToml>,
+    /// Off-diagonal gear-matrix entries.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coupling: Vec<CouplingToml>,
+    /// Beam compliances.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub beams: Vec<BeamToml>,
+}
+
+fn body_of(b: &BodyToml) -> Body {
+    Body {
+        mass: b.mass,
+        cog: Point3::from(b.cog),
+        inertia: b.inertia.unwrap_or([0.0; 6]),
+        beam: b.beam.unwrap_or(true),
+    }
+}
+
+fn body_toml(b: &Body, link: bool) -> BodyToml {
+    BodyToml {
+        mass: b.mass,
+        cog: b.cog.coords.into(),
+        inertia: (b.inertia != [0.0; 6]).then_some(b.inertia),
+        beam: (link && !b.beam).then_some(false),
+    }
 }
 
 impl RobotToml {
@@ -114,6 +206,22 @@ impl RobotToml {
                 links.push(j.link.clone().unwrap_or_else(|| format!("{}_link", j.name)));
             }
         }
+        let index = |name: &str, key: &str| {
+            self.joints
+                .iter()
+                .position(|j| j.name == name)
+                .ok_or_else(|| {
+                    Error::description(file, format!("key '{key}': unknown joint '{name}'"))
+                })
+        };
+        let mut couplings = Vec::new();
+        for c in &self.coupling {
+            couplings.push(Coupling {
+                joint: index(&c.joint, "coupling.joint")?,
+                motor: index(&c.motor, "coupling.motor")?,
+                value: c.value,
+            });
+        }
         let mut p = Polygon {
             name: self.name,
             joints: self
@@ -125,6 +233,14 @@ impl RobotToml {
                     point: Point3::from(j.point),
                     direction: Vector3::from(j.direction),
                     limits: j.limits,
+                    gear: JointGear {
+                        ratio: j.ratio.unwrap_or(1.0),
+                        lead: j.lead,
+                        stiffness: j.stiffness,
+                        eccentricity: j.eccentricity.unwrap_or([0.0; 2]),
+                        backlash: j.backlash.unwrap_or(0.0),
+                    },
+                    body: j.body.as_ref().map(body_of),
                 })
                 .collect(),
             tools: self
@@ -141,7 +257,32 @@ impl RobotToml {
                 .unwrap_or(DEFAULT_PARALLEL_THRESHOLD_DEG)
                 .to_radians(),
             links,
+            gravity: self.gravity.map(Vector3::from).unwrap_or(Vector3::new(
+                0.0,
+                0.0,
+                -STANDARD_GRAVITY,
+            )),
+            payload: self.payload.as_ref().map(body_of),
+            couplings,
+            beam_min_length: self.beam_min_length.unwrap_or(DEFAULT_BEAM_MIN_LENGTH),
+            beams: self
+                .beams
+                .iter()
+                .map(|b| BeamCompliance {
+                    name: b.name.clone(),
+                    k_xy: b.k_xy,
+                    k_z: b.k_z,
+                })
+                .collect(),
         };
+        if let Some(b) = &self.payload
+            && b.beam.is_some()
+        {
+            return Err(Error::description(
+                file,
+                "key 'payload.beam': a payload is not a beam",
+            ));
+        }
         p.validate(file)?;
         Ok(p)
     }
@@ -168,6 +309,12 @@ impl RobotToml {
                     direction: j.direction.into(),
                     limits: j.limits,
                     link: link(i),
+                    ratio: (j.gear.ratio != 1.0).then_some(j.gear.ratio),
+                    lead: j.gear.lead,
+                    stiffness: j.gear.stiffness,
+                    eccentricity: (j.gear.eccentricity != [0.0; 2]).then_some(j.gear.eccentricity),
+                    backlash: (j.gear.backlash != 0.0).then_some(j.gear.backlash),
+                    body: j.body.as_ref().map(|b| body_toml(b, true)),
                 })
                 .collect(),
             tool: p
@@ -176,6 +323,27 @@ impl RobotToml {
                 .map(|t| ToolToml {
                     name: t.name.clone(),
                     point: t.point.coords.into(),
+                })
+                .collect(),
+            gravity: Some(p.gravity.into()),
+            beam_min_length: Some(p.beam_min_length),
+            payload: p.payload.as_ref().map(|b| body_toml(b, false)),
+            coupling: p
+                .couplings
+                .iter()
+                .map(|c| CouplingToml {
+                    joint: p.joints[c.joint].name.clone(),
+                    motor: p.joints[c.motor].name.clone(),
+                    value: c.value,
+                })
+                .collect(),
+            beams: p
+                .beams
+                .iter()
+                .map(|b| BeamToml {
+                    name: b.name.clone(),
+                    k_xy: b.k_xy,
+                    k_z: b.k_z,
                 })
                 .collect(),
         }

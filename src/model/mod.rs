@@ -3,8 +3,10 @@
 pub mod build;
 pub mod chain;
 pub mod describe;
+pub mod gear;
 pub mod params;
 pub mod polygon;
+pub mod statics;
 pub mod transform;
 pub mod urdf;
 

@@ -30,6 +30,76 @@ pub struct PolyJoint {
     pub direction: Vector3<f64>,
     /// Lower and upper joint limits (rad or m), if known.
     pub limits: Option<[f64; 2]>,
+    /// Gear data of the joint.
+    pub gear: JointGear,
+    /// The link this joint moves (its mass data), if known.
+    pub body: Option<Body>,
+}
+
+/// Gear data of one joint (DESIGN §2.2): `q' = Σ_j c_ij h_j`,
+/// `q = q' + e_c cos(arg) + e_s sin(arg) + k F + b sign(F)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointGear {
+    /// Transmission coefficient `c_ii`: joint units per motor-encoder unit (1 when
+    /// the data are joint values).
+    pub ratio: f64,
+    /// Screw lead of a prismatic joint (m per revolution), the period of its
+    /// eccentricity; `None` for revolute joints or if unknown.
+    pub lead: Option<f64>,
+    /// Nominal stiffness (N·m/rad or N/m); `None` = rigid nominal.
+    pub stiffness: Option<f64>,
+    /// Nominal eccentricity coefficients `[e_c, e_s]` (rad or m).
+    pub eccentricity: [f64; 2],
+    /// Nominal backlash (rad or m).
+    pub backlash: f64,
+}
+
+impl Default for JointGear {
+    fn default() -> Self {
+        JointGear {
+            ratio: 1.0,
+            lead: None,
+            stiffness: None,
+            eccentricity: [0.0; 2],
+            backlash: 0.0,
+        }
+    }
+}
+
+/// Mass data of a rigid body (a link or the payload).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of gravity at the zero position (m, robot frame).
+    pub cog: Point3<f64>,
+    /// Inertia about the centre of gravity `[ixx, iyy, izz, ixy, ixz, iyz]`
+    /// (kg·m², robot frame at the zero position); not used by the static model.
+    pub inertia: [f64; 6],
+    /// Whether the link may be modelled as beams (its clearly non-zero translations).
+    pub beam: bool,
+}
+
+/// A coupling entry `c_ij` of the gear matrix: joint `joint` moved by motor `motor`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coupling {
+    /// Index of the driven joint.
+    pub joint: usize,
+    /// Index of the driving motor (numbered as the joints).
+    pub motor: usize,
+    /// Nominal coefficient (joint units per encoder unit).
+    pub value: f64,
+}
+
+/// Identified (or given) compliance of one beam, by its parameter stem (e.g. `j2.a`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamCompliance {
+    /// Beam name: the joint and translation parameter it follows, e.g. `j2.a`.
+    pub name: String,
+    /// Bending compliance `k_xy` (1/(N·m²)).
+    pub k_xy: f64,
+    /// Torsion compliance `k_z` (1/(N·m²)).
+    pub k_z: f64,
 }
 
 /// A measured point (reflector, marker, TCP) on the last link.
@@ -59,6 +129,40 @@ pub struct Polygon {
     /// Names of the links along the chain (root, then the child link of every
     /// joint), for URDF output; empty if the description has none.
     pub links: Vec<String>,
+    /// Gravity in the robot frame (m/s²).
+    pub gravity: Vector3<f64>,
+    /// Payload (mass and centre of gravity at the zero position), if any.
+    pub payload: Option<Body>,
+    /// Off-diagonal entries of the gear matrix.
+    pub couplings: Vec<Coupling>,
+    /// Translations at least this long (m) in links marked as beams are beams.
+    pub beam_min_length: f64,
+    /// Nominal compliance of beams (default 0: rigid links).
+    pub beams: Vec<BeamCompliance>,
+}
+
+/// Standard gravity, m/s².
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Default minimum beam length: 0.1 m.
+pub const DEFAULT_BEAM_MIN_LENGTH: f64 = 0.1;
+
+impl Default for Polygon {
+    fn default() -> Self {
+        Polygon {
+            name: String::new(),
+            joints: Vec::new(),
+            tools: Vec::new(),
+            base: Frame::identity(),
+            parallel_threshold: DEFAULT_PARALLEL_THRESHOLD_DEG.to_radians(),
+            links: Vec::new(),
+            gravity: Vector3::new(0.0, 0.0, -STANDARD_GRAVITY),
+            payload: None,
+            couplings: Vec::new(),
+            beam_min_length: DEFAULT_BEAM_MIN_LENGTH,
+            beams: Vec::new(),
+        }
+    }
 }
 
 /// Default threshold between forms (a) and (b): 10°.
@@ -118,6 +222,77 @@ impl Polygon {
                 return Err(err(format!("tool '{}': point must be finite", t.name)));
             }
         }
+        for j in &self.joints {
+            let g = &j.gear;
+            let key = |k: &str| format!("joint '{}': key '{k}'", j.name);
+            if !(g.ratio.is_finite() && g.ratio != 0.0) {
+                return Err(err(format!(
+                    "{}: transmission ratio must be finite and non-zero, got {}",
+                    key("ratio"),
+                    g.ratio
+                )));
+            }
+            if let Some(k) = g.stiffness
+                && !(k.is_finite() && k > 0.0)
+            {
+                return Err(err(format!(
+                    "{}: stiffness must be positive and finite, got {k}",
+                    key("stiffness")
+                )));
+            }
+            if let Some(l) = g.lead
+                && !(l.is_finite() && l > 0.0)
+            {
+                return Err(err(format!(
+                    "{}: screw lead must be positive, got {l}",
+                    key("lead")
+                )));
+            }
+            if !(g.backlash.is_finite()
+                && g.backlash >= 0.0
+                && g.eccentricity.iter().all(|v| v.is_finite()))
+            {
+                return Err(err(format!(
+                    "{}: backlash must be ≥ 0 and eccentricity finite",
+                    key("backlash")
+                )));
+            }
+            if let Some(b) = &j.body {
+                check_body(b, &key("body"), file)?;
+            }
+        }
+        if let Some(b) = &self.payload {
+            check_body(b, "key 'payload'", file)?;
+        }
+        if !self.gravity.iter().all(|v| v.is_finite()) {
+            return Err(err("key 'gravity': must be finite".into()));
+        }
+        if !(self.beam_min_length.is_finite() && self.beam_min_length > 0.0) {
+            return Err(err("key 'beam_min_length': must be positive".into()));
+        }
+        let n = self.joints.len();
+        let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for (i, j) in self.joints.iter().enumerate() {
+            c[(i, i)] = j.gear.ratio;
+        }
+        for cp in &self.couplings {
+            if cp.joint >= n || cp.motor >= n || cp.joint == cp.motor || !cp.value.is_finite() {
+                return Err(err(format!(
+                    "key 'coupling': entry (joint {}, motor {}) must name two different joints and a finite value",
+                    cp.joint + 1,
+                    cp.motor + 1
+                )));
+            }
+            c[(cp.joint, cp.motor)] = cp.value;
+        }
+        let svd = c.clone().svd(false, false);
+        let smax = svd.singular_values.max();
+        let smin = svd.singular_values.min();
+        if smin.is_nan() || smin <= 1e-12 * smax {
+            return Err(err(format!(
+                "key 'coupling': the gear matrix C (ratios and couplings) is not invertible (singular values {smin:e} … {smax:e})"
+            )));
+        }
         let mut names = std::collections::HashSet::new();
         for j in &self.joints {
             if !names.insert(j.name.as_str()) {
@@ -151,8 +326,33 @@ impl Polygon {
         Ok(())
     }
 
+    /// Total mass distal to (moved by) joint `i`, payload included (kg).
+    pub fn distal_mass(&self, i: usize) -> f64 {
+        self.joints[i..]
+            .iter()
+            .filter_map(|j| j.body.map(|b| b.mass))
+            .sum::<f64>()
+            + self.payload.map_or(0.0, |b| b.mass)
+    }
+
     /// Index of the joint named `name`.
     pub fn joint_index(&self, name: &str) -> Option<usize> {
         self.joints.iter().position(|j| j.name == name)
     }
+}
+
+fn check_body(b: &Body, key: &str, file: &str) -> Result<()> {
+    if !(b.mass.is_finite() && b.mass > 0.0) {
+        return Err(Error::description(
+            file,
+            format!("{key}: mass must be positive and finite, got {}", b.mass),
+        ));
+    }
+    if !b.cog.coords.iter().chain(&b.inertia).all(|v| v.is_finite()) {
+        return Err(Error::description(
+            file,
+            format!("{key}: cog and inertia must be finite"),
+        ));
+    }
+    Ok(())
 }

@@ -4,9 +4,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::build::KinematicModel;
-use crate::model::polygon::{
-    DEFAULT_PARALLEL_THRESHOLD_DEG, JointKind, PolyJoint, PolyTool, Polygon,
-};
+use crate::model::polygon::{Body, JointKind, PolyJoint, PolyTool, Polygon};
 use crate::model::transform::Frame;
 use nalgebra::{Point3, Vector3};
 use std::collections::HashMap;
@@ -14,7 +12,9 @@ use std::fmt::Write;
 
 /// Parses a URDF into a polygon model of the chain from `root` (default: the
 /// URDF's root link) to `tip` (default: the only leaf of a serial robot).
-/// The tip link's origin is the single measured point.
+/// The tip link's origin is the single measured point. Link inertials become
+/// the bodies of the joints that carry them (masses and centres of gravity;
+/// inertias are not carried over).
 pub fn parse_urdf(
     text: &str,
     file: &str,
@@ -122,8 +122,59 @@ pub fn parse_urdf(
             point: t.origin,
             direction: t.rot * axis,
             limits,
+            gear: Default::default(),
+            body: None,
         });
         chain_links.push(j.child.link.clone());
+    }
+    // Mass data: every link carried by a chain joint (through fixed joints, or
+    // joints off the chain held at zero) adds to that joint's body.
+    let chain_joint: HashMap<&str, usize> = joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.name.as_str(), i))
+        .collect();
+    let mut sums = vec![(0.0f64, Vector3::zeros()); joints.len()];
+    for link in &robot.links {
+        // Frame at the zero position and owning chain joint, walking to the root.
+        let mut f = Frame::identity();
+        let mut owner = None;
+        let mut cur = link.name.as_str();
+        let mut reached_root = cur == root;
+        while let Some(j) = parent_joint.get(cur) {
+            f = Frame::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0).compose(&f);
+            if owner.is_none()
+                && let Some(&i) = chain_joint.get(j.name.as_str())
+            {
+                owner = Some(i);
+            }
+            cur = j.parent.link.as_str();
+            if cur == root {
+                reached_root = true;
+                break;
+            }
+        }
+        if !reached_root {
+            continue;
+        }
+        let m = link.inertial.mass.value;
+        if let Some(i) = owner
+            && m > 0.0
+        {
+            let c = f.transform_point(&Point3::from(link.inertial.origin.xyz.0));
+            sums[i].0 += m;
+            sums[i].1 += c.coords * m;
+        }
+    }
+    for (j, (m, mc)) in joints.iter_mut().zip(sums) {
+        if m > 0.0 {
+            j.body = Some(Body {
+                mass: m,
+                cog: Point3::from(mc / m),
+                inertia: [0.0; 6],
+                beam: true,
+            });
+        }
     }
     let mut p = Polygon {
         name: robot.name.clone(),
@@ -132,9 +183,8 @@ pub fn parse_urdf(
             name: tip.clone(),
             point: t.origin,
         }],
-        base: Frame::identity(),
-        parallel_threshold: DEFAULT_PARALLEL_THRESHOLD_DEG.to_radians(),
         links: chain_links,
+        ..Polygon::default()
     };
     p.validate(file)?;
     Ok(p)

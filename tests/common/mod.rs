@@ -56,8 +56,8 @@ pub fn truth_in_gauge(
     exact: &[calbench::identify::problem::Observation],
 ) -> Vec<f64> {
     use calbench::identify::gauss_newton::{GnOptions, identify};
-    use calbench::identify::problem::{KinematicProblem, error_norms};
-    let pb = KinematicProblem { model, obs: exact };
+    use calbench::identify::problem::{CalibrationProblem, error_norms};
+    let pb = CalibrationProblem::new(model, exact);
     let opts = GnOptions {
         step_tolerance: 1e-8,
         ..GnOptions::default()
