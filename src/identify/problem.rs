@@ -383,9 +383,96 @@ mod tests {
                     model.params.params[i].name
                 );
             }
-            // Residuals in µm agree with the metre residuals.
+            // Residuals in µm agree with the metre residuals (checked below).
             for (a, b) in res.iter().zip(&r0) {
                 assert!((a * TCP_SCALE - b).abs() < 1e-15);
+            }
+        }
+    }
+
+    /// Every group (kinematic, transmission and coupling, eccentricity, joint
+    /// elasticity, backlash, link elasticity) against central differences with
+    /// a step of 10 scale units, on a 6R arm with a coupled wrist and a SCARA
+    /// with a coupled screw axis; relative error ≤ 1e-6 per column.
+    #[test]
+    fn full_model_jacobian_matches_central_differences() {
+        use crate::model::build::tests::{scara_masses, six_r_masses};
+        use crate::model::params::Group;
+        let mut rng = ChaCha8Rng::seed_from_u64(77);
+        for text in [six_r_masses(), scara_masses()] {
+            let mut model =
+                KinematicModel::new(parse_toml(&text, "t.toml").unwrap(), "t.toml").unwrap();
+            model.chain.base_pre = Frame::from_xyz_rpy([2.6, 0.4, -0.2], [0.05, -0.1, 0.61]);
+            let mut p = model.params.nominal();
+            for (v, q) in p.iter_mut().zip(&model.params.params) {
+                *v += match q.group {
+                    Group::Kinematic | Group::Structural => rng.random_range(-0.02..0.02),
+                    _ => {
+                        q.scale
+                            * rng.random_range(200.0..1000.0)
+                            * if rng.random_bool(0.5) { 1.0 } else { -1.0 }
+                    }
+                };
+            }
+            let obs: Vec<Observation> = (0..8)
+                .map(|_| Observation {
+                    q: (0..model.chain.dof())
+                        .map(|_| rng.random_range(-2.5..2.5))
+                        .collect(),
+                    points: vec![Some(Point3::new(1.0, 0.5, 0.2)); model.chain.tools.len()],
+                    line: 0,
+                })
+                .collect();
+            let pb = CalibrationProblem::new(&model, &obs);
+            let all: Vec<usize> = (0..model.params.len()).collect();
+            let mut jac = Mat::zeros(0, 0);
+            let mut res = Vec::new();
+            pb.scaled_jacobian(&p, &all, &mut jac, &mut res);
+            let mut seen = std::collections::HashSet::new();
+            for (c, &i) in all.iter().enumerate() {
+                let s = model.params.params[i].scale;
+                let h = if matches!(
+                    model.params.params[i].group,
+                    Group::Kinematic | Group::Structural
+                ) {
+                    1e-6
+                } else {
+                    10.0 * s
+                };
+                let (mut rp, mut rm) = (Vec::new(), Vec::new());
+                let mut pp = p.clone();
+                pp[i] += h;
+                pb.residuals_m(&pp, &mut rp);
+                pp[i] -= 2.0 * h;
+                pb.residuals_m(&pp, &mut rm);
+                let (mut num, mut den, mut an) = (0.0, 0.0, 0.0);
+                for r in 0..rp.len() {
+                    let fd = (rp[r] - rm[r]) / (2.0 * h) * s / TCP_SCALE;
+                    num += (jac[(r, c)] - fd).powi(2);
+                    den += fd * fd;
+                    an += jac[(r, c)].powi(2);
+                }
+                let name = &model.params.params[i].name;
+                if den == 0.0 {
+                    assert!(
+                        an < 1e-20,
+                        "{name}: analytic column non-zero where the model does not move"
+                    );
+                    continue;
+                }
+                let rel = (num / den).sqrt();
+                assert!(rel <= 1e-6, "{name}: relative error {rel:e}");
+                seen.insert(model.params.params[i].group);
+            }
+            for g in [
+                Group::Kinematic,
+                Group::Transmission,
+                Group::Eccentricity,
+                Group::JointElasticity,
+                Group::Backlash,
+                Group::LinkElasticity,
+            ] {
+                assert!(seen.contains(&g), "{g:?} has a checked, non-zero column");
             }
         }
     }

@@ -462,7 +462,7 @@ impl KinematicModel {
                 format!("j{jn}.compliance"),
                 Group::JointElasticity,
                 qty,
-                j.gear.stiffness.map_or(0.0, |k| 1.0 / k),
+                j.gear.compliance,
                 TCP_SCALE / (lever * typical[i]),
             );
             let backlash = push(
@@ -656,6 +656,37 @@ impl KinematicModel {
             })
             .collect();
         poly.base = robot;
+        // Gear and beam parameters as identified.
+        for (j, g) in poly.joints.iter_mut().zip(&self.gear.joints) {
+            j.gear.ratio = p[g.ratio];
+            if let Some([c, s]) = g.eccentricity {
+                j.gear.eccentricity = [p[c], p[s]];
+            }
+            j.gear.compliance = p[g.compliance];
+            j.gear.backlash = p[g.backlash];
+        }
+        for c in &mut poly.couplings {
+            if let Some(&(_, k)) = self.gear.joints[c.joint]
+                .couplings
+                .iter()
+                .find(|(m, _)| *m == c.motor)
+            {
+                c.value = p[k];
+            }
+        }
+        poly.beams = self
+            .beam_params
+            .iter()
+            .filter(|(a, b)| p[*a] != 0.0 || b.is_some_and(|b| p[b] != 0.0))
+            .map(|&(a, b)| crate::model::polygon::BeamCompliance {
+                name: self.params.params[a]
+                    .name
+                    .trim_end_matches(".k_xy")
+                    .to_string(),
+                k_xy: p[a],
+                k_z: b.map_or(0.0, |b| p[b]),
+            })
+            .collect();
         poly
     }
 }
@@ -792,6 +823,95 @@ direction = [1, 0, 0]
 name = "tcp"
 point = [0.6, 0.05, 0.5]
 "#;
+
+    /// The 6R arm with masses, payload, a wrist coupling and stiffness.
+    pub(crate) fn six_r_masses() -> String {
+        let mut s = SIX_R.replacen(
+            "[[tool]]",
+            r#"[payload]
+mass = 60.0
+cog = [2.0, 0.0, 2.05]
+
+[[coupling]]
+joint = "j5"
+motor = "j4"
+value = 0.0125
+
+[[coupling]]
+joint = "j6"
+motor = "j4"
+value = -0.004
+
+[[tool]]"#,
+            1,
+        );
+        let bodies = [
+            ("j1", 300.0, [0.1, 0.0, 0.6]),
+            ("j2", 200.0, [0.35, -0.1, 1.4]),
+            ("j3", 150.0, [0.7, 0.0, 2.05]),
+            ("j4", 40.0, [1.3, 0.0, 2.055]),
+            ("j5", 20.0, [1.5, 0.0, 2.055]),
+            ("j6", 5.0, [1.7, 0.0, 2.055]),
+        ];
+        for (name, m, c) in bodies {
+            let key = format!("name = \"{name}\"\ntype = \"revolute\"\n");
+            s = s.replace(
+                &key,
+                &format!(
+                    "{key}stiffness = 2e6\nbody = {{ mass = {m}, cog = [{}, {}, {}] }}\n",
+                    c[0], c[1], c[2]
+                ),
+            );
+        }
+        s
+    }
+
+    /// The SCARA with masses, a screw lead and the spline coupling j3 ← motor 4.
+    pub(crate) fn scara_masses() -> String {
+        SCARA
+            .replace(
+                "name = \"j1\"\ntype = \"revolute\"\n",
+                "name = \"j1\"\ntype = \"revolute\"\nbody = { mass = 12.0, cog = [0.2, 0.0, 0.45] }\n",
+            )
+            .replace(
+                "name = \"j2\"\ntype = \"revolute\"\n",
+                "name = \"j2\"\ntype = \"revolute\"\nbody = { mass = 8.0, cog = [0.65, 0.0, 0.45] }\n",
+            )
+            .replace(
+                "name = \"j3\"\ntype = \"prismatic\"\n",
+                "name = \"j3\"\ntype = \"prismatic\"\nlead = 0.02\nstiffness = 1e7\nbody = { mass = 2.0, cog = [0.8, 0.0, 0.3] }\n",
+            )
+            .replace(
+                "[[tool]]",
+                "[payload]\nmass = 5.0\ncog = [0.82, 0.0, 0.2]\n\n[[coupling]]\njoint = \"j3\"\nmotor = \"j4\"\nvalue = 0.0032\n\n[[tool]]",
+            )
+    }
+
+    #[test]
+    fn mass_fixtures_parse_and_have_beams() {
+        let m = KinematicModel::new(parse_toml(&six_r_masses(), "six.toml").unwrap(), "six.toml")
+            .unwrap();
+        assert!(!m.chain.beams.is_empty());
+        assert_eq!(m.gear.joints[4].couplings.len(), 1);
+        assert!(
+            m.notes.iter().any(|n| n.contains("along the rotary axis")),
+            "{:?}",
+            m.notes
+        );
+        let s = KinematicModel::new(
+            parse_toml(&scara_masses(), "scara.toml").unwrap(),
+            "scara.toml",
+        )
+        .unwrap();
+        assert!(
+            s.gear.joints[2].eccentricity.is_some(),
+            "prismatic with a lead"
+        );
+        assert_eq!(
+            s.gear.joints[2].couplings,
+            vec![(3, s.params.index_of("j3.coupling4").unwrap())]
+        );
+    }
 
     fn model(text: &str) -> KinematicModel {
         KinematicModel::from_polygon(parse_toml(text, "test.toml").unwrap())

@@ -66,9 +66,13 @@ pub struct JointToml {
     /// Screw lead of a prismatic joint (m per revolution).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lead: Option<f64>,
-    /// Nominal joint stiffness (N·m/rad or N/m).
+    /// Nominal joint stiffness (N·m/rad or N/m), > 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness: Option<f64>,
+    /// Nominal joint compliance (rad/(N·m) or m/N), instead of `stiffness`
+    /// (written for identified values that are not positive).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compliance: Option<f64>,
     /// Nominal eccentricity `[cos, sin]` coefficients (rad or m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eccentricity: Option<[f64; 2]>,
@@ -206,6 +210,29 @@ impl RobotToml {
                 links.push(j.link.clone().unwrap_or_else(|| format!("{}_link", j.name)));
             }
         }
+        for j in &self.joints {
+            match (j.stiffness, j.compliance) {
+                (Some(_), Some(_)) => {
+                    return Err(Error::description(
+                        file,
+                        format!(
+                            "joint '{}': give either 'stiffness' or 'compliance', not both",
+                            j.name
+                        ),
+                    ));
+                }
+                (Some(k), None) if !(k.is_finite() && k > 0.0) => {
+                    return Err(Error::description(
+                        file,
+                        format!(
+                            "joint '{}': key 'stiffness' must be positive and finite, got {k}",
+                            j.name
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+        }
         let index = |name: &str, key: &str| {
             self.joints
                 .iter()
@@ -236,7 +263,11 @@ impl RobotToml {
                     gear: JointGear {
                         ratio: j.ratio.unwrap_or(1.0),
                         lead: j.lead,
-                        stiffness: j.stiffness,
+                        compliance: match (j.stiffness, j.compliance) {
+                            (Some(k), None) => 1.0 / k,
+                            (None, Some(c)) => c,
+                            _ => 0.0,
+                        },
                         eccentricity: j.eccentricity.unwrap_or([0.0; 2]),
                         backlash: j.backlash.unwrap_or(0.0),
                     },
@@ -311,7 +342,8 @@ impl RobotToml {
                     link: link(i),
                     ratio: (j.gear.ratio != 1.0).then_some(j.gear.ratio),
                     lead: j.gear.lead,
-                    stiffness: j.gear.stiffness,
+                    stiffness: (j.gear.compliance > 0.0).then(|| 1.0 / j.gear.compliance),
+                    compliance: (j.gear.compliance < 0.0).then_some(j.gear.compliance),
                     eccentricity: (j.gear.eccentricity != [0.0; 2]).then_some(j.gear.eccentricity),
                     backlash: (j.gear.backlash != 0.0).then_some(j.gear.backlash),
                     body: j.body.as_ref().map(|b| body_toml(b, true)),

@@ -46,8 +46,9 @@ pub struct JointGear {
     /// Screw lead of a prismatic joint (m per revolution), the period of its
     /// eccentricity; `None` for revolute joints or if unknown.
     pub lead: Option<f64>,
-    /// Nominal stiffness (N·m/rad or N/m); `None` = rigid nominal.
-    pub stiffness: Option<f64>,
+    /// Nominal compliance `k` (rad/(N·m) or m/N), the inverse of the
+    /// stiffness; 0 = rigid.
+    pub compliance: f64,
     /// Nominal eccentricity coefficients `[e_c, e_s]` (rad or m).
     pub eccentricity: [f64; 2],
     /// Nominal backlash (rad or m).
@@ -59,7 +60,7 @@ impl Default for JointGear {
         JointGear {
             ratio: 1.0,
             lead: None,
-            stiffness: None,
+            compliance: 0.0,
             eccentricity: [0.0; 2],
             backlash: 0.0,
         }
@@ -232,13 +233,8 @@ impl Polygon {
                     g.ratio
                 )));
             }
-            if let Some(k) = g.stiffness
-                && !(k.is_finite() && k > 0.0)
-            {
-                return Err(err(format!(
-                    "{}: stiffness must be positive and finite, got {k}",
-                    key("stiffness")
-                )));
+            if !g.compliance.is_finite() {
+                return Err(err(format!("{}: must be finite", key("compliance"))));
             }
             if let Some(l) = g.lead
                 && !(l.is_finite() && l > 0.0)
@@ -248,12 +244,9 @@ impl Polygon {
                     key("lead")
                 )));
             }
-            if !(g.backlash.is_finite()
-                && g.backlash >= 0.0
-                && g.eccentricity.iter().all(|v| v.is_finite()))
-            {
+            if !(g.backlash.is_finite() && g.eccentricity.iter().all(|v| v.is_finite())) {
                 return Err(err(format!(
-                    "{}: backlash must be ≥ 0 and eccentricity finite",
+                    "{}: backlash and eccentricity must be finite",
                     key("backlash")
                 )));
             }

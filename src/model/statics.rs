@@ -196,3 +196,126 @@ impl KinematicModel {
         PoseLoads { joint, sign, beams }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::build::tests::{scara_masses, six_r_masses};
+    use crate::model::describe::parse_toml;
+    use crate::model::polygon::{PolyTool, Polygon};
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Centre of gravity of body `j` at joints `q`, by an independent route:
+    /// the chain truncated after joint `j` with the body's centre of gravity as
+    /// its measured point, through the generic forward kinematics.
+    fn cog(poly: &Polygon, j: usize, c: Point3<f64>, q: &[f64]) -> Point3<f64> {
+        let mut t = poly.clone();
+        t.joints.truncate(j + 1);
+        for x in &mut t.joints {
+            x.body = None;
+        }
+        t.payload = None;
+        t.couplings.clear();
+        t.tools = vec![PolyTool {
+            name: "cog".into(),
+            point: c,
+        }];
+        let m = KinematicModel::from_polygon(t);
+        m.chain.point(&m.params.nominal(), &q[..=j], 0)
+    }
+
+    fn potential(poly: &Polygon, q: &[f64]) -> f64 {
+        let n = poly.joints.len();
+        let mut v = 0.0;
+        for (j, jt) in poly.joints.iter().enumerate() {
+            if let Some(b) = jt.body {
+                v -= b.mass * poly.gravity.dot(&cog(poly, j, b.cog, q).coords);
+            }
+        }
+        if let Some(b) = poly.payload {
+            v -= b.mass * poly.gravity.dot(&cog(poly, n - 1, b.cog, q).coords);
+        }
+        v
+    }
+
+    /// Joint loads equal `−∂V/∂q_i` of the potential energy (central
+    /// differences); prismatic joints included (SCARA).
+    #[test]
+    fn joint_loads_are_the_gradient_of_the_potential_energy() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for text in [six_r_masses(), scara_masses()] {
+            let mut poly = parse_toml(&text, "t.toml").unwrap();
+            poly.couplings.clear();
+            // A tilted gravity exercises every component (vertical axes too).
+            poly.gravity = Vector3::new(1.5, -2.0, -9.5);
+            let m = KinematicModel::new(poly.clone(), "t.toml").unwrap();
+            for _ in 0..5 {
+                let q: Vec<f64> = (0..m.chain.dof())
+                    .map(|_| rng.random_range(-2.0..2.0))
+                    .collect();
+                let loads = m.loads(&q);
+                for i in 0..q.len() {
+                    let h = 1e-6;
+                    let (mut a, mut b) = (q.clone(), q.clone());
+                    a[i] += h;
+                    b[i] -= h;
+                    let tau = -(potential(&poly, &a) - potential(&poly, &b)) / (2.0 * h);
+                    let scale = m.statics.typical_load[i];
+                    assert!(
+                        (loads.joint[i] - tau).abs() <= 1e-6 * scale,
+                        "joint {i}: {} vs {tau} (typical {scale})",
+                        loads.joint[i]
+                    );
+                }
+            }
+        }
+    }
+
+    /// Beam end loads: the force is the weight beyond the beam end, the moment
+    /// that of the distal masses about it (independent centres of gravity).
+    #[test]
+    fn beam_loads_from_distal_masses() {
+        let mut poly = parse_toml(&six_r_masses(), "t.toml").unwrap();
+        poly.couplings.clear();
+        let m = KinematicModel::new(poly.clone(), "t.toml").unwrap();
+        let q = [0.3, -0.8, 0.5, 1.0, -0.7, 0.2];
+        let p = m.params.nominal();
+        let w = walk(&m, &p, &q);
+        let loads = m.loads(&q);
+        let n = q.len();
+        for (b, bs) in m.statics.beams.iter().enumerate() {
+            let end = w.beam_ends[b];
+            let l = w.beam_lengths[b];
+            let mut f = poly.gravity * bs.half_mass;
+            let mut mo = Vector3::zeros();
+            for j in bs.link + 1..n {
+                if let Some(body) = poly.joints[j].body {
+                    let c = cog(&poly, j, body.cog, &q);
+                    f += poly.gravity * body.mass;
+                    mo += (c - end.origin).cross(&(poly.gravity * body.mass));
+                }
+            }
+            let pl = poly.payload.unwrap();
+            let c = cog(&poly, n - 1, pl.cog, &q);
+            f += poly.gravity * pl.mass;
+            mo += (c - end.origin).cross(&(poly.gravity * pl.mass));
+            let (fl, ml) = (end.rot.transpose() * f, end.rot.transpose() * mo);
+            let (bend, tors) = loads.beams[b];
+            let want = fl.x * l.powi(3) / 3.0 + ml.y * l * l / 2.0;
+            assert!(
+                (bend[0] - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "beam {b}"
+            );
+            assert!(
+                (tors[5] - ml.z * l).abs() <= 1e-9 * (ml.z * l).abs().max(1.0),
+                "beam {b}: {} vs {}",
+                tors[5],
+                ml.z * l
+            );
+            assert!(
+                (bend[4] - (fl.x * l * l / 2.0 + ml.y * l)).abs() <= 1e-9 * bend[4].abs().max(1.0)
+            );
+        }
+    }
+}
