@@ -9,7 +9,7 @@ use crate::identify::report::*;
 use crate::identify::stats::ErrorStats;
 use crate::model::KinematicModel;
 use crate::model::chain::JointForm;
-use crate::model::params::{GroupSet, TCP_SCALE};
+use crate::model::params::{Group, GroupSet, TCP_SCALE};
 use std::time::Instant;
 
 /// Options of a calibration.
@@ -144,6 +144,39 @@ pub fn calibrate(
     let condition_number = condition(&gn)?;
 
     let warnings = form_warnings(&model, &p);
+    let loads_ident = CalibrationProblem::new(&model, ident);
+    let backlash_excluded = if opts.groups.contains(Group::Backlash) {
+        model
+            .chain
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(j, jt)| BacklashExclusion {
+                joint: jt.name.clone(),
+                poses: loads_ident
+                    .loads
+                    .iter()
+                    .filter(|l| l.sign[j] == 0.0)
+                    .count(),
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    // Purely kinematic: every non-kinematic parameter at its neutral value.
+    let purely_kinematic = model
+        .params
+        .params
+        .iter()
+        .enumerate()
+        .all(|(i, q)| match q.group {
+            Group::Kinematic | Group::Structural => true,
+            Group::Transmission => {
+                let is_ratio = q.name.ends_with(".ratio");
+                p[i] == if is_ratio { 1.0 } else { 0.0 }
+            }
+            _ => p[i] == 0.0,
+        });
     let stats_ident_before =
         ErrorStats::from_norms_m(&error_norms(&model, &p_before, ident), ident.len());
     let si = ErrorStats::from_norms_m(&error_norms(&model, &p, ident), ident.len());
@@ -217,6 +250,9 @@ pub fn calibrate(
         },
         timing: Timing { identify_ms },
         warnings,
+        model_notes: model.notes.clone(),
+        backlash_excluded,
+        purely_kinematic,
     };
     Ok(Calibration {
         model,

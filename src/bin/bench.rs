@@ -6,7 +6,7 @@ use calbench::identify::gauss_newton::GnOptions;
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::io::report::{render, write_all};
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
+use calbench::model::describe::{load_robot, to_toml_string};
 use calbench::model::params::GroupSet;
 use calbench::model::polygon::PolyTool;
 use clap::{Parser, Subcommand};
@@ -25,6 +25,49 @@ enum Command {
     /// Calibrate a robot on measured data: identify, verify, write a report and
     /// the calibrated robot description.
     Calibrate(CalibrateArgs),
+    /// Write the polygon-model TOML of a robot description (e.g. of a URDF, to
+    /// add masses, gear data and stiffness to it).
+    Describe(DescribeArgs),
+}
+
+#[derive(clap::Args)]
+struct DescribeArgs {
+    /// Robot description: a polygon-model TOML or a URDF.
+    #[arg(long)]
+    robot: PathBuf,
+    /// URDF root link.
+    #[arg(long)]
+    root: Option<String>,
+    /// URDF tip link.
+    #[arg(long)]
+    tip: Option<String>,
+    /// Output TOML file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn run_describe(a: &DescribeArgs) -> Result<()> {
+    let poly = load_robot(&a.robot, a.root.as_deref(), a.tip.as_deref())?;
+    let model = KinematicModel::new(poly, &a.robot.display().to_string())?;
+    let header = format!(
+        "Polygon model of {} (calbench {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame.",
+        a.robot.display(),
+        env!("CARGO_PKG_VERSION")
+    );
+    let text = to_toml_string(&model.polygon, &header);
+    std::fs::write(&a.out, text).with_context(|| format!("writing {}", a.out.display()))?;
+    println!(
+        "{}: {} joints, {} measured points, {} beams; wrote {}",
+        model.polygon.name,
+        model.chain.dof(),
+        model.chain.tools.len(),
+        model.chain.beams.len(),
+        a.out.display()
+    );
+    for n in &model.notes {
+        println!("note: {n}");
+    }
+    Ok(())
 }
 
 #[derive(clap::Args)]
@@ -160,6 +203,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Calibrate(a) => run_calibrate(a),
+        Command::Describe(a) => run_describe(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

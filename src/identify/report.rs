@@ -133,4 +133,22 @@ pub struct Report {
     pub timing: Timing,
     /// Warnings (e.g. a joint form that should be switched at the identified values).
     pub warnings: Vec<String>,
+    /// Notes of the model generation (e.g. beams along rotary axes).
+    pub model_notes: Vec<String>,
+    /// For every joint whose backlash is identified: how many identification
+    /// poses had a load below the threshold, so that the sign of the load is
+    /// undefined and the pose does not inform that joint's backlash.
+    pub backlash_excluded: Vec<BacklashExclusion>,
+    /// Whether the calibrated model is purely kinematic (then
+    /// `calibrated.urdf` is written).
+    pub purely_kinematic: bool,
+}
+
+/// Poses excluded from one joint's backlash identification.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct BacklashExclusion {
+    /// Joint name.
+    pub joint: String,
+    /// Identification poses with `|F| <` threshold.
+    pub poses: usize,
 }

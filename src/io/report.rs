@@ -33,11 +33,13 @@ pub fn render(cal: &Calibration) -> Result<Vec<(String, String)>> {
         ),
     ];
     files.push(("residuals.csv".to_string(), residuals_csv(cal)));
-    // Only kinematic parameters exist in this model, so the URDF is exact.
-    files.push((
-        "calibrated.urdf".to_string(),
-        to_urdf_string(&cal.model, &cal.p),
-    ));
+    // A URDF holds geometry only: written when the model is purely kinematic.
+    if cal.report.purely_kinematic {
+        files.push((
+            "calibrated.urdf".to_string(),
+            to_urdf_string(&cal.model, &cal.p),
+        ));
+    }
     Ok(files)
 }
 
@@ -161,6 +163,22 @@ pub fn markdown(r: &Report) -> String {
     }
     for w in &r.warnings {
         let _ = writeln!(s, "> warning: {w}\n");
+    }
+    for w in &r.model_notes {
+        let _ = writeln!(s, "> model: {w}\n");
+    }
+    for b in r.backlash_excluded.iter().filter(|b| b.poses > 0) {
+        let _ = writeln!(
+            s,
+            "> backlash: {} of {} identification poses load joint '{}' below the threshold and do not inform its backlash\n",
+            b.poses, r.identification.poses, b.joint
+        );
+    }
+    if !r.purely_kinematic {
+        let _ = writeln!(
+            s,
+            "The calibrated model is not purely kinematic: no calibrated.urdf is written (calibrated.toml holds every group).\n"
+        );
     }
     let _ = writeln!(s, "## Parameters (m, rad)\n");
     let _ = writeln!(s, "| name | group | nominal | value | std | identified |");
