@@ -48,12 +48,16 @@ pub fn read_table(path: &std::path::Path) -> Vec<Vec<String>> {
 
 /// The true parameters in a calibration's parameterisation and gauge: the
 /// identified parameters fitted to noise-free true positions `exact`, the
-/// others kept as calibrated. Panics unless the fit is exact (< 1 nm).
-pub fn truth_in_gauge(
+/// others kept as calibrated. Panics unless the fit is exact to `tol` (m):
+/// 1 nm where the kept parameters are exactly redundant; where the rank
+/// analysis dropped nearly redundant parameters whose true values are not
+/// nominal, their tiny remaining effect shows here.
+pub fn truth_in_gauge_tol(
     model: &calbench::model::KinematicModel,
     p: &[f64],
     identified: &[usize],
     exact: &[calbench::identify::problem::Observation],
+    tol: f64,
 ) -> Vec<f64> {
     use calbench::identify::gauss_newton::{GnOptions, identify};
     use calbench::identify::problem::{CalibrationProblem, error_norms};
@@ -67,8 +71,18 @@ pub fn truth_in_gauge(
         .into_iter()
         .fold(0.0, f64::max);
     assert!(
-        worst < 1e-9,
+        worst < tol,
         "the model reproduces the truth exactly: {worst} m"
     );
     fit.p
+}
+
+/// [`truth_in_gauge_tol`] with 1 nm.
+pub fn truth_in_gauge(
+    model: &calbench::model::KinematicModel,
+    p: &[f64],
+    identified: &[usize],
+    exact: &[calbench::identify::problem::Observation],
+) -> Vec<f64> {
+    truth_in_gauge_tol(model, p, identified, exact, 1e-9)
 }
