@@ -74,5 +74,46 @@ fn benches(c: &mut Criterion) {
     });
 }
 
-criterion_group!(core, benches);
+/// Forward kinematics + scaled Jacobian of the bundled 6-axis robot, 200
+/// poses, kinematic only and with every group (beams active).
+fn non_geometric(c: &mut Criterion) {
+    use calbench::model::params::Group;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
+    let poly = load_robot(&path, None, None).expect("bundled robot");
+    let model = KinematicModel::new(poly, "six_axis.toml").expect("model");
+    let mut p = model.params.nominal();
+    for (v, q) in p.iter_mut().zip(&model.params.params) {
+        if q.group == Group::LinkElasticity {
+            *v = 100.0 * q.scale;
+        }
+    }
+    let obs: Vec<Observation> = (0..200)
+        .map(|i| Observation {
+            q: (0..6)
+                .map(|j| ((i * 7 + j * 3) as f64 * 0.37).sin() * 1.5)
+                .collect(),
+            points: vec![Some(nalgebra::Point3::new(1.0, 0.0, 1.0)); model.chain.tools.len()],
+            line: 0,
+        })
+        .collect();
+    let pb = CalibrationProblem::new(&model, &obs);
+    let mut jac = faer::Mat::zeros(0, 0);
+    let mut res = Vec::new();
+    let kin = model.params.selected(GroupSet::KINEMATIC);
+    let all = model.params.selected(GroupSet(0b111111));
+    c.bench_function("fk_jacobian_six_axis_200poses_kinematic", |b| {
+        b.iter(|| {
+            pb.jacobian(black_box(&p), &kin, &mut jac, &mut res);
+            black_box(jac[(0, 0)])
+        })
+    });
+    c.bench_function("fk_jacobian_six_axis_200poses_all_groups", |b| {
+        b.iter(|| {
+            pb.jacobian(black_box(&p), &all, &mut jac, &mut res);
+            black_box(jac[(0, 0)])
+        })
+    });
+}
+
+criterion_group!(core, benches, non_geometric);
 criterion_main!(core);

@@ -3,7 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::{GnOptions, GnResult, identify};
-use crate::identify::problem::{CalibrationProblem, Observation, error_norms, residual_count};
+use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
 use crate::identify::registration::register;
 use crate::identify::report::*;
 use crate::identify::stats::ErrorStats;
@@ -105,15 +105,11 @@ pub fn calibrate(
     let mut p = model.params.nominal();
     register(&mut model, &mut p, ident)?;
     let reg = model.params.registration();
-    let before = {
-        let pb = CalibrationProblem::new(&model, ident);
-        identify(&pb, &p, &reg, &opts.gn)?
-    };
+    let pi = CalibrationProblem::new(&model, ident);
+    let pv = CalibrationProblem::new(&model, verif);
+    let before = identify(&pi, &p, &reg, &opts.gn)?;
     let p_before = before.p.clone();
-    let gn = {
-        let pb = CalibrationProblem::new(&model, ident);
-        identify(&pb, &p_before, &free, &opts.gn)?
-    };
+    let gn = identify(&pi, &p_before, &free, &opts.gn)?;
     let identify_ms = t0.elapsed().as_secs_f64() * 1e3;
     let p = gn.p.clone();
 
@@ -144,7 +140,6 @@ pub fn calibrate(
     let condition_number = condition(&gn)?;
 
     let warnings = form_warnings(&model, &p);
-    let loads_ident = CalibrationProblem::new(&model, ident);
     let backlash_excluded = if opts.groups.contains(Group::Backlash) {
         model
             .chain
@@ -153,11 +148,7 @@ pub fn calibrate(
             .enumerate()
             .map(|(j, jt)| BacklashExclusion {
                 joint: jt.name.clone(),
-                poses: loads_ident
-                    .loads
-                    .iter()
-                    .filter(|l| l.sign[j] == 0.0)
-                    .count(),
+                poses: pi.loads.iter().filter(|l| l.sign[j] == 0.0).count(),
             })
             .collect()
     } else {
@@ -177,15 +168,14 @@ pub fn calibrate(
             }
             _ => p[i] == 0.0,
         });
-    let stats_ident_before =
-        ErrorStats::from_norms_m(&error_norms(&model, &p_before, ident), ident.len());
-    let si = ErrorStats::from_norms_m(&error_norms(&model, &p, ident), ident.len());
+    let stats_ident_before = ErrorStats::from_norms_m(&pi.norms(&p_before), ident.len());
+    let si = ErrorStats::from_norms_m(&pi.norms(&p), ident.len());
     let verification = if verif.is_empty() {
         None
     } else {
         Some(VerificationReport {
-            before: ErrorStats::from_norms_m(&error_norms(&model, &p_before, verif), verif.len()),
-            after: ErrorStats::from_norms_m(&error_norms(&model, &p, verif), verif.len()),
+            before: ErrorStats::from_norms_m(&pv.norms(&p_before), verif.len()),
+            after: ErrorStats::from_norms_m(&pv.norms(&p), verif.len()),
         })
     };
     let name = |i: usize| model.params.params[i].name.clone();

@@ -26,14 +26,20 @@ fn write_csv(dir: &Path, joints: &str, out: &Path) {
 }
 
 fn run(dir: &Path, joints: &str, tmp: &Path) -> serde_json::Value {
+    let urdf = dir.join("irb120.urdf");
+    run_with(dir, joints, tmp, urdf.to_str().unwrap(), "kinematic")
+}
+
+fn run_with(dir: &Path, joints: &str, tmp: &Path, robot: &str, groups: &str) -> serde_json::Value {
     let csv = tmp.join(format!("{joints}.csv"));
     write_csv(dir, joints, &csv);
-    let out = tmp.join(format!("out_{joints}"));
-    let urdf = dir.join("irb120.urdf");
+    let out = tmp.join(format!("out_{joints}_{groups}"));
     let (ok, stdout, stderr) = common::bench(&[
         "calibrate",
         "--robot",
-        urdf.to_str().unwrap(),
+        robot,
+        "--groups",
+        groups,
         "--data",
         csv.to_str().unwrap(),
         "--length-unit",
@@ -49,11 +55,12 @@ fn run(dir: &Path, joints: &str, tmp: &Path) -> serde_json::Value {
         "report.json",
         "report.md",
         "calibrated.toml",
-        "calibrated.urdf",
         "residuals.csv",
     ] {
         assert!(out.join(f).is_file(), "{f} written");
     }
+    // A URDF holds geometry only: written for a purely kinematic calibration.
+    assert_eq!(out.join("calibrated.urdf").is_file(), groups == "kinematic");
     common::report(&out)
 }
 
@@ -84,4 +91,42 @@ fn irb120_geometric_calibration_matches_the_reference() {
         "read-back joints are worse: {after_m} mm"
     );
     eprintln!("irb120: commanded {after:.4} mm, read-back {after_m:.4} mm");
+}
+
+/// Joint elasticity (estimated IRB 120 masses, `scenarios/robots/abb_irb120.toml`)
+/// brings the verification RMS to or below the independent reference of
+/// 0.143 mm; joint 1 (vertical) is found unidentifiable by the rank analysis.
+#[test]
+fn irb120_joint_elasticity_reaches_the_reference() {
+    let Some(dir) = common::dataset("abb_irb120_laser_tracker") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let robot =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/abb_irb120.toml");
+    let r = run_with(
+        &dir,
+        "commanded_joints.txt",
+        tmp.path(),
+        robot.to_str().unwrap(),
+        "kinematic,joint_elasticity",
+    );
+    assert_eq!(r["code"], "00101");
+    assert_eq!(
+        r["groups"],
+        serde_json::json!(["kinematic", "joint_elasticity"])
+    );
+    let after = r["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    assert!(
+        after <= 0.143,
+        "verification RMS with joint elasticity {after} mm"
+    );
+    let un: Vec<&str> = r["unidentifiable"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(un.contains(&"j1.compliance"), "{un:?}");
+    eprintln!("irb120 00101: verification RMS {after:.4} mm");
 }

@@ -197,3 +197,54 @@ fn good_input_writes_every_output() {
     }
     assert!(r["timing"]["identify_ms"].as_f64().unwrap() > 0.0);
 }
+
+/// Bad mass, gear and beam data: a clear error naming the key.
+#[test]
+fn bad_non_geometric_data() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let data = write(d, "d.csv", &good_csv(30));
+    let body = ROBOT.replace(
+        "name = \"b\"\ntype = \"revolute\"\n",
+        "name = \"b\"\ntype = \"revolute\"\nstiffness = 1e5\nbody = { mass = 5.0, cog = [0.3, 0, 0.5] }\n",
+    );
+    let cases = [
+        (
+            "coupling.toml",
+            format!(
+                "{body}\n[[coupling]]\njoint = \"b\"\nmotor = \"c\"\nvalue = 1.0\n[[coupling]]\njoint = \"c\"\nmotor = \"b\"\nvalue = 1.0\n"
+            ),
+            "key 'coupling': the gear matrix C (ratios and couplings) is not invertible",
+        ),
+        (
+            "mass.toml",
+            body.replace("mass = 5.0", "mass = -5.0"),
+            "joint 'b': key 'body': mass must be positive",
+        ),
+        (
+            "stiff.toml",
+            body.replace("stiffness = 1e5", "stiffness = 0"),
+            "joint 'b': key 'stiffness' must be positive",
+        ),
+        (
+            "beam.toml",
+            format!("{body}\n[[beams]]\nname = \"j2.d\"\nk_xy = 1e-9\nk_z = 1e-9\n"),
+            "key 'beams': 'j2.d' is not a beam of this robot",
+        ),
+        (
+            "payload.toml",
+            format!("{body}\n[payload]\ncog = [1, 0, 0.5]\n"),
+            "missing field `mass`",
+        ),
+        (
+            "payload0.toml",
+            format!("{body}\n[payload]\nmass = 0\ncog = [1, 0, 0.5]\n"),
+            "key 'payload': mass must be positive",
+        ),
+    ];
+    for (name, text, want) in cases {
+        let robot = write(d, name, &text);
+        let e = fails(d, &robot, &data, &[]);
+        assert!(e.contains(name) && e.contains(want), "{name}: got {e}");
+    }
+}

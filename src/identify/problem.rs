@@ -42,11 +42,7 @@ pub fn residuals(model: &KinematicModel, p: &[f64], obs: &[Observation], out: &m
 
 /// Error norms `‖T(p, q) − M‖` of every measured point (m).
 pub fn error_norms(model: &KinematicModel, p: &[f64], obs: &[Observation]) -> Vec<f64> {
-    let mut r = Vec::new();
-    residuals(model, p, obs, &mut r);
-    r.chunks_exact(3)
-        .map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt())
-        .collect()
+    CalibrationProblem::new(model, obs).norms(p)
 }
 
 /// The identification problem: a model, its observations, and the static
@@ -64,7 +60,8 @@ pub struct CalibrationProblem<'a> {
 impl<'a> CalibrationProblem<'a> {
     /// Sets up the problem: loads of every pose.
     pub fn new(model: &'a KinematicModel, obs: &'a [Observation]) -> Self {
-        let loads = obs.iter().map(|o| model.loads(&o.q)).collect();
+        let nominal = model.params.nominal();
+        let loads = obs.iter().map(|o| model.loads_at(&nominal, &o.q)).collect();
         let var_elements = (0..model.chain.dof())
             .map(|j| {
                 model
@@ -105,6 +102,15 @@ impl<'a> CalibrationProblem<'a> {
             }
             out.push(v);
         }
+    }
+
+    /// Error norms `‖T(p, h) − M‖` of every measured point (m).
+    pub fn norms(&self, p: &[f64]) -> Vec<f64> {
+        let mut r = Vec::new();
+        self.residuals_m(p, &mut r);
+        r.chunks_exact(3)
+            .map(|c| (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt())
+            .collect()
     }
 
     /// Predicted minus measured positions (m).

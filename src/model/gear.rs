@@ -84,7 +84,9 @@ impl Gear {
             let mut v = qt + p[g.compliance] * load[i] + p[g.backlash] * sign[i];
             let mut dq_dqt = 1.0;
             let mut ecc = None;
-            if let Some([ec, es]) = g.eccentricity {
+            if let Some([ec, es]) = g.eccentricity
+                && (deriv.is_some() || p[ec] != 0.0 || p[es] != 0.0)
+            {
                 let (a, da) = g.argument(qt);
                 let (s, c) = a.sin_cos();
                 v += p[ec] * c + p[es] * s;

@@ -131,11 +131,28 @@ impl KinematicModel {
 
     /// Static loads at encoder values `h` (see the module documentation).
     pub fn loads(&self, h: &[f64]) -> PoseLoads {
+        self.loads_at(&self.params.nominal(), h)
+    }
+
+    /// Static loads at encoder values `h`, given the nominal parameters `p`.
+    pub fn loads_at(&self, p: &[f64], h: &[f64]) -> PoseLoads {
         let st = &self.statics;
         let n = self.chain.dof();
-        let p = self.params.nominal();
-        let q = self.nominal_joint_values(h);
-        let w = walk(self, &p, &q);
+        if st.masses.is_empty() {
+            return PoseLoads {
+                joint: vec![0.0; n],
+                sign: vec![0.0; n],
+                beams: Vec::new(),
+            };
+        }
+        let q: Vec<f64> = self
+            .gear
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, g)| g.transmitted(i, p, h))
+            .collect();
+        let w = walk(self, p, &q);
         let g = st.gravity;
         let cogs: Vec<(Point3<f64>, f64, usize)> = st
             .masses
