@@ -128,5 +128,24 @@ fn irb120_joint_elasticity_reaches_the_reference() {
         .map(|v| v.as_str().unwrap())
         .collect();
     assert!(un.contains(&"j1.compliance"), "{un:?}");
-    eprintln!("irb120 00101: verification RMS {after:.4} mm");
+    // calibrated.toml carries every group: reloaded, its "before" (base and
+    // reflectors re-registered) reproduces the elastic calibration, to the
+    // second-order change of the loads, which are computed from the nominal
+    // (now the calibrated) geometry: ~0.1 µm here.
+    let cal = tmp
+        .path()
+        .join("out_commanded_joints.txt_kinematic,joint_elasticity/calibrated.toml");
+    let again = run_with(
+        &dir,
+        "commanded_joints.txt",
+        tmp.path(),
+        cal.to_str().unwrap(),
+        "00000",
+    );
+    let before = again["verification"]["before"]["rms_mm"].as_f64().unwrap();
+    assert!(
+        (before - after).abs() < 1e-3,
+        "reloaded {before} mm vs calibrated {after} mm"
+    );
+    eprintln!("irb120 00101: verification RMS {after:.4} mm; reloaded {before:.4} mm");
 }
