@@ -38,6 +38,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// The simulated robot diverged or did not settle.
+    #[error("simulation: {0}")]
+    Simulation(String),
     /// A numerical kernel failed (e.g. an SVD did not converge).
     #[error("numerics: {0}")]
     Numerics(String),

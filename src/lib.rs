@@ -6,5 +6,6 @@ pub mod error;
 pub mod identify;
 pub mod io;
 pub mod model;
+pub mod truth;
 
 pub use error::{Error, Result};

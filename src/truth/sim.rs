@@ -1,0 +1,381 @@
+//! `SimRobot`: one rapier3d-f64 multibody per robot (the only module that sees
+//! rapier and glam types; everything else uses nalgebra).
+//!
+//! Gear compliance is a passive implicit joint spring (`MultibodyJoint::
+//! set_spring`) whose rest position is the gear output, switched every step
+//! between the two backlash flanks: with `|q − g| > b` the spring pulls toward
+//! `g ± b`, inside the dead band the joint is free. Stick-slip is the
+//! multibody's dry joint friction, switched every step between its static and
+//! kinetic values. The robot settles until every joint speed is below a
+//! threshold; a non-finite state, an exploding speed or the step cap is an
+//! error for that pose.
+
+use crate::error::{Error, Result};
+use crate::model::polygon::JointKind;
+use nalgebra::{Point3, Vector3};
+use rapier3d_f64::prelude::*;
+
+/// One joint of the simulated robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimJoint {
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// A point on the true axis at the zero position (m, world frame).
+    pub point: Point3<f64>,
+    /// Unit direction of the true axis at the zero position.
+    pub direction: Vector3<f64>,
+    /// Gear stiffness (N·m/rad or N/m), > 0.
+    pub stiffness: f64,
+    /// Half width of the backlash dead band (rad or m), ≥ 0.
+    pub backlash: f64,
+    /// Static (breakaway) friction torque or force, ≥ 0.
+    pub static_friction: f64,
+    /// Kinetic friction torque or force, ≤ static.
+    pub kinetic_friction: f64,
+}
+
+/// A rigid body's mass data (world frame at the zero position).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimBody {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of gravity (m).
+    pub cog: Point3<f64>,
+    /// Principal inertia about the centre of gravity (kg·m²), axes of the world frame.
+    pub inertia: Vector3<f64>,
+}
+
+/// Everything the simulation needs: the true robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSpec {
+    /// Joints from base to tip.
+    pub joints: Vec<SimJoint>,
+    /// Per joint, the body it moves (the payload is merged into the last).
+    pub bodies: Vec<SimBody>,
+    /// Measured points at the zero position (m, world frame), on the last body.
+    pub tools: Vec<Point3<f64>>,
+    /// Gravity (m/s²).
+    pub gravity: Vector3<f64>,
+    /// Time step (s).
+    pub dt: f64,
+    /// Settled when every joint speed is below this (rad/s or m/s).
+    pub settle_speed: f64,
+    /// Step cap for one settle.
+    pub max_steps: usize,
+}
+
+/// A settled state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settled {
+    /// Joint positions (rad or m) from the zero position.
+    pub q: Vec<f64>,
+    /// World positions of the measured points (m).
+    pub tools: Vec<Point3<f64>>,
+    /// Steps taken.
+    pub steps: usize,
+}
+
+fn v(x: &Vector3<f64>) -> Vector {
+    Vector::new(x.x, x.y, x.z)
+}
+
+/// The simulated robot.
+pub struct SimRobot {
+    world: PhysicsWorld,
+    spec: SimSpec,
+    bodies: Vec<RigidBodyHandle>,
+    joint: MultibodyJointHandle,
+    /// Body origins at the zero position (world) = the joint axis points.
+    origins: Vec<Point3<f64>>,
+    /// Gear output (spring reference without backlash) per joint.
+    gear: Vec<f64>,
+    /// Damping per joint (near critical for the joint's own mode).
+    damping: Vec<f64>,
+}
+
+impl SimRobot {
+    /// Builds the multibody: a fixed base, one dynamic body per joint with its
+    /// frame at the joint's axis point (axes parallel to the world at the zero
+    /// position), no colliders.
+    pub fn new(spec: SimSpec) -> Result<SimRobot> {
+        let n = spec.joints.len();
+        if n == 0 || spec.bodies.len() != n {
+            return Err(Error::Simulation("a joint and a body per joint are needed".into()));
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = v(&spec.gravity);
+        world.integration_parameters.dt = spec.dt;
+        world.integration_parameters.num_internal_pgs_iterations = 20;
+        let base = world.insert_body(RigidBodyBuilder::fixed());
+        let mut bodies = Vec::with_capacity(n);
+        let mut origins = Vec::with_capacity(n);
+        let mut prev = base;
+        let mut prev_origin = Point3::origin();
+        let mut last_joint = None;
+        for (j, b) in spec.joints.iter().zip(&spec.bodies) {
+            let o = j.point;
+            let mp = MassProperties::new(v(&(b.cog - o)), b.mass, v(&b.inertia));
+            let h = world.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .translation(v(&o.coords))
+                    .additional_mass_properties(mp)
+                    .can_sleep(false),
+            );
+            let axis = v(&j.direction);
+            let anchor1 = v(&(o - prev_origin));
+            let data: GenericJoint = match j.kind {
+                JointKind::Revolute => RevoluteJointBuilder::new(axis)
+                    .local_anchor1(anchor1)
+                    .local_anchor2(Vector::ZERO)
+                    .build()
+                    .into(),
+                JointKind::Prismatic => PrismaticJointBuilder::new(axis)
+                    .local_anchor1(anchor1)
+                    .local_anchor2(Vector::ZERO)
+                    .build()
+                    .into(),
+            };
+            last_joint = world.multibody_joints.insert(prev, h, data, true);
+            if last_joint.is_none() {
+                return Err(Error::Simulation("rapier refused a multibody joint".into()));
+            }
+            bodies.push(h);
+            origins.push(o);
+            prev = h;
+            prev_origin = o;
+        }
+        let joint = last_joint.ok_or_else(|| Error::Simulation("no joint".into()))?;
+        // Near-critical damping per joint from its own spring and the inertia
+        // it moves at the zero position (distal masses about the axis).
+        let damping = (0..n)
+            .map(|i| {
+                let j = &spec.joints[i];
+                let inertia: f64 = spec.bodies[i..]
+                    .iter()
+                    .map(|b| match j.kind {
+                        JointKind::Revolute => {
+                            let r = b.cog - j.point;
+                            let perp = r - j.direction * r.dot(&j.direction);
+                            b.mass * perp.norm_squared() + b.inertia.max()
+                        }
+                        JointKind::Prismatic => b.mass,
+                    })
+                    .sum();
+                2.0 * (j.stiffness * inertia.max(1e-9)).sqrt()
+            })
+            .collect();
+        let mut r = SimRobot {
+            world,
+            gear: vec![0.0; n],
+            damping,
+            spec,
+            bodies,
+            joint,
+            origins,
+        };
+        r.apply_gear();
+        Ok(r)
+    }
+
+    fn dof_axis(kind: JointKind) -> usize {
+        match kind {
+            JointKind::Revolute => 3,
+            JointKind::Prismatic => 0,
+        }
+    }
+
+    /// Joint positions and speeds from the multibody.
+    fn joint_state(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.spec.joints.len();
+        let Some((mb, _)) = self.world.multibody_joints.get(self.joint) else {
+            return (vec![f64::NAN; n], vec![f64::NAN; n]);
+        };
+        let vel = mb.generalized_velocity();
+        let mut q = Vec::with_capacity(n);
+        let mut qd = Vec::with_capacity(n);
+        for i in 0..n {
+            let link = mb.link(i + 1).expect("link");
+            let a = Self::dof_axis(self.spec.joints[i].kind);
+            q.push(link.joint.coords()[a]);
+            qd.push(vel[link.assembly_id()]);
+        }
+        (q, qd)
+    }
+
+    /// Sets every joint's spring from its gear output, backlash flank and the
+    /// current position; friction from the current speed.
+    fn apply_gear(&mut self) {
+        let (q, qd) = self.joint_state();
+        let n = self.spec.joints.len();
+        let Some((mb, _)) = self.world.multibody_joints.get_mut(self.joint) else {
+            return;
+        };
+        for i in 0..n {
+            let j = &self.spec.joints[i];
+            let a = Self::dof_axis(j.kind);
+            let e = q[i] - self.gear[i];
+            let (k, rest, c) = if e > j.backlash {
+                (j.stiffness, self.gear[i] + j.backlash, self.damping[i])
+            } else if e < -j.backlash {
+                (j.stiffness, self.gear[i] - j.backlash, self.damping[i])
+            } else {
+                (0.0, self.gear[i], 0.0)
+            };
+            let link = mb.link_mut(i + 1).expect("link");
+            let id = link.assembly_id();
+            link.joint.set_spring(a, k, rest);
+            mb.damping_mut()[id] = c;
+            let stuck = qd[i].abs() < 1e-6;
+            mb.frictions_mut()[id] = if stuck { j.static_friction } else { j.kinetic_friction };
+        }
+    }
+
+    /// Sets the gear outputs (spring references) directly.
+    pub fn set_gear(&mut self, g: &[f64]) {
+        self.gear.copy_from_slice(g);
+    }
+
+    /// Steps until settled (every joint speed below the threshold), applying
+    /// the gear model before each step.
+    pub fn settle(&mut self) -> Result<Settled> {
+        for step in 1..=self.spec.max_steps {
+            self.apply_gear();
+            self.world.step();
+            let (q, qd) = self.joint_state();
+            if q.iter().chain(&qd).any(|x| !x.is_finite()) {
+                return Err(Error::Simulation(format!("the simulation diverged (non-finite state) at step {step}")));
+            }
+            if qd.iter().any(|x| x.abs() > 1e3) {
+                return Err(Error::Simulation(format!("the simulation diverged (joint speed above 1e3) at step {step}")));
+            }
+            if step > 10 && qd.iter().all(|x| x.abs() < self.spec.settle_speed) {
+                return Ok(Settled {
+                    q,
+                    tools: self.tool_positions(),
+                    steps: step,
+                });
+            }
+        }
+        Err(Error::Simulation(format!(
+            "the robot did not settle within {} steps",
+            self.spec.max_steps
+        )))
+    }
+
+    /// World positions of the measured points on the last body.
+    pub fn tool_positions(&self) -> Vec<Point3<f64>> {
+        let n = self.bodies.len();
+        let b = &self.world.bodies[self.bodies[n - 1]];
+        let pose = b.position();
+        self.spec
+            .tools
+            .iter()
+            .map(|t| {
+                let local = v(&(t - self.origins[n - 1]));
+                let w = pose.transform_point(local);
+                Point3::new(w.x, w.y, w.z)
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::KinematicModel;
+    use crate::model::describe::parse_toml;
+
+    /// A 2R arm in the vertical plane: horizontal axes (y), links along x.
+    const ARM: &str = r#"
+name = "arm2"
+[[joints]]
+name = "a"
+type = "revolute"
+point = [0, 0, 0.5]
+direction = [0, 1, 0]
+stiffness = 2e4
+body = { mass = 20.0, cog = [0.4, 0.0, 0.5] }
+[[joints]]
+name = "b"
+type = "revolute"
+point = [0.8, 0, 0.5]
+direction = [0, 1, 0]
+stiffness = 1e4
+body = { mass = 10.0, cog = [1.2, 0.0, 0.5] }
+[[tool]]
+name = "tcp"
+point = [1.6, 0.0, 0.5]
+"#;
+
+    fn spec(backlash: f64, fs: f64, fk: f64) -> (SimSpec, KinematicModel) {
+        let poly = parse_toml(ARM, "arm.toml").unwrap();
+        let model = KinematicModel::new(poly.clone(), "arm.toml").unwrap();
+        let joints = poly
+            .joints
+            .iter()
+            .map(|j| SimJoint {
+                kind: j.kind,
+                point: j.point,
+                direction: j.direction,
+                stiffness: 1.0 / j.gear.compliance,
+                backlash,
+                static_friction: fs,
+                kinetic_friction: fk,
+            })
+            .collect();
+        let bodies = poly
+            .joints
+            .iter()
+            .map(|j| {
+                let b = j.body.unwrap();
+                SimBody {
+                    mass: b.mass,
+                    cog: b.cog,
+                    inertia: Vector3::new(0.1, 0.1, 0.1),
+                }
+            })
+            .collect();
+        (
+            SimSpec {
+                joints,
+                bodies,
+                tools: poly.tools.iter().map(|t| t.point).collect(),
+                gravity: poly.gravity,
+                dt: 1e-3,
+                settle_speed: 1e-10,
+                max_steps: 200_000,
+            },
+            model,
+        )
+    }
+
+    /// Static equilibrium `k (q − g) = τ(q)` by fixed-point iteration on the
+    /// calibration model's statics (an independent code path).
+    fn equilibrium(model: &KinematicModel, g: &[f64], offset: &[f64]) -> Vec<f64> {
+        let k: Vec<f64> = model.polygon.joints.iter().map(|j| 1.0 / j.gear.compliance).collect();
+        let mut q = g.to_vec();
+        for _ in 0..200 {
+            let tau = model.loads(&q).joint;
+            for i in 0..q.len() {
+                q[i] = g[i] + offset[i] + tau[i] / k[i];
+            }
+        }
+        q
+    }
+
+    #[test]
+    fn settled_deflection_is_gravity_torque_over_stiffness() {
+        let (s, model) = spec(0.0, 0.0, 0.0);
+        let mut sim = SimRobot::new(s).unwrap();
+        let g = [0.3, -0.5];
+        sim.set_gear(&g);
+        let st = sim.settle().unwrap();
+        let want = equilibrium(&model, &g, &[0.0, 0.0]);
+        for i in 0..2 {
+            let defl = want[i] - g[i];
+            let err = (st.q[i] - want[i]).abs();
+            assert!(err <= 1e-6 * defl.abs(), "joint {i}: sim {} want {} (deflection {defl:e}), {} steps", st.q[i], want[i], st.steps);
+        }
+        eprintln!("deflection: {:?} vs {:?} after {} steps", st.q, want, st.steps);
+    }
+}
