@@ -100,12 +100,17 @@ impl SimRobot {
     pub fn new(spec: SimSpec) -> Result<SimRobot> {
         let n = spec.joints.len();
         if n == 0 || spec.bodies.len() != n {
-            return Err(Error::Simulation("a joint and a body per joint are needed".into()));
+            return Err(Error::Simulation(
+                "a joint and a body per joint are needed".into(),
+            ));
         }
         let mut world = PhysicsWorld::new();
         world.gravity = v(&spec.gravity);
         world.integration_parameters.dt = spec.dt;
-        world.integration_parameters.num_internal_pgs_iterations = 20;
+        // 100 PGS iterations: with 20, a joint held by static friction while
+        // another joint's friction constraint couples to it keeps creeping at
+        // ~3e-8 rad/s and never settles (measured).
+        world.integration_parameters.num_internal_pgs_iterations = 100;
         let base = world.insert_body(RigidBodyBuilder::fixed());
         let mut bodies = Vec::with_capacity(n);
         let mut origins = Vec::with_capacity(n);
@@ -123,7 +128,7 @@ impl SimRobot {
             );
             let axis = v(&j.direction);
             let anchor1 = v(&(o - prev_origin));
-            let data: GenericJoint = match j.kind {
+            let mut data: GenericJoint = match j.kind {
                 JointKind::Revolute => RevoluteJointBuilder::new(axis)
                     .local_anchor1(anchor1)
                     .local_anchor2(Vector::ZERO)
@@ -135,6 +140,9 @@ impl SimRobot {
                     .build()
                     .into(),
             };
+            // A stiff constraint regularisation (the default 1 MHz leaves a
+            // CFM that lets joints held by static friction creep at ~1e-8 rad/s).
+            let _ = data.set_softness(SpringCoefficients::new(1e9, 1.0));
             last_joint = world.multibody_joints.insert(prev, h, data, true);
             if last_joint.is_none() {
                 return Err(Error::Simulation("rapier refused a multibody joint".into()));
@@ -226,13 +234,41 @@ impl SimRobot {
             link.joint.set_spring(a, k, rest);
             mb.damping_mut()[id] = c;
             let stuck = qd[i].abs() < 1e-6;
-            mb.frictions_mut()[id] = if stuck { j.static_friction } else { j.kinetic_friction };
+            mb.frictions_mut()[id] = if stuck {
+                j.static_friction
+            } else {
+                j.kinetic_friction
+            };
         }
     }
 
     /// Sets the gear outputs (spring references) directly.
     pub fn set_gear(&mut self, g: &[f64]) {
         self.gear.copy_from_slice(g);
+    }
+
+    /// Moves the gear outputs from their current values to `target` along a
+    /// smooth (cosine) motor-space trajectory of `duration` seconds, then
+    /// settles: the approach direction and the dynamic history matter.
+    pub fn move_and_settle(&mut self, target: &[f64], duration: f64) -> Result<Settled> {
+        let start = self.gear.clone();
+        let steps = (duration / self.spec.dt).ceil().max(1.0) as usize;
+        for s in 1..=steps {
+            let u = 0.5 - 0.5 * (std::f64::consts::PI * s as f64 / steps as f64).cos();
+            for i in 0..self.gear.len() {
+                self.gear[i] = start[i] + (target[i] - start[i]) * u;
+            }
+            self.apply_gear();
+            self.world.step();
+            let (q, qd) = self.joint_state();
+            if q.iter().chain(&qd).any(|x| !x.is_finite()) || qd.iter().any(|x| x.abs() > 1e3) {
+                return Err(Error::Simulation(format!(
+                    "the simulation diverged during the move at step {s}"
+                )));
+            }
+        }
+        self.gear.copy_from_slice(target);
+        self.settle()
     }
 
     /// Steps until settled (every joint speed below the threshold), applying
@@ -243,10 +279,14 @@ impl SimRobot {
             self.world.step();
             let (q, qd) = self.joint_state();
             if q.iter().chain(&qd).any(|x| !x.is_finite()) {
-                return Err(Error::Simulation(format!("the simulation diverged (non-finite state) at step {step}")));
+                return Err(Error::Simulation(format!(
+                    "the simulation diverged (non-finite state) at step {step}"
+                )));
             }
             if qd.iter().any(|x| x.abs() > 1e3) {
-                return Err(Error::Simulation(format!("the simulation diverged (joint speed above 1e3) at step {step}")));
+                return Err(Error::Simulation(format!(
+                    "the simulation diverged (joint speed above 1e3) at step {step}"
+                )));
             }
             if step > 10 && qd.iter().all(|x| x.abs() < self.spec.settle_speed) {
                 return Ok(Settled {
@@ -352,7 +392,12 @@ point = [1.6, 0.0, 0.5]
     /// Static equilibrium `k (q − g) = τ(q)` by fixed-point iteration on the
     /// calibration model's statics (an independent code path).
     fn equilibrium(model: &KinematicModel, g: &[f64], offset: &[f64]) -> Vec<f64> {
-        let k: Vec<f64> = model.polygon.joints.iter().map(|j| 1.0 / j.gear.compliance).collect();
+        let k: Vec<f64> = model
+            .polygon
+            .joints
+            .iter()
+            .map(|j| 1.0 / j.gear.compliance)
+            .collect();
         let mut q = g.to_vec();
         for _ in 0..200 {
             let tau = model.loads(&q).joint;
@@ -361,6 +406,80 @@ point = [1.6, 0.0, 0.5]
             }
         }
         q
+    }
+
+    /// With backlash `b`, the settled joint sits on the flank that carries the
+    /// load: `q = g + sign(τ) b + τ/k`.
+    #[test]
+    fn backlash_follows_the_sign_of_the_load() {
+        let b = (1.0f64 / 60.0).to_radians();
+        let (s, model) = spec(b, 0.0, 0.0);
+        let mut sim = SimRobot::new(s).unwrap();
+        for g in [[0.3, -0.5], [-1.2, 2.0]] {
+            let st = sim.move_and_settle(&g, 0.5).unwrap();
+            let tau = model.loads(&st.q).joint;
+            let off: Vec<f64> = tau.iter().map(|t| t.signum() * b).collect();
+            let want = equilibrium(&model, &g, &off);
+            for i in 0..2 {
+                let err = (st.q[i] - want[i]).abs();
+                assert!(
+                    err <= 1e-6 * (want[i] - g[i]).abs(),
+                    "joint {i}: sim {} want {} (τ {})",
+                    st.q[i],
+                    want[i],
+                    tau[i]
+                );
+            }
+        }
+    }
+
+    /// Stick-slip: with no load (gravity off), a joint approached from below
+    /// stops at `g − f_k/k`, from above at `g + f_k/k` (static friction holds it).
+    #[test]
+    fn stick_slip_depends_on_the_approach_direction() {
+        let (mut s, _) = spec(0.0, 3.0, 2.0);
+        s.gravity = Vector3::zeros();
+        let k: Vec<f64> = s.joints.iter().map(|j| j.stiffness).collect();
+        let mut sim = SimRobot::new(s).unwrap();
+        // One joint moves at a time: a moving joint drags the stuck ones.
+        let g = [0.2, 0.4];
+        sim.move_and_settle(&g, 0.5).unwrap();
+        for i in 0..2 {
+            let mut t = g;
+            t[i] = g[i] - 0.1;
+            sim.move_and_settle(&t, 0.5).unwrap();
+            let below = sim.move_and_settle(&g, 2.0).unwrap();
+            t[i] = g[i] + 0.1;
+            sim.move_and_settle(&t, 0.5).unwrap();
+            let above = sim.move_and_settle(&g, 2.0).unwrap();
+            let lag = 2.0 / k[i];
+            let (eb, ea) = (below.q[i] - g[i], above.q[i] - g[i]);
+            assert!(
+                (eb + lag).abs() < 0.01 * lag,
+                "joint {i} from below: {eb:e}, want {:e}",
+                -lag
+            );
+            assert!(
+                (ea - lag).abs() < 0.01 * lag,
+                "joint {i} from above: {ea:e}, want {lag:e}"
+            );
+            eprintln!(
+                "stick-slip joint {i}: from below {eb:e}, from above {ea:e}, ±f_k/k = {lag:e}"
+            );
+        }
+    }
+
+    /// Same input, same output, bit for bit.
+    #[test]
+    fn simulation_is_deterministic() {
+        let run = || {
+            let (s, _) = spec(1e-4, 1.0, 0.5);
+            let mut sim = SimRobot::new(s).unwrap();
+            sim.move_and_settle(&[0.3, -0.5], 0.3).unwrap();
+            sim.move_and_settle(&[-0.2, 0.7], 0.3).unwrap()
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a, b);
     }
 
     #[test]
@@ -374,8 +493,17 @@ point = [1.6, 0.0, 0.5]
         for i in 0..2 {
             let defl = want[i] - g[i];
             let err = (st.q[i] - want[i]).abs();
-            assert!(err <= 1e-6 * defl.abs(), "joint {i}: sim {} want {} (deflection {defl:e}), {} steps", st.q[i], want[i], st.steps);
+            assert!(
+                err <= 1e-6 * defl.abs(),
+                "joint {i}: sim {} want {} (deflection {defl:e}), {} steps",
+                st.q[i],
+                want[i],
+                st.steps
+            );
         }
-        eprintln!("deflection: {:?} vs {:?} after {} steps", st.q, want, st.steps);
+        eprintln!(
+            "deflection: {:?} vs {:?} after {} steps",
+            st.q, want, st.steps
+        );
     }
 }
