@@ -5,6 +5,7 @@ pub mod calibrate;
 pub mod error;
 pub mod identify;
 pub mod io;
+pub mod measure;
 pub mod model;
 pub mod truth;
 
