@@ -7,6 +7,8 @@ pub mod identify;
 pub mod io;
 pub mod measure;
 pub mod model;
+pub mod seeds;
+pub mod simulate;
 pub mod truth;
 
 pub use error::{Error, Result};

@@ -28,6 +28,43 @@ enum Command {
     /// Write the polygon-model TOML of a robot description (e.g. of a URDF, to
     /// add masses, gear data and stiffness to it).
     Describe(DescribeArgs),
+    /// Simulate a true robot measured by theodolites: writes a `calibrate` CSV.
+    Simulate(SimulateArgs),
+}
+
+#[derive(clap::Args)]
+struct SimulateArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Identification poses.
+    #[arg(long, default_value_t = 200)]
+    poses: usize,
+    /// Verification poses (rows with split = verif).
+    #[arg(long, default_value_t = 0)]
+    verif: usize,
+    /// Output CSV.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn run_simulate(a: &SimulateArgs) -> Result<()> {
+    let l = calbench::simulate::load(&a.scenario)?;
+    let s = calbench::simulate::simulate(&l, a.poses, a.verif)?;
+    for d in &s.dropped {
+        eprintln!("warning: {d}: not used as a measurement");
+    }
+    if s.poses == 0 {
+        bail!("{}: no pose could be measured", a.scenario.display());
+    }
+    std::fs::write(&a.out, &s.csv).with_context(|| format!("writing {}", a.out.display()))?;
+    println!(
+        "{}: {} poses measured ({} dropped); wrote {}",
+        a.scenario.display(),
+        s.poses,
+        s.dropped.len(),
+        a.out.display()
+    );
+    Ok(())
 }
 
 #[derive(clap::Args)]
@@ -204,6 +241,7 @@ fn main() {
     let result = match &cli.command {
         Command::Calibrate(a) => run_calibrate(a),
         Command::Describe(a) => run_describe(a),
+        Command::Simulate(a) => run_simulate(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -2,4 +2,5 @@
 //! settles under gravity with compliant gears, backlash and stick-slip. It
 //! never calls the calibration model to decide where it is.
 
+pub mod sampler;
 pub mod sim;

@@ -45,9 +45,59 @@ pub struct SimBody {
     pub inertia: Vector3<f64>,
 }
 
+/// The true gear: motor encoder values `h` to the spring rest positions,
+/// `g_i = Σ_j c_ij h_j + δ_i + e_ci cos a_i + e_si sin a_i` (`a_i = q'_i`, or
+/// `2π q'_i / lead` for a screw), `δ_i` the true zero offset.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrueGear {
+    /// The true coefficient matrix `C` (row-major, n × n).
+    pub c: Vec<Vec<f64>>,
+    /// True zero offsets (rad or m).
+    pub offset: Vec<f64>,
+    /// True eccentricity `[e_c, e_s]` per joint.
+    pub eccentricity: Vec<[f64; 2]>,
+    /// Screw leads (prismatic joints), for the eccentricity argument.
+    pub lead: Vec<Option<f64>>,
+}
+
+impl TrueGear {
+    /// Identity gear for `n` joints.
+    pub fn identity(n: usize) -> TrueGear {
+        TrueGear {
+            c: (0..n)
+                .map(|i| (0..n).map(|j| if i == j { 1.0 } else { 0.0 }).collect())
+                .collect(),
+            offset: vec![0.0; n],
+            eccentricity: vec![[0.0; 2]; n],
+            lead: vec![None; n],
+        }
+    }
+
+    /// Spring rest positions for encoder values `h`.
+    pub fn output(&self, h: &[f64], out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            let qt: f64 = self.c[i].iter().zip(h).map(|(c, h)| c * h).sum();
+            let a = match self.lead[i] {
+                Some(l) => std::f64::consts::TAU * qt / l,
+                None => qt,
+            };
+            let [ec, es] = self.eccentricity[i];
+            *o = qt
+                + self.offset[i]
+                + if ec != 0.0 || es != 0.0 {
+                    ec * a.cos() + es * a.sin()
+                } else {
+                    0.0
+                };
+        }
+    }
+}
+
 /// Everything the simulation needs: the true robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSpec {
+    /// The true gear (motor encoder values to joint spring references).
+    pub gear: TrueGear,
     /// Joints from base to tip.
     pub joints: Vec<SimJoint>,
     /// Per joint, the body it moves (the payload is merged into the last).
@@ -89,6 +139,8 @@ pub struct SimRobot {
     origins: Vec<Point3<f64>>,
     /// Gear output (spring reference without backlash) per joint.
     gear: Vec<f64>,
+    /// Motor encoder values (the bench's own state).
+    motors: Vec<f64>,
     /// Damping per joint (near critical for the joint's own mode).
     damping: Vec<f64>,
 }
@@ -172,9 +224,12 @@ impl SimRobot {
                 2.0 * (j.stiffness * inertia.max(1e-9)).sqrt()
             })
             .collect();
+        let mut gear = vec![0.0; n];
+        spec.gear.output(&vec![0.0; n], &mut gear);
         let mut r = SimRobot {
             world,
-            gear: vec![0.0; n],
+            gear,
+            motors: vec![0.0; n],
             damping,
             spec,
             bodies,
@@ -242,22 +297,29 @@ impl SimRobot {
         }
     }
 
-    /// Sets the gear outputs (spring references) directly.
-    pub fn set_gear(&mut self, g: &[f64]) {
-        self.gear.copy_from_slice(g);
+    /// The current motor encoder values.
+    pub fn motors(&self) -> &[f64] {
+        &self.motors
     }
 
-    /// Moves the gear outputs from their current values to `target` along a
-    /// smooth (cosine) motor-space trajectory of `duration` seconds, then
-    /// settles: the approach direction and the dynamic history matter.
+    /// Moves the motors from their current encoder values to `target` along a
+    /// smooth (cosine) motor-space trajectory of `duration` seconds, the
+    /// springs following the true gear output, then settles: the approach
+    /// direction and the dynamic history matter.
     pub fn move_and_settle(&mut self, target: &[f64], duration: f64) -> Result<Settled> {
-        let start = self.gear.clone();
+        if target.len() != self.motors.len() || target.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Simulation(
+                "motor targets: wrong count or not finite".into(),
+            ));
+        }
+        let start = self.motors.clone();
         let steps = (duration / self.spec.dt).ceil().max(1.0) as usize;
         for s in 1..=steps {
             let u = 0.5 - 0.5 * (std::f64::consts::PI * s as f64 / steps as f64).cos();
-            for i in 0..self.gear.len() {
-                self.gear[i] = start[i] + (target[i] - start[i]) * u;
+            for i in 0..self.motors.len() {
+                self.motors[i] = start[i] + (target[i] - start[i]) * u;
             }
+            self.spec.gear.output(&self.motors, &mut self.gear);
             self.apply_gear();
             self.world.step();
             let (q, qd) = self.joint_state();
@@ -267,7 +329,8 @@ impl SimRobot {
                 )));
             }
         }
-        self.gear.copy_from_slice(target);
+        self.motors.copy_from_slice(target);
+        self.spec.gear.output(&self.motors, &mut self.gear);
         self.settle()
     }
 
@@ -300,6 +363,18 @@ impl SimRobot {
             "the robot did not settle within {} steps",
             self.spec.max_steps
         )))
+    }
+
+    /// World positions of the body origins (the joint axis points), base to tip.
+    pub fn link_points(&self) -> Vec<Point3<f64>> {
+        self.bodies
+            .iter()
+            .zip(&self.origins)
+            .map(|(h, _)| {
+                let t = self.world.bodies[*h].position().translation;
+                Point3::new(t.x, t.y, t.z)
+            })
+            .collect()
     }
 
     /// World positions of the measured points on the last body.
@@ -377,6 +452,7 @@ point = [1.6, 0.0, 0.5]
             .collect();
         (
             SimSpec {
+                gear: TrueGear::identity(2),
                 joints,
                 bodies,
                 tools: poly.tools.iter().map(|t| t.point).collect(),
@@ -487,8 +563,7 @@ point = [1.6, 0.0, 0.5]
         let (s, model) = spec(0.0, 0.0, 0.0);
         let mut sim = SimRobot::new(s).unwrap();
         let g = [0.3, -0.5];
-        sim.set_gear(&g);
-        let st = sim.settle().unwrap();
+        let st = sim.move_and_settle(&g, 0.3).unwrap();
         let want = equilibrium(&model, &g, &[0.0, 0.0]);
         for i in 0..2 {
             let defl = want[i] - g[i];

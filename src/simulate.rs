@@ -1,0 +1,423 @@
+//! `bench simulate`: measurements of one simulated true robot in the
+//! `bench calibrate` CSV format, from a minimal scenario file (the bench's
+//! full scenario schema extends it).
+//!
+//! ```toml
+//! robot = "robots/six_axis.toml"   # nominal description, relative to this file
+//! seed = 1991
+//! robot_index = 0                  # which Monte-Carlo robot of the seed
+//! [truth]                          # tolerances (all optional)
+//! length_mm = 0.2                  # axis positions, tool points (σ per coordinate)
+//! angle_deg = 0.02                 # axis directions (σ)
+//! offset_deg = 0.02                # joint zero offsets (σ)
+//! ratio = 1e-4                     # transmission and coupling (relative σ)
+//! wrong_ratio = { joint = "a2", relative = 1e-3 }   # one wrong transmission coefficient
+//! eccentricity_deg = 0.005
+//! stiffness = 0.1                  # relative σ
+//! backlash_arcmin = 1.0            # uniform in [0, value]
+//! friction = { a2 = 0.02 }         # kinetic friction, fraction of the joint's typical load
+//! static_ratio = 1.5
+//! mass = 0.05                      # relative σ
+//! cog_mm = 5.0
+//! [simulation]
+//! dt = 0.001                       # s
+//! settle_speed = 1e-10             # rad/s or m/s
+//! max_steps = 100000
+//! move_time = 1.0                  # s per move
+//! [measurement]
+//! sigma_arcsec = 0.5               # angle noise per reading
+//! setup_error_mm = 0.02            # station survey error (σ per coordinate)
+//! setup_error_arcsec = 1.0         # station orientation error (σ)
+//! link_radius = 0.12               # links as capsules blocking the sight lines (m)
+//! base = { xyz = [0, 0, 0], rpy_deg = [0, 0, 0] }   # robot base in the measuring frame
+//! [[measurement.stations]]
+//! position = [4.0, -3.0, 1.5]      # m, measuring frame
+//! yaw_deg = 140.0                  # direction of the horizontal circle's zero
+//! ```
+
+use crate::error::{Error, Result};
+use crate::measure::Capsule;
+use crate::measure::theodolite::{Station, TheodoliteSystem};
+use crate::model::describe::load_robot;
+use crate::model::polygon::Polygon;
+use crate::model::transform::Frame;
+use crate::seeds;
+use crate::truth::sampler::{SimSettings, Tolerances, TrueRobot, sample};
+use crate::truth::sim::SimRobot;
+use nalgebra::{DMatrix, DVector, Point3, Rotation3};
+use rand::RngExt;
+use rand_distr::{Distribution, Normal};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// A wrong transmission coefficient.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WrongRatio {
+    /// Joint name.
+    pub joint: String,
+    /// Relative error of its coefficient.
+    pub relative: f64,
+}
+
+/// `[truth]` of a scenario.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TruthToml {
+    length_mm: Option<f64>,
+    angle_deg: Option<f64>,
+    offset_deg: Option<f64>,
+    ratio: Option<f64>,
+    wrong_ratio: Option<WrongRatio>,
+    eccentricity_deg: Option<f64>,
+    stiffness: Option<f64>,
+    backlash_arcmin: Option<f64>,
+    #[serde(default)]
+    friction: BTreeMap<String, f64>,
+    static_ratio: Option<f64>,
+    mass: Option<f64>,
+    cog_mm: Option<f64>,
+}
+
+/// `[simulation]` of a scenario.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationToml {
+    dt: Option<f64>,
+    settle_speed: Option<f64>,
+    max_steps: Option<usize>,
+    move_time: Option<f64>,
+}
+
+/// A theodolite station of a scenario.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StationToml {
+    position: [f64; 3],
+    #[serde(default)]
+    yaw_deg: f64,
+}
+
+/// The robot base in the measuring frame.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseToml {
+    xyz: [f64; 3],
+    #[serde(default)]
+    rpy_deg: [f64; 3],
+}
+
+/// `[measurement]` of a scenario.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementToml {
+    sigma_arcsec: f64,
+    #[serde(default)]
+    setup_error_mm: f64,
+    #[serde(default)]
+    setup_error_arcsec: f64,
+    link_radius: Option<f64>,
+    base: Option<BaseToml>,
+    stations: Vec<StationToml>,
+}
+
+/// A minimal simulation scenario.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationScenario {
+    robot: PathBuf,
+    seed: u64,
+    #[serde(default)]
+    robot_index: u64,
+    #[serde(default)]
+    truth: TruthToml,
+    #[serde(default)]
+    simulation: SimulationToml,
+    measurement: MeasurementToml,
+}
+
+/// A loaded scenario: nominal robot, truth distribution, measuring system.
+pub struct Loaded {
+    /// The nominal description.
+    pub nominal: Polygon,
+    /// The scenario.
+    pub scenario: SimulationScenario,
+    /// Tolerances.
+    pub tolerances: Tolerances,
+    /// Simulation settings.
+    pub settings: SimSettings,
+    /// Seconds per move.
+    pub move_time: f64,
+}
+
+fn positive(file: &str, key: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::description(
+            file,
+            format!("key '{key}': must be a finite number ≥ 0, got {v}"),
+        ))
+    }
+}
+
+/// Reads and validates a scenario file.
+pub fn load(path: &Path) -> Result<Loaded> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
+    let scenario: SimulationScenario = toml::from_str(&text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        Error::description(
+            &file,
+            format!(
+                "{}{}",
+                line.map(|l| format!("line {l}: ")).unwrap_or_default(),
+                e.message()
+            ),
+        )
+    })?;
+    let robot_path = path
+        .parent()
+        .unwrap_or(Path::new("."))
+        .join(&scenario.robot);
+    let nominal = load_robot(&robot_path, None, None)?;
+    let t = &scenario.truth;
+    let d = Tolerances::default();
+    let joint = |name: &str, key: &str| {
+        nominal.joint_index(name).ok_or_else(|| {
+            Error::description(&file, format!("key '{key}': unknown joint '{name}'"))
+        })
+    };
+    let mut friction = vec![0.0; nominal.joints.len()];
+    for (name, f) in &t.friction {
+        friction[joint(name, "truth.friction")?] = positive(&file, "truth.friction", *f)?;
+    }
+    let tolerances = Tolerances {
+        length: positive(
+            &file,
+            "truth.length_mm",
+            t.length_mm.map_or(d.length, |v| v * 1e-3),
+        )?,
+        angle: positive(
+            &file,
+            "truth.angle_deg",
+            t.angle_deg.map_or(d.angle, f64::to_radians),
+        )?,
+        offset: positive(
+            &file,
+            "truth.offset_deg",
+            t.offset_deg.map_or(d.offset, f64::to_radians),
+        )?,
+        ratio: positive(&file, "truth.ratio", t.ratio.unwrap_or(d.ratio))?,
+        wrong_ratio: match &t.wrong_ratio {
+            Some(w) => Some((joint(&w.joint, "truth.wrong_ratio.joint")?, w.relative)),
+            None => None,
+        },
+        eccentricity: positive(
+            &file,
+            "truth.eccentricity_deg",
+            t.eccentricity_deg.map_or(d.eccentricity, f64::to_radians),
+        )?,
+        stiffness: positive(&file, "truth.stiffness", t.stiffness.unwrap_or(d.stiffness))?,
+        backlash: positive(
+            &file,
+            "truth.backlash_arcmin",
+            t.backlash_arcmin
+                .map_or(d.backlash, |v| (v / 60.0).to_radians()),
+        )?,
+        friction,
+        static_ratio: positive(
+            &file,
+            "truth.static_ratio",
+            t.static_ratio.unwrap_or(d.static_ratio),
+        )?,
+        mass: positive(&file, "truth.mass", t.mass.unwrap_or(d.mass))?,
+        cog: positive(&file, "truth.cog_mm", t.cog_mm.map_or(d.cog, |v| v * 1e-3))?,
+    };
+    let s = &scenario.simulation;
+    let ds = SimSettings::default();
+    let settings = SimSettings {
+        dt: positive(&file, "simulation.dt", s.dt.unwrap_or(ds.dt))?,
+        settle_speed: positive(
+            &file,
+            "simulation.settle_speed",
+            s.settle_speed.unwrap_or(ds.settle_speed),
+        )?,
+        max_steps: s.max_steps.unwrap_or(ds.max_steps),
+    };
+    if settings.dt <= 0.0 || settings.dt > 0.01 {
+        return Err(Error::description(
+            &file,
+            "key 'simulation.dt': must be in (0, 0.01] s",
+        ));
+    }
+    let move_time = positive(&file, "simulation.move_time", s.move_time.unwrap_or(1.0))?;
+    let m = &scenario.measurement;
+    positive(&file, "measurement.sigma_arcsec", m.sigma_arcsec)?;
+    if m.stations.len() < 2 {
+        return Err(Error::description(
+            &file,
+            "key 'measurement.stations': at least two theodolite stations are needed",
+        ));
+    }
+    Ok(Loaded {
+        nominal,
+        scenario,
+        tolerances,
+        settings,
+        move_time,
+    })
+}
+
+/// The theodolite system of a scenario, with the set-up error drawn once per campaign.
+pub fn theodolites(l: &Loaded) -> TheodoliteSystem {
+    let m = &l.scenario.measurement;
+    let mut rng = seeds::rng(l.scenario.seed, l.scenario.robot_index, "measure.setup");
+    let nl = Normal::new(0.0, (m.setup_error_mm * 1e-3).max(1e-300)).ok();
+    let na = Normal::new(
+        0.0,
+        (m.setup_error_arcsec / 3600.0).to_radians().max(1e-300),
+    )
+    .ok();
+    let stations = m
+        .stations
+        .iter()
+        .map(|s| {
+            let rot = *Rotation3::from_euler_angles(0.0, 0.0, s.yaw_deg.to_radians()).matrix();
+            let p = Point3::from(s.position);
+            let mut dl = || nl.map_or(0.0, |n| n.sample(&mut rng));
+            let err_p = nalgebra::Vector3::new(dl(), dl(), dl());
+            let mut da = || na.map_or(0.0, |n| n.sample(&mut rng));
+            let err_r = Rotation3::from_scaled_axis(nalgebra::Vector3::new(da(), da(), da()));
+            Station {
+                position: p + err_p,
+                rotation: err_r.matrix() * rot,
+                surveyed_position: p,
+                surveyed_rotation: rot,
+            }
+        })
+        .collect();
+    TheodoliteSystem {
+        stations,
+        sigma_angle: (m.sigma_arcsec / 3600.0).to_radians(),
+    }
+}
+
+/// Simulated measurements: the CSV text, and the number of poses that failed
+/// (diverged, did not settle, or not measured by two stations).
+pub struct Simulated {
+    /// `bench calibrate` CSV.
+    pub csv: String,
+    /// Poses written.
+    pub poses: usize,
+    /// Poses dropped, with the reason.
+    pub dropped: Vec<String>,
+}
+
+/// Simulates `poses` identification and `verif` verification poses.
+pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
+    let sc = &l.scenario;
+    let truth: TrueRobot = sample(
+        &l.nominal,
+        &l.tolerances,
+        &l.settings,
+        sc.seed,
+        sc.robot_index,
+    );
+    let n = l.nominal.joints.len();
+    let mut sim = SimRobot::new(truth.spec.clone())?;
+    let system = theodolites(l);
+    let base = sc
+        .measurement
+        .base
+        .as_ref()
+        .map(|b| Frame::from_xyz_rpy(b.xyz, b.rpy_deg.map(f64::to_radians)))
+        .unwrap_or_default();
+    let radius = sc.measurement.link_radius.unwrap_or(0.1);
+    // The controller's nominal gear: encoder values h = C⁻¹ q for joint targets q.
+    let mut c = DMatrix::<f64>::zeros(n, n);
+    for (i, j) in l.nominal.joints.iter().enumerate() {
+        c[(i, i)] = j.gear.ratio;
+    }
+    for cp in &l.nominal.couplings {
+        c[(cp.joint, cp.motor)] = cp.value;
+    }
+    let lu = c.lu();
+    let mut pose_rng = seeds::rng(sc.seed, sc.robot_index, "poses");
+    let mut noise_rng = seeds::rng(sc.seed, sc.robot_index, "measure.noise");
+    let k = truth.spec.tools.len();
+    let mut csv = String::new();
+    for j in &l.nominal.joints {
+        let _ = write!(csv, "{},", j.name);
+    }
+    for t in 1..=k {
+        let _ = write!(csv, "x{t},y{t},z{t},");
+    }
+    csv.push_str("split\n");
+    let mut written = 0;
+    let mut dropped = Vec::new();
+    for p in 0..poses + verif {
+        let q: Vec<f64> = l
+            .nominal
+            .joints
+            .iter()
+            .map(|j| {
+                let [lo, hi] = j
+                    .limits
+                    .unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
+                pose_rng.random_range(lo..hi)
+            })
+            .collect();
+        let h = lu
+            .solve(&DVector::from_vec(q))
+            .ok_or_else(|| Error::Simulation("the nominal gear matrix is singular".into()))?;
+        let settled = match sim.move_and_settle(h.as_slice(), l.move_time) {
+            Ok(s) => s,
+            Err(e) => {
+                dropped.push(format!("pose {}: {e}", p + 1));
+                continue;
+            }
+        };
+        let links = sim.link_points();
+        let to_world = |x: &Point3<f64>| base.transform_point(x);
+        let obstacles: Vec<Capsule> = links
+            .windows(2)
+            .map(|w| Capsule {
+                a: to_world(&w[0]),
+                b: to_world(&w[1]),
+                radius,
+            })
+            .collect();
+        let measured: Vec<Option<Point3<f64>>> = settled
+            .tools
+            .iter()
+            .map(|x| system.measure(&to_world(x), &obstacles, &mut noise_rng))
+            .collect();
+        if measured.iter().all(|m| m.is_none()) {
+            dropped.push(format!("pose {}: no point seen by two stations", p + 1));
+            continue;
+        }
+        for v in h.iter() {
+            let _ = write!(csv, "{v:.12},");
+        }
+        for m in &measured {
+            match m {
+                Some(x) => {
+                    let _ = write!(csv, "{:.9},{:.9},{:.9},", x.x, x.y, x.z);
+                }
+                None => csv.push_str(",,,"),
+            }
+        }
+        csv.push_str(if p < poses { "ident\n" } else { "verif\n" });
+        written += 1;
+    }
+    Ok(Simulated {
+        csv,
+        poses: written,
+        dropped,
+    })
+}

@@ -1,0 +1,289 @@
+//! The `TrueRobot` sampler: from a nominal description and tolerance
+//! distributions, the true geometry, gears, elasticity, backlash, friction and
+//! masses of one robot. Seeded per (seed, robot, purpose): see [`crate::seeds`].
+
+use crate::model::polygon::{JointKind, Polygon};
+use crate::seeds;
+use crate::truth::sim::{SimBody, SimJoint, SimSpec, TrueGear};
+use nalgebra::{Point3, Rotation3, Vector3};
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, Normal};
+
+/// Tolerance distributions (standard deviations unless said otherwise).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tolerances {
+    /// Axis positions and tool points, per coordinate (m).
+    pub length: f64,
+    /// Axis directions, per axis of a small rotation (rad).
+    pub angle: f64,
+    /// Joint zero offsets (rad; m for prismatic joints: `length`).
+    pub offset: f64,
+    /// Transmission ratios and couplings, relative.
+    pub ratio: f64,
+    /// One wrong transmission coefficient: (joint index, relative error).
+    pub wrong_ratio: Option<(usize, f64)>,
+    /// Eccentricity coefficients (rad; m for screws: `length`).
+    pub eccentricity: f64,
+    /// Stiffness, relative to nominal.
+    pub stiffness: f64,
+    /// Backlash half width: uniform in `[0, backlash]` (rad; m for screws: 0.1 × length).
+    pub backlash: f64,
+    /// Kinetic friction per joint as a fraction of its typical gravity load;
+    /// the static friction is `static_ratio` times it.
+    pub friction: Vec<f64>,
+    /// Static over kinetic friction.
+    pub static_ratio: f64,
+    /// Link masses, relative.
+    pub mass: f64,
+    /// Centres of gravity, per coordinate (m).
+    pub cog: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances {
+            length: 0.2e-3,
+            angle: 0.02f64.to_radians(),
+            offset: 0.02f64.to_radians(),
+            ratio: 1e-4,
+            wrong_ratio: None,
+            eccentricity: 0.005f64.to_radians(),
+            stiffness: 0.1,
+            backlash: (1.0f64 / 60.0).to_radians(),
+            friction: Vec::new(),
+            static_ratio: 1.5,
+            mass: 0.05,
+            cog: 5e-3,
+        }
+    }
+}
+
+/// One true robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrueRobot {
+    /// True geometry and masses as a polygon model (for reference and tests;
+    /// the simulator is built from `spec`).
+    pub polygon: Polygon,
+    /// What the simulator needs.
+    pub spec: SimSpec,
+}
+
+/// Simulation settings that are not part of the truth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimSettings {
+    /// Time step (s).
+    pub dt: f64,
+    /// Settled below this joint speed.
+    pub settle_speed: f64,
+    /// Step cap per settle.
+    pub max_steps: usize,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        SimSettings {
+            dt: 1e-3,
+            settle_speed: 1e-10,
+            max_steps: 100_000,
+        }
+    }
+}
+
+fn gauss(rng: &mut impl Rng, s: f64) -> f64 {
+    if s > 0.0 {
+        Normal::new(0.0, s).map(|n| n.sample(rng)).unwrap_or(0.0)
+    } else {
+        0.0
+    }
+}
+
+/// Draws robot `robot` of a run with seed `seed`.
+pub fn sample(
+    nominal: &Polygon,
+    tol: &Tolerances,
+    settings: &SimSettings,
+    seed: u64,
+    robot: u64,
+) -> TrueRobot {
+    let mut geo = seeds::rng(seed, robot, "truth.geometry");
+    let mut gear_rng = seeds::rng(seed, robot, "truth.gear");
+    let mut mass_rng = seeds::rng(seed, robot, "truth.mass");
+    let mut t = nominal.clone();
+    let n = t.joints.len();
+    for j in &mut t.joints {
+        for c in 0..3 {
+            j.point[c] += gauss(&mut geo, tol.length);
+        }
+        let r = Rotation3::from_scaled_axis(Vector3::new(
+            gauss(&mut geo, tol.angle),
+            gauss(&mut geo, tol.angle),
+            gauss(&mut geo, tol.angle),
+        ));
+        j.direction = (r * j.direction).normalize();
+    }
+    for tp in &mut t.tools {
+        for c in 0..3 {
+            tp.point[c] += gauss(&mut geo, tol.length);
+        }
+    }
+    // Gear matrix, zero offsets, eccentricity.
+    let mut c = vec![vec![0.0; n]; n];
+    for (i, j) in nominal.joints.iter().enumerate() {
+        c[i][i] = j.gear.ratio * (1.0 + gauss(&mut gear_rng, tol.ratio));
+    }
+    for cp in &nominal.couplings {
+        c[cp.joint][cp.motor] = cp.value * (1.0 + gauss(&mut gear_rng, tol.ratio));
+    }
+    if let Some((j, e)) = tol.wrong_ratio
+        && j < n
+    {
+        c[j][j] *= 1.0 + e;
+    }
+    let prism = |i: usize| nominal.joints[i].kind == JointKind::Prismatic;
+    let offset: Vec<f64> = (0..n)
+        .map(|i| {
+            gauss(
+                &mut gear_rng,
+                if prism(i) { tol.length } else { tol.offset },
+            )
+        })
+        .collect();
+    let eccentricity: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            let s = if prism(i) {
+                if nominal.joints[i].gear.lead.is_some() {
+                    tol.length * 0.05
+                } else {
+                    0.0
+                }
+            } else {
+                tol.eccentricity
+            };
+            [gauss(&mut gear_rng, s), gauss(&mut gear_rng, s)]
+        })
+        .collect();
+    let backlash: Vec<f64> = (0..n)
+        .map(|i| {
+            gear_rng.random_range(0.0..1.0)
+                * if prism(i) {
+                    0.1 * tol.length
+                } else {
+                    tol.backlash
+                }
+        })
+        .collect();
+    let stiffness: Vec<f64> = nominal
+        .joints
+        .iter()
+        .map(|j| {
+            let k = if j.gear.compliance > 0.0 {
+                1.0 / j.gear.compliance
+            } else {
+                1e8
+            };
+            k * (1.0 + gauss(&mut gear_rng, tol.stiffness)).max(0.2)
+        })
+        .collect();
+    // Masses and centres of gravity.
+    for j in &mut t.joints {
+        if let Some(b) = &mut j.body {
+            b.mass *= (1.0 + gauss(&mut mass_rng, tol.mass)).max(0.1);
+            for k in 0..3 {
+                b.cog[k] += gauss(&mut mass_rng, tol.cog);
+            }
+        }
+    }
+    // Bodies for the simulator: the payload merged into the last one.
+    let mut bodies: Vec<SimBody> = t
+        .joints
+        .iter()
+        .map(|j| match j.body {
+            Some(b) => SimBody {
+                mass: b.mass,
+                cog: b.cog,
+                inertia: inertia_of(b.mass, &b.inertia),
+            },
+            None => SimBody {
+                mass: 0.01,
+                cog: j.point,
+                inertia: Vector3::repeat(1e-5),
+            },
+        })
+        .collect();
+    if let (Some(p), Some(last)) = (t.payload, bodies.last_mut()) {
+        let m = last.mass + p.mass;
+        let cog = Point3::from((last.cog.coords * last.mass + p.cog.coords * p.mass) / m);
+        let shift = |mm: f64, c: &Point3<f64>| {
+            let d = c - cog;
+            Vector3::new(
+                d.y * d.y + d.z * d.z,
+                d.x * d.x + d.z * d.z,
+                d.x * d.x + d.y * d.y,
+            ) * mm
+        };
+        last.inertia = last.inertia
+            + inertia_of(p.mass, &p.inertia)
+            + shift(last.mass, &last.cog)
+            + shift(p.mass, &p.cog);
+        last.mass = m;
+        last.cog = cog;
+    }
+    // Typical gravity loads for the friction levels.
+    let g = t.gravity.norm();
+    let friction: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let f = tol.friction.get(i).copied().unwrap_or(0.0);
+            if f <= 0.0 {
+                return (0.0, 0.0);
+            }
+            let load: f64 = bodies[i..]
+                .iter()
+                .map(|b| {
+                    if prism(i) {
+                        b.mass * g
+                    } else {
+                        b.mass * g * (b.cog - t.joints[i].point).norm()
+                    }
+                })
+                .sum();
+            (f * load * tol.static_ratio, f * load)
+        })
+        .collect();
+    let joints = (0..n)
+        .map(|i| SimJoint {
+            kind: t.joints[i].kind,
+            point: t.joints[i].point,
+            direction: t.joints[i].direction,
+            stiffness: stiffness[i],
+            backlash: backlash[i],
+            static_friction: friction[i].0,
+            kinetic_friction: friction[i].1,
+        })
+        .collect();
+    let spec = SimSpec {
+        gear: TrueGear {
+            c,
+            offset,
+            eccentricity,
+            lead: nominal.joints.iter().map(|j| j.gear.lead).collect(),
+        },
+        joints,
+        bodies,
+        tools: t.tools.iter().map(|p| p.point).collect(),
+        gravity: t.gravity,
+        dt: settings.dt,
+        settle_speed: settings.settle_speed,
+        max_steps: settings.max_steps,
+    };
+    TrueRobot { polygon: t, spec }
+}
+
+/// Principal inertia from a description's `[ixx, iyy, izz, …]`, or a compact
+/// body's (a 0.1 m radius sphere) when none is given.
+fn inertia_of(mass: f64, i: &[f64; 6]) -> Vector3<f64> {
+    if i[..3].iter().any(|v| *v > 0.0) {
+        Vector3::new(i[0], i[1], i[2])
+    } else {
+        Vector3::repeat(0.4 * mass * 0.01)
+    }
+}
