@@ -115,5 +115,36 @@ fn non_geometric(c: &mut Criterion) {
     });
 }
 
-criterion_group!(core, benches, non_geometric);
+/// One settled pose of the bundled 6-axis robot from the previous pose: a 1 s
+/// motor-space move and the settle (dt = 1 ms), stick-slip on joint 2.
+fn simulated_pose(c: &mut Criterion) {
+    let sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/simulate_six_axis.toml");
+    let l = calbench::simulate::load(&sc).expect("scenario");
+    let truth =
+        calbench::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), 0);
+    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
+    let targets: Vec<Vec<f64>> = (0..8)
+        .map(|k| {
+            (0..6)
+                .map(|j| 0.8 * ((k * 6 + j) as f64 * 1.7).sin())
+                .collect()
+        })
+        .collect();
+    let mut k = 0;
+    let mut group = c.benchmark_group("sim");
+    group.sample_size(20);
+    group.bench_function("sim_pose_six_axis_move_1s_and_settle", |b| {
+        b.iter(|| {
+            k = (k + 1) % targets.len();
+            black_box(
+                sim.move_and_settle(&targets[k], l.move_time)
+                    .expect("settled")
+                    .steps,
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(core, benches, non_geometric, simulated_pose);
 criterion_main!(core);

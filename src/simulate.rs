@@ -163,6 +163,13 @@ fn positive(file: &str, key: &str, v: f64) -> Result<f64> {
     }
 }
 
+impl Loaded {
+    /// The scenario's seed.
+    pub fn seed(&self) -> u64 {
+        self.scenario.seed
+    }
+}
+
 /// Reads and validates a scenario file.
 pub fn load(path: &Path) -> Result<Loaded> {
     let file = path.display().to_string();

@@ -151,9 +151,37 @@ impl SimRobot {
     /// position), no colliders.
     pub fn new(spec: SimSpec) -> Result<SimRobot> {
         let n = spec.joints.len();
-        if n == 0 || spec.bodies.len() != n {
+        if n == 0 || spec.bodies.len() != n || spec.gear.c.len() != n {
             return Err(Error::Simulation(
-                "a joint and a body per joint are needed".into(),
+                "a joint, a body and a gear row per joint are needed".into(),
+            ));
+        }
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        let joints_ok = spec.joints.iter().all(|j| {
+            finite(j.point.coords.as_slice())
+                && finite(j.direction.as_slice())
+                && j.stiffness > 0.0
+                && j.stiffness.is_finite()
+                && j.backlash >= 0.0
+                && j.static_friction >= 0.0
+                && j.kinetic_friction >= 0.0
+        });
+        let bodies_ok = spec.bodies.iter().all(|b| {
+            b.mass > 0.0
+                && b.mass.is_finite()
+                && finite(b.cog.coords.as_slice())
+                && finite(b.inertia.as_slice())
+        });
+        let ok = spec.dt > 0.0
+            && spec.dt.is_finite()
+            && finite(spec.gravity.as_slice())
+            && joints_ok
+            && bodies_ok
+            && spec.gear.c.iter().all(|r| finite(r))
+            && finite(&spec.gear.offset);
+        if !ok {
+            return Err(Error::Simulation(
+                "the true robot has non-finite or non-physical values (masses and stiffness must be positive)".into(),
             ));
         }
         let mut world = PhysicsWorld::new();
@@ -543,6 +571,69 @@ point = [1.6, 0.0, 0.5]
                 "stick-slip joint {i}: from below {eb:e}, from above {ea:e}, ±f_k/k = {lag:e}"
             );
         }
+    }
+
+    /// A vertical prismatic joint under load: it settles `m g / k` below its
+    /// gear reference (the axis points down, so the load is along +axis).
+    #[test]
+    fn prismatic_joint_under_load() {
+        let spec = SimSpec {
+            gear: TrueGear::identity(1),
+            joints: vec![SimJoint {
+                kind: JointKind::Prismatic,
+                point: Point3::new(0.5, 0.0, 1.0),
+                direction: Vector3::new(0.0, 0.0, -1.0),
+                stiffness: 2e6,
+                backlash: 0.0,
+                static_friction: 0.0,
+                kinetic_friction: 0.0,
+            }],
+            bodies: vec![SimBody {
+                mass: 12.0,
+                cog: Point3::new(0.5, 0.0, 0.8),
+                inertia: Vector3::repeat(0.01),
+            }],
+            tools: vec![Point3::new(0.5, 0.0, 0.7)],
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+            dt: 1e-3,
+            settle_speed: 1e-10,
+            max_steps: 100_000,
+        };
+        let mut sim = SimRobot::new(spec).unwrap();
+        let st = sim.move_and_settle(&[0.05], 0.3).unwrap();
+        let want = 0.05 + 12.0 * 9.81 / 2e6;
+        assert!(
+            (st.q[0] - want).abs() <= 1e-6 * (want - 0.05),
+            "{} vs {want}",
+            st.q[0]
+        );
+        let tcp_z = 0.7 - st.q[0];
+        assert!(
+            (st.tools[0].z - tcp_z).abs() < 1e-9,
+            "{} vs {tcp_z}",
+            st.tools[0].z
+        );
+    }
+
+    /// A pose that does not settle within the step cap is an error, not a
+    /// measurement; non-finite input is refused. (The implicit springs do not
+    /// diverge even at 1e12 N·m/rad with dt = 10 ms: tried.)
+    #[test]
+    fn failures_are_reported() {
+        let (mut s, _) = spec(0.0, 0.0, 0.0);
+        s.max_steps = 20;
+        let mut sim = SimRobot::new(s).unwrap();
+        let e = sim
+            .move_and_settle(&[1.0, -1.0], 0.01)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("did not settle within 20 steps"), "{e}");
+        let (mut s, _) = spec(0.0, 0.0, 0.0);
+        s.gravity.z = f64::NAN;
+        assert!(SimRobot::new(s).is_err());
+        let (s, _) = spec(0.0, 0.0, 0.0);
+        let mut sim = SimRobot::new(s).unwrap();
+        assert!(sim.move_and_settle(&[f64::INFINITY, 0.0], 0.1).is_err());
     }
 
     /// Same input, same output, bit for bit.

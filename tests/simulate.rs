@@ -1,0 +1,93 @@
+//! `bench simulate` end to end: simulated measurements of a true robot
+//! calibrate through `bench calibrate`; the same seed gives the same bits for
+//! any thread count.
+
+mod common;
+
+use calbench::simulate::{load, simulate};
+use calbench::truth::sampler::sample;
+use calbench::truth::sim::SimRobot;
+use rayon::prelude::*;
+use std::path::PathBuf;
+
+fn scenario() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/simulate_six_axis.toml")
+}
+
+#[test]
+fn simulate_then_calibrate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("sim.csv");
+    let sc = scenario();
+    let (ok, stdout, stderr) = common::bench(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--poses",
+        "40",
+        "--verif",
+        "20",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("poses measured"), "{stdout}");
+    let robot = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
+    let out = tmp.path().join("cal");
+    let (ok, stdout, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--data",
+        csv.to_str().unwrap(),
+        "--groups",
+        "00101",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    eprint!("{stdout}");
+    let r = common::report(&out);
+    let before = r["verification"]["before"]["rms_mm"].as_f64().unwrap();
+    let after = r["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    // The truth's tolerances give millimetres before; calibration removes most.
+    assert!(before > 1.0, "before {before} mm");
+    assert!(after < 0.3 * before, "after {after} mm, before {before} mm");
+}
+
+/// Several robots simulated in parallel with 1 and with 2 threads: identical CSVs.
+#[test]
+fn bit_identical_for_any_thread_count() {
+    let l = load(&scenario()).unwrap();
+    let run = |threads: usize| -> Vec<Vec<u8>> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            (0..3u64)
+                .into_par_iter()
+                .map(|r| {
+                    let truth = sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), r);
+                    let mut sim = SimRobot::new(truth.spec).unwrap();
+                    let mut bytes = Vec::new();
+                    for k in 0..3 {
+                        let h: Vec<f64> =
+                            (0..6).map(|j| 0.3 * ((k * 6 + j) as f64).sin()).collect();
+                        let s = sim.move_and_settle(&h, 0.2).unwrap();
+                        for p in s.tools.iter().chain(&sim.link_points()) {
+                            for c in p.iter() {
+                                bytes.extend_from_slice(&c.to_le_bytes());
+                            }
+                        }
+                    }
+                    bytes
+                })
+                .collect()
+        })
+    };
+    assert_eq!(run(1), run(2));
+    // And the CLI's measurement stream is reproducible.
+    let a = simulate(&l, 4, 0).unwrap().csv;
+    let b = simulate(&l, 4, 0).unwrap().csv;
+    assert_eq!(a, b);
+}
