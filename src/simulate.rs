@@ -33,11 +33,14 @@
 //! [[measurement.stations]]
 //! position = [4.0, -3.0, 1.5]      # m, measuring frame
 //! yaw_deg = 140.0                  # direction of the horizontal circle's zero
+//! # or, instead of the stations, a laser tracker (angles with sigma_arcsec):
+//! # tracker = { position = [4.0, 0.0, 1.0], yaw_deg = 180.0, sigma_distance_mm = 0.01 }
 //! ```
 
 use crate::error::{Error, Result};
 use crate::measure::Capsule;
 use crate::measure::theodolite::{Station, TheodoliteSystem};
+use crate::measure::tracker::LaserTracker;
 use crate::model::describe::load_robot;
 use crate::model::polygon::Polygon;
 use crate::model::transform::Frame;
@@ -120,7 +123,20 @@ pub struct MeasurementToml {
     setup_error_arcsec: f64,
     link_radius: Option<f64>,
     base: Option<BaseToml>,
+    #[serde(default)]
     stations: Vec<StationToml>,
+    /// A laser tracker instead of the theodolites.
+    tracker: Option<TrackerToml>,
+}
+
+/// A laser tracker of a scenario.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerToml {
+    position: [f64; 3],
+    #[serde(default)]
+    yaw_deg: f64,
+    sigma_distance_mm: f64,
 }
 
 /// A minimal simulation scenario.
@@ -265,11 +281,27 @@ pub fn load(path: &Path) -> Result<Loaded> {
     let move_time = positive(&file, "simulation.move_time", s.move_time.unwrap_or(1.0))?;
     let m = &scenario.measurement;
     positive(&file, "measurement.sigma_arcsec", m.sigma_arcsec)?;
-    if m.stations.len() < 2 {
-        return Err(Error::description(
-            &file,
-            "key 'measurement.stations': at least two theodolite stations are needed",
-        ));
+    match (&m.tracker, m.stations.len()) {
+        (Some(t), 0) => {
+            positive(
+                &file,
+                "measurement.tracker.sigma_distance_mm",
+                t.sigma_distance_mm,
+            )?;
+        }
+        (Some(_), _) => {
+            return Err(Error::description(
+                &file,
+                "keys 'measurement.tracker' and 'measurement.stations': give one measuring system",
+            ));
+        }
+        (None, s) if s < 2 => {
+            return Err(Error::description(
+                &file,
+                "key 'measurement.stations': at least two theodolite stations are needed",
+            ));
+        }
+        _ => {}
     }
     Ok(Loaded {
         nominal,
@@ -338,6 +370,12 @@ pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
     let n = l.nominal.joints.len();
     let mut sim = SimRobot::new(truth.spec.clone())?;
     let system = theodolites(l);
+    let tracker = sc.measurement.tracker.as_ref().map(|t| LaserTracker {
+        position: Point3::from(t.position),
+        rotation: *Rotation3::from_euler_angles(0.0, 0.0, t.yaw_deg.to_radians()).matrix(),
+        sigma_distance: t.sigma_distance_mm * 1e-3,
+        sigma_angle: (sc.measurement.sigma_arcsec / 3600.0).to_radians(),
+    });
     let base = sc
         .measurement
         .base
@@ -402,7 +440,10 @@ pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
         let measured: Vec<Option<Point3<f64>>> = settled
             .tools
             .iter()
-            .map(|x| system.measure(&to_world(x), &obstacles, &mut noise_rng))
+            .map(|x| match &tracker {
+                Some(t) => t.measure(&to_world(x), &obstacles, &mut noise_rng),
+                None => system.measure(&to_world(x), &obstacles, &mut noise_rng),
+            })
             .collect();
         if measured.iter().all(|m| m.is_none()) {
             dropped.push(format!("pose {}: no point seen by two stations", p + 1));

@@ -91,3 +91,67 @@ fn bit_identical_for_any_thread_count() {
     let b = simulate(&l, 4, 0).unwrap().csv;
     assert_eq!(a, b);
 }
+
+/// Bad scenarios: one-line errors naming the file and the key; a laser tracker
+/// instead of theodolites works.
+#[test]
+fn scenario_errors_and_tracker() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(scenario()).unwrap().replace(
+        "robot = \"robots/six_axis.toml\"",
+        &format!(
+            "robot = \"{}\"",
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("scenarios/robots/six_axis.toml")
+                .display()
+        ),
+    );
+    let run = |name: &str, text: &str| {
+        let p = tmp.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let out = tmp.path().join(format!("{name}.csv"));
+        common::bench(&[
+            "simulate",
+            p.to_str().unwrap(),
+            "--poses",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let (ok, _, e) = run(
+        "unknown.toml",
+        &base.replace("seed = 1991", "seed = 1991\nsed = 3"),
+    );
+    assert!(
+        !ok && e.contains("unknown.toml: line") && e.contains("unknown field `sed`"),
+        "{e}"
+    );
+    let (ok, _, e) = run(
+        "joint.toml",
+        &base.replace("friction = { a2 = 0.003 }", "friction = { b2 = 0.003 }"),
+    );
+    assert!(
+        !ok && e.contains("key 'truth.friction': unknown joint 'b2'"),
+        "{e}"
+    );
+    let one = base.replacen(
+        "[[measurement.stations]]\nposition = [4.5, 3.5, 1.6]\nyaw_deg = -140.0\n",
+        "",
+        1,
+    );
+    let one = one.replacen(
+        "[[measurement.stations]]\nposition = [-1.5, -4.5, 2.5]\nyaw_deg = 70.0\n",
+        "",
+        1,
+    );
+    let (ok, _, e) = run("one.toml", &one);
+    assert!(!ok && e.contains("at least two theodolite stations"), "{e}");
+    let tracker: String = base
+        .split("[[measurement.stations]]")
+        .next()
+        .unwrap()
+        .replace("link_radius = 0.15", "link_radius = 0.15\ntracker = { position = [4.0, 0.0, 1.0], yaw_deg = 180.0, sigma_distance_mm = 0.01 }");
+    let (ok, out, e) = run("tracker.toml", &tracker);
+    assert!(ok && out.contains("3 poses measured"), "{e}");
+}
