@@ -19,6 +19,7 @@
 //! static_ratio = 1.5
 //! mass = 0.05                      # relative σ
 //! cog_mm = 5.0
+//! link_ei = { a2 = 2e7 }           # bending rigidity EI (N·m²) of the link a joint moves: lumped compliance
 //! [simulation]
 //! dt = 0.001                       # s
 //! settle_speed = 1e-10             # rad/s or m/s
@@ -82,6 +83,8 @@ pub struct TruthToml {
     static_ratio: Option<f64>,
     mass: Option<f64>,
     cog_mm: Option<f64>,
+    #[serde(default)]
+    link_ei: BTreeMap<String, f64>,
 }
 
 /// `[simulation]` of a scenario.
@@ -219,7 +222,12 @@ pub fn load(path: &Path) -> Result<Loaded> {
     for (name, f) in &t.friction {
         friction[joint(name, "truth.friction")?] = positive(&file, "truth.friction", *f)?;
     }
+    let mut link_ei = vec![0.0; nominal.joints.len()];
+    for (name, v) in &t.link_ei {
+        link_ei[joint(name, "truth.link_ei")?] = positive(&file, "truth.link_ei", *v)?;
+    }
     let tolerances = Tolerances {
+        link_ei,
         length: positive(
             &file,
             "truth.length_mm",

@@ -4,7 +4,7 @@
 
 use crate::model::polygon::{JointKind, Polygon};
 use crate::seeds;
-use crate::truth::sim::{SimBody, SimJoint, SimSpec, TrueGear};
+use crate::truth::sim::{LinkFlex, SimBody, SimJoint, SimSpec, TrueGear};
 use nalgebra::{Point3, Rotation3, Vector3};
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, Normal};
@@ -37,6 +37,11 @@ pub struct Tolerances {
     pub mass: f64,
     /// Centres of gravity, per coordinate (m).
     pub cog: f64,
+    /// Bending rigidity `EI` (N·m²) of the link each joint moves, 0 for a rigid
+    /// link; the torsion rigidity is `EI / 1.3` (a solid section, ν = 0.3).
+    /// The link runs from its joint's axis point to the next one's (to the
+    /// first measured point for the last link).
+    pub link_ei: Vec<f64>,
 }
 
 impl Default for Tolerances {
@@ -54,6 +59,7 @@ impl Default for Tolerances {
             static_ratio: 1.5,
             mass: 0.05,
             cog: 5e-3,
+            link_ei: Vec::new(),
         }
     }
 }
@@ -260,7 +266,24 @@ pub fn sample(
             kinetic_friction: friction[i].1,
         })
         .collect();
+    let flex = (0..n)
+        .map(|i| {
+            let ei = tol.link_ei.get(i).copied().unwrap_or(0.0);
+            let end = if i + 1 < n {
+                Some(t.joints[i + 1].point)
+            } else {
+                t.tools.first().map(|p| p.point)
+            };
+            match end {
+                Some(e) if ei > 0.0 && (e - t.joints[i].point).norm() > 1e-3 => {
+                    Some(LinkFlex::beam(t.joints[i].point, e, ei, ei / 1.3))
+                }
+                _ => None,
+            }
+        })
+        .collect();
     let spec = SimSpec {
+        flex,
         gear: TrueGear {
             c,
             offset,

@@ -93,9 +93,45 @@ impl TrueGear {
     }
 }
 
+/// Lumped link compliance (DESIGN §4): the link is split at `split` into two
+/// bodies joined by a compliant spherical joint, springs on the two bending
+/// axes and on the torsion axis (the beam direction). With the hinge at the
+/// middle of a link of length `L` and bending stiffness `k_b = 3 EI / (4 L)`,
+/// a force at the link's end deflects it by exactly `F L³ / (3 EI)`, the
+/// cantilever's value; an end moment by `2 M L² / (3 EI)`, 33 % more than the
+/// beam's `M L² / (2 EI)` (the lumping error).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkFlex {
+    /// Split point at the zero position (world frame).
+    pub split: Point3<f64>,
+    /// Unit beam direction at the zero position.
+    pub axis: Vector3<f64>,
+    /// Bending stiffness of the hinge (N·m/rad), both bending axes.
+    pub bending: f64,
+    /// Torsion stiffness of the hinge (N·m/rad).
+    pub torsion: f64,
+}
+
+impl LinkFlex {
+    /// The hinge of a uniform beam from `start` to `end` with bending rigidity
+    /// `ei` and torsion rigidity `gj` (N·m²): middle split, `k_b = 3 EI/(4 L)`,
+    /// `k_t = GJ / L`.
+    pub fn beam(start: Point3<f64>, end: Point3<f64>, ei: f64, gj: f64) -> LinkFlex {
+        let l = (end - start).norm();
+        LinkFlex {
+            split: Point3::from((start.coords + end.coords) / 2.0),
+            axis: (end - start) / l,
+            bending: 3.0 * ei / (4.0 * l),
+            torsion: gj / l,
+        }
+    }
+}
+
 /// Everything the simulation needs: the true robot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSpec {
+    /// Per joint, the compliance of the link it moves (`None`: rigid).
+    pub flex: Vec<Option<LinkFlex>>,
     /// The true gear (motor encoder values to joint spring references).
     pub gear: TrueGear,
     /// Joints from base to tip.
@@ -135,6 +171,11 @@ pub struct SimRobot {
     spec: SimSpec,
     bodies: Vec<RigidBodyHandle>,
     joint: MultibodyJointHandle,
+    /// Multibody link id of every joint.
+    joint_link: Vec<usize>,
+    /// Hinges of the compliant links: (multibody link id, stiffness about the
+    /// hinge's x (torsion), y, z (bending), damping).
+    hinges: Vec<(usize, [f64; 3], f64)>,
     /// Body origins at the zero position (world) = the joint axis points.
     origins: Vec<Point3<f64>>,
     /// Gear output (spring reference without backlash) per joint.
@@ -197,15 +238,40 @@ impl SimRobot {
         let mut prev = base;
         let mut prev_origin = Point3::origin();
         let mut last_joint = None;
-        for (j, b) in spec.joints.iter().zip(&spec.bodies) {
-            let o = j.point;
-            let mp = MassProperties::new(v(&(b.cog - o)), b.mass, v(&b.inertia));
-            let h = world.insert_body(
+        let mut joint_handles = Vec::with_capacity(n);
+        let mut hinge_handles = Vec::new();
+        let body = |world: &mut PhysicsWorld,
+                    o: Point3<f64>,
+                    mass: f64,
+                    cog: Point3<f64>,
+                    inertia: Vector3<f64>| {
+            let mp = MassProperties::new(v(&(cog - o)), mass, v(&inertia));
+            world.insert_body(
                 RigidBodyBuilder::dynamic()
                     .translation(v(&o.coords))
                     .additional_mass_properties(mp)
                     .can_sleep(false),
-            );
+            )
+        };
+        for (i, (j, b)) in spec.joints.iter().zip(&spec.bodies).enumerate() {
+            let o = j.point;
+            let flex = spec.flex.get(i).copied().flatten();
+            // A split body: half of the mass on each side of the hinge, the
+            // first moment (the centre of gravity) kept.
+            let (m_a, c_a, m_b, c_b) = match flex {
+                Some(f) => {
+                    let ca = Point3::from((o.coords + f.split.coords) / 2.0);
+                    let cb = Point3::from(b.cog.coords * 2.0 - ca.coords);
+                    (0.5 * b.mass, ca, 0.5 * b.mass, cb)
+                }
+                None => (b.mass, b.cog, 0.0, b.cog),
+            };
+            let inertia = if flex.is_some() {
+                b.inertia * 0.5
+            } else {
+                b.inertia
+            };
+            let h = body(&mut world, o, m_a, c_a, inertia);
             let axis = v(&j.direction);
             let anchor1 = v(&(o - prev_origin));
             let mut data: GenericJoint = match j.kind {
@@ -224,13 +290,43 @@ impl SimRobot {
             // CFM that lets joints held by static friction creep at ~1e-8 rad/s).
             let _ = data.set_softness(SpringCoefficients::new(1e9, 1.0));
             last_joint = world.multibody_joints.insert(prev, h, data, true);
-            if last_joint.is_none() {
+            let Some(jh) = last_joint else {
                 return Err(Error::Simulation("rapier refused a multibody joint".into()));
-            }
-            bodies.push(h);
-            origins.push(o);
+            };
+            joint_handles.push(jh);
             prev = h;
             prev_origin = o;
+            if let Some(f) = flex {
+                let hb = body(&mut world, f.split, m_b, c_b, inertia);
+                let rot = Rotation::from_rotation_arc(Vector::X, v(&f.axis));
+                let mut hinge: GenericJoint = SphericalJointBuilder::new()
+                    .local_frame1(Pose::from_parts(v(&(f.split - o)), rot))
+                    .local_frame2(Pose::from_parts(Vector::ZERO, rot))
+                    .build()
+                    .into();
+                let _ = hinge.set_softness(SpringCoefficients::new(1e9, 1.0));
+                last_joint = world.multibody_joints.insert(h, hb, hinge, true);
+                let Some(hh) = last_joint else {
+                    return Err(Error::Simulation("rapier refused a link hinge".into()));
+                };
+                // Near-critical damping from the distal inertia about the hinge.
+                let inertia_h: f64 = std::iter::once((m_b, c_b))
+                    .chain(spec.bodies[i + 1..].iter().map(|b| (b.mass, b.cog)))
+                    .map(|(m, c)| m * (c - f.split).norm_squared())
+                    .sum();
+                hinge_handles.push((
+                    hh,
+                    [f.torsion, f.bending, f.bending],
+                    2.0 * (f.bending * inertia_h.max(1e-9)).sqrt(),
+                ));
+                prev = hb;
+                prev_origin = f.split;
+                bodies.push(hb);
+                origins.push(f.split);
+            } else {
+                bodies.push(h);
+                origins.push(o);
+            }
         }
         let joint = last_joint.ok_or_else(|| Error::Simulation("no joint".into()))?;
         // Near-critical damping per joint from its own spring and the inertia
@@ -252,9 +348,18 @@ impl SimRobot {
                 2.0 * (j.stiffness * inertia.max(1e-9)).sqrt()
             })
             .collect();
+        let link_of =
+            |h: MultibodyJointHandle| world.multibody_joints.get(h).map(|(_, l)| l).unwrap_or(0);
+        let joint_link: Vec<usize> = joint_handles.iter().map(|&h| link_of(h)).collect();
+        let hinges: Vec<(usize, [f64; 3], f64)> = hinge_handles
+            .iter()
+            .map(|&(h, k, c)| (link_of(h), k, c))
+            .collect();
         let mut gear = vec![0.0; n];
         spec.gear.output(&vec![0.0; n], &mut gear);
         let mut r = SimRobot {
+            joint_link,
+            hinges,
             world,
             gear,
             motors: vec![0.0; n],
@@ -264,8 +369,32 @@ impl SimRobot {
             joint,
             origins,
         };
+        if let Some((mb, _)) = r.world.multibody_joints.get_mut(r.joint) {
+            for &(l, k, c) in &r.hinges {
+                let Some(link) = mb.link_mut(l) else { continue };
+                let id = link.assembly_id();
+                for (d, kd) in k.iter().enumerate() {
+                    link.joint.set_spring(3 + d, *kd, 0.0);
+                }
+                for d in 0..3 {
+                    mb.damping_mut()[id + d] = c;
+                }
+            }
+        }
         r.apply_gear();
         Ok(r)
+    }
+
+    /// Largest generalised speed of the multibody (joints and link hinges).
+    fn max_speed(&self) -> f64 {
+        self.world
+            .multibody_joints
+            .get(self.joint)
+            .map_or(f64::NAN, |(mb, _)| {
+                mb.generalized_velocity()
+                    .iter()
+                    .fold(0.0f64, |m, v| m.max(v.abs()))
+            })
     }
 
     fn dof_axis(kind: JointKind) -> usize {
@@ -285,7 +414,7 @@ impl SimRobot {
         let mut q = Vec::with_capacity(n);
         let mut qd = Vec::with_capacity(n);
         for i in 0..n {
-            let link = mb.link(i + 1).expect("link");
+            let link = mb.link(self.joint_link[i]).expect("link");
             let a = Self::dof_axis(self.spec.joints[i].kind);
             q.push(link.joint.coords()[a]);
             qd.push(vel[link.assembly_id()]);
@@ -312,7 +441,7 @@ impl SimRobot {
             } else {
                 (0.0, self.gear[i], 0.0)
             };
-            let link = mb.link_mut(i + 1).expect("link");
+            let link = mb.link_mut(self.joint_link[i]).expect("link");
             let id = link.assembly_id();
             link.joint.set_spring(a, k, rest);
             mb.damping_mut()[id] = c;
@@ -379,7 +508,10 @@ impl SimRobot {
                     "the simulation diverged (joint speed above 1e3) at step {step}"
                 )));
             }
-            if step > 10 && qd.iter().all(|x| x.abs() < self.spec.settle_speed) {
+            if step > 10
+                && qd.iter().all(|x| x.abs() < self.spec.settle_speed)
+                && self.max_speed() < self.spec.settle_speed
+            {
                 return Ok(Settled {
                     q,
                     tools: self.tool_positions(),
@@ -480,6 +612,7 @@ point = [1.6, 0.0, 0.5]
             .collect();
         (
             SimSpec {
+                flex: vec![None; 2],
                 gear: TrueGear::identity(2),
                 joints,
                 bodies,
@@ -578,6 +711,7 @@ point = [1.6, 0.0, 0.5]
     #[test]
     fn prismatic_joint_under_load() {
         let spec = SimSpec {
+            flex: vec![None],
             gear: TrueGear::identity(1),
             joints: vec![SimJoint {
                 kind: JointKind::Prismatic,
@@ -613,6 +747,60 @@ point = [1.6, 0.0, 0.5]
             "{} vs {tcp_z}",
             st.tools[0].z
         );
+    }
+
+    /// A compliant link (lumped hinge, `k_b = 3 EI / (4 L)`) under a tip load
+    /// deflects by the cantilever's `F L³ / (3 EI)`; the lumping error is zero
+    /// for this load by construction, what remains is the nearly massless
+    /// link's own weight and second-order geometry (< 1e-4 relative).
+    #[test]
+    fn link_compliance_matches_the_beam_formula() {
+        let (l, ei, m, g) = (1.0, 1e5, 10.0, 9.81);
+        let rigid = 1e12;
+        let joint = |p: Point3<f64>| SimJoint {
+            kind: JointKind::Revolute,
+            point: p,
+            direction: Vector3::y(),
+            stiffness: rigid,
+            backlash: 0.0,
+            static_friction: 0.0,
+            kinetic_friction: 0.0,
+        };
+        let root = Point3::new(0.0, 0.0, 1.0);
+        let tip = Point3::new(l, 0.0, 1.0);
+        let spec = SimSpec {
+            flex: vec![Some(LinkFlex::beam(root, tip, ei, ei / 1.3)), None],
+            gear: TrueGear::identity(2),
+            joints: vec![joint(root), joint(tip)],
+            bodies: vec![
+                SimBody {
+                    mass: 1e-4,
+                    cog: Point3::new(0.5 * l, 0.0, 1.0),
+                    inertia: Vector3::repeat(1e-8),
+                },
+                SimBody {
+                    mass: m,
+                    cog: tip,
+                    inertia: Vector3::repeat(1e-4),
+                },
+            ],
+            tools: vec![tip],
+            gravity: Vector3::new(0.0, 0.0, -g),
+            dt: 1e-3,
+            settle_speed: 1e-10,
+            max_steps: 200_000,
+        };
+        let mut sim = SimRobot::new(spec).unwrap();
+        let st = sim.move_and_settle(&[0.0, 0.0], 0.1).unwrap();
+        let beam = m * g * l.powi(3) / (3.0 * ei);
+        let joint_part = m * g * l / rigid * l;
+        let sag = 1.0 - st.tools[0].z;
+        assert!(
+            (sag - beam - joint_part).abs() < 1e-4 * beam,
+            "sag {sag:e} m, beam formula {beam:e} m ({} steps)",
+            st.steps
+        );
+        eprintln!("link compliance: sag {sag:e} m vs F L³/(3 EI) = {beam:e} m");
     }
 
     /// A pose that does not settle within the step cap is an error, not a
