@@ -3,11 +3,28 @@
 //! `cargo run --release --example sim_steps`
 use std::time::Instant;
 fn main() -> anyhow::Result<()> {
-    let l = calbench::simulate::load(std::path::Path::new("scenarios/simulate_six_axis.toml"))?;
+    let mut l = calbench::simulate::load(std::path::Path::new("scenarios/simulate_six_axis.toml"))?;
+    // --rigid: no link compliance; --no-friction: no stick-slip.
+    if std::env::args().any(|a| a == "--rigid") {
+        l.tolerances.link_ei.clear();
+    }
+    if std::env::args().any(|a| a == "--no-friction") {
+        l.tolerances.friction.clear();
+    }
+    // --dt S and --move S override the scenario's step and move time.
+    let args: Vec<String> = std::env::args().collect();
+    for w in args.windows(2) {
+        match w[0].as_str() {
+            "--dt" => l.settings.dt = w[1].parse()?,
+            "--move" => l.move_time = w[1].parse()?,
+            _ => {}
+        }
+    }
     let truth =
         calbench::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), 0);
     let mut sim = calbench::truth::sim::SimRobot::new(truth.spec)?;
     let mut total_steps = 0;
+    let mut last = Vec::new();
     let t = Instant::now();
     for k in 0..10 {
         let h: Vec<f64> = (0..6)
@@ -15,13 +32,17 @@ fn main() -> anyhow::Result<()> {
             .collect();
         let s = sim.move_and_settle(&h, l.move_time)?;
         total_steps += s.steps + (l.move_time / l.settings.dt) as usize;
-        println!("pose {k}: settle steps {}", s.steps);
+        last = s.tools.clone();
     }
     let el = t.elapsed().as_secs_f64();
+    let tcp = last.first().copied().unwrap_or_default();
     println!(
-        "{:.1} ms per pose, {:.1} µs per step",
+        "{:.2} ms per pose, {:.1} µs per step, last TCP [{:.10}, {:.10}, {:.10}]",
         el * 100.0,
-        el * 1e6 / total_steps as f64
+        el * 1e6 / total_steps as f64,
+        tcp.x,
+        tcp.y,
+        tcp.z
     );
     Ok(())
 }

@@ -228,10 +228,20 @@ impl SimRobot {
         let mut world = PhysicsWorld::new();
         world.gravity = v(&spec.gravity);
         world.integration_parameters.dt = spec.dt;
-        // 100 PGS iterations: with 20, a joint held by static friction while
-        // another joint's friction constraint couples to it keeps creeping at
-        // ~3e-8 rad/s and never settles (measured).
-        world.integration_parameters.num_internal_pgs_iterations = 100;
+        // One solver iteration (substep) per step: the implicit springs need no
+        // more (the settled state is exact, tested), and each substep rebuilds
+        // the multibody mass matrix, the dominant cost (4 by default).
+        world.integration_parameters.num_solver_iterations = 1;
+        // 100 PGS iterations where there is friction: with 20, a joint held by
+        // static friction while another joint's friction constraint couples
+        // to it keeps creeping at ~3e-8 rad/s and never settles (measured).
+        // Without friction there are no constraints to iterate on.
+        let any_friction = spec
+            .joints
+            .iter()
+            .any(|j| j.static_friction > 0.0 || j.kinetic_friction > 0.0);
+        world.integration_parameters.num_internal_pgs_iterations =
+            if any_friction { 100 } else { 20 };
         let base = world.insert_body(RigidBodyBuilder::fixed());
         let mut bodies = Vec::with_capacity(n);
         let mut origins = Vec::with_capacity(n);
