@@ -25,6 +25,7 @@
 //! settle_speed = 1e-10             # rad/s or m/s
 //! max_steps = 100000
 //! move_time = 1.0                  # s per move
+//! encoder_resolution = 0.0         # encoder quantum in joint units (0: none)
 //! [measurement]
 //! sigma_arcsec = 0.5               # angle noise per reading
 //! setup_error_mm = 0.02            # station survey error (σ per coordinate)
@@ -95,6 +96,7 @@ pub struct SimulationToml {
     settle_speed: Option<f64>,
     max_steps: Option<usize>,
     move_time: Option<f64>,
+    encoder_resolution: Option<f64>,
 }
 
 /// A theodolite station of a scenario.
@@ -169,6 +171,8 @@ pub struct Loaded {
     pub settings: SimSettings,
     /// Seconds per move.
     pub move_time: f64,
+    /// Encoder quantum (joint units per count), 0 for none.
+    pub encoder_resolution: f64,
 }
 
 fn positive(file: &str, key: &str, v: f64) -> Result<f64> {
@@ -311,12 +315,14 @@ pub fn load(path: &Path) -> Result<Loaded> {
         }
         _ => {}
     }
+    let encoder_resolution = positive(&file, "simulation.encoder_resolution", s.encoder_resolution.unwrap_or(0.0))?;
     Ok(Loaded {
         nominal,
         scenario,
         tolerances,
         settings,
         move_time,
+        encoder_resolution,
     })
 }
 
@@ -425,9 +431,13 @@ pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
                 pose_rng.random_range(lo..hi)
             })
             .collect();
-        let h = lu
+        let mut h = lu
             .solve(&DVector::from_vec(q))
             .ok_or_else(|| Error::Simulation("the nominal gear matrix is singular".into()))?;
+        // The servo holds whole encoder counts: command and report them.
+        if l.encoder_resolution > 0.0 {
+            h.apply(|v| *v = (*v / l.encoder_resolution).round() * l.encoder_resolution);
+        }
         let settled = match sim.move_and_settle(h.as_slice(), l.move_time) {
             Ok(s) => s,
             Err(e) => {
