@@ -43,7 +43,7 @@ use crate::error::{Error, Result};
 use crate::measure::Capsule;
 use crate::measure::theodolite::{Station, TheodoliteSystem};
 use crate::measure::tracker::LaserTracker;
-use crate::model::describe::load_robot;
+use crate::model::describe::{load_robot, toml_error};
 use crate::model::polygon::Polygon;
 use crate::model::transform::Frame;
 use crate::seeds;
@@ -197,19 +197,8 @@ impl Loaded {
 pub fn load(path: &Path) -> Result<Loaded> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
-    let scenario: SimulationScenario = toml::from_str(&text).map_err(|e| {
-        let line = e
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        Error::description(
-            &file,
-            format!(
-                "{}{}",
-                line.map(|l| format!("line {l}: ")).unwrap_or_default(),
-                e.message()
-            ),
-        )
-    })?;
+    let scenario: SimulationScenario =
+        toml::from_str(&text).map_err(|e| toml_error(&text, &file, &e))?;
     let robot_path = path
         .parent()
         .unwrap_or(Path::new("."))
@@ -315,7 +304,11 @@ pub fn load(path: &Path) -> Result<Loaded> {
         }
         _ => {}
     }
-    let encoder_resolution = positive(&file, "simulation.encoder_resolution", s.encoder_resolution.unwrap_or(0.0))?;
+    let encoder_resolution = positive(
+        &file,
+        "simulation.encoder_resolution",
+        s.encoder_resolution.unwrap_or(0.0),
+    )?;
     Ok(Loaded {
         nominal,
         scenario,

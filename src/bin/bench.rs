@@ -67,28 +67,45 @@ fn run_simulate(a: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
+/// The robot description arguments shared by the commands.
 #[derive(clap::Args)]
-struct DescribeArgs {
+struct RobotArgs {
     /// Robot description: a polygon-model TOML or a URDF.
     #[arg(long)]
     robot: PathBuf,
-    /// URDF root link.
+    /// URDF root link of the measured chain (default: the URDF's root).
     #[arg(long)]
     root: Option<String>,
-    /// URDF tip link.
+    /// URDF tip link (default: the only leaf of a serial robot).
     #[arg(long)]
     tip: Option<String>,
+}
+
+impl RobotArgs {
+    fn load(&self) -> Result<calbench::model::polygon::Polygon> {
+        Ok(load_robot(
+            &self.robot,
+            self.root.as_deref(),
+            self.tip.as_deref(),
+        )?)
+    }
+}
+
+#[derive(clap::Args)]
+struct DescribeArgs {
+    #[command(flatten)]
+    robot: RobotArgs,
     /// Output TOML file.
     #[arg(long)]
     out: PathBuf,
 }
 
 fn run_describe(a: &DescribeArgs) -> Result<()> {
-    let poly = load_robot(&a.robot, a.root.as_deref(), a.tip.as_deref())?;
-    let model = KinematicModel::new(poly, &a.robot.display().to_string())?;
+    let poly = a.robot.load()?;
+    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
     let header = format!(
         "Polygon model of {} (calbench {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame.",
-        a.robot.display(),
+        a.robot.robot.display(),
         env!("CARGO_PKG_VERSION")
     );
     let text = to_toml_string(&model.polygon, &header);
@@ -109,15 +126,8 @@ fn run_describe(a: &DescribeArgs) -> Result<()> {
 
 #[derive(clap::Args)]
 struct CalibrateArgs {
-    /// Robot description: a polygon-model TOML or a URDF.
-    #[arg(long)]
-    robot: PathBuf,
-    /// URDF root link of the measured chain (default: the URDF's root).
-    #[arg(long)]
-    root: Option<String>,
-    /// URDF tip link (default: the only leaf of a serial robot).
-    #[arg(long)]
-    tip: Option<String>,
+    #[command(flatten)]
+    robot: RobotArgs,
     /// Measurement CSV (rows with split = verif are verification poses).
     #[arg(long)]
     data: PathBuf,
@@ -147,7 +157,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     if !(a.rank_tolerance.is_finite() && a.rank_tolerance > 0.0) {
         bail!("--rank-tolerance must be a positive number");
     }
-    let mut poly = load_robot(&a.robot, a.root.as_deref(), a.tip.as_deref())?;
+    let mut poly = a.robot.load()?;
     let data = read_csv(&a.data, &poly, units)?;
     let ident = data.of(Split::Ident);
     let mut verif = data.of(Split::Verif);
@@ -177,14 +187,14 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         } else {
             bail!(
                 "{}: the robot describes {} measured points (key 'tool'), {} has {} per pose",
-                a.robot.display(),
+                a.robot.robot.display(),
                 poly.tools.len(),
                 a.data.display(),
                 data.points
             );
         }
     }
-    let model = KinematicModel::new(poly, &a.robot.display().to_string())?;
+    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
     let opts = CalibrateOptions {
         groups,
         gn: GnOptions {

@@ -382,19 +382,21 @@ impl RobotToml {
     }
 }
 
+/// A TOML parse error as a one-line description error: `file: line N: message`.
+pub fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> Error {
+    let loc = e
+        .span()
+        .map(|s| {
+            let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+            format!("line {line}: ")
+        })
+        .unwrap_or_default();
+    Error::description(file, format!("{loc}{}", e.message()))
+}
+
 /// Parses a robot TOML from a string; `file` names it in errors.
 pub fn parse_toml(text: &str, file: &str) -> Result<Polygon> {
-    let t: RobotToml = toml::from_str(text).map_err(|e| {
-        let msg = e.message().to_string();
-        let loc = e
-            .span()
-            .map(|s| {
-                let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-                format!("line {line}: ")
-            })
-            .unwrap_or_default();
-        Error::description(file, format!("{loc}{msg}"))
-    })?;
+    let t: RobotToml = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
     t.into_polygon(file)
 }
 
