@@ -3,11 +3,13 @@
 //! point into motor encoder values by inverse kinematics, or passes joint
 //! targets through its nominal gear.
 //!
-//! Inverse kinematics here is numerical: Levenberg–Marquardt on the motor
-//! values `h` for the position of one point, `min ‖T(p, h) − X‖² + μ‖h − h₀‖²`,
-//! from the current configuration `h₀` (the small `μ` picks the solution of
-//! the redundant position-only problem nearest to it). The closed forms for a
-//! spherical-wrist 6R arm and a SCARA are not written yet.
+//! Position targets of a measured point: Levenberg–Marquardt on the motor
+//! values `h` of the full model, `min ‖T(p, h) − X‖² + μ‖h − h₀‖²`, from the
+//! current configuration `h₀` (the pull toward it selects a solution of the
+//! redundant position-only problem and fades as the error vanishes).
+//! Pose targets of the flange: closed forms for a spherical-wrist 6R arm and a
+//! SCARA on the rigid chain ([`spherical_wrist`], [`scara`]), numerical
+//! fallback otherwise ([`inverse_pose_joints`]).
 
 use crate::error::{Error, Result};
 use crate::identify::problem::{CalibrationProblem, Observation};
@@ -170,5 +172,505 @@ mod tests {
                 assert!(e < 1e-10, "{name}: {e:e} m");
             }
         }
+    }
+}
+
+/// Closed-form inverse kinematics of a 6R arm with a spherical wrist (axes 2
+/// and 3 parallel and perpendicular to axis 1, axes 4, 5, 6 meeting in the
+/// wrist centre, 4 ⟂ 5 ⟂ 6), on the rigid kinematic chain at parameters `p`
+/// (product-of-exponentials form: the axes at the zero position).
+/// `target` is the flange pose in the model's frame; returns every solution
+/// (up to 8: shoulder, elbow, wrist) as chain joint values, the ones nearest
+/// to `q0` first.
+pub mod spherical_wrist {
+    use crate::error::{Error, Result};
+    use crate::model::KinematicModel;
+    use crate::model::chain::PoseFrames;
+    use crate::model::polygon::JointKind;
+    use crate::model::transform::{Axis, Frame};
+    use nalgebra::{Matrix3, Point3, Rotation3, Unit, Vector3};
+
+    fn rot(axis: &Vector3<f64>, a: f64) -> Matrix3<f64> {
+        *Rotation3::from_axis_angle(&Unit::new_normalize(*axis), a).matrix()
+    }
+
+    fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
+        let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
+        a.cross(&b).dot(axis).atan2(a.dot(&b))
+    }
+
+    /// Solutions of `a cos x + b sin x = c`.
+    fn trig(a: f64, b: f64, c: f64) -> Vec<f64> {
+        let r = (a * a + b * b).sqrt();
+        if r < 1e-12 || c.abs() > r * (1.0 + 1e-12) {
+            return vec![];
+        }
+        let phi = b.atan2(a);
+        let d = (c / r).clamp(-1.0, 1.0).acos();
+        if d < 1e-12 {
+            vec![phi]
+        } else {
+            vec![phi + d, phi - d]
+        }
+    }
+
+    /// The solver's data: axes at the zero position and the zero flange pose.
+    pub struct Solver {
+        z: [Vector3<f64>; 6],
+        o: [Point3<f64>; 6],
+        wrist: Point3<f64>,
+        flange0: Frame,
+    }
+
+    impl Solver {
+        /// Checks the structure and prepares the solver.
+        pub fn new(model: &KinematicModel, p: &[f64]) -> Result<Solver> {
+            let c = &model.chain;
+            if c.dof() != 6 || c.joints.iter().any(|j| j.kind != JointKind::Revolute) {
+                return Err(Error::Simulation(
+                    "closed-form IK: a 6R arm is needed".into(),
+                ));
+            }
+            let mut pf = PoseFrames::default();
+            c.frames_into(p, &[0.0; 6], &mut pf);
+            let z: [Vector3<f64>; 6] = std::array::from_fn(|i| pf.joint_frames[i].axis(Axis::Z));
+            let o: [Point3<f64>; 6] = std::array::from_fn(|i| pf.joint_frames[i].origin);
+            let par = |a: &Vector3<f64>, b: &Vector3<f64>| 1.0 - a.dot(b).abs() < 1e-9;
+            let perp = |a: &Vector3<f64>, b: &Vector3<f64>| a.dot(b).abs() < 1e-9;
+            // Wrist centre: closest point of axes 4 and 5 (they must meet there, and 6 too).
+            let w0 = o[3] - o[4];
+            let (b, d, e) = (z[3].dot(&z[4]), z[3].dot(&w0), z[4].dot(&w0));
+            let den = 1.0 - b * b;
+            if den < 1e-12 {
+                return Err(Error::Simulation(
+                    "closed-form IK: wrist axes 4 and 5 are parallel".into(),
+                ));
+            }
+            let t = (b * e - d) / den;
+            let wrist = o[3] + z[3] * t;
+            let on = |i: usize| {
+                let r = wrist - o[i];
+                (r - z[i] * r.dot(&z[i])).norm() < 1e-9
+            };
+            if !(par(&z[1], &z[2])
+                && perp(&z[0], &z[1])
+                && perp(&z[3], &z[4])
+                && perp(&z[4], &z[5])
+                && on(3)
+                && on(4)
+                && on(5))
+            {
+                return Err(Error::Simulation(
+                    "closed-form IK: not a spherical-wrist arm (axes 2 ∥ 3 ⟂ 1, axes 4, 5, 6 meeting, 4 ⟂ 5 ⟂ 6)".into(),
+                ));
+            }
+            Ok(Solver {
+                z,
+                o,
+                wrist,
+                flange0: pf.flange,
+            })
+        }
+
+        /// All solutions for the flange pose `target`, nearest to `q0` first.
+        pub fn solve(&self, target: &Frame, q0: &[f64]) -> Vec<[f64; 6]> {
+            let (z, o) = (&self.z, &self.o);
+            // Wrist centre of the target: w = T · T0⁻¹ · w0.
+            let w = target.transform_point(&self.flange0.inverse().transform_point(&self.wrist));
+            let mut out = Vec::new();
+            // q1: the wrist centre must lie at the arm plane's offset along z2.
+            let u = w - o[0];
+            let up = u - z[0] * u.dot(&z[0]);
+            let e = z[0].cross(&z[1]);
+            let c = (self.wrist - o[1]).dot(&z[1]) - (o[0] - o[1]).dot(&z[1]);
+            for q1 in trig(up.dot(&z[1]), up.dot(&e), c) {
+                let w1 = o[0] + rot(&z[0], -q1) * u;
+                // q3: planar triangle in the plane ⟂ z2 through axes 2, 3 and the wrist.
+                let flat = |v: Vector3<f64>| v - z[1] * v.dot(&z[1]);
+                let a32 = flat(o[2] - o[1]);
+                let wc0 = flat(self.wrist - o[2]);
+                let d = flat(w1 - o[1]);
+                let (l1, l2, dd) = (a32.norm(), wc0.norm(), d.norm());
+                let cg = (l1 * l1 + l2 * l2 - dd * dd) / (2.0 * l1 * l2);
+                if cg.abs() > 1.0 + 1e-12 {
+                    continue;
+                }
+                let g0 = signed_angle(&(-a32), &wc0, &z[1]);
+                let g = cg.clamp(-1.0, 1.0).acos();
+                for gs in [g, -g] {
+                    let q3 = gs - g0;
+                    let w3 = o[2] + rot(&z[2], q3) * (self.wrist - o[2]);
+                    let q2 = signed_angle(&flat(w3 - o[1]), &d, &z[1]);
+                    // Wrist: R_w = (R1 R2 R3)ᵀ R R0ᵀ = Rot(z4,q4) Rot(z5,q5) Rot(z6,q6).
+                    let r123 = rot(&z[0], q1) * rot(&z[1], q2) * rot(&z[2], q3);
+                    let rw = r123.transpose() * target.rot * self.flange0.rot.transpose();
+                    let v = rw * z[5];
+                    let b5 = z[3].dot(&z[4].cross(&z[5]));
+                    for q5 in trig(z[3].dot(&z[5]), b5, z[3].dot(&v)) {
+                        let m = rot(&z[4], q5) * z[5];
+                        let q4 = signed_angle(&m, &v, &z[3]);
+                        let r45 = rot(&z[3], q4) * rot(&z[4], q5);
+                        let x = z[4];
+                        let q6 = signed_angle(&x, &(r45.transpose() * rw * x), &z[5]);
+                        let mut q = [q1, q2, q3, q4, q5, q6];
+                        // Nearest representatives of the angles to q0.
+                        for (qi, r) in q.iter_mut().zip(q0) {
+                            *qi += std::f64::consts::TAU
+                                * ((*r - *qi) / std::f64::consts::TAU).round();
+                        }
+                        out.push(q);
+                    }
+                }
+            }
+            let dist = |q: &[f64; 6]| q.iter().zip(q0).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+            out.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+            out
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use crate::model::describe::load_robot;
+        use rand::{RngExt, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+
+        /// Every solution reproduces the target flange pose (1e-9 m, 1e-9 rad),
+        /// and the nearest one is the configuration the pose came from.
+        #[test]
+        fn closed_form_reproduces_the_pose() {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenarios/robots/six_axis.toml");
+            let model = KinematicModel::new(load_robot(&path, None, None).unwrap(), "six").unwrap();
+            let p = model.params.nominal();
+            let s = Solver::new(&model, &p).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(8);
+            for _ in 0..20 {
+                let q: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
+                let target = model.chain.flange(&p, &q);
+                let sols = s.solve(&target, &q);
+                assert!(sols.len() >= 2, "{} solutions", sols.len());
+                for sol in &sols {
+                    let f = model.chain.flange(&p, sol);
+                    assert!((f.origin - target.origin).norm() < 1e-9, "{sol:?}");
+                    assert!((f.rot - target.rot).norm() < 1e-9, "{sol:?}");
+                }
+                let near = &sols[0];
+                let d: f64 = near
+                    .iter()
+                    .zip(&q)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(d < 1e-8, "nearest solution {near:?} vs {q:?}");
+            }
+            // Not a spherical wrist: refused.
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenarios/robots/scara.toml");
+            let scara =
+                KinematicModel::new(load_robot(&path, None, None).unwrap(), "scara").unwrap();
+            assert!(Solver::new(&scara, &scara.params.nominal()).is_err());
+        }
+    }
+}
+
+/// Closed-form inverse kinematics of a SCARA (RRPR with all axes vertical and
+/// parallel): the arm's two rotations from the planar triangle, the screw
+/// from the height, the tool rotation from the remaining angle about the
+/// vertical. Same conventions as [`spherical_wrist`]; up to 2 solutions.
+pub mod scara {
+    use crate::error::{Error, Result};
+    use crate::model::KinematicModel;
+    use crate::model::chain::PoseFrames;
+    use crate::model::polygon::JointKind;
+    use crate::model::transform::{Axis, Frame};
+    use nalgebra::{Matrix3, Point3, Rotation3, Unit, Vector3};
+
+    fn rot(axis: &Vector3<f64>, a: f64) -> Matrix3<f64> {
+        *Rotation3::from_axis_angle(&Unit::new_normalize(*axis), a).matrix()
+    }
+
+    fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
+        let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
+        a.cross(&b).dot(axis).atan2(a.dot(&b))
+    }
+
+    /// The SCARA solver.
+    pub struct Solver {
+        z: [Vector3<f64>; 4],
+        o: [Point3<f64>; 4],
+        flange0: Frame,
+    }
+
+    impl Solver {
+        /// Checks the structure (R R P R, all axes parallel) and prepares.
+        pub fn new(model: &KinematicModel, p: &[f64]) -> Result<Solver> {
+            let c = &model.chain;
+            let kinds: Vec<JointKind> = c.joints.iter().map(|j| j.kind).collect();
+            if kinds
+                != [
+                    JointKind::Revolute,
+                    JointKind::Revolute,
+                    JointKind::Prismatic,
+                    JointKind::Revolute,
+                ]
+            {
+                return Err(Error::Simulation(
+                    "closed-form IK: a RRPR SCARA is needed".into(),
+                ));
+            }
+            let mut pf = PoseFrames::default();
+            c.frames_into(p, &[0.0; 4], &mut pf);
+            let z: [Vector3<f64>; 4] = std::array::from_fn(|i| pf.joint_frames[i].axis(Axis::Z));
+            let o: [Point3<f64>; 4] = std::array::from_fn(|i| pf.joint_frames[i].origin);
+            if z.iter().any(|a| 1.0 - a.dot(&z[0]).abs() > 1e-9) {
+                return Err(Error::Simulation(
+                    "closed-form IK: the SCARA's axes are not parallel".into(),
+                ));
+            }
+            Ok(Solver {
+                z,
+                o,
+                flange0: pf.flange,
+            })
+        }
+
+        /// All solutions for the flange pose `target`, nearest to `q0` first.
+        pub fn solve(&self, target: &Frame, q0: &[f64]) -> Vec<[f64; 4]> {
+            let (z, o) = (&self.z, &self.o);
+            let flat = |v: Vector3<f64>| v - z[0] * v.dot(&z[0]);
+            // A point on axis 4 follows joints 1–3 only.
+            let p4 = target.transform_point(&self.flange0.inverse().transform_point(&o[3]));
+            let d = flat(p4 - o[0]);
+            let a12 = flat(o[1] - o[0]);
+            let a24 = flat(o[3] - o[1]);
+            let (l1, l2, dd) = (a12.norm(), a24.norm(), d.norm());
+            let c2 = (dd * dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+            let mut out = Vec::new();
+            if c2.abs() > 1.0 + 1e-12 {
+                return out;
+            }
+            let g0 = signed_angle(&a12, &a24, &z[0]);
+            let g = c2.clamp(-1.0, 1.0).acos();
+            for gs in [g, -g] {
+                // Angle at joint 2 between the arm directions, about z1 (z2 may be ±z1).
+                let q2 = (gs - g0) * z[1].dot(&z[0]).signum();
+                let reach = a12 + rot(&z[1], q2) * a24;
+                let q1 = signed_angle(&reach, &d, &z[0]);
+                let r12 = rot(&z[0], q1) * rot(&z[1], q2);
+                let moved = o[0] + r12 * (o[3] - o[0]);
+                let z3 = r12 * z[2];
+                let q3 = (p4 - moved).dot(&z3);
+                let rw = r12.transpose() * target.rot * self.flange0.rot.transpose();
+                let x = z[3]
+                    .cross(&Vector3::x())
+                    .try_normalize(1e-9)
+                    .unwrap_or_else(|| z[3].cross(&Vector3::y()).normalize());
+                let q4 = signed_angle(&x, &(rw * x), &z[3]);
+                let mut q = [q1, q2, q3, q4];
+                for (i, (qi, r)) in q.iter_mut().zip(q0).enumerate() {
+                    if i != 2 {
+                        *qi += std::f64::consts::TAU * ((*r - *qi) / std::f64::consts::TAU).round();
+                    }
+                }
+                out.push(q);
+            }
+            let dist = |q: &[f64; 4]| q.iter().zip(q0).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+            out.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+            out
+        }
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use crate::model::describe::load_robot;
+        use rand::{RngExt, SeedableRng};
+        use rand_chacha::ChaCha8Rng;
+
+        #[test]
+        fn scara_closed_form_reproduces_the_pose() {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenarios/robots/scara.toml");
+            let model =
+                KinematicModel::new(load_robot(&path, None, None).unwrap(), "scara").unwrap();
+            let p = model.params.nominal();
+            let s = Solver::new(&model, &p).unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(12);
+            for _ in 0..20 {
+                let q = vec![
+                    rng.random_range(-2.0..2.0),
+                    rng.random_range(0.3..2.3),
+                    rng.random_range(0.0..0.3),
+                    rng.random_range(-3.0..3.0),
+                ];
+                let target = model.chain.flange(&p, &q);
+                let sols = s.solve(&target, &q);
+                assert_eq!(sols.len(), 2);
+                for sol in &sols {
+                    let f = model.chain.flange(&p, sol);
+                    assert!((f.origin - target.origin).norm() < 1e-9, "{sol:?} vs {q:?}");
+                    assert!((f.rot - target.rot).norm() < 1e-9, "{sol:?} vs {q:?}");
+                }
+                let d: f64 = sols[0]
+                    .iter()
+                    .zip(&q)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max);
+                assert!(d < 1e-8, "nearest {:?} vs {q:?}", sols[0]);
+            }
+        }
+    }
+}
+
+/// Chain joint values for the flange pose `target` on the rigid kinematic
+/// chain: the closed form where the arm has one (spherical-wrist 6R, SCARA),
+/// the solution nearest to `q0` within the joint limits; otherwise
+/// Levenberg–Marquardt on position and orientation (rotation-vector error,
+/// 1 m ≙ 1 rad) from `q0`.
+pub fn inverse_pose_joints(
+    model: &KinematicModel,
+    p: &[f64],
+    target: &crate::model::transform::Frame,
+    q0: &[f64],
+) -> Result<Vec<f64>> {
+    let within = |q: &[f64]| {
+        model
+            .chain
+            .joints
+            .iter()
+            .zip(q)
+            .all(|(j, v)| j.limits.is_none_or(|[lo, hi]| (lo..=hi).contains(v)))
+    };
+    if let Ok(s) = spherical_wrist::Solver::new(model, p) {
+        return s
+            .solve(target, q0)
+            .into_iter()
+            .map(|q| q.to_vec())
+            .find(|q| within(q))
+            .ok_or_else(|| {
+                Error::Simulation(
+                    "inverse kinematics: the pose is out of reach or outside the joint limits"
+                        .into(),
+                )
+            });
+    }
+    if let Ok(s) = scara::Solver::new(model, p) {
+        return s
+            .solve(target, q0)
+            .into_iter()
+            .map(|q| q.to_vec())
+            .find(|q| within(q))
+            .ok_or_else(|| {
+                Error::Simulation(
+                    "inverse kinematics: the pose is out of reach or outside the joint limits"
+                        .into(),
+                )
+            });
+    }
+    // Numerical fallback.
+    let n = q0.len();
+    let err = |q: &[f64]| {
+        let f = model.chain.flange(p, q);
+        let dr = nalgebra::Rotation3::from_matrix_unchecked(target.rot.transpose() * f.rot)
+            .scaled_axis();
+        let dp = f.origin - target.origin;
+        DVector::from_vec(vec![dp.x, dp.y, dp.z, dr.x, dr.y, dr.z])
+    };
+    let mut q = q0.to_vec();
+    let mut e = err(&q);
+    let mut lambda = 1e-3;
+    for _ in 0..200 {
+        if e.norm() < 1e-11 {
+            return if within(&q) {
+                Ok(q)
+            } else {
+                Err(Error::Simulation(
+                    "inverse kinematics: the solution is outside the joint limits".into(),
+                ))
+            };
+        }
+        let mut j = DMatrix::<f64>::zeros(6, n);
+        for c in 0..n {
+            let (mut a, mut b) = (q.clone(), q.clone());
+            a[c] += 1e-7;
+            b[c] -= 1e-7;
+            j.set_column(c, &((err(&a) - err(&b)) / 2e-7));
+        }
+        loop {
+            let a = j.transpose() * &j + DMatrix::identity(n, n) * lambda;
+            let Some(step) = a.lu().solve(&(-(j.transpose() * &e))) else {
+                return Err(Error::Simulation(
+                    "inverse kinematics: singular system".into(),
+                ));
+            };
+            let trial: Vec<f64> = q.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
+            let et = err(&trial);
+            if et.norm() < e.norm() {
+                q = trial;
+                e = et;
+                lambda = (lambda * 0.3).max(1e-12);
+                break;
+            }
+            lambda *= 10.0;
+            if lambda > 1e8 {
+                return Err(Error::Simulation(format!(
+                    "inverse kinematics did not converge ({:.3e})",
+                    e.norm()
+                )));
+            }
+        }
+    }
+    Err(Error::Simulation(
+        "inverse kinematics: iteration cap".into(),
+    ))
+}
+
+#[cfg(test)]
+mod pose_tests {
+    use super::*;
+    use crate::model::describe::load_robot;
+
+    /// Closed form for the bundled arms, numerical fallback for the others.
+    #[test]
+    fn pose_targets_on_every_kind_of_arm() {
+        for name in ["six_axis", "scara", "abb_irb120"] {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("scenarios/robots/{name}.toml"));
+            let model = KinematicModel::new(load_robot(&path, None, None).unwrap(), name).unwrap();
+            let p = model.params.nominal();
+            let n = model.chain.dof();
+            let q: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i == 2 && name == "scara" {
+                        0.1
+                    } else {
+                        0.3 + 0.1 * i as f64
+                    }
+                })
+                .collect();
+            let target = model.chain.flange(&p, &q);
+            let start: Vec<f64> = q.iter().map(|v| v + 0.05).collect();
+            let sol = inverse_pose_joints(&model, &p, &target, &start).unwrap();
+            let f = model.chain.flange(&p, &sol);
+            assert!(
+                (f.origin - target.origin).norm() < 1e-9 && (f.rot - target.rot).norm() < 1e-9,
+                "{name}"
+            );
+        }
+        // Axis 6 off the wrist centre: no closed form, the numerical fallback.
+        let text = std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("scenarios/robots/six_axis_kinematic.toml"),
+        )
+        .unwrap()
+        .replace("point = [1.68, 0.0, 2.055]", "point = [1.68, 0.05, 2.055]");
+        let poly = crate::model::describe::parse_toml(&text, "k.toml").unwrap();
+        let model = KinematicModel::new(poly, "k.toml").unwrap();
+        assert!(spherical_wrist::Solver::new(&model, &model.params.nominal()).is_err());
+        let p = model.params.nominal();
+        let q = [0.2, -0.6, 0.4, 0.3, -0.5, 0.1];
+        let target = model.chain.flange(&p, &q);
+        let sol = inverse_pose_joints(&model, &p, &target, &q.map(|v| v + 0.02)).unwrap();
+        assert!((model.chain.flange(&p, &sol).origin - target.origin).norm() < 1e-9);
     }
 }
