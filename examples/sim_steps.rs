@@ -11,12 +11,13 @@ fn main() -> anyhow::Result<()> {
     if std::env::args().any(|a| a == "--no-friction") {
         l.tolerances.friction.clear();
     }
-    // --dt S and --move S override the scenario's step and move time.
+    // --dt S, --move S and --settle V override the scenario's step, move time and settle speed.
     let args: Vec<String> = std::env::args().collect();
     for w in args.windows(2) {
         match w[0].as_str() {
             "--dt" => l.settings.dt = w[1].parse()?,
             "--move" => l.move_time = w[1].parse()?,
+            "--settle" => l.settings.settle_speed = w[1].parse()?,
             _ => {}
         }
     }
