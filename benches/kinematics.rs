@@ -143,6 +143,34 @@ fn simulated_pose(c: &mut Criterion) {
             )
         })
     });
+    // Elastic joints only (no backlash, stick-slip or link compliance), the
+    // large step and early exit that this truth allows: dt = 10 ms, 0.1 s
+    // move, settled below 1e-6 rad/s (within 0.1 µm of a dt = 0.25 ms run,
+    // see results/PERFORMANCE.md).
+    let mut fast = calbench::simulate::load(&sc).expect("scenario");
+    fast.tolerances.backlash = 0.0;
+    fast.tolerances.friction.clear();
+    fast.tolerances.link_ei.clear();
+    fast.settings.dt = 0.01;
+    fast.settings.settle_speed = 1e-6;
+    let truth = calbench::truth::sampler::sample(
+        &fast.nominal,
+        &fast.tolerances,
+        &fast.settings,
+        fast.seed(),
+        0,
+    );
+    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
+    group.bench_function("sim_pose_six_axis_elastic_dt10ms", |b| {
+        b.iter(|| {
+            k = (k + 1) % targets.len();
+            black_box(
+                sim.move_and_settle(&targets[k], 0.1)
+                    .expect("settled")
+                    .steps,
+            )
+        })
+    });
     group.finish();
 }
 

@@ -11,6 +11,9 @@ fn main() -> anyhow::Result<()> {
     if std::env::args().any(|a| a == "--no-friction") {
         l.tolerances.friction.clear();
     }
+    if std::env::args().any(|a| a == "--no-backlash") {
+        l.tolerances.backlash = 0.0;
+    }
     // --dt S, --move S and --settle V override the scenario's step, move time and settle speed.
     let args: Vec<String> = std::env::args().collect();
     for w in args.windows(2) {
