@@ -60,42 +60,54 @@ pub fn inverse(
     h0: &[f64],
     opts: &IkOptions,
 ) -> Result<Vec<f64>> {
-    let n = h0.len();
-    let mut h = h0.to_vec();
+    let err = |h: &[f64]| DVector::from_column_slice((forward(model, p, h, k) - target).as_slice());
+    let h = levenberg_marquardt(&err, h0, opts, true)?;
+    check_limits(model, h)
+}
+
+/// Levenberg–Marquardt on `min ‖err(x)‖²` from `x0` with a central-difference
+/// Jacobian; with `pull`, plus `μ ‖x − x₀‖²` where `μ = regularisation · ‖err‖`
+/// (the pull toward the start selects a solution of a redundant problem and
+/// fades as the error vanishes, so it does not bias the solution).
+fn levenberg_marquardt(
+    err: &dyn Fn(&[f64]) -> DVector<f64>,
+    x0: &[f64],
+    opts: &IkOptions,
+    pull: bool,
+) -> Result<Vec<f64>> {
+    let n = x0.len();
+    let mut x = x0.to_vec();
+    let mut e = err(&x);
     let mut lambda = 1e-3;
-    let err = |h: &[f64]| forward(model, p, h, k) - target;
-    let mut e = err(&h);
     for _ in 0..opts.max_iterations {
         if e.norm() < opts.tolerance {
-            return check_limits(model, h);
+            return Ok(x);
         }
-        // Jacobian by central differences in h (n small).
-        let mut j = DMatrix::<f64>::zeros(3, n);
+        let mut j = DMatrix::<f64>::zeros(e.len(), n);
         for c in 0..n {
-            let d = 1e-7;
-            let mut a = h.clone();
-            let mut b = h.clone();
-            a[c] += d;
-            b[c] -= d;
-            let col = (forward(model, p, &a, k) - forward(model, p, &b, k)) / (2.0 * d);
-            j.set_column(c, &col);
+            let (mut a, mut b) = (x.clone(), x.clone());
+            a[c] += 1e-7;
+            b[c] -= 1e-7;
+            j.set_column(c, &((err(&a) - err(&b)) / 2e-7));
         }
-        let reg: DVector<f64> = DVector::from_iterator(n, h.iter().zip(h0).map(|(a, b)| a - b));
-        // The pull toward h₀ fades with the error (per metre of error), so
-        // that it selects a solution without biasing it.
-        let mu = opts.regularisation * e.norm();
+        let mu = if pull {
+            opts.regularisation * e.norm()
+        } else {
+            0.0
+        };
+        let reg = DVector::from_iterator(n, x.iter().zip(x0).map(|(a, b)| a - b));
         loop {
             let a = j.transpose() * &j + DMatrix::identity(n, n) * (lambda + mu);
-            let g = j.transpose() * DVector::from_column_slice(e.as_slice()) + &reg * mu;
+            let g = j.transpose() * &e + &reg * mu;
             let Some(step) = a.lu().solve(&(-g)) else {
                 return Err(Error::Simulation(
                     "inverse kinematics: singular system".into(),
                 ));
             };
-            let trial: Vec<f64> = h.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
+            let trial: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
             let et = err(&trial);
             if et.norm() < e.norm() {
-                h = trial;
+                x = trial;
                 e = et;
                 lambda = (lambda * 0.3).max(1e-12);
                 break;
@@ -103,17 +115,17 @@ pub fn inverse(
             lambda *= 10.0;
             if lambda > 1e8 {
                 return Err(Error::Simulation(format!(
-                    "inverse kinematics did not converge: {:.3e} m from the target",
+                    "inverse kinematics did not converge: {:.3e} from the target",
                     e.norm()
                 )));
             }
         }
     }
     if e.norm() < opts.tolerance {
-        return check_limits(model, h);
+        return Ok(x);
     }
     Err(Error::Simulation(format!(
-        "inverse kinematics: {} iterations, still {:.3e} m from the target",
+        "inverse kinematics: {} iterations, still {:.3e} from the target",
         opts.max_iterations,
         e.norm()
     )))
@@ -175,6 +187,21 @@ mod tests {
     }
 }
 
+/// Rotation by `a` about `axis`.
+fn rot(axis: &nalgebra::Vector3<f64>, a: f64) -> nalgebra::Matrix3<f64> {
+    *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(*axis), a).matrix()
+}
+
+/// Signed angle from `a` to `b` about `axis`, of their components ⟂ `axis`.
+fn signed_angle(
+    a: &nalgebra::Vector3<f64>,
+    b: &nalgebra::Vector3<f64>,
+    axis: &nalgebra::Vector3<f64>,
+) -> f64 {
+    let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
+    a.cross(&b).dot(axis).atan2(a.dot(&b))
+}
+
 /// Closed-form inverse kinematics of a 6R arm with a spherical wrist (axes 2
 /// and 3 parallel and perpendicular to axis 1, axes 4, 5, 6 meeting in the
 /// wrist centre, 4 ⟂ 5 ⟂ 6), on the rigid kinematic chain at parameters `p`
@@ -183,21 +210,13 @@ mod tests {
 /// (up to 8: shoulder, elbow, wrist) as chain joint values, the ones nearest
 /// to `q0` first.
 pub mod spherical_wrist {
+    use super::{rot, signed_angle};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
     use crate::model::polygon::JointKind;
     use crate::model::transform::{Axis, Frame};
-    use nalgebra::{Matrix3, Point3, Rotation3, Unit, Vector3};
-
-    fn rot(axis: &Vector3<f64>, a: f64) -> Matrix3<f64> {
-        *Rotation3::from_axis_angle(&Unit::new_normalize(*axis), a).matrix()
-    }
-
-    fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
-        let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
-        a.cross(&b).dot(axis).atan2(a.dot(&b))
-    }
+    use nalgebra::{Point3, Vector3};
 
     /// Solutions of `a cos x + b sin x = c`.
     fn trig(a: f64, b: f64, c: f64) -> Vec<f64> {
@@ -378,21 +397,13 @@ pub mod spherical_wrist {
 /// from the height, the tool rotation from the remaining angle about the
 /// vertical. Same conventions as [`spherical_wrist`]; up to 2 solutions.
 pub mod scara {
+    use super::{rot, signed_angle};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
     use crate::model::polygon::JointKind;
     use crate::model::transform::{Axis, Frame};
-    use nalgebra::{Matrix3, Point3, Rotation3, Unit, Vector3};
-
-    fn rot(axis: &Vector3<f64>, a: f64) -> Matrix3<f64> {
-        *Rotation3::from_axis_angle(&Unit::new_normalize(*axis), a).matrix()
-    }
-
-    fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
-        let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
-        a.cross(&b).dot(axis).atan2(a.dot(&b))
-    }
+    use nalgebra::{Point3, Vector3};
 
     /// The SCARA solver.
     pub struct Solver {
@@ -568,7 +579,6 @@ pub fn inverse_pose_joints(
             });
     }
     // Numerical fallback.
-    let n = q0.len();
     let err = |q: &[f64]| {
         let f = model.chain.flange(p, q);
         let dr = nalgebra::Rotation3::from_matrix_unchecked(target.rot.transpose() * f.rot)
@@ -576,53 +586,19 @@ pub fn inverse_pose_joints(
         let dp = f.origin - target.origin;
         DVector::from_vec(vec![dp.x, dp.y, dp.z, dr.x, dr.y, dr.z])
     };
-    let mut q = q0.to_vec();
-    let mut e = err(&q);
-    let mut lambda = 1e-3;
-    for _ in 0..200 {
-        if e.norm() < 1e-11 {
-            return if within(&q) {
-                Ok(q)
-            } else {
-                Err(Error::Simulation(
-                    "inverse kinematics: the solution is outside the joint limits".into(),
-                ))
-            };
-        }
-        let mut j = DMatrix::<f64>::zeros(6, n);
-        for c in 0..n {
-            let (mut a, mut b) = (q.clone(), q.clone());
-            a[c] += 1e-7;
-            b[c] -= 1e-7;
-            j.set_column(c, &((err(&a) - err(&b)) / 2e-7));
-        }
-        loop {
-            let a = j.transpose() * &j + DMatrix::identity(n, n) * lambda;
-            let Some(step) = a.lu().solve(&(-(j.transpose() * &e))) else {
-                return Err(Error::Simulation(
-                    "inverse kinematics: singular system".into(),
-                ));
-            };
-            let trial: Vec<f64> = q.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
-            let et = err(&trial);
-            if et.norm() < e.norm() {
-                q = trial;
-                e = et;
-                lambda = (lambda * 0.3).max(1e-12);
-                break;
-            }
-            lambda *= 10.0;
-            if lambda > 1e8 {
-                return Err(Error::Simulation(format!(
-                    "inverse kinematics did not converge ({:.3e})",
-                    e.norm()
-                )));
-            }
-        }
+    let opts = IkOptions {
+        tolerance: 1e-11,
+        max_iterations: 200,
+        ..IkOptions::default()
+    };
+    let q = levenberg_marquardt(&err, q0, &opts, false)?;
+    if within(&q) {
+        Ok(q)
+    } else {
+        Err(Error::Simulation(
+            "inverse kinematics: the solution is outside the joint limits".into(),
+        ))
     }
-    Err(Error::Simulation(
-        "inverse kinematics: iteration cap".into(),
-    ))
 }
 
 #[cfg(test)]
