@@ -187,6 +187,12 @@ mod tests {
     }
 }
 
+/// Sorts joint solutions by their distance to `q0`, nearest first.
+fn nearest_first<const N: usize>(sols: &mut [[f64; N]], q0: &[f64]) {
+    let dist = |q: &[f64; N]| q.iter().zip(q0).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
+    sols.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+}
+
 /// Rotation by `a` about `axis`.
 fn rot(axis: &nalgebra::Vector3<f64>, a: f64) -> nalgebra::Matrix3<f64> {
     *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(*axis), a).matrix()
@@ -210,7 +216,7 @@ fn signed_angle(
 /// (up to 8: shoulder, elbow, wrist) as chain joint values, the ones nearest
 /// to `q0` first.
 pub mod spherical_wrist {
-    use super::{rot, signed_angle};
+    use super::{nearest_first, rot, signed_angle};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
@@ -341,8 +347,7 @@ pub mod spherical_wrist {
                     }
                 }
             }
-            let dist = |q: &[f64; 6]| q.iter().zip(q0).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
-            out.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+            nearest_first(&mut out, q0);
             out
         }
     }
@@ -397,7 +402,7 @@ pub mod spherical_wrist {
 /// from the height, the tool rotation from the remaining angle about the
 /// vertical. Same conventions as [`spherical_wrist`]; up to 2 solutions.
 pub mod scara {
-    use super::{rot, signed_angle};
+    use super::{nearest_first, rot, signed_angle};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
@@ -485,8 +490,7 @@ pub mod scara {
                 }
                 out.push(q);
             }
-            let dist = |q: &[f64; 4]| q.iter().zip(q0).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
-            out.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+            nearest_first(&mut out, q0);
             out
         }
     }
