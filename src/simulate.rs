@@ -30,7 +30,8 @@
 //! sigma_arcsec = 0.5               # angle noise per reading
 //! setup_error_mm = 0.02            # station survey error (σ per coordinate)
 //! setup_error_arcsec = 1.0         # station orientation error (σ)
-//! link_radius = 0.12               # links as capsules blocking the sight lines (m)
+//! link_radius = 0.12               # links as capsules blocking the sight lines (m), where the
+//!                                  # description gives no `body.radius`
 //! base = { xyz = [0, 0, 0], rpy_deg = [0, 0, 0] }   # robot base in the measuring frame
 //! [[measurement.stations]]
 //! position = [4.0, -3.0, 1.5]      # m, measuring frame
@@ -440,12 +441,18 @@ pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
         };
         let links = sim.link_points();
         let to_world = |x: &Point3<f64>| base.transform_point(x);
+        // Link i as a capsule from its joint axis point to the next one's,
+        // with the description's radius (else the scenario's).
         let obstacles: Vec<Capsule> = links
             .windows(2)
-            .map(|w| Capsule {
+            .enumerate()
+            .map(|(i, w)| Capsule {
                 a: to_world(&w[0]),
                 b: to_world(&w[1]),
-                radius,
+                radius: l.nominal.joints[i]
+                    .body
+                    .and_then(|b| b.radius)
+                    .unwrap_or(radius),
             })
             .collect();
         let measured: Vec<Option<Point3<f64>>> = settled

@@ -20,6 +20,9 @@
 //! name = "tcp"
 //! point = [1.0, 0.0, 0.5]              # measured point (m)
 //! ```
+//!
+//! Mass, gear and shape data are optional keys of the joints (`body = { mass,
+//! cog, inertia, beam, radius }`, `ratio`, `stiffness`, `lead`, …), see the README.
 
 use crate::error::{Error, Result};
 use crate::model::polygon::{
@@ -98,6 +101,10 @@ pub struct BodyToml {
     /// Whether the link's long translations are beams (default true; links only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beam: Option<bool>,
+    /// Radius of the link's capsule (from its joint axis point to the next
+    /// one's) that blocks lines of sight (m); links only.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
 }
 
 /// A coupling entry of the gear matrix.
@@ -176,6 +183,7 @@ fn body_of(b: &BodyToml) -> Body {
         cog: Point3::from(b.cog),
         inertia: b.inertia.unwrap_or([0.0; 6]),
         beam: b.beam.unwrap_or(true),
+        radius: b.radius,
     }
 }
 
@@ -185,6 +193,7 @@ fn body_toml(b: &Body, link: bool) -> BodyToml {
         cog: b.cog.coords.into(),
         inertia: (b.inertia != [0.0; 6]).then_some(b.inertia),
         beam: (link && !b.beam).then_some(false),
+        radius: if link { b.radius } else { None },
     }
 }
 

@@ -79,6 +79,8 @@ pub struct Body {
     pub inertia: [f64; 6],
     /// Whether the link may be modelled as beams (its clearly non-zero translations).
     pub beam: bool,
+    /// Radius of the link's capsule for lines of sight (m), if given.
+    pub radius: Option<f64>,
 }
 
 /// A coupling entry `c_ij` of the gear matrix: joint `joint` moved by motor `motor`.
@@ -339,6 +341,14 @@ fn check_body(b: &Body, key: &str, file: &str) -> Result<()> {
         return Err(Error::description(
             file,
             format!("{key}: mass must be positive and finite, got {}", b.mass),
+        ));
+    }
+    if let Some(r) = b.radius
+        && !(r.is_finite() && r >= 0.0)
+    {
+        return Err(Error::description(
+            file,
+            format!("{key}: radius must be ≥ 0, got {r}"),
         ));
     }
     if !b.cog.coords.iter().chain(&b.inertia).all(|v| v.is_finite()) {

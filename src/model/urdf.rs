@@ -173,6 +173,7 @@ pub fn parse_urdf(
                 cog: Point3::from(mc / m),
                 inertia: [0.0; 6],
                 beam: true,
+                radius: None,
             });
         }
     }
