@@ -7,6 +7,7 @@ pub mod identify;
 pub mod io;
 pub mod measure;
 pub mod model;
+pub mod plan;
 pub mod seeds;
 pub mod simulate;
 pub mod truth;

@@ -3,6 +3,7 @@
 
 pub mod gauss_newton;
 pub mod hfti;
+pub mod observability;
 pub mod problem;
 pub mod registration;
 pub mod report;

@@ -1,0 +1,3 @@
+//! Pose planning (DESIGN §3): choosing the identification poses.
+
+pub mod select;

@@ -1,0 +1,192 @@
+//! D-optimal pose selection (DESIGN §3): greedy construction, then exchange
+//! (Fedorov / DETMAX: swap a chosen pose for a candidate while
+//! `det(J_sᵀ J_s)` grows), on the nominal model's scaled Jacobian of the
+//! parameters to identify. Each pose contributes a `3k × m` block `J_p`
+//! (k measured points); adding it multiplies the determinant by
+//! `det(I + J_p M⁻¹ J_pᵀ)` (matrix determinant lemma), so candidates are
+//! compared without refactorising `M`.
+
+use crate::error::{Error, Result};
+use crate::identify::gauss_newton::LeastSquares;
+use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::model::KinematicModel;
+use nalgebra::DMatrix;
+
+/// The scaled Jacobian block of every candidate for the parameters `cols`.
+fn blocks(
+    model: &KinematicModel,
+    p: &[f64],
+    candidates: &[Observation],
+    cols: &[usize],
+) -> Vec<DMatrix<f64>> {
+    candidates
+        .iter()
+        .map(|c| {
+            let one = std::slice::from_ref(c);
+            let pb = CalibrationProblem::new(model, one);
+            let mut jac = faer::Mat::zeros(0, 0);
+            let mut res = Vec::new();
+            pb.jacobian(p, cols, &mut jac, &mut res);
+            DMatrix::from_fn(jac.nrows(), jac.ncols(), |i, j| jac[(i, j)])
+        })
+        .collect()
+}
+
+/// `ln det(I + J M⁻¹ Jᵀ)` for `M⁻¹ = minv`.
+fn log_gain(j: &DMatrix<f64>, minv: &DMatrix<f64>) -> f64 {
+    let r = j.nrows();
+    let s = DMatrix::identity(r, r) + j * minv * j.transpose();
+    s.cholesky().map_or(f64::NEG_INFINITY, |c| {
+        2.0 * c.l().diagonal().iter().map(|v| v.ln()).sum::<f64>()
+    })
+}
+
+/// `ln det` of a symmetric positive definite matrix.
+fn log_det(m: &DMatrix<f64>) -> f64 {
+    m.clone().cholesky().map_or(f64::NEG_INFINITY, |c| {
+        2.0 * c.l().diagonal().iter().map(|v| v.ln()).sum::<f64>()
+    })
+}
+
+/// Chooses `count` of the `candidates` (their measured points only mark which
+/// points would be seen) maximising `det(J_sᵀ J_s)` for the parameters `cols`
+/// at parameters `p`. Returns candidate indices, in selection order.
+pub fn select_d_optimal(
+    model: &KinematicModel,
+    p: &[f64],
+    candidates: &[Observation],
+    cols: &[usize],
+    count: usize,
+) -> Result<Vec<usize>> {
+    if count > candidates.len() {
+        return Err(Error::Identification(format!(
+            "pose selection: {count} poses wanted from {} candidates",
+            candidates.len()
+        )));
+    }
+    let m = cols.len();
+    let blocks = blocks(model, p, candidates, cols);
+    // A tiny ridge makes the first greedy steps well defined (M starts singular).
+    let ridge = 1e-6;
+    let mut info = DMatrix::identity(m, m) * ridge;
+    let mut chosen: Vec<usize> = Vec::with_capacity(count);
+    let mut used = vec![false; candidates.len()];
+    for _ in 0..count {
+        let minv = info
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| Error::Numerics("pose selection: singular information matrix".into()))?;
+        let best = (0..candidates.len())
+            .filter(|&c| !used[c])
+            .map(|c| (c, log_gain(&blocks[c], &minv)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(c, _)| c)
+            .ok_or_else(|| Error::Identification("pose selection: no candidate left".into()))?;
+        info += blocks[best].transpose() * &blocks[best];
+        used[best] = true;
+        chosen.push(best);
+    }
+    // Exchange: swap a chosen pose for an unused candidate while ln det grows.
+    let mut current = log_det(&info);
+    for _round in 0..20 {
+        let mut improved = false;
+        for k in 0..chosen.len() {
+            let out = chosen[k];
+            let without = &info - blocks[out].transpose() * &blocks[out];
+            let Some(minv) = without.clone().try_inverse() else {
+                continue;
+            };
+            let base = log_det(&without);
+            let (cand, gain) = (0..candidates.len())
+                .filter(|&c| !used[c])
+                .map(|c| (c, log_gain(&blocks[c], &minv)))
+                .fold((usize::MAX, f64::NEG_INFINITY), |a, b| {
+                    if b.1 > a.1 { b } else { a }
+                });
+            if cand != usize::MAX && base + gain > current + 1e-9 {
+                info = without + blocks[cand].transpose() * &blocks[cand];
+                used[out] = false;
+                used[cand] = true;
+                chosen[k] = cand;
+                current = base + gain;
+                improved = true;
+            }
+        }
+        if !improved {
+            break;
+        }
+    }
+    Ok(chosen)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::identify::observability::Observability;
+    use crate::model::describe::load_robot;
+    use crate::model::params::GroupSet;
+    use nalgebra::Point3;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn obs(model: &KinematicModel, n: usize, seed: u64) -> Vec<Observation> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..n)
+            .map(|_| Observation {
+                q: model
+                    .chain
+                    .joints
+                    .iter()
+                    .map(|j| {
+                        let [lo, hi] = j.limits.unwrap_or([-3.0, 3.0]);
+                        rng.random_range(lo.max(-3.0)..hi.min(3.0))
+                    })
+                    .collect(),
+                points: vec![Some(Point3::origin()); model.chain.tools.len()],
+                line: 0,
+            })
+            .collect()
+    }
+
+    /// The selected poses observe the parameters better (O1 and det) than
+    /// random sets of the same size drawn from the same candidates.
+    #[test]
+    fn d_optimal_beats_random() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/robots/six_axis_kinematic.toml");
+        let model = KinematicModel::new(load_robot(&path, None, None).unwrap(), "k").unwrap();
+        let p = model.params.nominal();
+        let cand = obs(&model, 300, 1);
+        // Identifiable kinematic parameters (rank analysis over all candidates).
+        let all = model.params.selected(GroupSet::KINEMATIC);
+        let pb = CalibrationProblem::new(&model, &cand);
+        let mut jac = faer::Mat::zeros(0, 0);
+        let mut res = Vec::new();
+        pb.jacobian(&p, &all, &mut jac, &mut res);
+        let h = crate::identify::hfti::hfti(jac.as_ref(), &res, 1e-3).unwrap();
+        let cols: Vec<usize> = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
+        let n = 30;
+        let sel = select_d_optimal(&model, &p, &cand, &cols, n).unwrap();
+        assert_eq!(sel.len(), n);
+        let o1 = |idx: &[usize]| {
+            let set: Vec<Observation> = idx.iter().map(|&i| cand[i].clone()).collect();
+            let pb = CalibrationProblem::new(&model, &set);
+            let mut jac = faer::Mat::zeros(0, 0);
+            let mut res = Vec::new();
+            pb.jacobian(&p, &cols, &mut jac, &mut res);
+            Observability::of(jac.as_ref(), set.len()).unwrap().o1
+        };
+        let best = o1(&sel);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for _ in 0..10 {
+            let mut idx: Vec<usize> = (0..cand.len()).collect();
+            for i in 0..n {
+                let j = rng.random_range(i..cand.len());
+                idx.swap(i, j);
+            }
+            let r = o1(&idx[..n]);
+            assert!(best > r, "selected O1 {best} vs random {r}");
+            eprintln!("O1: D-optimal {best:.4}, random {r:.4}");
+        }
+    }
+}
