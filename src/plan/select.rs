@@ -90,8 +90,8 @@ pub fn select_d_optimal(
     let mut current = log_det(&info);
     for _round in 0..20 {
         let mut improved = false;
-        for k in 0..chosen.len() {
-            let out = chosen[k];
+        for slot in chosen.iter_mut() {
+            let out = *slot;
             let without = &info - blocks[out].transpose() * &blocks[out];
             let Some(minv) = without.clone().try_inverse() else {
                 continue;
@@ -107,7 +107,7 @@ pub fn select_d_optimal(
                 info = without + blocks[cand].transpose() * &blocks[cand];
                 used[out] = false;
                 used[cand] = true;
-                chosen[k] = cand;
+                *slot = cand;
                 current = base + gain;
                 improved = true;
             }
