@@ -2,6 +2,7 @@
 #![warn(missing_docs)]
 
 pub mod calibrate;
+pub mod compensate;
 pub mod error;
 pub mod identify;
 pub mod io;

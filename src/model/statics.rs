@@ -129,6 +129,22 @@ impl KinematicModel {
             .collect()
     }
 
+    /// Motor values `h` with `C_nominal h = q` (the controller's inverse gear).
+    pub fn nominal_motor_values(&self, q: &[f64]) -> Option<Vec<f64>> {
+        let n = q.len();
+        let p = self.params.nominal();
+        let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for (i, g) in self.gear.joints.iter().enumerate() {
+            c[(i, i)] = p[g.ratio];
+            for &(m, k) in &g.couplings {
+                c[(i, m)] = p[k];
+            }
+        }
+        c.lu()
+            .solve(&nalgebra::DVector::from_column_slice(q))
+            .map(|v| v.as_slice().to_vec())
+    }
+
     /// Static loads at encoder values `h` (see the module documentation).
     pub fn loads(&self, h: &[f64]) -> PoseLoads {
         self.loads_at(&self.params.nominal(), h)
