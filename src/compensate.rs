@@ -10,7 +10,7 @@
 use crate::error::{Error, Result};
 use crate::model::KinematicModel;
 use crate::model::transform::Frame;
-use crate::truth::controller::{IkOptions, forward, inverse, inverse_pose_joints};
+use crate::truth::controller::{IkOptions, inverse, inverse_pose_joints};
 use nalgebra::Point3;
 
 /// A compensated target.
@@ -62,6 +62,7 @@ mod tests {
     use super::*;
     use crate::model::describe::load_robot;
     use crate::model::params::Group;
+    use crate::truth::controller::forward;
 
     /// With a "calibrated" model that differs from the nominal one, the
     /// programmed position sent to the nominal controller gives back motor
