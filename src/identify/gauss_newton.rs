@@ -394,6 +394,52 @@ mod tests {
         assert!((r.p[2] + r.p[3] - 0.5).abs() < 1e-8);
     }
 
+    /// Rosenbrock's residuals `[10 (x₂ − x₁²), 1 − x₁]` from (−1.2, 1): the full
+    /// Gauss–Newton steps overshoot in the curved valley, so the line search
+    /// must backtrack; it converges to (1, 1).
+    struct Rosenbrock;
+    impl LeastSquares for Rosenbrock {
+        fn rows(&self) -> usize {
+            2
+        }
+        fn residuals(&self, p: &[f64], out: &mut Vec<f64>) {
+            out.clear();
+            out.extend([10.0 * (p[1] - p[0] * p[0]), 1.0 - p[0]]);
+        }
+        fn jacobian(&self, p: &[f64], cols: &[usize], jac: &mut Mat<f64>, res: &mut Vec<f64>) {
+            self.residuals(p, res);
+            let full = [[-20.0 * p[0], 10.0], [-1.0, 0.0]];
+            *jac = Mat::from_fn(2, cols.len(), |i, j| full[i][cols[j]]);
+        }
+        fn scales(&self) -> Vec<f64> {
+            vec![1.0; 2]
+        }
+    }
+
+    #[test]
+    fn line_search_handles_a_curved_valley() {
+        let pb = Rosenbrock;
+        let opts = GnOptions {
+            step_tolerance: 1e-12,
+            predicted_change_tolerance: 0.0,
+            ..GnOptions::default()
+        };
+        let r = identify(&pb, &[-1.2, 1.0], &[0, 1], &opts).unwrap();
+        assert!(r.termination.converged(), "{:?}", r.termination);
+        assert!(
+            (r.p[0] - 1.0).abs() < 1e-8 && (r.p[1] - 1.0).abs() < 1e-8,
+            "{:?}",
+            r.p
+        );
+        // The first full step (to x₂ = −3.84) raises f from 12.1 to 1171: backtracked.
+        assert!(
+            r.evaluations > r.iterations + 1,
+            "{} evaluations, {} iterations",
+            r.evaluations,
+            r.iterations
+        );
+    }
+
     #[test]
     fn too_few_residuals_is_an_error() {
         let pb = Exp {
