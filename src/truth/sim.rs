@@ -182,6 +182,9 @@ pub struct SimRobot {
     gear: Vec<f64>,
     /// Motor encoder values (the bench's own state).
     motors: Vec<f64>,
+    /// Joint positions and speeds after the last step.
+    q: Vec<f64>,
+    qd: Vec<f64>,
     /// Damping per joint (near critical for the joint's own mode).
     damping: Vec<f64>,
 }
@@ -373,6 +376,8 @@ impl SimRobot {
             world,
             gear,
             motors: vec![0.0; n],
+            q: vec![0.0; n],
+            qd: vec![0.0; n],
             damping,
             spec,
             bodies,
@@ -391,6 +396,7 @@ impl SimRobot {
                 }
             }
         }
+        r.read_state();
         r.apply_gear();
         Ok(r)
     }
@@ -415,27 +421,31 @@ impl SimRobot {
     }
 
     /// Joint positions and speeds from the multibody.
-    fn joint_state(&self) -> (Vec<f64>, Vec<f64>) {
-        let n = self.spec.joints.len();
+    /// Reads the joint positions and speeds into `self.q`, `self.qd` (no allocation).
+    fn read_state(&mut self) {
         let Some((mb, _)) = self.world.multibody_joints.get(self.joint) else {
-            return (vec![f64::NAN; n], vec![f64::NAN; n]);
+            self.q.fill(f64::NAN);
+            self.qd.fill(f64::NAN);
+            return;
         };
         let vel = mb.generalized_velocity();
-        let mut q = Vec::with_capacity(n);
-        let mut qd = Vec::with_capacity(n);
-        for i in 0..n {
+        for (i, j) in self.spec.joints.iter().enumerate() {
             let link = mb.link(self.joint_link[i]).expect("link");
-            let a = Self::dof_axis(self.spec.joints[i].kind);
-            q.push(link.joint.coords()[a]);
-            qd.push(vel[link.assembly_id()]);
+            self.q[i] = link.joint.coords()[Self::dof_axis(j.kind)];
+            self.qd[i] = vel[link.assembly_id()];
         }
-        (q, qd)
+    }
+
+    /// Whether the last read state is non-finite or exploding.
+    fn diverged(&self) -> bool {
+        self.q.iter().chain(&self.qd).any(|x| !x.is_finite())
+            || self.qd.iter().any(|x| x.abs() > 1e3)
     }
 
     /// Sets every joint's spring from its gear output, backlash flank and the
     /// current position; friction from the current speed.
     fn apply_gear(&mut self) {
-        let (q, qd) = self.joint_state();
+        let (q, qd) = (&self.q, &self.qd);
         let n = self.spec.joints.len();
         let Some((mb, _)) = self.world.multibody_joints.get_mut(self.joint) else {
             return;
@@ -489,8 +499,8 @@ impl SimRobot {
             self.spec.gear.output(&self.motors, &mut self.gear);
             self.apply_gear();
             self.world.step();
-            let (q, qd) = self.joint_state();
-            if q.iter().chain(&qd).any(|x| !x.is_finite()) || qd.iter().any(|x| x.abs() > 1e3) {
+            self.read_state();
+            if self.diverged() {
                 return Err(Error::Simulation(format!(
                     "the simulation diverged during the move at step {s}"
                 )));
@@ -507,23 +517,18 @@ impl SimRobot {
         for step in 1..=self.spec.max_steps {
             self.apply_gear();
             self.world.step();
-            let (q, qd) = self.joint_state();
-            if q.iter().chain(&qd).any(|x| !x.is_finite()) {
+            self.read_state();
+            if self.diverged() {
                 return Err(Error::Simulation(format!(
-                    "the simulation diverged (non-finite state) at step {step}"
-                )));
-            }
-            if qd.iter().any(|x| x.abs() > 1e3) {
-                return Err(Error::Simulation(format!(
-                    "the simulation diverged (joint speed above 1e3) at step {step}"
+                    "the simulation diverged (non-finite state or joint speed above 1e3) at step {step}"
                 )));
             }
             if step > 10
-                && qd.iter().all(|x| x.abs() < self.spec.settle_speed)
+                && self.qd.iter().all(|x| x.abs() < self.spec.settle_speed)
                 && self.max_speed() < self.spec.settle_speed
             {
                 return Ok(Settled {
-                    q,
+                    q: self.q.clone(),
                     tools: self.tool_positions(),
                     steps: step,
                 });
