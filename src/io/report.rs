@@ -5,7 +5,7 @@
 
 use crate::calibrate::Calibration;
 use crate::error::{Error, Result};
-use crate::identify::problem::residuals;
+use crate::identify::problem::CalibrationProblem;
 use crate::identify::report::Report;
 use crate::identify::stats::ErrorStats;
 use crate::model::describe::to_toml_string;
@@ -50,8 +50,10 @@ pub fn residuals_csv(cal: &Calibration) -> String {
     for (set, obs) in [("ident", &cal.ident), ("verif", &cal.verif)] {
         let mut before = Vec::new();
         let mut after = Vec::new();
-        residuals(&cal.model, &cal.p_before, obs, &mut before);
-        residuals(&cal.model, &cal.p, obs, &mut after);
+        // One problem per set: its static loads are computed once for both.
+        let pb = CalibrationProblem::new(&cal.model, obs);
+        pb.residuals_m(&cal.p_before, &mut before);
+        pb.residuals_m(&cal.p, &mut after);
         let mut row = 0;
         for o in obs.iter() {
             for (k, m) in o.points.iter().enumerate() {

@@ -187,6 +187,17 @@ mod tests {
     }
 }
 
+/// Moves every angle of `q` (except the indices in `linear`) by whole turns
+/// to its representative nearest to `q0`.
+fn wrap_near(q: &mut [f64], q0: &[f64], linear: &[usize]) {
+    use std::f64::consts::TAU;
+    for (i, (qi, r)) in q.iter_mut().zip(q0).enumerate() {
+        if !linear.contains(&i) {
+            *qi += TAU * ((*r - *qi) / TAU).round();
+        }
+    }
+}
+
 /// Sorts joint solutions by their distance to `q0`, nearest first.
 fn nearest_first<const N: usize>(sols: &mut [[f64; N]], q0: &[f64]) {
     let dist = |q: &[f64; N]| q.iter().zip(q0).map(|(a, b)| (a - b).powi(2)).sum::<f64>();
@@ -216,7 +227,7 @@ fn signed_angle(
 /// (up to 8: shoulder, elbow, wrist) as chain joint values, the ones nearest
 /// to `q0` first.
 pub mod spherical_wrist {
-    use super::{nearest_first, rot, signed_angle};
+    use super::{nearest_first, rot, signed_angle, wrap_near};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
@@ -338,11 +349,7 @@ pub mod spherical_wrist {
                         let x = z[4];
                         let q6 = signed_angle(&x, &(r45.transpose() * rw * x), &z[5]);
                         let mut q = [q1, q2, q3, q4, q5, q6];
-                        // Nearest representatives of the angles to q0.
-                        for (qi, r) in q.iter_mut().zip(q0) {
-                            *qi += std::f64::consts::TAU
-                                * ((*r - *qi) / std::f64::consts::TAU).round();
-                        }
+                        wrap_near(&mut q, q0, &[]);
                         out.push(q);
                     }
                 }
@@ -402,7 +409,7 @@ pub mod spherical_wrist {
 /// from the height, the tool rotation from the remaining angle about the
 /// vertical. Same conventions as [`spherical_wrist`]; up to 2 solutions.
 pub mod scara {
-    use super::{nearest_first, rot, signed_angle};
+    use super::{nearest_first, rot, signed_angle, wrap_near};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
@@ -483,11 +490,7 @@ pub mod scara {
                     .unwrap_or_else(|| z[3].cross(&Vector3::y()).normalize());
                 let q4 = signed_angle(&x, &(rw * x), &z[3]);
                 let mut q = [q1, q2, q3, q4];
-                for (i, (qi, r)) in q.iter_mut().zip(q0).enumerate() {
-                    if i != 2 {
-                        *qi += std::f64::consts::TAU * ((*r - *qi) / std::f64::consts::TAU).round();
-                    }
-                }
+                wrap_near(&mut q, q0, &[2]);
                 out.push(q);
             }
             nearest_first(&mut out, q0);
