@@ -41,9 +41,9 @@
 //! ```
 
 use crate::error::{Error, Result};
-use crate::measure::Capsule;
 use crate::measure::theodolite::{Station, TheodoliteSystem};
 use crate::measure::tracker::LaserTracker;
+use crate::measure::{Capsule, blocked};
 use crate::model::describe::{load_robot, toml_error};
 use crate::model::polygon::Polygon;
 use crate::model::transform::Frame;
@@ -104,9 +104,9 @@ pub struct SimulationToml {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StationToml {
-    position: [f64; 3],
+    pub(crate) position: [f64; 3],
     #[serde(default)]
-    yaw_deg: f64,
+    pub(crate) yaw_deg: f64,
 }
 
 /// The robot base in the measuring frame.
@@ -122,27 +122,27 @@ pub struct BaseToml {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeasurementToml {
-    sigma_arcsec: f64,
+    pub(crate) sigma_arcsec: f64,
     #[serde(default)]
-    setup_error_mm: f64,
+    pub(crate) setup_error_mm: f64,
     #[serde(default)]
-    setup_error_arcsec: f64,
-    link_radius: Option<f64>,
-    base: Option<BaseToml>,
+    pub(crate) setup_error_arcsec: f64,
+    pub(crate) link_radius: Option<f64>,
+    pub(crate) base: Option<BaseToml>,
     #[serde(default)]
-    stations: Vec<StationToml>,
+    pub(crate) stations: Vec<StationToml>,
     /// A laser tracker instead of the theodolites.
-    tracker: Option<TrackerToml>,
+    pub(crate) tracker: Option<TrackerToml>,
 }
 
 /// A laser tracker of a scenario.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TrackerToml {
-    position: [f64; 3],
+    pub(crate) position: [f64; 3],
     #[serde(default)]
-    yaw_deg: f64,
-    sigma_distance_mm: f64,
+    pub(crate) yaw_deg: f64,
+    pub(crate) sigma_distance_mm: f64,
 }
 
 /// A minimal simulation scenario.
@@ -164,8 +164,12 @@ pub struct SimulationScenario {
 pub struct Loaded {
     /// The nominal description.
     pub nominal: Polygon,
-    /// The scenario.
-    pub scenario: SimulationScenario,
+    /// The run's seed.
+    pub seed: u64,
+    /// Which Monte-Carlo robot `bench simulate` draws.
+    pub robot_index: u64,
+    /// The measuring system.
+    pub measurement: MeasurementToml,
     /// Tolerances.
     pub tolerances: Tolerances,
     /// Simulation settings.
@@ -176,7 +180,8 @@ pub struct Loaded {
     pub encoder_resolution: f64,
 }
 
-fn positive(file: &str, key: &str, v: f64) -> Result<f64> {
+/// A finite number ≥ 0, or an error naming the file and key.
+pub fn positive(file: &str, key: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
@@ -190,8 +195,26 @@ fn positive(file: &str, key: &str, v: f64) -> Result<f64> {
 impl Loaded {
     /// The scenario's seed.
     pub fn seed(&self) -> u64 {
-        self.scenario.seed
+        self.seed
     }
+}
+
+/// The parts a simulation scenario and a bench scenario share.
+pub struct Parts<'a> {
+    /// The scenario file (for messages) and its directory (for relative paths).
+    pub file: &'a Path,
+    /// Nominal description, relative to the scenario's directory.
+    pub robot: &'a Path,
+    /// Seed.
+    pub seed: u64,
+    /// Robot index (`bench simulate`).
+    pub robot_index: u64,
+    /// `[truth]`.
+    pub truth: &'a TruthToml,
+    /// `[simulation]`.
+    pub simulation: &'a SimulationToml,
+    /// `[measurement]`.
+    pub measurement: &'a MeasurementToml,
 }
 
 /// Reads and validates a scenario file.
@@ -200,12 +223,27 @@ pub fn load(path: &Path) -> Result<Loaded> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
     let scenario: SimulationScenario =
         toml::from_str(&text).map_err(|e| toml_error(&text, &file, &e))?;
-    let robot_path = path
+    load_parts(&Parts {
+        file: path,
+        robot: &scenario.robot,
+        seed: scenario.seed,
+        robot_index: scenario.robot_index,
+        truth: &scenario.truth,
+        simulation: &scenario.simulation,
+        measurement: &scenario.measurement,
+    })
+}
+
+/// Validates the shared parts of a scenario (the nominal robot is read here).
+pub fn load_parts(parts: &Parts<'_>) -> Result<Loaded> {
+    let file = parts.file.display().to_string();
+    let robot_path = parts
+        .file
         .parent()
         .unwrap_or(Path::new("."))
-        .join(&scenario.robot);
+        .join(parts.robot);
     let nominal = load_robot(&robot_path, None, None)?;
-    let t = &scenario.truth;
+    let t = parts.truth;
     let d = Tolerances::default();
     let joint = |name: &str, key: &str| {
         nominal.joint_index(name).ok_or_else(|| {
@@ -263,7 +301,7 @@ pub fn load(path: &Path) -> Result<Loaded> {
         mass: positive(&file, "truth.mass", t.mass.unwrap_or(d.mass))?,
         cog: positive(&file, "truth.cog_mm", t.cog_mm.map_or(d.cog, |v| v * 1e-3))?,
     };
-    let s = &scenario.simulation;
+    let s = parts.simulation;
     let ds = SimSettings::default();
     let settings = SimSettings {
         dt: positive(&file, "simulation.dt", s.dt.unwrap_or(ds.dt))?,
@@ -281,7 +319,7 @@ pub fn load(path: &Path) -> Result<Loaded> {
         ));
     }
     let move_time = positive(&file, "simulation.move_time", s.move_time.unwrap_or(1.0))?;
-    let m = &scenario.measurement;
+    let m = parts.measurement;
     positive(&file, "measurement.sigma_arcsec", m.sigma_arcsec)?;
     match (&m.tracker, m.stations.len()) {
         (Some(t), 0) => {
@@ -312,7 +350,9 @@ pub fn load(path: &Path) -> Result<Loaded> {
     )?;
     Ok(Loaded {
         nominal,
-        scenario,
+        seed: parts.seed,
+        robot_index: parts.robot_index,
+        measurement: m.clone(),
         tolerances,
         settings,
         move_time,
@@ -320,10 +360,11 @@ pub fn load(path: &Path) -> Result<Loaded> {
     })
 }
 
-/// The theodolite system of a scenario, with the set-up error drawn once per campaign.
-pub fn theodolites(l: &Loaded) -> TheodoliteSystem {
-    let m = &l.scenario.measurement;
-    let mut rng = seeds::rng(l.scenario.seed, l.scenario.robot_index, "measure.setup");
+/// The theodolite system of a scenario for robot `robot`'s campaign, with the
+/// set-up error drawn once per campaign.
+pub fn theodolites(l: &Loaded, robot: u64) -> TheodoliteSystem {
+    let m = &l.measurement;
+    let mut rng = seeds::rng(l.seed, robot, "measure.setup");
     let nl = Normal::new(0.0, (m.setup_error_mm * 1e-3).max(1e-300)).ok();
     let na = Normal::new(
         0.0,
@@ -354,6 +395,154 @@ pub fn theodolites(l: &Loaded) -> TheodoliteSystem {
     }
 }
 
+/// One measuring campaign of one robot: the instrument (with its set-up
+/// error), the robot's base in the measuring frame and the link radii that
+/// block the sight lines.
+pub struct Campaign {
+    /// The theodolites (unused with a tracker).
+    pub system: TheodoliteSystem,
+    /// The laser tracker, if the scenario measures with one.
+    pub tracker: Option<LaserTracker>,
+    /// Robot base in the measuring frame.
+    pub base: Frame,
+    /// Capsule radius per link (m).
+    pub radii: Vec<f64>,
+}
+
+impl Campaign {
+    /// The campaign of robot `robot`.
+    pub fn new(l: &Loaded, robot: u64) -> Campaign {
+        let m = &l.measurement;
+        let radius = m.link_radius.unwrap_or(0.1);
+        Campaign {
+            system: theodolites(l, robot),
+            tracker: m.tracker.as_ref().map(|t| LaserTracker {
+                position: Point3::from(t.position),
+                rotation: *Rotation3::from_euler_angles(0.0, 0.0, t.yaw_deg.to_radians()).matrix(),
+                sigma_distance: t.sigma_distance_mm * 1e-3,
+                sigma_angle: (m.sigma_arcsec / 3600.0).to_radians(),
+            }),
+            base: m
+                .base
+                .as_ref()
+                .map(|b| Frame::from_xyz_rpy(b.xyz, b.rpy_deg.map(f64::to_radians)))
+                .unwrap_or_default(),
+            radii: l
+                .nominal
+                .joints
+                .iter()
+                .map(|j| j.body.and_then(|b| b.radius).unwrap_or(radius))
+                .collect(),
+        }
+    }
+
+    /// Measures the settled robot's points (robot frame → measuring frame),
+    /// the links (capsules between the true joint axis points) blocking the
+    /// sight lines; `None` for a point not measured.
+    pub fn measure(
+        &self,
+        sim: &SimRobot,
+        tools: &[Point3<f64>],
+        rng: &mut impl rand::Rng,
+    ) -> Vec<Option<Point3<f64>>> {
+        let links = sim.link_points();
+        let obstacles: Vec<Capsule> = links
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| Capsule {
+                a: self.base.transform_point(&w[0]),
+                b: self.base.transform_point(&w[1]),
+                radius: self.radii[i],
+            })
+            .collect();
+        tools
+            .iter()
+            .map(|x| {
+                let x = self.base.transform_point(x);
+                match &self.tracker {
+                    Some(t) => t.measure(&x, &obstacles, rng),
+                    None => self.system.measure(&x, &obstacles, rng),
+                }
+            })
+            .collect()
+    }
+
+    /// Stations (surveyed poses) with a free line of sight to `x`, given in
+    /// the robot frame with obstacles in the robot frame: the planner's view.
+    pub fn seen_by(&self, x: &Point3<f64>, obstacles: &[Capsule]) -> Vec<usize> {
+        let xw = self.base.transform_point(x);
+        let obs: Vec<Capsule> = obstacles
+            .iter()
+            .map(|c| Capsule {
+                a: self.base.transform_point(&c.a),
+                b: self.base.transform_point(&c.b),
+                radius: c.radius,
+            })
+            .collect();
+        match &self.tracker {
+            Some(t) => {
+                if blocked(&t.position, &xw, &obs) {
+                    vec![]
+                } else {
+                    vec![0]
+                }
+            }
+            None => self
+                .system
+                .stations
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| !blocked(&s.surveyed_position, &xw, &obs))
+                .map(|(i, _)| i)
+                .collect(),
+        }
+    }
+
+    /// Whether the instrument would measure `x` (robot frame): two stations,
+    /// or the tracker.
+    pub fn visible(&self, x: &Point3<f64>, obstacles: &[Capsule]) -> bool {
+        let need = if self.tracker.is_some() { 1 } else { 2 };
+        self.seen_by(x, obstacles).len() >= need
+    }
+}
+
+/// Motor encoder values the controller commands for joint targets `q`
+/// (`h = C⁻¹ q` with the nominal gear), in whole encoder counts when the
+/// scenario gives a resolution.
+pub fn command(
+    l: &Loaded,
+    lu: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    q: &[f64],
+) -> Result<Vec<f64>> {
+    let mut h = lu
+        .solve(&DVector::from_column_slice(q))
+        .ok_or_else(|| Error::Simulation("the nominal gear matrix is singular".into()))?;
+    quantise(l, h.as_mut_slice());
+    Ok(h.as_slice().to_vec())
+}
+
+/// Rounds motor values to whole encoder counts (the servo holds counts).
+pub fn quantise(l: &Loaded, h: &mut [f64]) {
+    if l.encoder_resolution > 0.0 {
+        for v in h {
+            *v = (*v / l.encoder_resolution).round() * l.encoder_resolution;
+        }
+    }
+}
+
+/// The LU factors of the nominal gear matrix `C` (`q = C h`).
+pub fn nominal_gear(nominal: &Polygon) -> nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn> {
+    let n = nominal.joints.len();
+    let mut c = DMatrix::<f64>::zeros(n, n);
+    for (i, j) in nominal.joints.iter().enumerate() {
+        c[(i, i)] = j.gear.ratio;
+    }
+    for cp in &nominal.couplings {
+        c[(cp.joint, cp.motor)] = cp.value;
+    }
+    c.lu()
+}
+
 /// Simulated measurements: the CSV text, and the number of poses that failed
 /// (diverged, did not settle, or not measured by two stations).
 pub struct Simulated {
@@ -365,43 +554,16 @@ pub struct Simulated {
     pub dropped: Vec<String>,
 }
 
-/// Simulates `poses` identification and `verif` verification poses.
+/// Simulates `poses` identification and `verif` verification poses (random
+/// within the joint limits) of robot `robot_index` of the scenario.
 pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
-    let sc = &l.scenario;
-    let truth: TrueRobot = sample(
-        &l.nominal,
-        &l.tolerances,
-        &l.settings,
-        sc.seed,
-        sc.robot_index,
-    );
-    let n = l.nominal.joints.len();
+    let robot = l.robot_index;
+    let truth: TrueRobot = sample(&l.nominal, &l.tolerances, &l.settings, l.seed, robot);
     let mut sim = SimRobot::new(truth.spec.clone())?;
-    let system = theodolites(l);
-    let tracker = sc.measurement.tracker.as_ref().map(|t| LaserTracker {
-        position: Point3::from(t.position),
-        rotation: *Rotation3::from_euler_angles(0.0, 0.0, t.yaw_deg.to_radians()).matrix(),
-        sigma_distance: t.sigma_distance_mm * 1e-3,
-        sigma_angle: (sc.measurement.sigma_arcsec / 3600.0).to_radians(),
-    });
-    let base = sc
-        .measurement
-        .base
-        .as_ref()
-        .map(|b| Frame::from_xyz_rpy(b.xyz, b.rpy_deg.map(f64::to_radians)))
-        .unwrap_or_default();
-    let radius = sc.measurement.link_radius.unwrap_or(0.1);
-    // The controller's nominal gear: encoder values h = C⁻¹ q for joint targets q.
-    let mut c = DMatrix::<f64>::zeros(n, n);
-    for (i, j) in l.nominal.joints.iter().enumerate() {
-        c[(i, i)] = j.gear.ratio;
-    }
-    for cp in &l.nominal.couplings {
-        c[(cp.joint, cp.motor)] = cp.value;
-    }
-    let lu = c.lu();
-    let mut pose_rng = seeds::rng(sc.seed, sc.robot_index, "poses");
-    let mut noise_rng = seeds::rng(sc.seed, sc.robot_index, "measure.noise");
+    let campaign = Campaign::new(l, robot);
+    let lu = nominal_gear(&l.nominal);
+    let mut pose_rng = seeds::rng(l.seed, robot, "poses");
+    let mut noise_rng = seeds::rng(l.seed, robot, "measure.noise");
     let k = truth.spec.tools.len();
     let mut csv = String::new();
     for j in &l.nominal.joints {
@@ -425,49 +587,20 @@ pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
                 pose_rng.random_range(lo..hi)
             })
             .collect();
-        let mut h = lu
-            .solve(&DVector::from_vec(q))
-            .ok_or_else(|| Error::Simulation("the nominal gear matrix is singular".into()))?;
-        // The servo holds whole encoder counts: command and report them.
-        if l.encoder_resolution > 0.0 {
-            h.apply(|v| *v = (*v / l.encoder_resolution).round() * l.encoder_resolution);
-        }
-        let settled = match sim.move_and_settle(h.as_slice(), l.move_time) {
+        let h = command(l, &lu, &q)?;
+        let settled = match sim.move_and_settle(&h, l.move_time) {
             Ok(s) => s,
             Err(e) => {
                 dropped.push(format!("pose {}: {e}", p + 1));
                 continue;
             }
         };
-        let links = sim.link_points();
-        let to_world = |x: &Point3<f64>| base.transform_point(x);
-        // Link i as a capsule from its joint axis point to the next one's,
-        // with the description's radius (else the scenario's).
-        let obstacles: Vec<Capsule> = links
-            .windows(2)
-            .enumerate()
-            .map(|(i, w)| Capsule {
-                a: to_world(&w[0]),
-                b: to_world(&w[1]),
-                radius: l.nominal.joints[i]
-                    .body
-                    .and_then(|b| b.radius)
-                    .unwrap_or(radius),
-            })
-            .collect();
-        let measured: Vec<Option<Point3<f64>>> = settled
-            .tools
-            .iter()
-            .map(|x| match &tracker {
-                Some(t) => t.measure(&to_world(x), &obstacles, &mut noise_rng),
-                None => system.measure(&to_world(x), &obstacles, &mut noise_rng),
-            })
-            .collect();
+        let measured = campaign.measure(&sim, &settled.tools, &mut noise_rng);
         if measured.iter().all(|m| m.is_none()) {
             dropped.push(format!("pose {}: no point seen by two stations", p + 1));
             continue;
         }
-        for v in h.iter() {
+        for v in &h {
             let _ = write!(csv, "{v:.12},");
         }
         for m in &measured {

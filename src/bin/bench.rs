@@ -22,6 +22,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a bench scenario: Monte-Carlo true robots, pose selection,
+    /// identification of every code, verification, off-line compensation;
+    /// writes the accuracy table, summary.json and histograms.
+    Run(RunArgs),
     /// Calibrate a robot on measured data: identify, verify, write a report and
     /// the calibrated robot description.
     Calibrate(CalibrateArgs),
@@ -30,6 +34,116 @@ enum Command {
     Describe(DescribeArgs),
     /// Simulate a true robot measured by theodolites: writes a `calibrate` CSV.
     Simulate(SimulateArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Monte-Carlo robots (default: the scenario's `monte_carlo.robots`).
+    #[arg(long)]
+    robots: Option<usize>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Output directory (default: results/<scenario name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn run_bench(a: &RunArgs) -> Result<()> {
+    use calbench::bench::{run, scenario};
+    let sc = scenario::load(&a.scenario)?;
+    let robots = a.robots.unwrap_or(sc.robots);
+    if robots == 0 {
+        bail!("--robots must be at least 1");
+    }
+    let threads = match a.threads {
+        Some(0) => bail!("--threads must be at least 1"),
+        Some(t) => t,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    let r = run::run(&sc, robots, threads, a.quiet)
+        .with_context(|| format!("running {}", a.scenario.display()))?;
+    let files = run::render(&sc, &r)?;
+    write_all(&out, &files)?;
+    // Reported, not hidden: the first problems of every kind, with counts.
+    let report = |what: &str, items: Vec<String>| {
+        for m in items.iter().take(5) {
+            eprintln!("warning: {what}: {m}");
+        }
+        if items.len() > 5 {
+            eprintln!("warning: … and {} more {what} problems", items.len() - 5);
+        }
+    };
+    let tag = |rb: &calbench::bench::robot::RobotResult, v: &[String]| {
+        v.iter()
+            .map(|m| format!("robot {}: {m}", rb.index))
+            .collect::<Vec<_>>()
+    };
+    report(
+        "pose",
+        r.robots
+            .iter()
+            .flat_map(|rb| tag(rb, &rb.dropped))
+            .collect(),
+    );
+    report(
+        "compensation",
+        r.robots
+            .iter()
+            .flat_map(|rb| tag(rb, &rb.compensation.failed))
+            .collect(),
+    );
+    report(
+        "identification",
+        r.robots
+            .iter()
+            .flat_map(|rb| {
+                let v: Vec<String> = rb
+                    .rows
+                    .iter()
+                    .filter_map(|c| {
+                        c.error
+                            .as_ref()
+                            .map(|e| format!("code {}: {e}", c.code.code()))
+                    })
+                    .collect();
+                tag(rb, &v)
+            })
+            .collect(),
+    );
+    let s = &r.summary;
+    println!(
+        "{}: {} robots × ({} + {} poses), {} simulated, {} dropped, {:.1} s on {} threads",
+        s.scenario,
+        s.robots,
+        s.identification_poses,
+        s.verification_poses,
+        s.simulated_poses,
+        s.dropped_poses,
+        s.wall_s,
+        s.threads
+    );
+    println!(
+        "uncalibrated: mean {:.3} mm, std {:.3} mm",
+        s.uncalibrated.mean_mm, s.uncalibrated.std_mm
+    );
+    print!("{}", calbench::bench::table::markdown(s));
+    let c = &s.compensation;
+    println!(
+        "compensation ({}): positioning {:.3} mm before, {:.3} mm after (max {:.3}); prediction {:.3} mm",
+        c.code, c.before_mean_mm, c.after_mean_mm, c.after_max_mm, c.predicted_mean_mm
+    );
+    println!("wrote {}", out.display());
+    Ok(())
 }
 
 #[derive(clap::Args)]
@@ -249,6 +363,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
 fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Run(a) => run_bench(a),
         Command::Calibrate(a) => run_calibrate(a),
         Command::Describe(a) => run_describe(a),
         Command::Simulate(a) => run_simulate(a),

@@ -81,12 +81,16 @@ pub fn residuals_csv(cal: &Calibration) -> String {
     s
 }
 
-/// Writes rendered files into `dir` (created if needed).
+/// Writes rendered files into `dir` (created if needed). Each file is written
+/// to a temporary name and renamed, so an interrupted run leaves no
+/// half-written result file.
 pub fn write_all(dir: &Path, files: &[(String, String)]) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display().to_string(), e))?;
     for (name, text) in files {
         let path = dir.join(name);
-        std::fs::write(&path, text).map_err(|e| Error::io(path.display().to_string(), e))?;
+        let tmp = dir.join(format!(".{name}.tmp"));
+        std::fs::write(&tmp, text).map_err(|e| Error::io(tmp.display().to_string(), e))?;
+        std::fs::rename(&tmp, &path).map_err(|e| Error::io(path.display().to_string(), e))?;
     }
     Ok(())
 }

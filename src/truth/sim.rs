@@ -94,8 +94,8 @@ impl TrueGear {
 }
 
 /// Lumped link compliance (DESIGN §4): the link is split at `split` into two
-/// bodies joined by a compliant spherical joint, springs on the two bending
-/// axes and on the torsion axis (the beam direction). With the hinge at the
+/// bodies joined by three compliant revolute hinges in series at that point
+/// (the two bending axes and the torsion axis, the beam direction). With the hinge at the
 /// middle of a link of length `L` and bending stiffness `k_b = 3 EI / (4 L)`,
 /// a force at the link's end deflects it by exactly `F L³ / (3 EI)`, the
 /// cantilever's value; an end moment by `2 M L² / (3 EI)`, 33 % more than the
@@ -173,9 +173,9 @@ pub struct SimRobot {
     joint: MultibodyJointHandle,
     /// Multibody link id of every joint.
     joint_link: Vec<usize>,
-    /// Hinges of the compliant links: (multibody link id, stiffness about the
-    /// hinge's x (torsion), y, z (bending), damping).
-    hinges: Vec<(usize, [f64; 3], f64)>,
+    /// Hinges of the compliant links, one per bending or torsion axis:
+    /// (multibody link id, stiffness, damping).
+    hinges: Vec<(usize, f64, f64)>,
     /// Body origins at the zero position (world) = the joint axis points.
     origins: Vec<Point3<f64>>,
     /// Gear output (spring reference without backlash) per joint.
@@ -310,28 +310,64 @@ impl SimRobot {
             prev = h;
             prev_origin = o;
             if let Some(f) = flex {
-                let hb = body(&mut world, f.split, m_b, c_b, inertia);
-                let rot = Rotation::from_rotation_arc(Vector::X, v(&f.axis));
-                let mut hinge: GenericJoint = SphericalJointBuilder::new()
-                    .local_frame1(Pose::from_parts(v(&(f.split - o)), rot))
-                    .local_frame2(Pose::from_parts(Vector::ZERO, rot))
-                    .build()
-                    .into();
-                let _ = hinge.set_softness(SpringCoefficients::new(1e9, 1.0));
-                last_joint = world.multibody_joints.insert(h, hb, hinge, true);
-                let Some(hh) = last_joint else {
-                    return Err(Error::Simulation("rapier refused a link hinge".into()));
+                // Three 1-DOF hinges in series at the split point (bending
+                // about two perpendicular axes, then torsion), joined by two
+                // massless-in-effect bodies. Not one spherical joint: rapier
+                // integrates a spherical joint's spring coordinates from the
+                // angular velocity, which is path dependent (a 0.1–0.4 mm TCP
+                // drift over a few hundred moves, measured); a revolute
+                // joint's angle is exact.
+                let t_axis = f.axis;
+                let u = if t_axis.x.abs() < 0.9 {
+                    Vector3::x()
+                } else {
+                    Vector3::y()
                 };
-                // Near-critical damping from the distal inertia about the hinge.
-                let inertia_h: f64 = std::iter::once((m_b, c_b))
-                    .chain(spec.bodies[i + 1..].iter().map(|b| (b.mass, b.cog)))
-                    .map(|(m, c)| m * (c - f.split).norm_squared())
-                    .sum();
-                hinge_handles.push((
-                    hh,
-                    [f.torsion, f.bending, f.bending],
-                    2.0 * (f.bending * inertia_h.max(1e-9)).sqrt(),
-                ));
+                let b1 = t_axis.cross(&u).normalize();
+                let b2 = t_axis.cross(&b1);
+                let distal: Vec<(f64, Point3<f64>, f64)> =
+                    std::iter::once((m_b, c_b, inertia.max()))
+                        .chain(
+                            spec.bodies[i + 1..]
+                                .iter()
+                                .map(|b| (b.mass, b.cog, b.inertia.max())),
+                        )
+                        .collect();
+                // Near-critical damping from the distal inertia about each hinge axis.
+                let inertia_about = |a: &Vector3<f64>| -> f64 {
+                    distal
+                        .iter()
+                        .map(|(m, c, i)| {
+                            let r = c - f.split;
+                            m * (r - a * r.dot(a)).norm_squared() + i
+                        })
+                        .sum::<f64>()
+                        .max(1e-9)
+                };
+                let stages = [(b1, f.bending), (b2, f.bending), (t_axis, f.torsion)];
+                let mut parent = h;
+                let mut anchor = f.split - o;
+                let mut hb = h;
+                for (k, (a, stiff)) in stages.iter().enumerate() {
+                    hb = if k == 2 {
+                        body(&mut world, f.split, m_b, c_b, inertia)
+                    } else {
+                        body(&mut world, f.split, 1e-6, f.split, Vector3::repeat(1e-9))
+                    };
+                    let mut hinge: GenericJoint = RevoluteJointBuilder::new(v(a))
+                        .local_anchor1(v(&anchor))
+                        .local_anchor2(Vector::ZERO)
+                        .build()
+                        .into();
+                    let _ = hinge.set_softness(SpringCoefficients::new(1e9, 1.0));
+                    last_joint = world.multibody_joints.insert(parent, hb, hinge, true);
+                    let Some(hh) = last_joint else {
+                        return Err(Error::Simulation("rapier refused a link hinge".into()));
+                    };
+                    hinge_handles.push((hh, *stiff, 2.0 * (stiff * inertia_about(a)).sqrt()));
+                    parent = hb;
+                    anchor = Vector3::zeros();
+                }
                 prev = hb;
                 prev_origin = f.split;
                 bodies.push(hb);
@@ -364,7 +400,7 @@ impl SimRobot {
         let link_of =
             |h: MultibodyJointHandle| world.multibody_joints.get(h).map(|(_, l)| l).unwrap_or(0);
         let joint_link: Vec<usize> = joint_handles.iter().map(|&h| link_of(h)).collect();
-        let hinges: Vec<(usize, [f64; 3], f64)> = hinge_handles
+        let hinges: Vec<(usize, f64, f64)> = hinge_handles
             .iter()
             .map(|&(h, k, c)| (link_of(h), k, c))
             .collect();
@@ -388,12 +424,8 @@ impl SimRobot {
             for &(l, k, c) in &r.hinges {
                 let Some(link) = mb.link_mut(l) else { continue };
                 let id = link.assembly_id();
-                for (d, kd) in k.iter().enumerate() {
-                    link.joint.set_spring(3 + d, *kd, 0.0);
-                }
-                for d in 0..3 {
-                    mb.damping_mut()[id + d] = c;
-                }
+                link.joint.set_spring(3, k, 0.0);
+                mb.damping_mut()[id] = c;
             }
         }
         r.read_state();
@@ -821,6 +853,45 @@ point = [1.6, 0.0, 0.5]
     /// A pose that does not settle within the step cap is an error, not a
     /// measurement; non-finite input is refused. (The implicit springs do not
     /// diverge even at 1e12 N·m/rad with dt = 10 ms: tried.)
+    /// With elastic joints and compliant links (no friction, no backlash) the
+    /// settled state is a function of the motor values alone: the same
+    /// sequence of moves run twice gives the same TCP. (A spherical hinge,
+    /// whose spring coordinates rapier integrates from the angular velocity,
+    /// failed this by 0.1–0.4 mm.)
+    #[test]
+    fn compliant_links_have_no_memory() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
+        let mut sc = crate::bench::scenario::load(&path).unwrap();
+        let l = &mut sc.loaded;
+        l.tolerances.friction.clear();
+        l.tolerances.backlash = 0.0;
+        let truth = crate::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, 7, 0);
+        assert!(truth.spec.flex.iter().filter(|f| f.is_some()).count() == 2);
+        let mut sim = SimRobot::new(truth.spec).unwrap();
+        let poses: Vec<Vec<f64>> = (0..6)
+            .map(|k| {
+                (0..6)
+                    .map(|j| 0.9 * ((k * 6 + j) as f64 * 1.37).sin())
+                    .collect()
+            })
+            .collect();
+        let mut pass = || {
+            poses
+                .iter()
+                .map(|h| sim.move_and_settle(h, 0.5).unwrap().tools[0])
+                .collect::<Vec<_>>()
+        };
+        let a = pass();
+        let b = pass();
+        for (k, (x, y)) in a.iter().zip(&b).enumerate().skip(1) {
+            assert!(
+                (x - y).norm() < 1e-8,
+                "pose {k}: {:e} m apart",
+                (x - y).norm()
+            );
+        }
+    }
+
     #[test]
     fn failures_are_reported() {
         let (mut s, _) = spec(0.0, 0.0, 0.0);

@@ -1,0 +1,10 @@
+//! The bench (`bench run`): Monte-Carlo accuracy tables of a scenario — pose
+//! planning, one task per true robot, identification of every code,
+//! verification, off-line compensation, tables and histograms.
+
+pub mod histogram;
+pub mod poses;
+pub mod robot;
+pub mod run;
+pub mod scenario;
+pub mod table;

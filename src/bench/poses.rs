@@ -1,0 +1,195 @@
+//! The pose sets of a bench scenario (DESIGN §3), planned once on the nominal
+//! model before any robot is simulated: identification poses selected from a
+//! candidate pool (D-optimal or random), verification poses drawn from an
+//! independent pool, never used in identification.
+
+use crate::bench::scenario::{Scenario, Selection};
+use crate::error::{Error, Result};
+use crate::identify::gauss_newton::LeastSquares;
+use crate::identify::hfti::hfti;
+use crate::identify::observability::Observability;
+use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::measure::Capsule;
+use crate::model::params::Group;
+use crate::plan::candidates::{CandidateRules, candidates, collides, link_capsules};
+use crate::plan::select::select_d_optimal;
+use crate::seeds;
+use crate::simulate::Campaign;
+use nalgebra::Point3;
+use rand::RngExt;
+
+/// The planned poses (motor encoder values).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PoseSets {
+    /// Identification poses, in the order they are visited.
+    pub identification: Vec<Vec<f64>>,
+    /// Verification poses.
+    pub verification: Vec<Vec<f64>>,
+    /// Candidates kept for identification (of `Scenario::candidates` drawn).
+    pub identification_candidates: usize,
+    /// Candidates kept for verification.
+    pub verification_candidates: usize,
+    /// Parameters the selection optimised (identifiable on the whole pool).
+    pub selected_parameters: usize,
+    /// Observability O1 of the identification set on those parameters.
+    pub o1: f64,
+    /// O1 of the first random candidates of the same count, for comparison.
+    pub o1_random: f64,
+}
+
+/// Plans the identification and verification poses of `sc`.
+pub fn plan(sc: &Scenario) -> Result<PoseSets> {
+    let model = &sc.model;
+    let p = model.params.nominal();
+    let file = sc.file.display().to_string();
+    // The planner sees the instrument as surveyed (no set-up error).
+    let campaign = Campaign::new(&sc.loaded, 0);
+    check_stations(sc, &campaign)?;
+    let visible = |_k: usize, x: &Point3<f64>, caps: &[Capsule]| campaign.visible(x, caps);
+    let radius = sc.loaded.measurement.link_radius.unwrap_or(0.1);
+    let rules = CandidateRules {
+        link_radius: radius,
+        floor_z: sc.floor_z,
+        visible: &visible,
+        loaded: sc.select_for.contains(Group::Backlash),
+    };
+    let mut rng = seeds::rng(sc.loaded.seed, 0, "plan.identification");
+    let pool = candidates(model, &p, &rules, sc.candidates, &mut rng);
+    if pool.len() < sc.identification {
+        return Err(Error::description(
+            &file,
+            format!(
+                "key 'poses.identification': {} poses wanted, but only {} of {} random configurations are collision free and measured (raise 'poses.candidates' or move the stations)",
+                sc.identification,
+                pool.len(),
+                sc.candidates
+            ),
+        ));
+    }
+    let rules_v = CandidateRules {
+        loaded: false,
+        ..rules
+    };
+    let mut rng_v = seeds::rng(sc.loaded.seed, 0, "plan.verification");
+    let vpool = candidates(model, &p, &rules_v, sc.candidates, &mut rng_v);
+    if vpool.len() < sc.verification {
+        return Err(Error::description(
+            &file,
+            format!(
+                "key 'poses.verification': {} poses wanted, but only {} of {} random configurations are collision free and measured (raise 'poses.candidates' or move the stations)",
+                sc.verification,
+                vpool.len(),
+                sc.candidates
+            ),
+        ));
+    }
+    // Parameters to optimise: those of `select_for` identifiable on the pool.
+    let all = model.params.selected(sc.select_for);
+    let pb = CalibrationProblem::new(model, &pool);
+    let mut jac = faer::Mat::zeros(0, 0);
+    let mut res = Vec::new();
+    pb.jacobian(&p, &all, &mut jac, &mut res);
+    let h = hfti(jac.as_ref(), &res, sc.rank_tolerance)?;
+    let cols: Vec<usize> = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
+    let chosen: Vec<usize> = match sc.selection {
+        Selection::DOptimal => select_d_optimal(model, &p, &pool, &cols, sc.identification)?,
+        Selection::Random => (0..sc.identification).collect(),
+    };
+    let o1_of = |idx: &[usize]| -> Result<f64> {
+        let set: Vec<Observation> = idx.iter().map(|&i| pool[i].clone()).collect();
+        let pb = CalibrationProblem::new(model, &set);
+        let mut jac = faer::Mat::zeros(0, 0);
+        let mut res = Vec::new();
+        pb.jacobian(&p, &cols, &mut jac, &mut res);
+        Ok(Observability::of(jac.as_ref(), set.len())?.o1)
+    };
+    let o1 = o1_of(&chosen)?;
+    let o1_random = o1_of(&(0..sc.identification).collect::<Vec<_>>())?;
+    // Visit the selected poses nearest-first from the zero position, so the
+    // moves stay short (the approach direction still varies from pose to pose).
+    let mut order = Vec::with_capacity(chosen.len());
+    let mut left = chosen.clone();
+    let mut at = vec![0.0; model.chain.dof()];
+    while !left.is_empty() {
+        let (k, _) = left
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| {
+                let d: f64 = pool[c]
+                    .q
+                    .iter()
+                    .zip(&at)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum();
+                (k, d)
+            })
+            .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let c = left.swap_remove(k);
+        at = pool[c].q.clone();
+        order.push(at.clone());
+    }
+    Ok(PoseSets {
+        identification: order,
+        verification: vpool[..sc.verification]
+            .iter()
+            .map(|o| o.q.clone())
+            .collect(),
+        identification_candidates: pool.len(),
+        verification_candidates: vpool.len(),
+        selected_parameters: cols.len(),
+        o1,
+        o1_random,
+    })
+}
+
+/// Every station must see some of the robot's points in collision-free poses
+/// (a station that sees nothing is a mistake in the scenario).
+fn check_stations(sc: &Scenario, campaign: &Campaign) -> Result<()> {
+    if campaign.tracker.is_some() {
+        return Ok(());
+    }
+    let model = &sc.model;
+    let p = model.params.nominal();
+    let radius = sc.loaded.measurement.link_radius.unwrap_or(0.1);
+    let mut rng = seeds::rng(sc.loaded.seed, 0, "plan.stations");
+    let mut seen = vec![0usize; campaign.system.stations.len()];
+    let mut tried = 0;
+    for _ in 0..400 {
+        let q: Vec<f64> = model
+            .chain
+            .joints
+            .iter()
+            .map(|j| {
+                let [lo, hi] = j
+                    .limits
+                    .unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
+                rng.random_range(lo..hi)
+            })
+            .collect();
+        let Some(h) = model.nominal_motor_values(&q) else {
+            continue;
+        };
+        let caps = link_capsules(model, &p, &h, radius);
+        if collides(&caps, sc.floor_z) {
+            continue;
+        }
+        tried += 1;
+        let mut pf = crate::model::chain::PoseFrames::default();
+        model.chain.frames_into(&p, &q, &mut pf);
+        for k in 0..model.chain.tools.len() {
+            let x = model.chain.tool_position(&pf, &p, k);
+            for s in campaign.seen_by(&x, &caps[..caps.len().saturating_sub(1)]) {
+                seen[s] += 1;
+            }
+        }
+    }
+    if let Some(s) = seen.iter().position(|&c| c == 0) {
+        return Err(Error::description(
+            sc.file.display().to_string(),
+            format!(
+                "key 'measurement.stations[{s}]': the station sees none of the robot's points in {tried} collision-free poses (check its position and the robot's base)"
+            ),
+        ));
+    }
+    Ok(())
+}

@@ -1,0 +1,242 @@
+//! `bench run`: plan the poses, run the Monte-Carlo robots in parallel
+//! (rayon, one robot per task, results collected in robot order so the
+//! output is bit-identical for any thread count), summarise and render.
+
+use crate::bench::histogram;
+use crate::bench::poses::{PoseSets, plan};
+use crate::bench::robot::{RobotResult, run_robot};
+use crate::bench::scenario::Scenario;
+use crate::bench::table::{self, Summary};
+use crate::error::{Error, Result};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::fmt::Write;
+use std::time::Instant;
+
+/// A finished run.
+pub struct Run {
+    /// The summary (`summary.json`).
+    pub summary: Summary,
+    /// Per-robot results, in robot order.
+    pub robots: Vec<RobotResult>,
+    /// The planned poses.
+    pub poses: PoseSets,
+}
+
+/// Runs `robots` Monte-Carlo robots of `sc` on `threads` threads; a progress
+/// bar on stderr unless `quiet` (it stays silent when stderr is not a terminal).
+pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<Run> {
+    let t0 = Instant::now();
+    let poses = plan(sc)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Simulation(format!("thread pool: {e}")))?;
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(Some(robots as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template(
+                "{msg} [{bar:30}] {pos}/{len} robots, {elapsed} (eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b.set_message(sc.name.clone());
+        b
+    };
+    let results: Vec<Result<RobotResult>> = pool.install(|| {
+        (0..robots as u64)
+            .into_par_iter()
+            .map(|r| {
+                let out = run_robot(sc, &poses, r);
+                bar.inc(1);
+                out
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut done = Vec::with_capacity(robots);
+    for (r, res) in results.into_iter().enumerate() {
+        done.push(res.map_err(|e| Error::Simulation(format!("robot {r}: {e}")))?);
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let summary = table::summarise(sc, &done, wall, threads);
+    Ok(Run {
+        summary,
+        robots: done,
+        poses,
+    })
+}
+
+/// Run metadata (`metadata.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Metadata {
+    /// Scenario file as given.
+    pub scenario_file: String,
+    /// Seed.
+    pub seed: u64,
+    /// Robots.
+    pub robots: usize,
+    /// Threads.
+    pub threads: usize,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// calbench version.
+    pub version: String,
+    /// Git commit of the source tree, when it can be read (`-dirty` if modified).
+    pub git_commit: String,
+    /// Poses simulated and dropped.
+    pub simulated_poses: usize,
+    /// Dropped poses.
+    pub dropped_poses: usize,
+    /// Candidate pools (identification, verification).
+    pub candidates: [usize; 2],
+    /// Parameters the selection optimised, O1 of the selected set and of a random set.
+    pub selected_parameters: usize,
+    /// O1 of the selected identification poses.
+    pub o1_selected: f64,
+    /// O1 of as many random candidates.
+    pub o1_random: f64,
+    /// Simulation time step (s) and seconds per move.
+    pub dt_s: f64,
+    /// Seconds per move.
+    pub move_s: f64,
+}
+
+fn git_commit() -> String {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let out = |args: &[&str]| {
+        std::process::Command::new("git")
+            .arg("-C")
+            .arg(dir)
+            .args(args)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match out(&["rev-parse", "HEAD"]) {
+        Some(c) => {
+            let dirty = out(&["status", "--porcelain", "--untracked-files=no"])
+                .is_some_and(|s| !s.is_empty());
+            if dirty { format!("{c}-dirty") } else { c }
+        }
+        None => "unknown".into(),
+    }
+}
+
+/// The files of a run: `table.md`, `table.csv`, `summary.json`,
+/// `histogram.txt`, `histogram.svg`, `robots.csv`, `metadata.json`.
+pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
+    let s = &run.summary;
+    let final_code = *sc.codes.last().unwrap_or(&sc.compensation);
+    let values = table::pooled(sc, &run.robots, final_code);
+    let w = histogram::bin_width(&values);
+    let title = format!(
+        "{}: verification error norms after identification with code {} ({} robots)",
+        sc.name,
+        final_code.code(),
+        s.robots
+    );
+    let mut md = String::new();
+    let _ = writeln!(md, "# {} — accuracy table\n", sc.name);
+    let _ = writeln!(
+        md,
+        "`bench run {}`: {} Monte-Carlo robots (seed {}), {} identification poses ({}) and {} verification poses per robot; every measured verification point of every robot pooled. Uncalibrated (base frame and points fitted): mean {:.3} mm, std {:.3} mm, max {:.3} mm.\n",
+        sc.file.display(),
+        s.robots,
+        s.seed,
+        s.identification_poses,
+        s.selection,
+        s.verification_poses,
+        s.uncalibrated.mean_mm,
+        s.uncalibrated.std_mm,
+        s.uncalibrated.max_mm
+    );
+    md.push_str(&table::markdown(s));
+    let c = &s.compensation;
+    let _ = writeln!(
+        md,
+        "\nOff-line compensation with code `{}` on the simulated robots ({} targets, {} failed): positioning error of the first point {:.3} mm before, **{:.3} mm after** (std {:.3}, max {:.3}); the prediction error of that code at the same points is {:.3} mm ({:+.1} %).",
+        c.code,
+        c.targets,
+        c.failed,
+        c.before_mean_mm,
+        c.after_mean_mm,
+        c.after_std_mm,
+        c.after_max_mm,
+        c.predicted_mean_mm,
+        100.0 * c.relative_to_prediction
+    );
+    let _ = writeln!(
+        md,
+        "\n{} poses simulated, {} dropped (not measured by two stations, or not settled); wall time {:.1} s on {} threads.",
+        s.simulated_poses, s.dropped_poses, s.wall_s, s.threads
+    );
+    let mut robots_csv =
+        String::from("robot,identification,verification,dropped,uncalibrated_mean_mm");
+    for c in &sc.codes {
+        let _ = write!(robots_csv, ",mean_mm_{}", c.code());
+    }
+    robots_csv.push_str(",compensated_mean_mm\n");
+    for r in &run.robots {
+        let m = |v: &[f64]| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        };
+        let _ = write!(
+            robots_csv,
+            "{},{},{},{},{:.6}",
+            r.index,
+            r.identification,
+            r.verification,
+            r.dropped.len(),
+            m(&r.uncalibrated_mm)
+        );
+        for c in &r.rows {
+            let _ = write!(robots_csv, ",{:.6}", m(&c.norms_mm));
+        }
+        let _ = writeln!(robots_csv, ",{:.6}", m(&r.compensation.after_mm));
+    }
+    let meta = Metadata {
+        scenario_file: sc.file.display().to_string(),
+        seed: s.seed,
+        robots: s.robots,
+        threads: s.threads,
+        wall_s: s.wall_s,
+        version: env!("CARGO_PKG_VERSION").into(),
+        git_commit: git_commit(),
+        simulated_poses: s.simulated_poses,
+        dropped_poses: s.dropped_poses,
+        candidates: [
+            run.poses.identification_candidates,
+            run.poses.verification_candidates,
+        ],
+        selected_parameters: run.poses.selected_parameters,
+        o1_selected: run.poses.o1,
+        o1_random: run.poses.o1_random,
+        dt_s: sc.loaded.settings.dt,
+        move_s: sc.loaded.move_time,
+    };
+    Ok(vec![
+        ("table.md".into(), md),
+        ("table.csv".into(), table::csv(s)),
+        ("summary.json".into(), json(s)?),
+        ("histogram.txt".into(), histogram::text(&title, &values, w)),
+        ("histogram.svg".into(), histogram::svg(&title, &values, w)?),
+        ("robots.csv".into(), robots_csv),
+        ("metadata.json".into(), json(&meta)?),
+    ])
+}
+
+/// Pretty JSON of a serialisable value, newline-terminated.
+fn json<T: Serialize>(v: &T) -> Result<String> {
+    serde_json::to_string_pretty(v)
+        .map(|s| s + "\n")
+        .map_err(|e| Error::Numerics(format!("JSON: {e}")))
+}

@@ -1,0 +1,277 @@
+//! The bench scenario (`bench run SCENARIO`): the simulation scenario's
+//! robot, truth, simulation and measurement tables plus the poses, the codes
+//! to identify and the Monte-Carlo size. Unknown keys are errors; every
+//! error names the file, the key and the problem. The README lists every key
+//! with its unit and default.
+
+use crate::error::{Error, Result};
+use crate::model::KinematicModel;
+use crate::model::describe::toml_error;
+use crate::model::params::GroupSet;
+use crate::simulate::{
+    Loaded, MeasurementToml, Parts, SimulationToml, TruthToml, load_parts, positive,
+};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// `[poses]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PosesToml {
+    identification: usize,
+    verification: usize,
+    selection: Option<String>,
+    candidates: Option<usize>,
+    floor_z: Option<f64>,
+    select_for: Option<String>,
+}
+
+/// `[identify]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct IdentifyToml {
+    codes: Vec<String>,
+    compensation: Option<String>,
+    rank_tolerance: Option<f64>,
+}
+
+/// `[monte_carlo]`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct MonteCarloToml {
+    robots: Option<usize>,
+}
+
+/// The file's schema.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BenchToml {
+    name: Option<String>,
+    robot: PathBuf,
+    seed: u64,
+    payload_kg: Option<f64>,
+    #[serde(default)]
+    truth: TruthToml,
+    #[serde(default)]
+    simulation: SimulationToml,
+    measurement: MeasurementToml,
+    poses: PosesToml,
+    identify: IdentifyToml,
+    #[serde(default)]
+    monte_carlo: MonteCarloToml,
+}
+
+/// How identification poses are chosen from the candidates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    /// Greedy + exchange maximising `det(J_sᵀ J_s)` (DESIGN §3).
+    DOptimal,
+    /// The first candidates drawn.
+    Random,
+}
+
+impl Selection {
+    /// The scenario-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Selection::DOptimal => "d-optimal",
+            Selection::Random => "random",
+        }
+    }
+}
+
+/// A validated bench scenario.
+pub struct Scenario {
+    /// Name (the `name` key, else the file stem): `results/<name>/`.
+    pub name: String,
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Robot, truth, simulation and measurement.
+    pub loaded: Loaded,
+    /// The nominal calibration model (what the controller and the
+    /// identification know).
+    pub model: KinematicModel,
+    /// Identification poses per robot.
+    pub identification: usize,
+    /// Verification poses per robot.
+    pub verification: usize,
+    /// Selection method.
+    pub selection: Selection,
+    /// Random configurations drawn for each candidate pool.
+    pub candidates: usize,
+    /// Floor height in the robot frame (m).
+    pub floor_z: f64,
+    /// The groups whose parameters the pose selection optimises.
+    pub select_for: GroupSet,
+    /// One table row per code, in file order.
+    pub codes: Vec<GroupSet>,
+    /// The code used for off-line compensation.
+    pub compensation: GroupSet,
+    /// Pseudo-rank tolerance of the identification.
+    pub rank_tolerance: f64,
+    /// Monte-Carlo robots.
+    pub robots: usize,
+}
+
+fn code(file: &str, key: &str, s: &str) -> Result<GroupSet> {
+    GroupSet::parse(s).map_err(|e| {
+        let m = e.to_string();
+        let m = m
+            .split_once(": ")
+            .map(|(_, r)| r.to_string())
+            .unwrap_or(m)
+            .replace("--groups ", "");
+        Error::description(file, format!("key '{key}': {m}"))
+    })
+}
+
+/// Reads and validates a bench scenario: everything a run needs is checked
+/// here, before any work starts.
+pub fn load(path: &Path) -> Result<Scenario> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
+    let t: BenchToml = toml::from_str(&text).map_err(|e| toml_error(&text, &file, &e))?;
+    let mut loaded = load_parts(&Parts {
+        file: path,
+        robot: &t.robot,
+        seed: t.seed,
+        robot_index: 0,
+        truth: &t.truth,
+        simulation: &t.simulation,
+        measurement: &t.measurement,
+    })?;
+    if let Some(m) = t.payload_kg {
+        let m = positive(&file, "payload_kg", m)?;
+        match &mut loaded.nominal.payload {
+            Some(b) => b.mass = m,
+            None => {
+                return Err(Error::description(
+                    &file,
+                    "key 'payload_kg': the robot description has no [payload] (its centre of gravity) to scale",
+                ));
+            }
+        }
+    }
+    let model = KinematicModel::new(loaded.nominal.clone(), &file)?;
+    let p = &t.poses;
+    if p.identification == 0 {
+        return Err(Error::description(
+            &file,
+            "key 'poses.identification': at least one pose is needed",
+        ));
+    }
+    if p.verification == 0 {
+        return Err(Error::description(
+            &file,
+            "key 'poses.verification': at least one pose is needed",
+        ));
+    }
+    let selection = match p.selection.as_deref().unwrap_or("d-optimal") {
+        "d-optimal" => Selection::DOptimal,
+        "random" => Selection::Random,
+        other => {
+            return Err(Error::description(
+                &file,
+                format!("key 'poses.selection': '{other}' is not 'd-optimal' or 'random'"),
+            ));
+        }
+    };
+    let candidates = p
+        .candidates
+        .unwrap_or(5 * (p.identification + p.verification).max(200));
+    if candidates < p.identification.max(p.verification) {
+        return Err(Error::description(
+            &file,
+            format!(
+                "key 'poses.candidates': {candidates} random configurations cannot give {} poses",
+                p.identification.max(p.verification)
+            ),
+        ));
+    }
+    let floor_z = p.floor_z.unwrap_or(0.0);
+    if !floor_z.is_finite() {
+        return Err(Error::description(
+            &file,
+            "key 'poses.floor_z': not a finite number",
+        ));
+    }
+    let i = &t.identify;
+    if i.codes.is_empty() {
+        return Err(Error::description(
+            &file,
+            "key 'identify.codes': give at least one code",
+        ));
+    }
+    let codes = i
+        .codes
+        .iter()
+        .enumerate()
+        .map(|(k, c)| code(&file, &format!("identify.codes[{k}]"), c))
+        .collect::<Result<Vec<_>>>()?;
+    for (k, c) in codes.iter().enumerate() {
+        if codes[..k].contains(c) {
+            return Err(Error::description(
+                &file,
+                format!("key 'identify.codes[{k}]': code {} appears twice", c.code()),
+            ));
+        }
+    }
+    let compensation = match &i.compensation {
+        Some(c) => code(&file, "identify.compensation", c)?,
+        None => *codes.last().unwrap_or(&GroupSet::KINEMATIC),
+    };
+    if !codes.contains(&compensation) {
+        return Err(Error::description(
+            &file,
+            format!(
+                "key 'identify.compensation': code {} is not one of identify.codes",
+                compensation.code()
+            ),
+        ));
+    }
+    let select_for = match &p.select_for {
+        Some(c) => code(&file, "poses.select_for", c)?,
+        None => codes.iter().fold(GroupSet(0), |a, c| GroupSet(a.0 | c.0)),
+    };
+    let rank_tolerance = i.rank_tolerance.unwrap_or(1e-3);
+    if !(rank_tolerance.is_finite() && rank_tolerance > 0.0) {
+        return Err(Error::description(
+            &file,
+            "key 'identify.rank_tolerance': must be a positive number",
+        ));
+    }
+    let robots = t.monte_carlo.robots.unwrap_or(20);
+    if robots == 0 {
+        return Err(Error::description(
+            &file,
+            "key 'monte_carlo.robots': at least one robot",
+        ));
+    }
+    let name = t.name.clone().unwrap_or_else(|| {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scenario".into())
+    });
+    if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+        return Err(Error::description(
+            &file,
+            format!("key 'name': '{name}' cannot name a results directory"),
+        ));
+    }
+    Ok(Scenario {
+        name,
+        file: path.to_path_buf(),
+        loaded,
+        model,
+        identification: p.identification,
+        verification: p.verification,
+        selection,
+        candidates,
+        floor_z,
+        select_for,
+        codes,
+        compensation,
+        rank_tolerance,
+        robots,
+    })
+}
