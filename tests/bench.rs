@@ -1,0 +1,352 @@
+//! `bench run`: bad scenarios are refused before any work starts, runs are
+//! bit-identical for any thread count, an interrupted run leaves no result
+//! file, and a reduced Monte-Carlo of both bundled scenarios reproduces the
+//! paper's accuracy ratios within the bands of DESIGN §8.
+
+mod common;
+
+use common::bench;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The bundled scenario `name` with its robot path made absolute and the
+/// `(from, to)` line edits applied, written into `dir`.
+fn scenario(dir: &Path, name: &str, edits: &[(&str, &str)]) -> String {
+    let text = std::fs::read_to_string(root().join("scenarios").join(format!("{name}.toml")))
+        .unwrap()
+        .replace(
+            &format!("robot = \"robots/{name}.toml\""),
+            &format!(
+                "robot = \"{}\"",
+                root()
+                    .join("scenarios/robots")
+                    .join(format!("{name}.toml"))
+                    .display()
+            ),
+        );
+    let mut text = text;
+    for (from, to) in edits {
+        assert!(text.contains(from), "edit '{from}' does not apply");
+        text = text.replacen(from, to, 1);
+    }
+    let p = dir.join(format!("{name}_edited.toml"));
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// A bad scenario: what it is, its edits, the key the error must name.
+type Case = (&'static str, Vec<(&'static str, &'static str)>, &'static str);
+
+/// Each bad scenario is a one-line error naming the file and the key, before
+/// any robot is simulated (no output directory is created).
+#[test]
+fn bad_scenarios_are_refused_before_work() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let cases: Vec<Case> = vec![
+        (
+            "unknown key",
+            vec![("[poses]\n", "[poses]\nidentifcation_poses = 3\n")],
+            "identifcation_poses",
+        ),
+        (
+            "code naming no group",
+            vec![("\"00000\", \"00001\",", "\"00000\", \"00021\",")],
+            "identify.codes[1]",
+        ),
+        (
+            "code too long",
+            vec![("\"00000\", \"00001\",", "\"00000\", \"1000001\",")],
+            "identify.codes[1]",
+        ),
+        (
+            "more verification poses than candidates",
+            vec![("verification = 100", "verification = 1400")],
+            "poses.verification",
+        ),
+        (
+            "a station that sees nothing (inside the rotating column)",
+            vec![("position = [4.5, 3.5, 1.6]", "position = [0.1, 0.0, 0.675]")],
+            "measurement.stations[1]",
+        ),
+        (
+            "negative noise",
+            vec![("sigma_arcsec = 0.5", "sigma_arcsec = -0.5")],
+            "measurement.sigma_arcsec",
+        ),
+        (
+            "compensation code not in the table",
+            vec![("compensation = \"01111\"", "compensation = \"01011\"")],
+            "identify.compensation",
+        ),
+        (
+            "zero robots",
+            vec![("robots = 20", "robots = 0")],
+            "monte_carlo.robots",
+        ),
+    ];
+    for (what, edits, key) in cases {
+        let sc = scenario(d, "six_axis", &edits);
+        let out = d.join("out");
+        let t = std::time::Instant::now();
+        let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
+        assert!(!ok, "{what}: accepted");
+        let line = err.lines().find(|l| l.starts_with("error:")).unwrap_or("");
+        assert!(
+            line.contains("six_axis_edited.toml") && line.contains(key),
+            "{what}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        assert!(!out.exists(), "{what}: output written");
+        eprintln!("{what}: {line} ({:.1} s)", t.elapsed().as_secs_f64());
+    }
+}
+
+/// A small run: 3 robots, 40 identification and 20 verification poses.
+fn small(d: &Path) -> String {
+    scenario(
+        d,
+        "six_axis",
+        &[
+            ("identification = 200", "identification = 40"),
+            ("verification = 100", "verification = 20"),
+            ("candidates = 1500", "candidates = 400"),
+            ("robots = 20", "robots = 3"),
+        ],
+    )
+}
+
+/// The same seed gives bit-identical rows with 1 and 2 threads.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = small(tmp.path());
+    let mut rows = Vec::new();
+    for threads in ["1", "2"] {
+        let out = tmp.path().join(format!("t{threads}"));
+        let (ok, _, err) = bench(&[
+            "run",
+            &sc,
+            "--quiet",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{err}");
+        let s = summary(&out);
+        assert_eq!(s["threads"].as_u64().unwrap().to_string(), threads);
+        rows.push((
+            s["rows"].clone(),
+            s["compensation"].clone(),
+            std::fs::read_to_string(out.join("robots.csv")).unwrap(),
+        ));
+    }
+    assert_eq!(rows[0], rows[1]);
+}
+
+/// Every output file is there and `summary.json` has its documented keys; an
+/// interrupted run leaves no result file behind.
+#[test]
+fn outputs_and_interruption() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = small(tmp.path());
+    let out = tmp.path().join("out");
+    let (ok, stdout, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(stdout.contains("| `01111` |"), "{stdout}");
+    for f in [
+        "table.md",
+        "table.csv",
+        "summary.json",
+        "histogram.txt",
+        "histogram.svg",
+        "robots.csv",
+        "metadata.json",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+    let s = summary(&out);
+    for k in [
+        "scenario",
+        "seed",
+        "robots",
+        "identification_poses",
+        "verification_poses",
+        "rows",
+        "compensation",
+        "wall_s",
+        "threads",
+    ] {
+        assert!(!s[k].is_null(), "summary.json: no '{k}'");
+    }
+    let rows = s["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 8);
+    for k in [
+        "code",
+        "groups",
+        "mean_mm",
+        "std_mm",
+        "max_mm",
+        "p95_mm",
+        "frac_below_0_5mm",
+        "frac_below_1mm",
+        "ratio_to_uncalibrated",
+        "robot_mean_mm_min",
+        "robot_mean_mm_max",
+    ] {
+        assert!(!rows[1][k].is_null(), "row: no '{k}'");
+    }
+    assert_eq!(rows[0]["code"], "00000");
+    assert!((rows[0]["ratio_to_uncalibrated"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    for k in ["code", "before_mean_mm", "after_mean_mm", "after_max_mm"] {
+        assert!(!s["compensation"][k].is_null(), "compensation: no '{k}'");
+    }
+    let csv = std::fs::read_to_string(out.join("table.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 9);
+    let hist = std::fs::read_to_string(out.join("histogram.txt")).unwrap();
+    let counted: usize = hist
+        .lines()
+        .filter(|l| l.contains(" mm "))
+        .filter_map(|l| l.split_whitespace().nth(3)?.parse::<usize>().ok())
+        .sum();
+    assert_eq!(
+        counted as u64,
+        rows[7]["points"].as_u64().unwrap(),
+        "{hist}"
+    );
+
+    // Interrupted: killed while the robots run, nothing is written.
+    let out2 = tmp.path().join("killed");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["run", &sc, "--quiet", "--out", out2.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    child.kill().unwrap();
+    let _ = child.wait();
+    let left: Vec<String> = std::fs::read_dir(&out2)
+        .map(|r| {
+            r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(left.is_empty(), "{left:?}");
+}
+
+fn row<'a>(s: &'a serde_json::Value, code: &str) -> &'a serde_json::Value {
+    s["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["code"] == code)
+        .unwrap_or_else(|| panic!("no row {code}"))
+}
+
+fn within(what: &str, v: f64, target: f64, band: f64) {
+    eprintln!("{what}: {v:.3} (target {target} ± {band})");
+    assert!(
+        (v - target).abs() <= band,
+        "{what}: {v:.4} not in {target} ± {band}"
+    );
+}
+
+/// The default Monte-Carlo run of the 6-axis scenario (20 robots, ~35 s on
+/// two cores; the committed `results/six_axis` is its output): the paper's
+/// ratios within DESIGN §8's bands. Fewer robots are not enough: the first
+/// four alone put the joint-elasticity ratio at the band's edge (0.096).
+#[test]
+fn six_axis_table_reproduces_the_paper() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = scenario(tmp.path(), "six_axis", &[]);
+    let out = tmp.path().join("out");
+    let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let s = summary(&out);
+    within(
+        "kinematic ratio",
+        row(&s, "00001")["ratio_to_uncalibrated"].as_f64().unwrap(),
+        0.20,
+        0.05,
+    );
+    within(
+        "+ joint elasticity ratio",
+        row(&s, "00101")["ratio_to_uncalibrated"].as_f64().unwrap(),
+        0.12,
+        0.03,
+    );
+    let last = row(&s, "11111");
+    within(
+        "final mean (mm)",
+        last["mean_mm"].as_f64().unwrap(),
+        0.40,
+        0.08,
+    );
+    assert!(last["frac_below_1mm"].as_f64().unwrap() >= 0.95);
+    // Eccentricity: no significant gain on top of the full elastic model.
+    let without = row(&s, "01111")["mean_mm"].as_f64().unwrap();
+    let with = last["mean_mm"].as_f64().unwrap();
+    assert!(
+        (without - with).abs() < 0.05 * without,
+        "{without} vs {with}"
+    );
+    let c = &s["compensation"];
+    within(
+        "compensation / prediction",
+        c["after_mean_mm"].as_f64().unwrap() / c["predicted_mean_mm"].as_f64().unwrap(),
+        1.0,
+        0.2,
+    );
+}
+
+/// The default Monte-Carlo run of the SCARA scenario (20 robots, ~3 s).
+#[test]
+fn scara_table_reproduces_the_paper() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = scenario(tmp.path(), "scara", &[]);
+    let out = tmp.path().join("out");
+    let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let s = summary(&out);
+    within(
+        "kinematic ratio",
+        row(&s, "00001")["ratio_to_uncalibrated"].as_f64().unwrap(),
+        0.30,
+        0.07,
+    );
+    within(
+        "+ transmission ratio",
+        row(&s, "00011")["ratio_to_uncalibrated"].as_f64().unwrap(),
+        0.10,
+        0.03,
+    );
+    within(
+        "final mean (mm)",
+        row(&s, "00011")["mean_mm"].as_f64().unwrap(),
+        0.27,
+        0.06,
+    );
+    // Elasticity brings no gain.
+    let base = row(&s, "00011")["mean_mm"].as_f64().unwrap();
+    let elastic = row(&s, "00111")["mean_mm"].as_f64().unwrap();
+    assert!((base - elastic).abs() < 0.05 * base, "{base} vs {elastic}");
+    let c = &s["compensation"];
+    within(
+        "compensation / prediction",
+        c["after_mean_mm"].as_f64().unwrap() / c["predicted_mean_mm"].as_f64().unwrap(),
+        1.0,
+        0.2,
+    );
+}
