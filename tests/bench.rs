@@ -42,7 +42,11 @@ fn summary(dir: &Path) -> serde_json::Value {
 }
 
 /// A bad scenario: what it is, its edits, the key the error must name.
-type Case = (&'static str, Vec<(&'static str, &'static str)>, &'static str);
+type Case = (
+    &'static str,
+    Vec<(&'static str, &'static str)>,
+    &'static str,
+);
 
 /// Each bad scenario is a one-line error naming the file and the key, before
 /// any robot is simulated (no output directory is created).
@@ -222,9 +226,11 @@ fn outputs_and_interruption() {
         .filter(|l| l.contains(" mm "))
         .filter_map(|l| l.split_whitespace().nth(3)?.parse::<usize>().ok())
         .sum();
+    // The histogram is of the final model (the compensation code, 01111).
+    assert_eq!(rows[6]["code"], "01111");
     assert_eq!(
         counted as u64,
-        rows[7]["points"].as_u64().unwrap(),
+        rows[6]["points"].as_u64().unwrap(),
         "{hist}"
     );
 

@@ -28,11 +28,12 @@ pub struct Run {
 /// bar on stderr unless `quiet` (it stays silent when stderr is not a terminal).
 pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<Run> {
     let t0 = Instant::now();
-    let poses = plan(sc)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Simulation(format!("thread pool: {e}")))?;
+    // The pose selection scans its candidates in parallel, on the same pool.
+    let poses = pool.install(|| plan(sc))?;
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -131,7 +132,8 @@ fn git_commit() -> String {
 /// `histogram.txt`, `histogram.svg`, `robots.csv`, `metadata.json`.
 pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
     let s = &run.summary;
-    let final_code = *sc.codes.last().unwrap_or(&sc.compensation);
+    // The final model: the one compensation uses.
+    let final_code = sc.compensation;
     let values = table::pooled(sc, &run.robots, final_code);
     let w = histogram::bin_width(&values);
     let title = format!(

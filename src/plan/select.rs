@@ -48,6 +48,28 @@ fn log_det(m: &DMatrix<f64>) -> f64 {
     })
 }
 
+/// The unused candidate with the largest gain (ties: the smallest index),
+/// scanned in parallel; the reduction is order independent, so the choice
+/// does not depend on the thread count.
+fn best_candidate(
+    blocks: &[DMatrix<f64>],
+    used: &[bool],
+    minv: &DMatrix<f64>,
+) -> Option<(usize, f64)> {
+    use rayon::prelude::*;
+    (0..blocks.len())
+        .into_par_iter()
+        .filter(|&c| !used[c])
+        .map(|c| (c, log_gain(&blocks[c], minv)))
+        .reduce_with(|a, b| {
+            if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
+                b
+            } else {
+                a
+            }
+        })
+}
+
 /// Chooses `count` of the `candidates` (their measured points only mark which
 /// points would be seen) maximising `det(J_sᵀ J_s)` for the parameters `cols`
 /// at parameters `p`. Returns candidate indices, in selection order.
@@ -76,11 +98,7 @@ pub fn select_d_optimal(
             .clone()
             .try_inverse()
             .ok_or_else(|| Error::Numerics("pose selection: singular information matrix".into()))?;
-        let best = (0..candidates.len())
-            .filter(|&c| !used[c])
-            .map(|c| (c, log_gain(&blocks[c], &minv)))
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .map(|(c, _)| c)
+        let (best, _) = best_candidate(&blocks, &used, &minv)
             .ok_or_else(|| Error::Identification("pose selection: no candidate left".into()))?;
         info += blocks[best].transpose() * &blocks[best];
         used[best] = true;
@@ -97,13 +115,10 @@ pub fn select_d_optimal(
                 continue;
             };
             let base = log_det(&without);
-            let (cand, gain) = (0..candidates.len())
-                .filter(|&c| !used[c])
-                .map(|c| (c, log_gain(&blocks[c], &minv)))
-                .fold((usize::MAX, f64::NEG_INFINITY), |a, b| {
-                    if b.1 > a.1 { b } else { a }
-                });
-            if cand != usize::MAX && base + gain > current + 1e-9 {
+            let Some((cand, gain)) = best_candidate(&blocks, &used, &minv) else {
+                continue;
+            };
+            if base + gain > current + 1e-9 {
                 info = without + blocks[cand].transpose() * &blocks[cand];
                 used[out] = false;
                 used[cand] = true;

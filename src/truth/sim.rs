@@ -546,6 +546,11 @@ impl SimRobot {
     /// Steps until settled (every joint speed below the threshold), applying
     /// the gear model before each step.
     pub fn settle(&mut self) -> Result<Settled> {
+        // Below the threshold for this many consecutive steps: a joint
+        // swinging through a turning point (or floating in its dead band
+        // under a tiny load, starting to drift) is not settled.
+        const CONSECUTIVE: usize = 5;
+        let mut calm = 0;
         for step in 1..=self.spec.max_steps {
             self.apply_gear();
             self.world.step();
@@ -555,10 +560,14 @@ impl SimRobot {
                     "the simulation diverged (non-finite state or joint speed above 1e3) at step {step}"
                 )));
             }
-            if step > 10
-                && self.qd.iter().all(|x| x.abs() < self.spec.settle_speed)
+            if self.qd.iter().all(|x| x.abs() < self.spec.settle_speed)
                 && self.max_speed() < self.spec.settle_speed
             {
+                calm += 1;
+            } else {
+                calm = 0;
+            }
+            if step > 10 && calm >= CONSECUTIVE {
                 return Ok(Settled {
                     q: self.q.clone(),
                     tools: self.tool_positions(),

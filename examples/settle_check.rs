@@ -1,0 +1,55 @@
+//! Settle accuracy against cost on a bench scenario's first true robot: 40
+//! random motor targets simulated with the scenario's settings and with a
+//! reference (the same dt, settle speed 1e-11); prints the time per pose and
+//! the largest and mean TCP difference to the reference.
+//! `cargo run --release --example settle_check -- scenarios/six_axis.toml [--settle V] [--dt S] [--move S]`
+use std::time::Instant;
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let path = args
+        .get(1)
+        .map_or("scenarios/six_axis.toml", |s| s.as_str());
+    let sc = calbench::bench::scenario::load(std::path::Path::new(path))?;
+    let mut l = sc.loaded;
+    for w in args.windows(2) {
+        match w[0].as_str() {
+            "--dt" => l.settings.dt = w[1].parse()?,
+            "--move" => l.move_time = w[1].parse()?,
+            "--settle" => l.settings.settle_speed = w[1].parse()?,
+            _ => {}
+        }
+    }
+    let targets: Vec<Vec<f64>> = (0..40)
+        .map(|k| {
+            (0..l.nominal.joints.len())
+                .map(|j| 0.8 * ((k * 7 + j) as f64 * 1.37).sin())
+                .collect()
+        })
+        .collect();
+    let run = |settings: &calbench::truth::sampler::SimSettings| -> anyhow::Result<(f64, Vec<nalgebra::Point3<f64>>, usize)> {
+        let truth = calbench::truth::sampler::sample(&l.nominal, &l.tolerances, settings, l.seed, 0);
+        let mut sim = calbench::truth::sim::SimRobot::new(truth.spec)?;
+        let t = Instant::now();
+        let mut out = Vec::new();
+        let mut steps = 0;
+        for h in &targets {
+            let s = sim.move_and_settle(h, l.move_time)?;
+            steps += s.steps;
+            out.push(s.tools[0]);
+        }
+        Ok((t.elapsed().as_secs_f64() * 1e3 / targets.len() as f64, out, steps / targets.len()))
+    };
+    let mut reference = l.settings;
+    reference.settle_speed = 1e-11;
+    reference.max_steps = 400_000;
+    let (tr, xr, sr) = run(&reference)?;
+    let (t, x, s) = run(&l.settings)?;
+    let d: Vec<f64> = x.iter().zip(&xr).map(|(a, b)| (a - b).norm()).collect();
+    println!(
+        "settle {:e}: {t:.2} ms/pose ({s} settle steps; reference {tr:.2} ms, {sr} steps); TCP vs reference: max {:.3e} m, mean {:.3e} m",
+        l.settings.settle_speed,
+        d.iter().cloned().fold(0.0, f64::max),
+        d.iter().sum::<f64>() / d.len() as f64
+    );
+    Ok(())
+}
