@@ -86,7 +86,8 @@ pub struct Metadata {
     pub wall_s: f64,
     /// calbench version.
     pub version: String,
-    /// Git commit of the source tree, when it can be read (`-dirty` if modified).
+    /// Git commit of the source tree, when it can be read (`-dirty` if
+    /// `src`, `scenarios` or the manifests differ from it).
     pub git_commit: String,
     /// Poses simulated and dropped.
     pub simulated_poses: usize,
@@ -120,8 +121,19 @@ fn git_commit() -> String {
     };
     match out(&["rev-parse", "HEAD"]) {
         Some(c) => {
-            let dirty = out(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
+            // Dirty if the inputs of a run differ from the commit (the
+            // results directory itself does not count).
+            let dirty = out(&[
+                "status",
+                "--porcelain",
+                "--untracked-files=no",
+                "--",
+                "src",
+                "scenarios",
+                "Cargo.toml",
+                "Cargo.lock",
+            ])
+            .is_some_and(|s| !s.is_empty());
             if dirty { format!("{c}-dirty") } else { c }
         }
         None => "unknown".into(),
