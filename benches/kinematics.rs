@@ -171,8 +171,53 @@ fn simulated_pose(c: &mut Criterion) {
             )
         })
     });
+    // The bench scenario's truth and settings (stick-slip joint 2, backlash,
+    // compliant links; dt = 10 ms, 0.2 s move, settle below 1e-9 rad/s).
+    let bench_sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
+    let s6 = calbench::bench::scenario::load(&bench_sc).expect("scenario");
+    let l6 = &s6.loaded;
+    let truth =
+        calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &l6.settings, l6.seed, 0);
+    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
+    group.bench_function("sim_pose_six_axis_bench_scenario", |b| {
+        b.iter(|| {
+            k = (k + 1) % targets.len();
+            black_box(
+                sim.move_and_settle(&targets[k], l6.move_time)
+                    .expect("settled")
+                    .steps,
+            )
+        })
+    });
     group.finish();
 }
 
-criterion_group!(core, benches, non_geometric, simulated_pose);
+/// One Monte-Carlo robot of the default six_axis bench run: truth, 300
+/// simulated and measured poses, the 8 codes identified, 100 compensated
+/// targets simulated (the poses planned once, outside the loop).
+fn monte_carlo_robot(c: &mut Criterion) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
+    let sc = calbench::bench::scenario::load(&path).expect("scenario");
+    let poses = calbench::bench::poses::plan(&sc).expect("plan");
+    let mut group = c.benchmark_group("bench");
+    group.sample_size(10);
+    group.bench_function("monte_carlo_robot_six_axis", |b| {
+        b.iter(|| {
+            black_box(
+                calbench::bench::robot::run_robot(&sc, &poses, 0)
+                    .expect("robot")
+                    .simulated_poses,
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(
+    core,
+    benches,
+    non_geometric,
+    simulated_pose,
+    monte_carlo_robot
+);
 criterion_main!(core);

@@ -269,7 +269,7 @@ fn within(what: &str, v: f64, target: f64, band: f64) {
     );
 }
 
-/// The default Monte-Carlo run of the 6-axis scenario (20 robots, ~35 s on
+/// The default Monte-Carlo run of the 6-axis scenario (20 robots, ~20 s on
 /// two cores; the committed `results/six_axis` is its output): the paper's
 /// ratios within DESIGN §8's bands. Fewer robots are not enough: the first
 /// four alone put the joint-elasticity ratio at the band's edge (0.096).
