@@ -161,6 +161,14 @@ pub struct Settled {
     pub steps: usize,
 }
 
+/// A simulation error with where it happened appended.
+fn within(e: Error, at: &str) -> Error {
+    match e {
+        Error::Simulation(m) => Error::Simulation(format!("{m} ({at})")),
+        other => other,
+    }
+}
+
 fn v(x: &Vector3<f64>) -> Vector {
     Vector::new(x.x, x.y, x.z)
 }
@@ -516,6 +524,13 @@ impl SimRobot {
     /// springs following the true gear output, then settles: the approach
     /// direction and the dynamic history matter.
     pub fn move_and_settle(&mut self, target: &[f64], duration: f64) -> Result<Settled> {
+        self.move_to(target, duration)?;
+        self.settle()
+    }
+
+    /// The move of [`SimRobot::move_and_settle`] without the settle: at its end
+    /// the motors stand at `target` and the robot is still moving.
+    pub fn move_to(&mut self, target: &[f64], duration: f64) -> Result<()> {
         if target.len() != self.motors.len() || target.iter().any(|v| !v.is_finite()) {
             return Err(Error::Simulation(
                 "motor targets: wrong count or not finite".into(),
@@ -529,18 +544,38 @@ impl SimRobot {
                 self.motors[i] = start[i] + (target[i] - start[i]) * u;
             }
             self.spec.gear.output(&self.motors, &mut self.gear);
-            self.apply_gear();
-            self.world.step();
-            self.read_state();
-            if self.diverged() {
-                return Err(Error::Simulation(format!(
-                    "the simulation diverged during the move at step {s}"
-                )));
-            }
+            self.step()
+                .map_err(|e| within(e, &format!("during the move, at step {s}")))?;
         }
         self.motors.copy_from_slice(target);
         self.spec.gear.output(&self.motors, &mut self.gear);
-        self.settle()
+        Ok(())
+    }
+
+    /// One time step with the motors where they stand: the gear model
+    /// (flanks, friction state) applied, the world stepped, the state read;
+    /// an error if the state is not finite or a speed explodes.
+    pub fn step(&mut self) -> Result<()> {
+        self.apply_gear();
+        self.world.step();
+        self.read_state();
+        if self.diverged() {
+            return Err(Error::Simulation(
+                "the simulation diverged (non-finite state or joint speed above 1e3)".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The generalised speeds of the multibody: every joint and link hinge
+    /// (rad/s, m/s), in the multibody's order.
+    pub fn speeds(&self) -> Vec<f64> {
+        self.world
+            .multibody_joints
+            .get(self.joint)
+            .map_or_else(Vec::new, |(mb, _)| {
+                mb.generalized_velocity().iter().copied().collect()
+            })
     }
 
     /// Steps until settled (every joint speed below the threshold), applying
@@ -552,14 +587,8 @@ impl SimRobot {
         const CONSECUTIVE: usize = 5;
         let mut calm = 0;
         for step in 1..=self.spec.max_steps {
-            self.apply_gear();
-            self.world.step();
-            self.read_state();
-            if self.diverged() {
-                return Err(Error::Simulation(format!(
-                    "the simulation diverged (non-finite state or joint speed above 1e3) at step {step}"
-                )));
-            }
+            self.step()
+                .map_err(|e| within(e, &format!("settling, at step {step}")))?;
             if self.qd.iter().all(|x| x.abs() < self.spec.settle_speed)
                 && self.max_speed() < self.spec.settle_speed
             {
