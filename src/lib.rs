@@ -12,6 +12,7 @@ pub mod model;
 pub mod plan;
 pub mod seeds;
 pub mod simulate;
+pub mod study;
 pub mod truth;
 
 pub use error::{Error, Result};

@@ -445,7 +445,18 @@ impl Campaign {
         tools: &[Point3<f64>],
         rng: &mut impl rand::Rng,
     ) -> Vec<Option<Point3<f64>>> {
-        let links = sim.link_points();
+        self.measure_points(&sim.link_points(), tools, rng)
+    }
+
+    /// [`Campaign::measure`] from a stored state: the true joint axis points
+    /// `links` and measured points `tools` (robot frame), so one simulated
+    /// pose can be measured by several instruments.
+    pub fn measure_points(
+        &self,
+        links: &[Point3<f64>],
+        tools: &[Point3<f64>],
+        rng: &mut impl rand::Rng,
+    ) -> Vec<Option<Point3<f64>>> {
         let obstacles: Vec<Capsule> = links
             .windows(2)
             .enumerate()

@@ -37,8 +37,19 @@ pub struct PoseSets {
     pub o1_random: f64,
 }
 
-/// Plans the identification and verification poses of `sc`.
-pub fn plan(sc: &Scenario) -> Result<PoseSets> {
+/// The candidate pools of a scenario and the parameters a selection optimises.
+pub struct Pools {
+    /// Identification candidates (motor values; `Some` marks a point the
+    /// planner expects to be measured), in the order drawn.
+    pub identification: Vec<Observation>,
+    /// Verification candidates, from an independent stream.
+    pub verification: Vec<Observation>,
+    /// Parameters of `poses.select_for` identifiable on the whole pool.
+    pub cols: Vec<usize>,
+}
+
+/// Draws the candidate pools of `sc` (checks the stations first).
+pub fn pools(sc: &Scenario) -> Result<Pools> {
     let model = &sc.model;
     let p = model.params.nominal();
     let file = sc.file.display().to_string();
@@ -91,25 +102,58 @@ pub fn plan(sc: &Scenario) -> Result<PoseSets> {
     pb.jacobian(&p, &all, &mut jac, &mut res);
     let h = hfti(jac.as_ref(), &res, sc.rank_tolerance)?;
     let cols: Vec<usize> = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
-    let chosen: Vec<usize> = match sc.selection {
-        Selection::DOptimal => select_d_optimal(model, &p, &pool, &cols, sc.identification)?,
-        Selection::Random => (0..sc.identification).collect(),
-    };
-    let o1_of = |idx: &[usize]| -> Result<f64> {
-        let set: Vec<Observation> = idx.iter().map(|&i| pool[i].clone()).collect();
-        let pb = CalibrationProblem::new(model, &set);
-        let mut jac = faer::Mat::zeros(0, 0);
-        let mut res = Vec::new();
-        pb.jacobian(&p, &cols, &mut jac, &mut res);
-        Ok(Observability::of(jac.as_ref(), set.len())?.o1)
-    };
-    let o1 = o1_of(&chosen)?;
-    let o1_random = o1_of(&(0..sc.identification).collect::<Vec<_>>())?;
-    // Visit the selected poses nearest-first from the zero position, so the
-    // moves stay short (the approach direction still varies from pose to pose).
-    let mut order = Vec::with_capacity(chosen.len());
-    let mut left = chosen.clone();
-    let mut at = vec![0.0; model.chain.dof()];
+    Ok(Pools {
+        identification: pool,
+        verification: vpool,
+        cols,
+    })
+}
+
+/// `count` identification poses from the pool (indices into it).
+pub fn select(
+    sc: &Scenario,
+    pools: &Pools,
+    selection: Selection,
+    count: usize,
+) -> Result<Vec<usize>> {
+    let p = sc.model.params.nominal();
+    match selection {
+        Selection::DOptimal => {
+            select_d_optimal(&sc.model, &p, &pools.identification, &pools.cols, count)
+        }
+        Selection::Random => {
+            if count > pools.identification.len() {
+                return Err(Error::Identification(format!(
+                    "pose selection: {count} poses wanted from {} candidates",
+                    pools.identification.len()
+                )));
+            }
+            Ok((0..count).collect())
+        }
+    }
+}
+
+/// O1 of the pool poses `idx` for the pool's parameters, at the nominal model.
+pub fn o1(sc: &Scenario, pools: &Pools, idx: &[usize]) -> Result<f64> {
+    let p = sc.model.params.nominal();
+    let set: Vec<Observation> = idx
+        .iter()
+        .map(|&i| pools.identification[i].clone())
+        .collect();
+    let pb = CalibrationProblem::new(&sc.model, &set);
+    let mut jac = faer::Mat::zeros(0, 0);
+    let mut res = Vec::new();
+    pb.jacobian(&p, &pools.cols, &mut jac, &mut res);
+    Ok(Observability::of(jac.as_ref(), set.len())?.o1)
+}
+
+/// The pool poses `idx` in visiting order: nearest-first from the zero
+/// position, so the moves stay short (the approach direction still varies
+/// from pose to pose).
+pub fn visiting_order(pool: &[Observation], idx: &[usize]) -> Vec<Vec<f64>> {
+    let mut order = Vec::with_capacity(idx.len());
+    let mut left = idx.to_vec();
+    let mut at = vec![0.0; pool.first().map_or(0, |o| o.q.len())];
     while !left.is_empty() {
         let (k, _) = left
             .iter()
@@ -128,16 +172,25 @@ pub fn plan(sc: &Scenario) -> Result<PoseSets> {
         at = pool[c].q.clone();
         order.push(at.clone());
     }
+    order
+}
+
+/// Plans the identification and verification poses of `sc`.
+pub fn plan(sc: &Scenario) -> Result<PoseSets> {
+    let pools = pools(sc)?;
+    let chosen = select(sc, &pools, sc.selection, sc.identification)?;
+    let o1_sel = o1(sc, &pools, &chosen)?;
+    let o1_random = o1(sc, &pools, &(0..sc.identification).collect::<Vec<_>>())?;
     Ok(PoseSets {
-        identification: order,
-        verification: vpool[..sc.verification]
+        identification: visiting_order(&pools.identification, &chosen),
+        verification: pools.verification[..sc.verification]
             .iter()
             .map(|o| o.q.clone())
             .collect(),
-        identification_candidates: pool.len(),
-        verification_candidates: vpool.len(),
-        selected_parameters: cols.len(),
-        o1,
+        identification_candidates: pools.identification.len(),
+        verification_candidates: pools.verification.len(),
+        selected_parameters: pools.cols.len(),
+        o1: o1_sel,
         o1_random,
     })
 }

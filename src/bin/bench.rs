@@ -26,6 +26,10 @@ enum Command {
     /// identification of every code, verification, off-line compensation;
     /// writes the accuracy table, summary.json and histograms.
     Run(RunArgs),
+    /// Study a scenario before measuring: identifiability of every code, the
+    /// pose count and measuring noise needed, and the parameter-spread
+    /// diagnosis of unmodelled or stochastic errors.
+    Study(StudyArgs),
     /// Calibrate a robot on measured data: identify, verify, write a report and
     /// the calibrated robot description.
     Calibrate(CalibrateArgs),
@@ -141,6 +145,86 @@ fn run_bench(a: &RunArgs) -> Result<()> {
     println!(
         "compensation ({}): positioning {:.3} mm before, {:.3} mm after (max {:.3}); prediction {:.3} mm",
         c.code, c.before_mean_mm, c.after_mean_mm, c.after_max_mm, c.predicted_mean_mm
+    );
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Output directory (default: results/<scenario name>/study).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Target mean verification error (mm) for the recommended pose count
+    /// (default: within 10 % of the best the sweep reaches).
+    #[arg(long)]
+    target_mm: Option<f64>,
+    /// Monte-Carlo robots of the sweeps.
+    #[arg(long, default_value_t = 4)]
+    robots: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn run_study(a: &StudyArgs) -> Result<()> {
+    use calbench::bench::scenario;
+    if a.robots == 0 {
+        bail!("--robots must be at least 1");
+    }
+    if let Some(t) = a.target_mm
+        && !(t.is_finite() && t > 0.0)
+    {
+        bail!("--target-mm must be a positive number of millimetres");
+    }
+    let threads = match a.threads {
+        Some(0) => bail!("--threads must be at least 1"),
+        Some(t) => t,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let sc = scenario::load(&a.scenario)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join("study"));
+    let (s, files) = calbench::study::run::study(&sc, a.robots, a.target_mm, threads)
+        .with_context(|| format!("studying {}", a.scenario.display()))?;
+    write_all(&out, &files)?;
+    println!(
+        "{}: {} robots, {:.1} s on {} threads",
+        s.scenario, s.robots, s.wall_s, s.threads
+    );
+    for c in &s.codes {
+        println!(
+            "code {}: rank {} of {}, condition {:.1}, O1 {:.3e}; unidentifiable: {}",
+            c.nominal.code,
+            c.nominal.rank,
+            c.nominal.parameters,
+            c.nominal.condition_number,
+            c.nominal.o1,
+            if c.nominal.unidentifiable.is_empty() {
+                "none".to_string()
+            } else {
+                c.nominal.unidentifiable.join(", ")
+            }
+        );
+    }
+    println!(
+        "recommended identification poses: {} (mean ≤ {:.3} mm, {})",
+        s.recommended_poses
+            .map_or("none reaches the target".to_string(), |n| n.to_string()),
+        s.target_mm,
+        s.target_from
+    );
+    println!(
+        "flagged joints: {}",
+        if s.flagged_joints.is_empty() {
+            "none".to_string()
+        } else {
+            s.flagged_joints.join(", ")
+        }
     );
     println!("wrote {}", out.display());
     Ok(())
@@ -364,6 +448,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Run(a) => run_bench(a),
+        Command::Study(a) => run_study(a),
         Command::Calibrate(a) => run_calibrate(a),
         Command::Describe(a) => run_describe(a),
         Command::Simulate(a) => run_simulate(a),

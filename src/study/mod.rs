@@ -1,0 +1,10 @@
+//! The study (`bench study`): which parameters a scenario can identify, how
+//! many poses and how good a measuring system it needs, and what the spread
+//! of identified parameters says about the robot (the seed paper's §5.2).
+
+pub mod data;
+pub mod identifiability;
+pub mod plots;
+pub mod run;
+pub mod spread;
+pub mod sweeps;

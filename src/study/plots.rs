@@ -1,0 +1,177 @@
+//! SVG figures of the study (plotters): line plots of the sweeps and the
+//! correlation heat map.
+
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+
+fn err(e: impl std::fmt::Display) -> Error {
+    Error::Numerics(format!("study SVG: {e}"))
+}
+
+/// One line of a plot: a label and its `(x, y)` points.
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points, in x order.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A line plot with a logarithmic or linear x axis and a linear y axis from 0.
+pub fn lines(
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    log_x: bool,
+    series: &[Series],
+) -> Result<String> {
+    let xs = series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+    let (mut x0, mut x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |a, x| {
+        (a.0.min(x), a.1.max(x))
+    });
+    if !(x0.is_finite() && x1.is_finite()) {
+        (x0, x1) = (1.0, 2.0);
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    let y1 = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max)
+        .max(1e-9)
+        * 1.1;
+    let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (800, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let mut b = ChartBuilder::on(&root);
+        b.caption(title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60);
+        macro_rules! draw {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(x_desc)
+                    .y_desc(y_desc)
+                    .draw()
+                    .map_err(err)?;
+                for (i, s) in series.iter().enumerate() {
+                    let c = colors[i % colors.len()];
+                    chart
+                        .draw_series(LineSeries::new(
+                            s.points.iter().copied().filter(|p| p.1.is_finite()),
+                            c.stroke_width(2),
+                        ))
+                        .map_err(err)?
+                        .label(s.label.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+                    chart
+                        .draw_series(
+                            s.points
+                                .iter()
+                                .filter(|p| p.1.is_finite())
+                                .map(|&p| Circle::new(p, 3, c.filled())),
+                        )
+                        .map_err(err)?;
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()
+                    .map_err(err)?;
+            }};
+        }
+        if log_x {
+            draw!(
+                b.build_cartesian_2d((x0 * 0.9..x1 * 1.1).log_scale(), 0.0..y1)
+                    .map_err(err)?
+            );
+        } else {
+            draw!(b.build_cartesian_2d(x0..x1, 0.0..y1).map_err(err)?);
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(out)
+}
+
+/// A heat map of a symmetric matrix with entries in [−1, 1] (blue −1, white
+/// 0, red +1), labelled by `names`.
+pub fn heat_map(title: &str, names: &[String], m: &[Vec<f64>]) -> Result<String> {
+    let n = names.len().max(1);
+    let cell = (720 / n).clamp(6, 24) as u32;
+    let label = 110u32;
+    let size = (label + cell * n as u32 + 20, label + cell * n as u32 + 50);
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        root.draw(&Text::new(title.to_string(), (10, 10), ("sans-serif", 16)))
+            .map_err(err)?;
+        let font = ("sans-serif", (cell as f64 * 0.8).clamp(6.0, 12.0));
+        for (i, row) in m.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                let v = v.clamp(-1.0, 1.0);
+                let (r, g, b) = if v >= 0.0 {
+                    (255.0, 255.0 * (1.0 - v), 255.0 * (1.0 - v))
+                } else {
+                    (255.0 * (1.0 + v), 255.0 * (1.0 + v), 255.0)
+                };
+                let x = (label + j as u32 * cell) as i32;
+                let y = (label + i as u32 * cell) as i32;
+                root.draw(&Rectangle::new(
+                    [(x, y), (x + cell as i32, y + cell as i32)],
+                    RGBColor(r as u8, g as u8, b as u8).filled(),
+                ))
+                .map_err(err)?;
+            }
+        }
+        for (i, name) in names.iter().enumerate() {
+            let y = (label + i as u32 * cell) as i32;
+            root.draw(&Text::new(name.clone(), (4, y), font))
+                .map_err(err)?;
+            let x = (label + i as u32 * cell) as i32;
+            root.draw(&Text::new(
+                name.clone(),
+                (x, 30),
+                font.into_font().transform(FontTransform::Rotate90),
+            ))
+            .map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn figures_render() {
+        let s = lines(
+            "t",
+            "x",
+            "y",
+            true,
+            &[Series {
+                label: "a".into(),
+                points: vec![(20.0, 1.0), (50.0, 0.5), (200.0, 0.3)],
+            }],
+        )
+        .unwrap();
+        assert!(s.contains("<svg") && s.contains("<polyline"), "{s}");
+        let h = heat_map(
+            "c",
+            &["a".into(), "b".into()],
+            &[vec![1.0, -0.5], vec![-0.5, 1.0]],
+        )
+        .unwrap();
+        assert_eq!(h.matches("<rect").count(), 5, "{h}"); // background + 4 cells
+    }
+}

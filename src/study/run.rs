@@ -1,0 +1,566 @@
+//! `bench study`: identifiability of every code, the pose-count and noise
+//! sweeps on reused simulated states, and the parameter-spread diagnosis;
+//! `study.json`, a Markdown report with the SVG figures, and CSVs.
+
+use crate::bench::poses::{PoseSets, o1, pools, select, visiting_order};
+use crate::bench::scenario::Scenario;
+use crate::calibrate::{CalibrateOptions, calibrate};
+use crate::error::{Error, Result};
+use crate::identify::gauss_newton::GnOptions;
+use crate::identify::problem::Observation;
+use crate::simulate::Campaign;
+use crate::study::data::{RobotStates, simulate_robot, subset};
+use crate::study::identifiability::{
+    AtRobots, CodeIdentifiability, analyse, at_robots, measuring_sigma_um,
+};
+use crate::study::plots::{Series, heat_map, lines};
+use crate::study::spread::{Spread, diagnose};
+use crate::study::sweeps::{
+    Measured, NoisePoint, PosePoint, measure_robot, noise_sweep, pose_sweep,
+};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::fmt::Write;
+use std::time::Instant;
+
+/// One code's identifiability.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CodeEntry {
+    /// At the nominal model on the scenario's selected poses.
+    #[serde(flatten)]
+    pub nominal: CodeIdentifiability,
+    /// At the parameters identified on the study's robots.
+    pub at_robots: AtRobots,
+}
+
+/// `study.json`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Study {
+    /// Scenario name.
+    pub scenario: String,
+    /// Seed.
+    pub seed: u64,
+    /// Monte-Carlo robots of the sweeps.
+    pub robots: usize,
+    /// The final code (the scenario's compensation code) of the sweeps.
+    pub final_code: String,
+    /// Predicted measuring noise per coordinate (µm).
+    pub measuring_sigma_um: f64,
+    /// Joints flagged by the spread diagnosis.
+    pub flagged_joints: Vec<String>,
+    /// Smallest D-optimal pose count whose mean verification error is within
+    /// the target (null if none).
+    pub recommended_poses: Option<usize>,
+    /// The target (mm).
+    pub target_mm: f64,
+    /// Where the target comes from.
+    pub target_from: String,
+    /// Per code.
+    pub codes: Vec<CodeEntry>,
+    /// Pose-count sweep.
+    pub pose_sweep: Vec<PosePoint>,
+    /// Noise sweep.
+    pub noise_sweep: Vec<NoisePoint>,
+    /// Spread diagnosis.
+    pub spread: Spread,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// Threads.
+    pub threads: usize,
+}
+
+/// Runs the study of `sc` with `robots` robots on `threads` threads.
+pub fn study(
+    sc: &Scenario,
+    robots: usize,
+    target_mm: Option<f64>,
+    threads: usize,
+) -> Result<(Study, Vec<(String, String)>)> {
+    let t0 = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Simulation(format!("thread pool: {e}")))?;
+    pool.install(|| run(sc, robots, target_mm, threads, t0))
+}
+
+fn run(
+    sc: &Scenario,
+    robots: usize,
+    target_mm: Option<f64>,
+    threads: usize,
+    t0: Instant,
+) -> Result<(Study, Vec<(String, String)>)> {
+    let pools = pools(sc)?;
+    let chosen = select(sc, &pools, sc.selection, sc.identification)?;
+    let poses = PoseSets {
+        identification: visiting_order(&pools.identification, &chosen),
+        verification: pools.verification[..sc.verification]
+            .iter()
+            .map(|o| o.q.clone())
+            .collect(),
+        identification_candidates: pools.identification.len(),
+        verification_candidates: pools.verification.len(),
+        selected_parameters: pools.cols.len(),
+        o1: o1(sc, &pools, &chosen)?,
+        o1_random: o1(sc, &pools, &(0..sc.identification).collect::<Vec<_>>())?,
+    };
+    // 1. Identifiability at the nominal model.
+    let nominal_obs: Vec<Observation> = chosen
+        .iter()
+        .map(|&i| pools.identification[i].clone())
+        .collect();
+    let sigma = measuring_sigma_um(sc, &nominal_obs);
+    let p_nom = sc.model.params.nominal();
+    let mut nominal = Vec::new();
+    let mut final_corr = (Vec::new(), Vec::new());
+    for &code in &sc.codes {
+        let (ci, ids, corr) = analyse(
+            &sc.model,
+            &p_nom,
+            &nominal_obs,
+            code,
+            sc.rank_tolerance,
+            sigma,
+        )?;
+        if code == sc.compensation {
+            final_corr = (
+                ids.iter()
+                    .map(|&i| sc.model.params.params[i].name.clone())
+                    .collect(),
+                corr,
+            );
+        }
+        nominal.push(ci);
+    }
+    // 2. The robots' settled states, once.
+    let states: Vec<RobotStates> = (0..robots as u64)
+        .into_par_iter()
+        .map(|r| simulate_robot(sc, &pools, sc.verification, r))
+        .collect::<Result<_>>()?;
+    let measured: Vec<Measured> = states
+        .par_iter()
+        .map(|st| {
+            measure_robot(
+                sc,
+                st,
+                &Campaign::new(&sc.loaded, st.index),
+                "study.noise.default",
+            )
+        })
+        .collect();
+    // 3. Identifiability at the identified parameters of each robot.
+    let codes: Vec<CodeEntry> = sc
+        .codes
+        .iter()
+        .zip(nominal)
+        .map(|(&code, nominal)| {
+            let per: Vec<CodeIdentifiability> = measured
+                .par_iter()
+                .filter_map(|m| {
+                    let ident = subset(&m.pool, &chosen);
+                    let opts = CalibrateOptions {
+                        groups: code,
+                        gn: GnOptions {
+                            rank_tolerance: sc.rank_tolerance,
+                            ..GnOptions::default()
+                        },
+                        ..CalibrateOptions::default()
+                    };
+                    let cal = calibrate(sc.model.clone(), &ident, &[], &opts).ok()?;
+                    analyse(
+                        &cal.model,
+                        &cal.p,
+                        &cal.ident,
+                        code,
+                        sc.rank_tolerance,
+                        sigma,
+                    )
+                    .ok()
+                    .map(|a| a.0)
+                })
+                .collect();
+            CodeEntry {
+                at_robots: at_robots(code, &per),
+                nominal,
+            }
+        })
+        .collect();
+    // 4. Sweeps and 5. the spread diagnosis.
+    let pose = pose_sweep(sc, &pools, &measured)?;
+    let noise = noise_sweep(sc, &states, &chosen);
+    let spread = diagnose(sc, &poses, 0)?;
+    let dopt: Vec<&PosePoint> = pose.iter().filter(|p| p.selection == "d-optimal").collect();
+    let best = dopt
+        .iter()
+        .map(|p| p.accuracy.mean_mm)
+        .fold(f64::INFINITY, f64::min);
+    let (target, from) = match target_mm {
+        Some(t) => (t, "--target-mm".to_string()),
+        None => (
+            1.1 * best,
+            "1.1 × the smallest mean error of the sweep".to_string(),
+        ),
+    };
+    let recommended = dopt
+        .iter()
+        .find(|p| p.accuracy.mean_mm <= target)
+        .map(|p| p.poses);
+    let s = Study {
+        scenario: sc.name.clone(),
+        seed: sc.loaded.seed,
+        robots,
+        final_code: sc.compensation.code(),
+        measuring_sigma_um: sigma,
+        flagged_joints: spread.flagged_joints.clone(),
+        recommended_poses: recommended,
+        target_mm: target,
+        target_from: from,
+        codes,
+        pose_sweep: pose,
+        noise_sweep: noise,
+        spread,
+        wall_s: t0.elapsed().as_secs_f64(),
+        threads,
+    };
+    let files = render(sc, &s, &final_corr)?;
+    Ok((s, files))
+}
+
+fn render(
+    sc: &Scenario,
+    s: &Study,
+    corr: &(Vec<String>, Vec<Vec<f64>>),
+) -> Result<Vec<(String, String)>> {
+    let json =
+        serde_json::to_string_pretty(s).map_err(|e| Error::Numerics(format!("JSON: {e}")))? + "\n";
+    let sweep_series = |sel: &str, f: &dyn Fn(&PosePoint) -> f64| Series {
+        label: sel.to_string(),
+        points: s
+            .pose_sweep
+            .iter()
+            .filter(|p| p.selection == sel)
+            .map(|p| (p.poses as f64, f(p)))
+            .collect(),
+    };
+    let pose_svg = lines(
+        &format!(
+            "{}: verification error vs identification poses (code {})",
+            s.scenario, s.final_code
+        ),
+        "identification poses",
+        "mean / p95 error (mm)",
+        true,
+        &[
+            Series {
+                label: "d-optimal mean".into(),
+                ..sweep_series("d-optimal", &|p| p.accuracy.mean_mm)
+            },
+            Series {
+                label: "random mean".into(),
+                ..sweep_series("random", &|p| p.accuracy.mean_mm)
+            },
+            Series {
+                label: "d-optimal p95".into(),
+                ..sweep_series("d-optimal", &|p| p.accuracy.p95_mm)
+            },
+            Series {
+                label: "random p95".into(),
+                ..sweep_series("random", &|p| p.accuracy.p95_mm)
+            },
+        ],
+    )?;
+    let o1_svg = lines(
+        &format!("{}: observability O1 vs identification poses", s.scenario),
+        "identification poses",
+        "O1",
+        true,
+        &[
+            Series {
+                label: "d-optimal".into(),
+                ..sweep_series("d-optimal", &|p| p.o1)
+            },
+            Series {
+                label: "random".into(),
+                ..sweep_series("random", &|p| p.o1)
+            },
+        ],
+    )?;
+    let theo: Vec<&NoisePoint> = s
+        .noise_sweep
+        .iter()
+        .filter(|p| p.instrument == "theodolites")
+        .collect();
+    let noise_svg = lines(
+        &format!(
+            "{}: accuracy vs theodolite angle noise (code {})",
+            s.scenario, s.final_code
+        ),
+        "angle noise (arcsec)",
+        "error (mm)",
+        true,
+        &[
+            Series {
+                label: "verification mean".into(),
+                points: theo
+                    .iter()
+                    .map(|p| (p.sigma_arcsec, p.accuracy.mean_mm))
+                    .collect(),
+            },
+            Series {
+                label: "verification p95".into(),
+                points: theo
+                    .iter()
+                    .map(|p| (p.sigma_arcsec, p.accuracy.p95_mm))
+                    .collect(),
+            },
+            Series {
+                label: "measuring error".into(),
+                points: theo
+                    .iter()
+                    .map(|p| (p.sigma_arcsec, p.measurement_error_mm))
+                    .collect(),
+            },
+        ],
+    )?;
+    let corr_svg = heat_map(
+        &format!(
+            "{}: correlations of the identified parameters, code {}",
+            s.scenario, s.final_code
+        ),
+        &corr.0,
+        &corr.1,
+    )?;
+    let mut ident_csv = String::from(
+        "code,parameters,rank,condition_number,O1,O2,O3,O4,unidentifiable,rank_min_robots,rank_max_robots,condition_max_robots\n",
+    );
+    for c in &s.codes {
+        let n = &c.nominal;
+        let _ = writeln!(
+            ident_csv,
+            "{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{},{:.6e}",
+            n.code,
+            n.parameters,
+            n.rank,
+            n.condition_number,
+            n.o1,
+            n.o2,
+            n.o3,
+            n.o4,
+            n.unidentifiable.join(" "),
+            c.at_robots.rank_min,
+            c.at_robots.rank_max,
+            c.at_robots.condition_max
+        );
+    }
+    let mut pose_csv = String::from(
+        "selection,poses,O1,mean_mm,p95_mm,robot_mean_mm_min,robot_mean_mm_max,failed\n",
+    );
+    for p in &s.pose_sweep {
+        let a = &p.accuracy;
+        let _ = writeln!(
+            pose_csv,
+            "{},{},{:.6e},{:.6},{:.6},{:.6},{:.6},{}",
+            p.selection,
+            p.poses,
+            p.o1,
+            a.mean_mm,
+            a.p95_mm,
+            a.robot_mean_mm_min,
+            a.robot_mean_mm_max,
+            a.failed
+        );
+    }
+    let mut noise_csv = String::from(
+        "instrument,sigma_arcsec,measurement_error_mm,mean_mm,p95_mm,robot_mean_mm_min,robot_mean_mm_max,failed\n",
+    );
+    for p in &s.noise_sweep {
+        let a = &p.accuracy;
+        let _ = writeln!(
+            noise_csv,
+            "{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
+            p.instrument,
+            p.sigma_arcsec,
+            p.measurement_error_mm,
+            a.mean_mm,
+            a.p95_mm,
+            a.robot_mean_mm_min,
+            a.robot_mean_mm_max,
+            a.failed
+        );
+    }
+    let mut spread_csv = String::from("joint,campaigns_mm,parameters_mm,codes_mm,flagged\n");
+    for j in &s.spread.joints {
+        let _ = writeln!(
+            spread_csv,
+            "{},{:.6},{:.6},{:.6},{}",
+            j.joint, j.campaigns_mm, j.parameters_mm, j.codes_mm, j.flagged
+        );
+    }
+    // The report.
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# {} — identifiability and planning study\n",
+        s.scenario
+    );
+    let _ = writeln!(
+        md,
+        "`bench study {}`: {} Monte-Carlo robots (seed {}), final code `{}`, predicted measuring noise {:.1} µm per coordinate; wall time {:.1} s on {} threads.\n",
+        sc.file.display(),
+        s.robots,
+        s.seed,
+        s.final_code,
+        s.measuring_sigma_um,
+        s.wall_s,
+        s.threads
+    );
+    let _ = writeln!(
+        md,
+        "**Flagged joints** (parameter spread far above the ~0.1 mm level): {}. **Recommended identification poses**: {} (smallest D-optimal count with a mean verification error ≤ {:.3} mm, {}).\n",
+        if s.flagged_joints.is_empty() {
+            "none".to_string()
+        } else {
+            s.flagged_joints.join(", ")
+        },
+        s.recommended_poses
+            .map_or("none reaches the target".to_string(), |n| n.to_string()),
+        s.target_mm,
+        s.target_from
+    );
+    let _ = writeln!(
+        md,
+        "## Identifiability ({} selected poses, nominal model; range over the robots' identified parameters)\n",
+        sc.identification
+    );
+    let _ = writeln!(
+        md,
+        "| code | parameters | rank | condition | O1 | O2 | O3 | O4 | rank at robots | condition at robots | unidentifiable |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for c in &s.codes {
+        let n = &c.nominal;
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {} | {:.1} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {}–{} | {:.1}–{:.1} | {} |",
+            n.code,
+            n.parameters,
+            n.rank,
+            n.condition_number,
+            n.o1,
+            n.o2,
+            n.o3,
+            n.o4,
+            c.at_robots.rank_min,
+            c.at_robots.rank_max,
+            c.at_robots.condition_min,
+            c.at_robots.condition_max,
+            if n.unidentifiable.is_empty() {
+                "—".to_string()
+            } else {
+                n.unidentifiable.join(", ")
+            }
+        );
+    }
+    if let Some(c) = s.codes.iter().find(|c| c.nominal.code == s.final_code) {
+        let _ = writeln!(
+            md,
+            "\nDependent combinations of code `{}` (null-space directions of the scaled Jacobian):\n",
+            s.final_code
+        );
+        for d in &c.nominal.null_space {
+            let _ = writeln!(md, "- {d}");
+        }
+        let mut worst: Vec<_> = c.nominal.predicted_std.iter().collect();
+        worst.sort_by(|a, b| b.tcp_mm.total_cmp(&a.tcp_mm));
+        let _ = writeln!(
+            md,
+            "\nLargest predicted standard deviations (TCP effect):\n"
+        );
+        for p in worst.iter().take(8) {
+            let _ = writeln!(md, "- `{}`: {:.3e} ({:.4} mm)", p.name, p.std, p.tcp_mm);
+        }
+    }
+    let _ = writeln!(md, "\n![correlations](correlation.svg)\n");
+    let _ = writeln!(md, "## Pose count\n");
+    let _ = writeln!(
+        md,
+        "| selection | poses | O1 | mean (mm) | p95 (mm) | robot means (mm) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for p in &s.pose_sweep {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.4} | {:.3} | {:.3} | {:.3}–{:.3} |",
+            p.selection,
+            p.poses,
+            p.o1,
+            p.accuracy.mean_mm,
+            p.accuracy.p95_mm,
+            p.accuracy.robot_mean_mm_min,
+            p.accuracy.robot_mean_mm_max
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n![pose sweep](pose_sweep.svg)\n\n![O1](o1_sweep.svg)\n"
+    );
+    let _ = writeln!(md, "## Measuring system\n");
+    let _ = writeln!(
+        md,
+        "| instrument | angle noise (″) | measuring error (mm) | mean (mm) | p95 (mm) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for p in &s.noise_sweep {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.4} | {:.3} | {:.3} |",
+            p.instrument,
+            p.sigma_arcsec,
+            p.measurement_error_mm,
+            p.accuracy.mean_mm,
+            p.accuracy.p95_mm
+        );
+    }
+    let _ = writeln!(md, "\n![noise sweep](noise_sweep.svg)\n");
+    let _ = writeln!(
+        md,
+        "## Parameter spread (robot {}, code `{}`)\n",
+        s.spread.robot, s.final_code
+    );
+    let _ = writeln!(
+        md,
+        "Campaigns: {} (directional ones end with a slow 0.05 rad approach from one side). Codes compared: {}. Per joint, the largest TCP effect (RMS over the poses) of the difference between two campaigns of its zero offset (re-identified with every other parameter at the reference campaign's model: the flag's measure) and of all its identified parameters, and between two codes on the same campaign; flagged above {} mm (twice the paper's ~0.1 mm level of a fully modelled robot).\n",
+        s.spread.campaigns.join(", "),
+        s.spread.codes.join(", "),
+        s.spread.threshold_mm
+    );
+    let _ = writeln!(
+        md,
+        "| joint | zero offset across campaigns (mm) | all its parameters across campaigns (mm) | across codes (mm) | flagged |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for j in &s.spread.joints {
+        let _ = writeln!(
+            md,
+            "| {} | {:.3} | {:.3} | {:.3} | {} |",
+            j.joint,
+            j.campaigns_mm,
+            j.parameters_mm,
+            j.codes_mm,
+            if j.flagged { "**yes**" } else { "no" }
+        );
+    }
+    Ok(vec![
+        ("study.md".into(), md),
+        ("study.json".into(), json),
+        ("identifiability.csv".into(), ident_csv),
+        ("pose_sweep.csv".into(), pose_csv),
+        ("noise_sweep.csv".into(), noise_csv),
+        ("spread.csv".into(), spread_csv),
+        ("pose_sweep.svg".into(), pose_svg),
+        ("o1_sweep.svg".into(), o1_svg),
+        ("noise_sweep.svg".into(), noise_svg),
+        ("correlation.svg".into(), corr_svg),
+    ])
+}
