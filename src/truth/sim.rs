@@ -177,14 +177,19 @@ fn v(x: &Vector3<f64>) -> Vector {
 pub struct SimRobot {
     world: PhysicsWorld,
     spec: SimSpec,
+    /// Per joint, the most distal body it moves (the far half of a compliant link).
     bodies: Vec<RigidBodyHandle>,
+    /// Per joint, the body whose origin is its axis point (the near half of a
+    /// compliant link).
+    joint_bodies: Vec<RigidBodyHandle>,
     joint: MultibodyJointHandle,
     /// Multibody link id of every joint.
     joint_link: Vec<usize>,
     /// Hinges of the compliant links, one per bending or torsion axis:
     /// (multibody link id, stiffness, damping).
     hinges: Vec<(usize, f64, f64)>,
-    /// Body origins at the zero position (world) = the joint axis points.
+    /// Origins of `bodies` at the zero position (world): the joint axis
+    /// points, the split point for a compliant link.
     origins: Vec<Point3<f64>>,
     /// Gear output (spring reference without backlash) per joint.
     gear: Vec<f64>,
@@ -255,6 +260,7 @@ impl SimRobot {
             if any_friction { 100 } else { 20 };
         let base = world.insert_body(RigidBodyBuilder::fixed());
         let mut bodies = Vec::with_capacity(n);
+        let mut joint_bodies = Vec::with_capacity(n);
         let mut origins = Vec::with_capacity(n);
         let mut prev = base;
         let mut prev_origin = Point3::origin();
@@ -293,6 +299,7 @@ impl SimRobot {
                 b.inertia
             };
             let h = body(&mut world, o, m_a, c_a, inertia);
+            joint_bodies.push(h);
             let axis = v(&j.direction);
             let anchor1 = v(&(o - prev_origin));
             let mut data: GenericJoint = match j.kind {
@@ -425,6 +432,7 @@ impl SimRobot {
             damping,
             spec,
             bodies,
+            joint_bodies,
             joint,
             origins,
         };
@@ -610,12 +618,12 @@ impl SimRobot {
         )))
     }
 
-    /// World positions of the body origins (the joint axis points), base to tip.
+    /// World positions of the joint axis points, base to tip (the ends of the
+    /// links' capsules for lines of sight).
     pub fn link_points(&self) -> Vec<Point3<f64>> {
-        self.bodies
+        self.joint_bodies
             .iter()
-            .zip(&self.origins)
-            .map(|(h, _)| {
+            .map(|h| {
                 let t = self.world.bodies[*h].position().translation;
                 Point3::new(t.x, t.y, t.z)
             })
@@ -891,6 +899,23 @@ point = [1.6, 0.0, 0.5]
     /// A pose that does not settle within the step cap is an error, not a
     /// measurement; non-finite input is refused. (The implicit springs do not
     /// diverge even at 1e12 N·m/rad with dt = 10 ms: tried.)
+    /// The capsules of the lines of sight run between the joint axis points,
+    /// also where a link is split by a compliant hinge.
+    #[test]
+    fn link_points_are_the_joint_axis_points() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
+        let sc = crate::bench::scenario::load(&path).unwrap();
+        let l = &sc.loaded;
+        let truth = crate::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, 3, 0);
+        let points: Vec<Point3<f64>> = truth.spec.joints.iter().map(|j| j.point).collect();
+        let sim = SimRobot::new(truth.spec).unwrap();
+        let lp = sim.link_points();
+        assert_eq!(lp.len(), points.len());
+        for (a, b) in lp.iter().zip(&points) {
+            assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+        }
+    }
+
     /// With elastic joints and compliant links (no friction, no backlash) the
     /// settled state is a function of the motor values alone: the same
     /// sequence of moves run twice gives the same TCP. (A spherical hinge,
