@@ -608,7 +608,10 @@ pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
         };
         let measured = campaign.measure(&sim, &settled.tools, &mut noise_rng);
         if measured.iter().all(|m| m.is_none()) {
-            dropped.push(format!("pose {}: no point seen by two stations", p + 1));
+            dropped.push(format!(
+                "pose {}: no point measured (hidden from the instrument)",
+                p + 1
+            ));
             continue;
         }
         for v in &h {

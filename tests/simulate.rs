@@ -151,7 +151,7 @@ fn scenario_errors_and_tracker() {
         .split("[[measurement.stations]]")
         .next()
         .unwrap()
-        .replace("link_radius = 0.15", "link_radius = 0.15\ntracker = { position = [4.0, 0.0, 1.0], yaw_deg = 180.0, sigma_distance_mm = 0.01 }");
+        .replace("link_radius = 0.15", "link_radius = 0.15\ntracker = { position = [4.0, 0.0, 3.0], yaw_deg = 180.0, sigma_distance_mm = 0.01 }");
     let (ok, out, e) = run("tracker.toml", &tracker);
     assert!(ok && out.contains("3 poses measured"), "{e}");
 }
