@@ -51,7 +51,6 @@ use crate::seeds;
 use crate::truth::sampler::{SimSettings, Tolerances, TrueRobot, sample};
 use crate::truth::sim::SimRobot;
 use nalgebra::{DMatrix, DVector, Point3, Rotation3};
-use rand::RngExt;
 use rand_distr::{Distribution, Normal};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -587,17 +586,10 @@ pub fn simulate(l: &Loaded, poses: usize, verif: usize) -> Result<Simulated> {
     let mut written = 0;
     let mut dropped = Vec::new();
     for p in 0..poses + verif {
-        let q: Vec<f64> = l
-            .nominal
-            .joints
-            .iter()
-            .map(|j| {
-                let [lo, hi] = j
-                    .limits
-                    .unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
-                pose_rng.random_range(lo..hi)
-            })
-            .collect();
+        let q = crate::plan::candidates::random_configuration(
+            l.nominal.joints.iter().map(|j| j.limits),
+            &mut pose_rng,
+        );
         let h = command(l, &lu, &q)?;
         let settled = match sim.move_and_settle(&h, l.move_time) {
             Ok(s) => s,

@@ -11,12 +11,13 @@ use crate::identify::observability::Observability;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::measure::Capsule;
 use crate::model::params::Group;
-use crate::plan::candidates::{CandidateRules, candidates, collides, link_capsules};
+use crate::plan::candidates::{
+    CandidateRules, candidates, collides, link_capsules, random_configuration,
+};
 use crate::plan::select::select_d_optimal;
 use crate::seeds;
 use crate::simulate::Campaign;
 use nalgebra::Point3;
-use rand::RngExt;
 
 /// The planned poses (motor encoder values).
 #[derive(Debug, Clone, PartialEq)]
@@ -177,11 +178,15 @@ pub fn visiting_order(pool: &[Observation], idx: &[usize]) -> Vec<Vec<f64>> {
 
 /// Plans the identification and verification poses of `sc`.
 pub fn plan(sc: &Scenario) -> Result<PoseSets> {
-    let pools = pools(sc)?;
-    let chosen = select(sc, &pools, sc.selection, sc.identification)?;
-    let o1_sel = o1(sc, &pools, &chosen)?;
-    let o1_random = o1(sc, &pools, &(0..sc.identification).collect::<Vec<_>>())?;
-    Ok(PoseSets {
+    plan_from(sc, &pools(sc)?).map(|(p, _)| p)
+}
+
+/// The pose sets from drawn pools, and the selected pool indices.
+pub fn plan_from(sc: &Scenario, pools: &Pools) -> Result<(PoseSets, Vec<usize>)> {
+    let chosen = select(sc, pools, sc.selection, sc.identification)?;
+    let o1_sel = o1(sc, pools, &chosen)?;
+    let o1_random = o1(sc, pools, &(0..sc.identification).collect::<Vec<_>>())?;
+    let sets = PoseSets {
         identification: visiting_order(&pools.identification, &chosen),
         verification: pools.verification[..sc.verification]
             .iter()
@@ -192,7 +197,8 @@ pub fn plan(sc: &Scenario) -> Result<PoseSets> {
         selected_parameters: pools.cols.len(),
         o1: o1_sel,
         o1_random,
-    })
+    };
+    Ok((sets, chosen))
 }
 
 /// Every station must see some of the robot's points in collision-free poses
@@ -208,17 +214,7 @@ fn check_stations(sc: &Scenario, campaign: &Campaign) -> Result<()> {
     let mut seen = vec![0usize; campaign.system.stations.len()];
     let mut tried = 0;
     for _ in 0..400 {
-        let q: Vec<f64> = model
-            .chain
-            .joints
-            .iter()
-            .map(|j| {
-                let [lo, hi] = j
-                    .limits
-                    .unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
-                rng.random_range(lo..hi)
-            })
-            .collect();
+        let q = random_configuration(model.chain.joints.iter().map(|j| j.limits), &mut rng);
         let Some(h) = model.nominal_motor_values(&q) else {
             continue;
         };

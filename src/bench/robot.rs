@@ -7,10 +7,9 @@
 
 use crate::bench::poses::PoseSets;
 use crate::bench::scenario::Scenario;
-use crate::calibrate::{CalibrateOptions, Calibration, calibrate};
+use crate::calibrate::{Calibration, calibrate};
 use crate::compensate::{compensate, controller_motors};
 use crate::error::Result;
-use crate::identify::gauss_newton::GnOptions;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::model::params::GroupSet;
 use crate::seeds;
@@ -130,14 +129,7 @@ pub fn run_robot(sc: &Scenario, poses: &PoseSets, index: u64) -> Result<RobotRes
             verif.push(o);
         }
     }
-    let opts = |groups| CalibrateOptions {
-        groups,
-        gn: GnOptions {
-            rank_tolerance: sc.rank_tolerance,
-            ..GnOptions::default()
-        },
-        ..CalibrateOptions::default()
-    };
+    let opts = |groups| sc.calibrate_options(groups);
     // The uncalibrated robot: base frame and points fitted (code 00000).
     let cal0 = calibrate(sc.model.clone(), &ident, &verif, &opts(GroupSet(0)))?;
     let uncalibrated_mm = norms_mm(&cal0, &cal0.p);

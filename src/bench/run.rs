@@ -28,10 +28,7 @@ pub struct Run {
 /// bar on stderr unless `quiet` (it stays silent when stderr is not a terminal).
 pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<Run> {
     let t0 = Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Simulation(format!("thread pool: {e}")))?;
+    let pool = thread_pool(threads)?;
     // The pose selection scans its candidates in parallel, on the same pool.
     let poses = pool.install(|| plan(sc))?;
     let bar = if quiet {
@@ -248,8 +245,17 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
     ])
 }
 
+/// A rayon pool of `threads` workers (the runs install their work on it, so
+/// `--threads` bounds every parallel loop inside).
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Simulation(format!("thread pool: {e}")))
+}
+
 /// Pretty JSON of a serialisable value, newline-terminated.
-fn json<T: Serialize>(v: &T) -> Result<String> {
+pub fn json<T: Serialize>(v: &T) -> Result<String> {
     serde_json::to_string_pretty(v)
         .map(|s| s + "\n")
         .map_err(|e| Error::Numerics(format!("JSON: {e}")))

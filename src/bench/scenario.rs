@@ -4,7 +4,9 @@
 //! error names the file, the key and the problem. The README lists every key
 //! with its unit and default.
 
+use crate::calibrate::CalibrateOptions;
 use crate::error::{Error, Result};
+use crate::identify::gauss_newton::GnOptions;
 use crate::model::KinematicModel;
 use crate::model::describe::toml_error;
 use crate::model::params::GroupSet;
@@ -111,6 +113,20 @@ pub struct Scenario {
     pub rank_tolerance: f64,
     /// Monte-Carlo robots.
     pub robots: usize,
+}
+
+impl Scenario {
+    /// The calibration options of a run of this scenario for `groups`.
+    pub fn calibrate_options(&self, groups: GroupSet) -> CalibrateOptions {
+        CalibrateOptions {
+            groups,
+            gn: GnOptions {
+                rank_tolerance: self.rank_tolerance,
+                ..GnOptions::default()
+            },
+            ..CalibrateOptions::default()
+        }
+    }
 }
 
 fn code(file: &str, key: &str, s: &str) -> Result<GroupSet> {

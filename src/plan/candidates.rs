@@ -93,6 +93,20 @@ pub fn collides(capsules: &[Capsule], floor_z: f64) -> bool {
     false
 }
 
+/// A joint configuration drawn uniformly within the limits (±π where a
+/// joint has none).
+pub fn random_configuration(
+    limits: impl Iterator<Item = Option<[f64; 2]>>,
+    rng: &mut impl Rng,
+) -> Vec<f64> {
+    limits
+        .map(|l| {
+            let [lo, hi] = l.unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
+            rng.random_range(lo..hi)
+        })
+        .collect()
+}
+
 /// Whether joint `i` stays parallel to gravity in every pose (it and every
 /// joint before it along gravity at the zero position): it is never loaded.
 fn never_loaded(model: &KinematicModel, p: &[f64], i: usize) -> bool {
@@ -126,17 +140,7 @@ pub fn candidates(
         .map(|i| !model.statics.masses.is_empty() && never_loaded(model, p, i))
         .collect();
     for _ in 0..tries {
-        let q: Vec<f64> = model
-            .chain
-            .joints
-            .iter()
-            .map(|j| {
-                let [lo, hi] = j
-                    .limits
-                    .unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
-                rng.random_range(lo..hi)
-            })
-            .collect();
+        let q = random_configuration(model.chain.joints.iter().map(|j| j.limits), rng);
         let Some(h) = model.nominal_motor_values(&q) else {
             continue;
         };

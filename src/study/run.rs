@@ -2,11 +2,10 @@
 //! sweeps on reused simulated states, and the parameter-spread diagnosis;
 //! `study.json`, a Markdown report with the SVG figures, and CSVs.
 
-use crate::bench::poses::{PoseSets, o1, pools, select, visiting_order};
+use crate::bench::poses::{plan_from, pools};
 use crate::bench::scenario::Scenario;
-use crate::calibrate::{CalibrateOptions, calibrate};
+use crate::calibrate::calibrate;
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::GnOptions;
 use crate::identify::problem::Observation;
 use crate::simulate::Campaign;
 use crate::study::data::{RobotStates, simulate_robot, subset};
@@ -77,11 +76,7 @@ pub fn study(
     threads: usize,
 ) -> Result<(Study, Vec<(String, String)>)> {
     let t0 = Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Simulation(format!("thread pool: {e}")))?;
-    pool.install(|| run(sc, robots, target_mm, threads, t0))
+    crate::bench::run::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0))
 }
 
 fn run(
@@ -92,19 +87,7 @@ fn run(
     t0: Instant,
 ) -> Result<(Study, Vec<(String, String)>)> {
     let pools = pools(sc)?;
-    let chosen = select(sc, &pools, sc.selection, sc.identification)?;
-    let poses = PoseSets {
-        identification: visiting_order(&pools.identification, &chosen),
-        verification: pools.verification[..sc.verification]
-            .iter()
-            .map(|o| o.q.clone())
-            .collect(),
-        identification_candidates: pools.identification.len(),
-        verification_candidates: pools.verification.len(),
-        selected_parameters: pools.cols.len(),
-        o1: o1(sc, &pools, &chosen)?,
-        o1_random: o1(sc, &pools, &(0..sc.identification).collect::<Vec<_>>())?,
-    };
+    let (poses, chosen) = plan_from(sc, &pools)?;
     // 1. Identifiability at the nominal model.
     let nominal_obs: Vec<Observation> = chosen
         .iter()
@@ -159,14 +142,7 @@ fn run(
                 .par_iter()
                 .filter_map(|m| {
                     let ident = subset(&m.pool, &chosen);
-                    let opts = CalibrateOptions {
-                        groups: code,
-                        gn: GnOptions {
-                            rank_tolerance: sc.rank_tolerance,
-                            ..GnOptions::default()
-                        },
-                        ..CalibrateOptions::default()
-                    };
+                    let opts = sc.calibrate_options(code);
                     let cal = calibrate(sc.model.clone(), &ident, &[], &opts).ok()?;
                     analyse(
                         &cal.model,

@@ -11,7 +11,7 @@
 
 use crate::bench::poses::PoseSets;
 use crate::bench::scenario::Scenario;
-use crate::calibrate::{CalibrateOptions, Calibration, calibrate};
+use crate::calibrate::{Calibration, calibrate};
 use crate::error::Result;
 use crate::identify::gauss_newton::GnOptions;
 use crate::identify::problem::{CalibrationProblem, Observation};
@@ -137,15 +137,7 @@ fn campaign(
 }
 
 fn identify(sc: &Scenario, obs: &[Observation], code: GroupSet) -> Result<Calibration> {
-    let opts = CalibrateOptions {
-        groups: code,
-        gn: GnOptions {
-            rank_tolerance: sc.rank_tolerance,
-            ..GnOptions::default()
-        },
-        ..CalibrateOptions::default()
-    };
-    calibrate(sc.model.clone(), obs, &[], &opts)
+    calibrate(sc.model.clone(), obs, &[], &sc.calibrate_options(code))
 }
 
 /// Joint of a parameter name `j{i}.…` (0-based), none for base and points.

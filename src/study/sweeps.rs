@@ -4,9 +4,8 @@
 
 use crate::bench::poses::{Pools, o1, select};
 use crate::bench::scenario::{Scenario, Selection};
-use crate::calibrate::{CalibrateOptions, calibrate};
+use crate::calibrate::calibrate;
 use crate::error::Result;
-use crate::identify::gauss_newton::GnOptions;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::identify::stats::percentile;
 use crate::measure::tracker::LaserTracker;
@@ -87,14 +86,7 @@ pub fn measure_robot(
 
 /// Calibrates `code` on the pool subset `idx` of every robot; the pooled accuracy.
 pub fn accuracy(sc: &Scenario, measured: &[Measured], idx: &[usize], code: GroupSet) -> Accuracy {
-    let opts = CalibrateOptions {
-        groups: code,
-        gn: GnOptions {
-            rank_tolerance: sc.rank_tolerance,
-            ..GnOptions::default()
-        },
-        ..CalibrateOptions::default()
-    };
+    let opts = sc.calibrate_options(code);
     let per: Vec<Option<Vec<f64>>> = measured
         .par_iter()
         .map(|m| {
