@@ -6,7 +6,7 @@
 
 use crate::bench::robot::RobotResult;
 use crate::bench::scenario::Scenario;
-use crate::identify::stats::{ErrorStats, percentile};
+use crate::identify::stats::ErrorStats;
 use crate::model::params::GroupSet;
 use serde::Serialize;
 use std::fmt::Write;
@@ -308,11 +308,4 @@ pub fn pooled(sc: &Scenario, robots: &[RobotResult], code: GroupSet) -> Vec<f64>
         .iter()
         .flat_map(|r| r.rows[i].norms_mm.iter().copied())
         .collect()
-}
-
-/// Median of values (NaN for none).
-pub fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    percentile(&s, 0.5)
 }
