@@ -24,6 +24,7 @@
 //! dt = 0.001                       # s
 //! settle_speed = 1e-10             # rad/s or m/s
 //! max_steps = 100000
+//! static_below = 0.0               # rad/s: below it, finish the settle by the static equilibrium (0: off)
 //! move_time = 1.0                  # s per move
 //! encoder_resolution = 0.0         # encoder quantum in joint units (0: none)
 //! [measurement]
@@ -95,6 +96,7 @@ pub struct SimulationToml {
     dt: Option<f64>,
     settle_speed: Option<f64>,
     max_steps: Option<usize>,
+    static_below: Option<f64>,
     move_time: Option<f64>,
     encoder_resolution: Option<f64>,
 }
@@ -310,6 +312,18 @@ pub fn load_parts(parts: &Parts<'_>) -> Result<Loaded> {
             s.settle_speed.unwrap_or(ds.settle_speed),
         )?,
         max_steps: s.max_steps.unwrap_or(ds.max_steps),
+        static_below: match s.static_below {
+            Some(v) if !(v.is_finite() && v >= 0.0) => {
+                return Err(Error::description(
+                    &file,
+                    format!(
+                        "simulation.static_below: must be ≥ 0 (0: time stepping only), got {v}"
+                    ),
+                ));
+            }
+            Some(v) => v,
+            None => ds.static_below,
+        },
     };
     if settings.dt <= 0.0 || settings.dt > 0.01 {
         return Err(Error::description(

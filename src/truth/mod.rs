@@ -3,5 +3,6 @@
 //! never calls the calibration model to decide where it is.
 
 pub mod controller;
+pub mod equilibrium;
 pub mod sampler;
 pub mod sim;

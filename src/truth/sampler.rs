@@ -83,6 +83,9 @@ pub struct SimSettings {
     pub settle_speed: f64,
     /// Step cap per settle.
     pub max_steps: usize,
+    /// Switch from time stepping to the static equilibrium below this speed
+    /// (0: time stepping only; `SimSpec::static_below`).
+    pub static_below: f64,
 }
 
 impl Default for SimSettings {
@@ -91,6 +94,7 @@ impl Default for SimSettings {
             dt: 1e-3,
             settle_speed: 1e-10,
             max_steps: 100_000,
+            static_below: 0.0,
         }
     }
 }
@@ -297,6 +301,7 @@ pub fn sample(
         dt: settings.dt,
         settle_speed: settings.settle_speed,
         max_steps: settings.max_steps,
+        static_below: settings.static_below,
     };
     TrueRobot { polygon: t, spec }
 }

@@ -10,6 +10,7 @@
 //! threshold; a non-finite state, an exploding speed or the step cap is an
 //! error for that pose.
 
+use super::equilibrium;
 use crate::error::{Error, Result};
 use crate::model::polygon::JointKind;
 use nalgebra::{Point3, Vector3};
@@ -148,6 +149,11 @@ pub struct SimSpec {
     pub settle_speed: f64,
     /// Step cap for one settle.
     pub max_steps: usize,
+    /// Once every generalised speed is below this (rad/s or m/s), the settle
+    /// switches from time stepping to the static equilibrium with the
+    /// friction and backlash states of that moment (`equilibrium::solve`);
+    /// 0 settles by time stepping alone.
+    pub static_below: f64,
 }
 
 /// A settled state.
@@ -200,6 +206,10 @@ pub struct SimRobot {
     qd: Vec<f64>,
     /// Damping per joint (near critical for the joint's own mode).
     damping: Vec<f64>,
+    /// Per multibody link (index = link id, 0 the fixed base): the axis of
+    /// its degree of freedom at the zero position (world) and whether it is
+    /// prismatic.
+    dof_axes: Vec<(Vector3<f64>, bool)>,
 }
 
 impl SimRobot {
@@ -267,6 +277,7 @@ impl SimRobot {
         let mut last_joint = None;
         let mut joint_handles = Vec::with_capacity(n);
         let mut hinge_handles = Vec::new();
+        let mut axes = Vec::new();
         let body = |world: &mut PhysicsWorld,
                     o: Point3<f64>,
                     mass: f64,
@@ -321,7 +332,7 @@ impl SimRobot {
             let Some(jh) = last_joint else {
                 return Err(Error::Simulation("rapier refused a multibody joint".into()));
             };
-            joint_handles.push(jh);
+            joint_handles.push((jh, j.direction, j.kind == JointKind::Prismatic));
             prev = h;
             prev_origin = o;
             if let Some(f) = flex {
@@ -380,6 +391,7 @@ impl SimRobot {
                         return Err(Error::Simulation("rapier refused a link hinge".into()));
                     };
                     hinge_handles.push((hh, *stiff, 2.0 * (stiff * inertia_about(a)).sqrt()));
+                    axes.push((hh, *a, false));
                     parent = hb;
                     anchor = Vector3::zeros();
                 }
@@ -414,7 +426,14 @@ impl SimRobot {
             .collect();
         let link_of =
             |h: MultibodyJointHandle| world.multibody_joints.get(h).map(|(_, l)| l).unwrap_or(0);
-        let joint_link: Vec<usize> = joint_handles.iter().map(|&h| link_of(h)).collect();
+        let joint_link: Vec<usize> = joint_handles.iter().map(|&(h, _, _)| link_of(h)).collect();
+        let n_links = 1 + joint_handles.len() + hinge_handles.len();
+        let mut dof_axes = vec![(Vector3::zeros(), false); n_links];
+        for &(h, a, prismatic) in joint_handles.iter().chain(&axes) {
+            if let Some(slot) = dof_axes.get_mut(link_of(h)) {
+                *slot = (a, prismatic);
+            }
+        }
         let hinges: Vec<(usize, f64, f64)> = hinge_handles
             .iter()
             .map(|&(h, k, c)| (link_of(h), k, c))
@@ -430,6 +449,7 @@ impl SimRobot {
             q: vec![0.0; n],
             qd: vec![0.0; n],
             damping,
+            dof_axes,
             spec,
             bodies,
             joint_bodies,
@@ -522,6 +542,117 @@ impl SimRobot {
         }
     }
 
+    /// Ends the settle at the static equilibrium from the current state
+    /// (`equilibrium::solve`: the friction states — held or sliding — and
+    /// the backlash flanks of this moment, gravity from the multibody's own
+    /// forward kinematics and mass data), then sets the multibody there at
+    /// rest.
+    fn static_settle(&mut self) -> Result<()> {
+        let g = Vector3::new(
+            self.world.gravity.x,
+            self.world.gravity.y,
+            self.world.gravity.z,
+        );
+        let Some((mb, _)) = self.world.multibody_joints.get_mut(self.joint) else {
+            return Err(Error::Simulation("the multibody is gone".into()));
+        };
+        let nl = mb.num_links();
+        let n = nl - 1;
+        let coordinate =
+            |l: &MultibodyLink, prismatic: bool| l.joint.coords()[if prismatic { 0 } else { 3 }];
+        // A chain of 1-DOF links in assembly order (as built).
+        let mut q0 = vec![0.0; n];
+        for id in 1..nl {
+            let link = mb.link(id).expect("link");
+            if link.parent_id() != Some(id - 1) || link.assembly_id() != id - 1 {
+                return Err(Error::Simulation(
+                    "static equilibrium: the multibody is not a chain in assembly order".into(),
+                ));
+            }
+            q0[id - 1] = coordinate(link, self.dof_axes[id].1);
+        }
+        let qd0: Vec<f64> = mb.generalized_velocity().iter().copied().collect();
+        let mut passive = vec![
+            equilibrium::Passive {
+                stiffness: 0.0,
+                rest: 0.0,
+                backlash: 0.0,
+                static_friction: 0.0,
+                kinetic_friction: 0.0,
+            };
+            n
+        ];
+        for (i, j) in self.spec.joints.iter().enumerate() {
+            passive[self.joint_link[i] - 1] = equilibrium::Passive {
+                stiffness: j.stiffness,
+                rest: self.gear[i],
+                backlash: j.backlash,
+                static_friction: j.static_friction,
+                kinetic_friction: j.kinetic_friction,
+            };
+        }
+        for &(l, k, _) in &self.hinges {
+            passive[l - 1].stiffness = k;
+        }
+        let bodies = &self.world.bodies;
+        let axes = &self.dof_axes;
+        let mut current = q0.clone();
+        let mut disp = vec![0.0; n];
+        let mut dofs = vec![
+            equilibrium::Dof {
+                prismatic: false,
+                axis: Vector3::zeros(),
+                point: Point3::origin(),
+                mass: 0.0,
+                com: Point3::origin(),
+            };
+            n
+        ];
+        let mut set = |mb: &mut Multibody, q: &[f64]| {
+            for i in 0..n {
+                disp[i] = q[i] - current[i];
+            }
+            mb.apply_displacements(&disp);
+            mb.forward_kinematics(bodies, false);
+            for id in 1..nl {
+                let link = mb.link(id).expect("link");
+                current[id - 1] = coordinate(link, axes[id].1);
+            }
+        };
+        let q = equilibrium::solve(&q0, &qd0, &passive, |q, gq, h| {
+            set(mb, q);
+            for id in 1..nl {
+                let link = mb.link(id).expect("link");
+                let pose = link.local_to_world();
+                let rb = &bodies[link.rigid_body_handle()];
+                let a = pose.rotation * v(&axes[id].0);
+                let p = pose.translation;
+                let c = pose.transform_point(rb.local_center_of_mass());
+                dofs[id - 1] = equilibrium::Dof {
+                    prismatic: axes[id].1,
+                    axis: Vector3::new(a.x, a.y, a.z),
+                    point: Point3::new(p.x, p.y, p.z),
+                    mass: rb.mass(),
+                    com: Point3::new(c.x, c.y, c.z),
+                };
+            }
+            equilibrium::gravity(&dofs, &g, gq, h);
+        })?;
+        set(mb, &q);
+        mb.generalized_velocity_mut().fill(0.0);
+        let handles: Vec<RigidBodyHandle> = mb.links().map(|l| l.rigid_body_handle()).collect();
+        mb.update_rigid_bodies(&mut self.world.bodies, true);
+        for h in handles {
+            if let Some(rb) = self.world.bodies.get_mut(h) {
+                rb.set_linvel(Vector::ZERO, false);
+                rb.set_angvel(Vector::ZERO, false);
+            }
+        }
+        self.read_state();
+        self.apply_gear();
+        Ok(())
+    }
+
     /// The current motor encoder values.
     pub fn motors(&self) -> &[f64] {
         &self.motors
@@ -604,6 +735,16 @@ impl SimRobot {
             } else {
                 calm = 0;
             }
+            if self.spec.static_below > 0.0 && step > 1 && self.max_speed() < self.spec.static_below
+            {
+                self.static_settle()
+                    .map_err(|e| within(e, &format!("settling, after step {step}")))?;
+                return Ok(Settled {
+                    q: self.q.clone(),
+                    tools: self.tool_positions(),
+                    steps: step,
+                });
+            }
             if step > 10 && calm >= CONSECUTIVE {
                 return Ok(Settled {
                     q: self.q.clone(),
@@ -652,6 +793,10 @@ mod tests {
     use super::*;
     use crate::model::KinematicModel;
     use crate::model::describe::parse_toml;
+
+    /// The two ways to settle every physics test runs: time stepping alone,
+    /// and the static equilibrium right after the move.
+    const SETTLES: [f64; 2] = [0.0, 1e9];
 
     /// A 2R arm in the vertical plane: horizontal axes (y), links along x.
     const ARM: &str = r#"
@@ -714,6 +859,7 @@ point = [1.6, 0.0, 0.5]
                 dt: 1e-3,
                 settle_speed: 1e-10,
                 max_steps: 200_000,
+                static_below: 0.0,
             },
             model,
         )
@@ -743,22 +889,25 @@ point = [1.6, 0.0, 0.5]
     #[test]
     fn backlash_follows_the_sign_of_the_load() {
         let b = (1.0f64 / 60.0).to_radians();
-        let (s, model) = spec(b, 0.0, 0.0);
-        let mut sim = SimRobot::new(s).unwrap();
-        for g in [[0.3, -0.5], [-1.2, 2.0]] {
-            let st = sim.move_and_settle(&g, 0.5).unwrap();
-            let tau = model.loads(&st.q).joint;
-            let off: Vec<f64> = tau.iter().map(|t| t.signum() * b).collect();
-            let want = equilibrium(&model, &g, &off);
-            for i in 0..2 {
-                let err = (st.q[i] - want[i]).abs();
-                assert!(
-                    err <= 1e-6 * (want[i] - g[i]).abs(),
-                    "joint {i}: sim {} want {} (τ {})",
-                    st.q[i],
-                    want[i],
-                    tau[i]
-                );
+        for static_below in SETTLES {
+            let (mut s, model) = spec(b, 0.0, 0.0);
+            s.static_below = static_below;
+            let mut sim = SimRobot::new(s).unwrap();
+            for g in [[0.3, -0.5], [-1.2, 2.0]] {
+                let st = sim.move_and_settle(&g, 0.5).unwrap();
+                let tau = model.loads(&st.q).joint;
+                let off: Vec<f64> = tau.iter().map(|t| t.signum() * b).collect();
+                let want = equilibrium(&model, &g, &off);
+                for i in 0..2 {
+                    let err = (st.q[i] - want[i]).abs();
+                    assert!(
+                        err <= 1e-6 * (want[i] - g[i]).abs(),
+                        "joint {i} (static below {static_below}): sim {} want {} (τ {})",
+                        st.q[i],
+                        want[i],
+                        tau[i]
+                    );
+                }
             }
         }
     }
@@ -767,35 +916,38 @@ point = [1.6, 0.0, 0.5]
     /// stops at `g − f_k/k`, from above at `g + f_k/k` (static friction holds it).
     #[test]
     fn stick_slip_depends_on_the_approach_direction() {
-        let (mut s, _) = spec(0.0, 3.0, 2.0);
-        s.gravity = Vector3::zeros();
-        let k: Vec<f64> = s.joints.iter().map(|j| j.stiffness).collect();
-        let mut sim = SimRobot::new(s).unwrap();
-        // One joint moves at a time: a moving joint drags the stuck ones.
-        let g = [0.2, 0.4];
-        sim.move_and_settle(&g, 0.5).unwrap();
-        for i in 0..2 {
-            let mut t = g;
-            t[i] = g[i] - 0.1;
-            sim.move_and_settle(&t, 0.5).unwrap();
-            let below = sim.move_and_settle(&g, 2.0).unwrap();
-            t[i] = g[i] + 0.1;
-            sim.move_and_settle(&t, 0.5).unwrap();
-            let above = sim.move_and_settle(&g, 2.0).unwrap();
-            let lag = 2.0 / k[i];
-            let (eb, ea) = (below.q[i] - g[i], above.q[i] - g[i]);
-            assert!(
-                (eb + lag).abs() < 0.01 * lag,
-                "joint {i} from below: {eb:e}, want {:e}",
-                -lag
-            );
-            assert!(
-                (ea - lag).abs() < 0.01 * lag,
-                "joint {i} from above: {ea:e}, want {lag:e}"
-            );
-            eprintln!(
-                "stick-slip joint {i}: from below {eb:e}, from above {ea:e}, ±f_k/k = {lag:e}"
-            );
+        for static_below in [0.0, 1e-3, 1e9] {
+            let (mut s, _) = spec(0.0, 3.0, 2.0);
+            s.gravity = Vector3::zeros();
+            s.static_below = static_below;
+            let k: Vec<f64> = s.joints.iter().map(|j| j.stiffness).collect();
+            let mut sim = SimRobot::new(s).unwrap();
+            // One joint moves at a time: a moving joint drags the stuck ones.
+            let g = [0.2, 0.4];
+            sim.move_and_settle(&g, 0.5).unwrap();
+            for i in 0..2 {
+                let mut t = g;
+                t[i] = g[i] - 0.1;
+                sim.move_and_settle(&t, 0.5).unwrap();
+                let below = sim.move_and_settle(&g, 2.0).unwrap();
+                t[i] = g[i] + 0.1;
+                sim.move_and_settle(&t, 0.5).unwrap();
+                let above = sim.move_and_settle(&g, 2.0).unwrap();
+                let lag = 2.0 / k[i];
+                let (eb, ea) = (below.q[i] - g[i], above.q[i] - g[i]);
+                assert!(
+                    (eb + lag).abs() < 0.01 * lag,
+                    "joint {i} from below (static below {static_below}): {eb:e}, want {:e}",
+                    -lag
+                );
+                assert!(
+                    (ea - lag).abs() < 0.01 * lag,
+                    "joint {i} from above (static below {static_below}): {ea:e}, want {lag:e}"
+                );
+                eprintln!(
+                    "stick-slip joint {i} (static below {static_below}): from below {eb:e}, from above {ea:e}, ±f_k/k = {lag:e}"
+                );
+            }
         }
     }
 
@@ -825,21 +977,26 @@ point = [1.6, 0.0, 0.5]
             dt: 1e-3,
             settle_speed: 1e-10,
             max_steps: 100_000,
+            static_below: 0.0,
         };
-        let mut sim = SimRobot::new(spec).unwrap();
-        let st = sim.move_and_settle(&[0.05], 0.3).unwrap();
-        let want = 0.05 + 12.0 * 9.81 / 2e6;
-        assert!(
-            (st.q[0] - want).abs() <= 1e-6 * (want - 0.05),
-            "{} vs {want}",
-            st.q[0]
-        );
-        let tcp_z = 0.7 - st.q[0];
-        assert!(
-            (st.tools[0].z - tcp_z).abs() < 1e-9,
-            "{} vs {tcp_z}",
-            st.tools[0].z
-        );
+        for static_below in SETTLES {
+            let mut spec = spec.clone();
+            spec.static_below = static_below;
+            let mut sim = SimRobot::new(spec).unwrap();
+            let st = sim.move_and_settle(&[0.05], 0.3).unwrap();
+            let want = 0.05 + 12.0 * 9.81 / 2e6;
+            assert!(
+                (st.q[0] - want).abs() <= 1e-6 * (want - 0.05),
+                "{} vs {want}",
+                st.q[0]
+            );
+            let tcp_z = 0.7 - st.q[0];
+            assert!(
+                (st.tools[0].z - tcp_z).abs() < 1e-9,
+                "{} vs {tcp_z}",
+                st.tools[0].z
+            );
+        }
     }
 
     /// A compliant link (lumped hinge, `k_b = 3 EI / (4 L)`) under a tip load
@@ -882,18 +1039,25 @@ point = [1.6, 0.0, 0.5]
             dt: 1e-3,
             settle_speed: 1e-10,
             max_steps: 200_000,
+            static_below: 0.0,
         };
-        let mut sim = SimRobot::new(spec).unwrap();
-        let st = sim.move_and_settle(&[0.0, 0.0], 0.1).unwrap();
-        let beam = m * g * l.powi(3) / (3.0 * ei);
-        let joint_part = m * g * l / rigid * l;
-        let sag = 1.0 - st.tools[0].z;
-        assert!(
-            (sag - beam - joint_part).abs() < 1e-4 * beam,
-            "sag {sag:e} m, beam formula {beam:e} m ({} steps)",
-            st.steps
-        );
-        eprintln!("link compliance: sag {sag:e} m vs F L³/(3 EI) = {beam:e} m");
+        for static_below in SETTLES {
+            let mut spec = spec.clone();
+            spec.static_below = static_below;
+            let mut sim = SimRobot::new(spec).unwrap();
+            let st = sim.move_and_settle(&[0.0, 0.0], 0.1).unwrap();
+            let beam = m * g * l.powi(3) / (3.0 * ei);
+            let joint_part = m * g * l / rigid * l;
+            let sag = 1.0 - st.tools[0].z;
+            assert!(
+                (sag - beam - joint_part).abs() < 1e-4 * beam,
+                "sag {sag:e} m, beam formula {beam:e} m ({} steps)",
+                st.steps
+            );
+            eprintln!(
+                "link compliance (static below {static_below}): sag {sag:e} m vs F L³/(3 EI) = {beam:e} m"
+            );
+        }
     }
 
     /// A pose that does not settle within the step cap is an error, not a
@@ -955,6 +1119,46 @@ point = [1.6, 0.0, 0.5]
         }
     }
 
+    /// The static settle of the bench's truth without stick-slip (elastic
+    /// joints, backlash, compliant links, eccentricity, true gear) right after
+    /// a move at dt = 10 ms lands within 1e-8 m of time stepping at
+    /// dt = 0.25 ms settled below 1e-11 rad/s (measured: ≤ 2e-12 m over 40
+    /// poses, `examples/settle_check --no-friction --static 1e9 --ref-dt 0.00025`).
+    #[test]
+    fn static_settle_matches_a_fine_time_stepping_reference() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
+        let mut sc = crate::bench::scenario::load(&path).unwrap();
+        let l = &mut sc.loaded;
+        l.tolerances.friction.clear();
+        let poses: Vec<Vec<f64>> = (0..3)
+            .map(|k| {
+                (0..6)
+                    .map(|j| 0.8 * ((k * 7 + j) as f64 * 1.37).sin())
+                    .collect()
+            })
+            .collect();
+        let run = |dt: f64, settle_speed: f64, static_below: f64| {
+            let mut settings = l.settings;
+            settings.dt = dt;
+            settings.settle_speed = settle_speed;
+            settings.static_below = static_below;
+            settings.max_steps = 400_000;
+            let truth = crate::truth::sampler::sample(&l.nominal, &l.tolerances, &settings, 11, 0);
+            assert!(truth.spec.joints.iter().any(|j| j.backlash > 0.0));
+            let mut sim = SimRobot::new(truth.spec).unwrap();
+            poses
+                .iter()
+                .map(|h| sim.move_and_settle(h, 0.2).unwrap().tools[0])
+                .collect::<Vec<_>>()
+        };
+        let fast = run(0.01, 1e-9, 1e9);
+        let reference = run(2.5e-4, 1e-11, 0.0);
+        for (k, (a, b)) in fast.iter().zip(&reference).enumerate() {
+            let d = (a - b).norm();
+            assert!(d < 1e-8, "pose {k}: {d:e} m from the reference");
+        }
+    }
+
     #[test]
     fn failures_are_reported() {
         let (mut s, _) = spec(0.0, 0.0, 0.0);
@@ -988,25 +1192,28 @@ point = [1.6, 0.0, 0.5]
 
     #[test]
     fn settled_deflection_is_gravity_torque_over_stiffness() {
-        let (s, model) = spec(0.0, 0.0, 0.0);
-        let mut sim = SimRobot::new(s).unwrap();
-        let g = [0.3, -0.5];
-        let st = sim.move_and_settle(&g, 0.3).unwrap();
-        let want = equilibrium(&model, &g, &[0.0, 0.0]);
-        for i in 0..2 {
-            let defl = want[i] - g[i];
-            let err = (st.q[i] - want[i]).abs();
-            assert!(
-                err <= 1e-6 * defl.abs(),
-                "joint {i}: sim {} want {} (deflection {defl:e}), {} steps",
-                st.q[i],
-                want[i],
-                st.steps
+        for static_below in SETTLES {
+            let (mut s, model) = spec(0.0, 0.0, 0.0);
+            s.static_below = static_below;
+            let mut sim = SimRobot::new(s).unwrap();
+            let g = [0.3, -0.5];
+            let st = sim.move_and_settle(&g, 0.3).unwrap();
+            let want = equilibrium(&model, &g, &[0.0, 0.0]);
+            for i in 0..2 {
+                let defl = want[i] - g[i];
+                let err = (st.q[i] - want[i]).abs();
+                assert!(
+                    err <= 1e-6 * defl.abs(),
+                    "joint {i}: sim {} want {} (deflection {defl:e}), {} steps",
+                    st.q[i],
+                    want[i],
+                    st.steps
+                );
+            }
+            eprintln!(
+                "deflection (static below {static_below}): {:?} vs {:?} after {} steps",
+                st.q, want, st.steps
             );
         }
-        eprintln!(
-            "deflection: {:?} vs {:?} after {} steps",
-            st.q, want, st.steps
-        );
     }
 }
