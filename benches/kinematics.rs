@@ -189,6 +189,42 @@ fn simulated_pose(c: &mut Criterion) {
             )
         })
     });
+    // The same truth settled by the static equilibrium right after the move
+    // (simulation.static_below = 1e9): the friction joints end at the kinetic
+    // balance on the side they move to at the end of the move.
+    let mut settings = l6.settings;
+    settings.static_below = 1e9;
+    let truth =
+        calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &settings, l6.seed, 0);
+    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
+    group.bench_function("sim_pose_six_axis_static_after_move", |b| {
+        b.iter(|| {
+            k = (k + 1) % targets.len();
+            black_box(
+                sim.move_and_settle(&targets[k], l6.move_time)
+                    .expect("settled")
+                    .steps,
+            )
+        })
+    });
+    // The bench truth without stick-slip (elastic joints, backlash, compliant
+    // links, eccentricity, true gear), static equilibrium right after the
+    // move: within 2e-12 m of time stepping at dt = 0.25 ms (the unit test
+    // static_settle_matches_a_fine_time_stepping_reference; settle_check).
+    let mut tol = l6.tolerances.clone();
+    tol.friction.clear();
+    let truth = calbench::truth::sampler::sample(&l6.nominal, &tol, &settings, l6.seed, 0);
+    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
+    group.bench_function("sim_pose_six_axis_no_stick_slip_static_after_move", |b| {
+        b.iter(|| {
+            k = (k + 1) % targets.len();
+            black_box(
+                sim.move_and_settle(&targets[k], l6.move_time)
+                    .expect("settled")
+                    .steps,
+            )
+        })
+    });
     group.finish();
 }
 

@@ -139,9 +139,15 @@ pub fn solve(
     let mut rhs = DVector::zeros(n);
     // Per DOF: the active spring piece (stiffness, rest incl. flank) or None
     // for a free joint inside its band held in place (no load).
+    // Flank (−1, 0, +1) per DOF in this and the previous iteration, and the
+    // last step, for the error report.
+    let mut flanks = vec![0.0; n];
+    let mut previous = vec![0.0; n];
+    let mut step = f64::NAN;
     for _ in 0..60 {
         eval(&q, &mut gq, &mut h);
         a.copy_from(&h);
+        previous.copy_from_slice(&flanks);
         let mut changed = false;
         for i in 0..n {
             let p = &passive[i];
@@ -167,9 +173,13 @@ pub fn solve(
                         0.0
                     }
                     _ if push.abs() <= 1e-12 * scale => 0.0,
+                    // A pendulum whose load vanishes inside the band hangs
+                    // there (stable: ∂Q_i/∂q_i < 0), free of its spring.
+                    _ if h[(i, i)] < 0.0 && (e - push / h[(i, i)]).abs() <= p.backlash => 0.0,
                     _ => push.signum(),
                 }
             };
+            flanks[i] = flank;
             let (k, r) = if flank != 0.0 {
                 (p.stiffness, p.rest + flank * p.backlash)
             } else {
@@ -212,7 +222,7 @@ pub fn solve(
         for i in 0..n {
             q[i] += delta[i];
         }
-        let step = delta.amax();
+        step = delta.amax();
         // Consistency of the friction states at the new point.
         if step < 1e-9 {
             eval(&q, &mut gq, &mut h);
@@ -247,9 +257,10 @@ pub fn solve(
             return Ok(q);
         }
     }
-    Err(Error::Simulation(
-        "static equilibrium: Newton's method did not converge in 60 iterations".into(),
-    ))
+    let switching: Vec<usize> = (0..n).filter(|&i| flanks[i] != previous[i]).collect();
+    Err(Error::Simulation(format!(
+        "static equilibrium: Newton's method did not converge in 60 iterations (last step {step:.1e}; degrees of freedom switching flank: {switching:?})"
+    )))
 }
 
 #[cfg(test)]
@@ -392,6 +403,41 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A pendulum whose hanging position lies inside the dead band hangs
+    /// there, free of its spring; outside it, it rests on the near flank.
+    #[test]
+    fn a_pendulum_hangs_inside_its_dead_band() {
+        let (m, r, g) = (3.0, 0.4, 9.81);
+        let eval = |q: &[f64], gq: &mut DVector<f64>, h: &mut DMatrix<f64>| {
+            let dofs = [Dof {
+                prismatic: false,
+                axis: Vector3::y(),
+                point: Point3::origin(),
+                mass: m,
+                com: Point3::new(-r * q[0].sin(), 0.0, -r * q[0].cos()),
+            }];
+            gravity(&dofs, &Vector3::new(0.0, 0.0, -g), gq, h);
+        };
+        let band = |rest: f64| Passive {
+            stiffness: 50.0,
+            rest,
+            backlash: 0.1,
+            static_friction: 0.0,
+            kinetic_friction: 0.0,
+        };
+        let q = solve(&[0.05], &[0.0], &[band(0.02)], eval).unwrap();
+        assert!(q[0].abs() < 1e-15, "{}", q[0]);
+        // Hanging point below the band [0.15, 0.35]: on the lower flank,
+        // k (θ − 0.15) = −m g r sin θ.
+        let q = solve(&[0.3], &[0.0], &[band(0.25)], eval).unwrap();
+        let res = -m * g * r * q[0].sin() - 50.0 * (q[0] - 0.15);
+        assert!(
+            res.abs() < 1e-12 && q[0] < 0.15,
+            "θ {} residual {res}",
+            q[0]
+        );
     }
 
     /// Friction: a joint at rest whose load its static friction can carry
