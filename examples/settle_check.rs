@@ -3,7 +3,7 @@
 //! reference (the same dt, settle speed 1e-11); prints the time per pose and
 //! the largest and mean TCP difference to the reference.
 //! `--ref-dt S` runs the reference with its own time step instead.
-//! `cargo run --release --example settle_check -- scenarios/six_axis.toml [--settle V] [--dt S] [--move S] [--ref-dt S] [--static V] [--no-friction] [--each]`
+//! `cargo run --release --example settle_check -- scenarios/six_axis.toml [--settle V] [--dt S] [--move S] [--ref-dt S] [--static V] [--ref-static V] [--no-friction] [--planned] [--each]`
 use std::time::Instant;
 
 /// Per pose time (ms), the TCPs, settle steps per pose and the joint positions.
@@ -14,8 +14,28 @@ fn main() -> anyhow::Result<()> {
         .get(1)
         .map_or("scenarios/six_axis.toml", |s| s.as_str());
     let sc = calbench::bench::scenario::load(std::path::Path::new(path))?;
+    // --planned: the bench's own planned poses (identification in visiting
+    // order, then verification) instead of 40 large random jumps.
+    let targets: Vec<Vec<f64>> = if args.iter().any(|a| a == "--planned") {
+        let sets = calbench::bench::poses::plan(&sc)?;
+        let lu = calbench::simulate::nominal_gear(&sc.loaded.nominal);
+        sets.identification
+            .iter()
+            .chain(&sets.verification)
+            .map(|q| calbench::simulate::command(&sc.loaded, &lu, q))
+            .collect::<Result<_, _>>()?
+    } else {
+        (0..40)
+            .map(|k| {
+                (0..sc.loaded.nominal.joints.len())
+                    .map(|j| 0.8 * ((k * 7 + j) as f64 * 1.37).sin())
+                    .collect()
+            })
+            .collect()
+    };
     let mut l = sc.loaded;
     let mut ref_dt = None;
+    let mut ref_static = 0.0;
     // --no-friction: the truth without stick-slip.
     if args.iter().any(|a| a == "--no-friction") {
         l.tolerances.friction.clear();
@@ -27,16 +47,10 @@ fn main() -> anyhow::Result<()> {
             "--settle" => l.settings.settle_speed = w[1].parse()?,
             "--ref-dt" => ref_dt = Some(w[1].parse::<f64>()?),
             "--static" => l.settings.static_below = w[1].parse()?,
+            "--ref-static" => ref_static = w[1].parse()?,
             _ => {}
         }
     }
-    let targets: Vec<Vec<f64>> = (0..40)
-        .map(|k| {
-            (0..l.nominal.joints.len())
-                .map(|j| 0.8 * ((k * 7 + j) as f64 * 1.37).sin())
-                .collect()
-        })
-        .collect();
     let run = |settings: &calbench::truth::sampler::SimSettings| -> anyhow::Result<Run> {
         let truth =
             calbench::truth::sampler::sample(&l.nominal, &l.tolerances, settings, l.seed, 0);
@@ -60,7 +74,7 @@ fn main() -> anyhow::Result<()> {
     };
     let mut reference = l.settings;
     reference.settle_speed = 1e-11;
-    reference.static_below = 0.0;
+    reference.static_below = ref_static;
     reference.max_steps = 400_000;
     if let Some(dt) = ref_dt {
         reference.dt = dt;

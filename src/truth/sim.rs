@@ -1123,12 +1123,18 @@ point = [1.6, 0.0, 0.5]
     /// joints, backlash, compliant links, eccentricity, true gear) right after
     /// a move at dt = 10 ms lands within 1e-8 m of time stepping at
     /// dt = 0.25 ms settled below 1e-11 rad/s (measured: ≤ 2e-12 m over 40
-    /// poses, `examples/settle_check --no-friction --static 1e9 --ref-dt 0.00025`).
+    /// poses, `examples/settle_check --no-friction --static 1e9 --ref-dt 0.00025`);
+    /// with stick-slip, the static settle right after the move gives the same
+    /// at both steps wherever the friction joint ends the move clearly
+    /// sliding (on the bench's planned poses 286 of 301 to the bit; the rest
+    /// end the move nearly at rest, and the side it stops on flips).
     #[test]
     fn static_settle_matches_a_fine_time_stepping_reference() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
         let mut sc = crate::bench::scenario::load(&path).unwrap();
         let l = &mut sc.loaded;
+        let sticky = l.tolerances.clone();
+        assert!(!sticky.friction.is_empty());
         l.tolerances.friction.clear();
         let poses: Vec<Vec<f64>> = (0..3)
             .map(|k| {
@@ -1137,13 +1143,16 @@ point = [1.6, 0.0, 0.5]
                     .collect()
             })
             .collect();
-        let run = |dt: f64, settle_speed: f64, static_below: f64| {
+        let run = |tolerances: &crate::truth::sampler::Tolerances,
+                   dt: f64,
+                   settle_speed: f64,
+                   static_below: f64| {
             let mut settings = l.settings;
             settings.dt = dt;
             settings.settle_speed = settle_speed;
             settings.static_below = static_below;
             settings.max_steps = 400_000;
-            let truth = crate::truth::sampler::sample(&l.nominal, &l.tolerances, &settings, 11, 0);
+            let truth = crate::truth::sampler::sample(&l.nominal, tolerances, &settings, 11, 0);
             assert!(truth.spec.joints.iter().any(|j| j.backlash > 0.0));
             let mut sim = SimRobot::new(truth.spec).unwrap();
             poses
@@ -1151,11 +1160,24 @@ point = [1.6, 0.0, 0.5]
                 .map(|h| sim.move_and_settle(h, 0.2).unwrap().tools[0])
                 .collect::<Vec<_>>()
         };
-        let fast = run(0.01, 1e-9, 1e9);
-        let reference = run(2.5e-4, 1e-11, 0.0);
+        let fast = run(&l.tolerances, 0.01, 1e-9, 1e9);
+        let reference = run(&l.tolerances, 2.5e-4, 1e-11, 0.0);
         for (k, (a, b)) in fast.iter().zip(&reference).enumerate() {
             let d = (a - b).norm();
             assert!(d < 1e-8, "pose {k}: {d:e} m from the reference");
+        }
+        // With the stick-slip of joint 2, settled by the static equilibrium
+        // right after the move (the bench's six_axis setting): the move ends
+        // with joint 2 sliding, it stops at its kinetic balance on that side,
+        // the same as after the move stepped at dt = 0.25 ms (to rounding).
+        let fast = run(&sticky, 0.01, 1e-9, 1e9);
+        let reference = run(&sticky, 2.5e-4, 1e-9, 1e9);
+        for (k, (a, b)) in fast.iter().zip(&reference).enumerate() {
+            let d = (a - b).norm();
+            assert!(
+                d < 1e-10,
+                "stick-slip, pose {k}: {d:e} m from the reference"
+            );
         }
     }
 
