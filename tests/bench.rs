@@ -234,10 +234,19 @@ fn outputs_and_interruption() {
         "{hist}"
     );
 
-    // Interrupted: killed while the robots run, nothing is written.
+    // Interrupted: killed while the robots run (200 of them: the small
+    // scenario's 2 finish within the 300 ms), nothing is written.
     let out2 = tmp.path().join("killed");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args(["run", &sc, "--quiet", "--out", out2.to_str().unwrap()])
+        .args([
+            "run",
+            &sc,
+            "--quiet",
+            "--robots",
+            "200",
+            "--out",
+            out2.to_str().unwrap(),
+        ])
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(300));

@@ -94,6 +94,18 @@ pub struct Passive {
     pub kinetic_friction: f64,
 }
 
+/// The result of [`solve`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equilibrium {
+    /// Equilibrium positions per DOF.
+    pub q: Vec<f64>,
+    /// A sliding joint with friction had its balance behind it (or was
+    /// decelerating inside its dead band) and was stopped where it was: its
+    /// real stop depends on the energy it still has, so the caller should
+    /// step the dynamics on unless that joint is (nearly) at rest.
+    pub overshoot: bool,
+}
+
 /// Speed below which a joint with friction counts as stuck (the simulated
 /// robot's switch between static and kinetic friction).
 pub const STICK_SPEED: f64 = 1e-6;
@@ -112,13 +124,13 @@ enum Friction {
 /// that lies behind it (then it stops where it is); a joint inside its dead
 /// band moves to the flank its load pushes it to. `eval(q, Q, H)` writes the
 /// generalised gravity force and its derivative at `q`. Returns the
-/// equilibrium positions, or an error if Newton's method does not converge.
+/// equilibrium, or an error if Newton's method does not converge.
 pub fn solve(
     q0: &[f64],
     qd0: &[f64],
     passive: &[Passive],
     mut eval: impl FnMut(&[f64], &mut DVector<f64>, &mut DMatrix<f64>),
-) -> Result<Vec<f64>> {
+) -> Result<Equilibrium> {
     let n = q0.len();
     let mut fric: Vec<Friction> = (0..n)
         .map(|i| {
@@ -144,6 +156,7 @@ pub fn solve(
     let mut flanks = vec![0.0; n];
     let mut previous = vec![0.0; n];
     let mut step = f64::NAN;
+    let mut overshoot = false;
     for _ in 0..60 {
         eval(&q, &mut gq, &mut h);
         a.copy_from(&h);
@@ -169,6 +182,7 @@ pub fn solve(
                     Friction::Sliding(s) if push * s <= 0.0 => {
                         // Decelerating inside the band: it stops there.
                         fric[i] = Friction::Held(q[i]);
+                        overshoot = true;
                         changed = true;
                         0.0
                     }
@@ -247,6 +261,7 @@ pub fn solve(
                     Friction::Sliding(s) if (q[i] - q0[i]) * s < 0.0 => {
                         // Its balance lies behind it: it stops where it was.
                         fric[i] = Friction::Held(q0[i]);
+                        overshoot = true;
                         changed = true;
                     }
                     _ => {}
@@ -254,7 +269,7 @@ pub fn solve(
             }
         }
         if !changed && step < 1e-13 {
-            return Ok(q);
+            return Ok(Equilibrium { q, overshoot });
         }
     }
     let switching: Vec<usize> = (0..n).filter(|&i| flanks[i] != previous[i]).collect();
@@ -392,7 +407,7 @@ mod tests {
         let g = Vector3::new(0.0, 0.0, -9.81);
         for b in [0.0, 1e-3] {
             let p = passive(2e4, b, 0.0, 0.0);
-            let q = solve(&[0.2, 0.2, 0.2], &[0.0; 3], &p, eval(g)).unwrap();
+            let q = solve(&[0.2, 0.2, 0.2], &[0.0; 3], &p, eval(g)).unwrap().q;
             let r = residual(&q, &p, &g);
             for i in 0..3 {
                 assert!(r[i].abs() < 1e-9, "b {b}: residual {i} = {}", r[i]);
@@ -427,11 +442,11 @@ mod tests {
             static_friction: 0.0,
             kinetic_friction: 0.0,
         };
-        let q = solve(&[0.05], &[0.0], &[band(0.02)], eval).unwrap();
+        let q = solve(&[0.05], &[0.0], &[band(0.02)], eval).unwrap().q;
         assert!(q[0].abs() < 1e-15, "{}", q[0]);
         // Hanging point below the band [0.15, 0.35]: on the lower flank,
         // k (θ − 0.15) = −m g r sin θ.
-        let q = solve(&[0.3], &[0.0], &[band(0.25)], eval).unwrap();
+        let q = solve(&[0.3], &[0.0], &[band(0.25)], eval).unwrap().q;
         let res = -m * g * r * q[0].sin() - 50.0 * (q[0] - 0.15);
         assert!(
             res.abs() < 1e-12 && q[0] < 0.15,
@@ -447,7 +462,7 @@ mod tests {
     fn friction_holds_or_balances_kinetic_friction() {
         let g = Vector3::new(0.0, 0.0, -9.81);
         let free = passive(2e4, 0.0, 0.0, 0.0);
-        let qf = solve(&[0.2; 3], &[0.0; 3], &free, eval(g)).unwrap();
+        let qf = solve(&[0.2; 3], &[0.0; 3], &free, eval(g)).unwrap().q;
         // Held: start 1e-3 off the frictionless equilibrium on joint 0, static
         // friction above the spring force that takes.
         let mut p = free.clone();
@@ -455,21 +470,23 @@ mod tests {
         p[0].kinetic_friction = 2e4 * 0.5e-3;
         let mut start = qf.clone();
         start[0] += 1e-3;
-        let q = solve(&start, &[0.0; 3], &p, eval(g)).unwrap();
+        let q = solve(&start, &[0.0; 3], &p, eval(g)).unwrap().q;
         assert_eq!(q[0], start[0]);
         // Sliding toward the equilibrium: stops where the spring's pull
         // (the residual without friction) equals f_k, short of it.
-        let q = solve(&start, &[-0.1, 0.0, 0.0], &p, eval(g)).unwrap();
+        let q = solve(&start, &[-0.1, 0.0, 0.0], &p, eval(g)).unwrap().q;
         let r = residual(&q, &p, &g);
         assert!((r[0] + p[0].kinetic_friction).abs() < 1e-9, "{}", r[0]);
         assert!(q[0] > qf[0] && q[0] < start[0]);
-        // Sliding away from it: its balance lies behind, it stops at once.
-        let q = solve(&start, &[0.1, 0.0, 0.0], &p, eval(g)).unwrap();
-        assert_eq!(q[0], start[0]);
+        // Sliding away from it: its balance lies behind, it is stopped where
+        // it is and the caller told (it still has energy to spend).
+        let e = solve(&start, &[0.1, 0.0, 0.0], &p, eval(g)).unwrap();
+        assert_eq!(e.q[0], start[0]);
+        assert!(e.overshoot);
         // Static friction too weak to hold 1e-3 of spring wind-up: slides.
         p[0].static_friction = 2e4 * 0.5e-3;
         p[0].kinetic_friction = 2e4 * 0.4e-3;
-        let q = solve(&start, &[0.0; 3], &p, eval(g)).unwrap();
+        let q = solve(&start, &[0.0; 3], &p, eval(g)).unwrap().q;
         let r = residual(&q, &p, &g);
         assert!((r[0] + p[0].kinetic_friction).abs() < 1e-9, "{}", r[0]);
         assert!(q[0] < start[0]);

@@ -546,8 +546,10 @@ impl SimRobot {
     /// (`equilibrium::solve`: the friction states — held or sliding — and
     /// the backlash flanks of this moment, gravity from the multibody's own
     /// forward kinematics and mass data), then sets the multibody there at
-    /// rest.
-    fn static_settle(&mut self) -> Result<()> {
+    /// rest and returns true. Returns false, the state untouched, when a
+    /// sliding joint with friction has already passed its balance (where it
+    /// stops then depends on the energy it has left: the caller steps on).
+    fn static_settle(&mut self) -> Result<bool> {
         let g = Vector3::new(
             self.world.gravity.x,
             self.world.gravity.y,
@@ -619,7 +621,7 @@ impl SimRobot {
                 current[id - 1] = coordinate(link, axes[id].1);
             }
         };
-        let q = equilibrium::solve(&q0, &qd0, &passive, |q, gq, h| {
+        let solved = equilibrium::solve(&q0, &qd0, &passive, |q, gq, h| {
             set(mb, q);
             for id in 1..nl {
                 let link = mb.link(id).expect("link");
@@ -637,7 +639,16 @@ impl SimRobot {
                 };
             }
             equilibrium::gravity(&dofs, &g, gq, h);
-        })?;
+        });
+        let q = match solved {
+            Ok(e) if !e.overshoot => e.q,
+            other => {
+                // Back to the state of the step (the solve moved the links).
+                set(mb, &q0);
+                mb.update_rigid_bodies(&mut self.world.bodies, true);
+                return other.map(|_| false);
+            }
+        };
         set(mb, &q);
         mb.generalized_velocity_mut().fill(0.0);
         let handles: Vec<RigidBodyHandle> = mb.links().map(|l| l.rigid_body_handle()).collect();
@@ -650,7 +661,7 @@ impl SimRobot {
         }
         self.read_state();
         self.apply_gear();
-        Ok(())
+        Ok(true)
     }
 
     /// The current motor encoder values.
@@ -735,10 +746,13 @@ impl SimRobot {
             } else {
                 calm = 0;
             }
-            if self.spec.static_below > 0.0 && step > 1 && self.max_speed() < self.spec.static_below
+            if self.spec.static_below > 0.0
+                && step > 1
+                && self.max_speed() < self.spec.static_below
+                && self
+                    .static_settle()
+                    .map_err(|e| within(e, &format!("settling, after step {step}")))?
             {
-                self.static_settle()
-                    .map_err(|e| within(e, &format!("settling, after step {step}")))?;
                 return Ok(Settled {
                     q: self.q.clone(),
                     tools: self.tool_positions(),
