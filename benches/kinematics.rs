@@ -172,7 +172,8 @@ fn simulated_pose(c: &mut Criterion) {
         })
     });
     // The bench scenario's truth and settings (stick-slip joint 2, backlash,
-    // compliant links; dt = 10 ms, 0.2 s move, settle below 1e-9 rad/s).
+    // compliant links; dt = 10 ms, 0.2 s move, static equilibrium right after
+    // the move).
     let bench_sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
     let s6 = calbench::bench::scenario::load(&bench_sc).expect("scenario");
     let l6 = &s6.loaded;
@@ -189,15 +190,15 @@ fn simulated_pose(c: &mut Criterion) {
             )
         })
     });
-    // The same truth settled by the static equilibrium right after the move
-    // (simulation.static_below = 1e9): the friction joints end at the kinetic
-    // balance on the side they move to at the end of the move.
-    let mut settings = l6.settings;
-    settings.static_below = 1e9;
+    // The same truth stepped through the ringing after the move down to
+    // 1 mrad/s, then the static equilibrium (simulation.static_below = 1e-3;
+    // the scenario itself settles statically right after the move).
+    let mut ringing = l6.settings;
+    ringing.static_below = 1e-3;
     let truth =
-        calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &settings, l6.seed, 0);
+        calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &ringing, l6.seed, 0);
     let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
-    group.bench_function("sim_pose_six_axis_static_after_move", |b| {
+    group.bench_function("sim_pose_six_axis_static_below_1mrad_s", |b| {
         b.iter(|| {
             k = (k + 1) % targets.len();
             black_box(
@@ -213,6 +214,8 @@ fn simulated_pose(c: &mut Criterion) {
     // static_settle_matches_a_fine_time_stepping_reference; settle_check).
     let mut tol = l6.tolerances.clone();
     tol.friction.clear();
+    let mut settings = l6.settings;
+    settings.static_below = 1e9;
     let truth = calbench::truth::sampler::sample(&l6.nominal, &tol, &settings, l6.seed, 0);
     let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
     group.bench_function("sim_pose_six_axis_no_stick_slip_static_after_move", |b| {
