@@ -195,8 +195,7 @@ fn simulated_pose(c: &mut Criterion) {
     // the scenario itself settles statically right after the move).
     let mut ringing = l6.settings;
     ringing.static_below = 1e-3;
-    let truth =
-        calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &ringing, l6.seed, 0);
+    let truth = calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &ringing, l6.seed, 0);
     let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
     group.bench_function("sim_pose_six_axis_static_below_1mrad_s", |b| {
         b.iter(|| {
