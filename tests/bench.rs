@@ -95,6 +95,11 @@ fn bad_scenarios_are_refused_before_work() {
             vec![("robots = 20", "robots = 0")],
             "monte_carlo.robots",
         ),
+        (
+            "negative static-settle speed",
+            vec![("static_below = 1e9", "static_below = -1.0")],
+            "simulation.static_below",
+        ),
     ];
     for (what, edits, key) in cases {
         let sc = scenario(d, "six_axis", &edits);
