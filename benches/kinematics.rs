@@ -115,14 +115,33 @@ fn non_geometric(c: &mut Criterion) {
     });
 }
 
-/// One settled pose of the bundled 6-axis robot from the previous pose: a 1 s
-/// motor-space move and the settle (dt = 1 ms), stick-slip on joint 2.
-fn simulated_pose(c: &mut Criterion) {
-    let sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/simulate_six_axis.toml");
-    let l = calbench::simulate::load(&sc).expect("scenario");
-    let truth =
-        calbench::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), 0);
+/// Benchmarks one settled pose (move from the previous pose + settle) of the
+/// true robot `truth`, cycling through `targets`.
+fn settled_pose(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    truth: calbench::truth::sampler::TrueRobot,
+    targets: &[Vec<f64>],
+    move_time: f64,
+) {
     let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
+    let mut k = 0;
+    group.bench_function(name, |b| {
+        b.iter(|| {
+            k = (k + 1) % targets.len();
+            black_box(
+                sim.move_and_settle(&targets[k], move_time)
+                    .expect("settled")
+                    .steps,
+            )
+        })
+    });
+}
+
+/// One settled pose of the bundled 6-axis robot from the previous pose, for
+/// several truths and settle settings (results/PERFORMANCE.md).
+fn simulated_pose(c: &mut Criterion) {
+    use calbench::truth::sampler::sample;
     let targets: Vec<Vec<f64>> = (0..8)
         .map(|k| {
             (0..6)
@@ -130,103 +149,84 @@ fn simulated_pose(c: &mut Criterion) {
                 .collect()
         })
         .collect();
-    let mut k = 0;
     let mut group = c.benchmark_group("sim");
     group.sample_size(20);
-    group.bench_function("sim_pose_six_axis_move_1s_and_settle", |b| {
-        b.iter(|| {
-            k = (k + 1) % targets.len();
-            black_box(
-                sim.move_and_settle(&targets[k], l.move_time)
-                    .expect("settled")
-                    .steps,
-            )
-        })
-    });
-    // Elastic joints only (no backlash, stick-slip or link compliance), the
-    // large step and early exit that this truth allows: dt = 10 ms, 0.1 s
-    // move, settled below 1e-6 rad/s (within 0.1 µm of a dt = 0.25 ms run,
-    // see results/PERFORMANCE.md).
+    // scenarios/simulate_six_axis.toml as is: time stepping only (dt = 1 ms,
+    // 1 s move), stick-slip on joint 2.
+    let sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/simulate_six_axis.toml");
+    let l = calbench::simulate::load(&sc).expect("scenario");
+    let truth = sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), 0);
+    settled_pose(
+        &mut group,
+        "sim_pose_six_axis_move_1s_and_settle",
+        truth,
+        &targets,
+        l.move_time,
+    );
+    // Elastic joints only (no backlash, stick-slip or link compliance), time
+    // stepping with the large step and early exit that this truth allows:
+    // dt = 10 ms, 0.1 s move, settled below 1e-6 rad/s (18 nm from a
+    // dt = 0.25 ms run, see results/PERFORMANCE.md).
     let mut fast = calbench::simulate::load(&sc).expect("scenario");
     fast.tolerances.backlash = 0.0;
     fast.tolerances.friction.clear();
     fast.tolerances.link_ei.clear();
     fast.settings.dt = 0.01;
     fast.settings.settle_speed = 1e-6;
-    let truth = calbench::truth::sampler::sample(
+    let truth = sample(
         &fast.nominal,
         &fast.tolerances,
         &fast.settings,
         fast.seed(),
         0,
     );
-    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
-    group.bench_function("sim_pose_six_axis_elastic_dt10ms", |b| {
-        b.iter(|| {
-            k = (k + 1) % targets.len();
-            black_box(
-                sim.move_and_settle(&targets[k], 0.1)
-                    .expect("settled")
-                    .steps,
-            )
-        })
-    });
+    settled_pose(
+        &mut group,
+        "sim_pose_six_axis_elastic_dt10ms",
+        truth,
+        &targets,
+        0.1,
+    );
     // The bench scenario's truth and settings (stick-slip joint 2, backlash,
     // compliant links; dt = 10 ms, 0.2 s move, static equilibrium right after
     // the move).
     let bench_sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
     let s6 = calbench::bench::scenario::load(&bench_sc).expect("scenario");
     let l6 = &s6.loaded;
-    let truth =
-        calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &l6.settings, l6.seed, 0);
-    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
-    group.bench_function("sim_pose_six_axis_bench_scenario", |b| {
-        b.iter(|| {
-            k = (k + 1) % targets.len();
-            black_box(
-                sim.move_and_settle(&targets[k], l6.move_time)
-                    .expect("settled")
-                    .steps,
-            )
-        })
-    });
+    let truth = sample(&l6.nominal, &l6.tolerances, &l6.settings, l6.seed, 0);
+    settled_pose(
+        &mut group,
+        "sim_pose_six_axis_bench_scenario",
+        truth,
+        &targets,
+        l6.move_time,
+    );
     // The same truth stepped through the ringing after the move down to
-    // 1 mrad/s, then the static equilibrium (simulation.static_below = 1e-3;
-    // the scenario itself settles statically right after the move).
+    // 1 mrad/s, then the static equilibrium (simulation.static_below = 1e-3).
     let mut ringing = l6.settings;
     ringing.static_below = 1e-3;
-    let truth = calbench::truth::sampler::sample(&l6.nominal, &l6.tolerances, &ringing, l6.seed, 0);
-    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
-    group.bench_function("sim_pose_six_axis_static_below_1mrad_s", |b| {
-        b.iter(|| {
-            k = (k + 1) % targets.len();
-            black_box(
-                sim.move_and_settle(&targets[k], l6.move_time)
-                    .expect("settled")
-                    .steps,
-            )
-        })
-    });
+    let truth = sample(&l6.nominal, &l6.tolerances, &ringing, l6.seed, 0);
+    settled_pose(
+        &mut group,
+        "sim_pose_six_axis_static_below_1mrad_s",
+        truth,
+        &targets,
+        l6.move_time,
+    );
     // The bench truth without stick-slip (elastic joints, backlash, compliant
     // links, eccentricity, true gear), static equilibrium right after the
     // move: within 2e-12 m of time stepping at dt = 0.25 ms (the unit test
     // static_settle_matches_a_fine_time_stepping_reference; settle_check).
     let mut tol = l6.tolerances.clone();
     tol.friction.clear();
-    let mut settings = l6.settings;
-    settings.static_below = 1e9;
-    let truth = calbench::truth::sampler::sample(&l6.nominal, &tol, &settings, l6.seed, 0);
-    let mut sim = calbench::truth::sim::SimRobot::new(truth.spec).expect("sim");
-    group.bench_function("sim_pose_six_axis_no_stick_slip_static_after_move", |b| {
-        b.iter(|| {
-            k = (k + 1) % targets.len();
-            black_box(
-                sim.move_and_settle(&targets[k], l6.move_time)
-                    .expect("settled")
-                    .steps,
-            )
-        })
-    });
+    let truth = sample(&l6.nominal, &tol, &l6.settings, l6.seed, 0);
+    settled_pose(
+        &mut group,
+        "sim_pose_six_axis_no_stick_slip_static_after_move",
+        truth,
+        &targets,
+        l6.move_time,
+    );
     group.finish();
 }
 
