@@ -121,8 +121,10 @@ enum Friction {
 /// at the switch from the dynamic settle): a joint with friction that is at
 /// rest stays where it is while its static friction can hold it; a sliding
 /// one comes to rest where the forces balance its kinetic friction, unless
-/// that lies behind it (then it stops where it is); a joint inside its dead
-/// band moves to the flank its load pushes it to. `eval(q, Q, H)` writes the
+/// that lies behind it (then it is stopped where it is and
+/// `Equilibrium::overshoot` is set); a joint inside its dead band moves to
+/// the flank its load pushes it to, or hangs inside it where its load
+/// vanishes there. `eval(q, Q, H)` writes the
 /// generalised gravity force and its derivative at `q`. Returns the
 /// equilibrium, or an error if Newton's method does not converge.
 pub fn solve(
@@ -149,8 +151,6 @@ pub fn solve(
     let mut h = DMatrix::zeros(n, n);
     let mut a = DMatrix::zeros(n, n);
     let mut rhs = DVector::zeros(n);
-    // Per DOF: the active spring piece (stiffness, rest incl. flank) or None
-    // for a free joint inside its band held in place (no load).
     // Flank (−1, 0, +1) per DOF in this and the previous iteration, and the
     // last step, for the error report.
     let mut flanks = vec![0.0; n];

@@ -207,9 +207,8 @@ pub struct SimRobot {
     /// Damping per joint (near critical for the joint's own mode).
     damping: Vec<f64>,
     /// Per multibody link (index = link id, 0 the fixed base): the axis of
-    /// its degree of freedom at the zero position (world) and whether it is
-    /// prismatic.
-    dof_axes: Vec<(Vector3<f64>, bool)>,
+    /// its degree of freedom at the zero position (world) and its kind.
+    dof_axes: Vec<(Vector3<f64>, JointKind)>,
 }
 
 impl SimRobot {
@@ -332,7 +331,7 @@ impl SimRobot {
             let Some(jh) = last_joint else {
                 return Err(Error::Simulation("rapier refused a multibody joint".into()));
             };
-            joint_handles.push((jh, j.direction, j.kind == JointKind::Prismatic));
+            joint_handles.push((jh, j.direction, j.kind));
             prev = h;
             prev_origin = o;
             if let Some(f) = flex {
@@ -391,7 +390,7 @@ impl SimRobot {
                         return Err(Error::Simulation("rapier refused a link hinge".into()));
                     };
                     hinge_handles.push((hh, *stiff, 2.0 * (stiff * inertia_about(a)).sqrt()));
-                    axes.push((hh, *a, false));
+                    axes.push((hh, *a, JointKind::Revolute));
                     parent = hb;
                     anchor = Vector3::zeros();
                 }
@@ -428,10 +427,10 @@ impl SimRobot {
             |h: MultibodyJointHandle| world.multibody_joints.get(h).map(|(_, l)| l).unwrap_or(0);
         let joint_link: Vec<usize> = joint_handles.iter().map(|&(h, _, _)| link_of(h)).collect();
         let n_links = 1 + joint_handles.len() + hinge_handles.len();
-        let mut dof_axes = vec![(Vector3::zeros(), false); n_links];
-        for &(h, a, prismatic) in joint_handles.iter().chain(&axes) {
+        let mut dof_axes = vec![(Vector3::zeros(), JointKind::Revolute); n_links];
+        for &(h, a, kind) in joint_handles.iter().chain(&axes) {
             if let Some(slot) = dof_axes.get_mut(link_of(h)) {
-                *slot = (a, prismatic);
+                *slot = (a, kind);
             }
         }
         let hinges: Vec<(usize, f64, f64)> = hinge_handles
@@ -561,7 +560,7 @@ impl SimRobot {
         let nl = mb.num_links();
         let n = nl - 1;
         let coordinate =
-            |l: &MultibodyLink, prismatic: bool| l.joint.coords()[if prismatic { 0 } else { 3 }];
+            |l: &MultibodyLink, kind: JointKind| l.joint.coords()[Self::dof_axis(kind)];
         // A chain of 1-DOF links in assembly order (as built).
         let mut q0 = vec![0.0; n];
         for id in 1..nl {
@@ -631,7 +630,7 @@ impl SimRobot {
                 let p = pose.translation;
                 let c = pose.transform_point(rb.local_center_of_mass());
                 dofs[id - 1] = equilibrium::Dof {
-                    prismatic: axes[id].1,
+                    prismatic: axes[id].1 == JointKind::Prismatic,
                     axis: Vector3::new(a.x, a.y, a.z),
                     point: Point3::new(p.x, p.y, p.z),
                     mass: rb.mass(),
