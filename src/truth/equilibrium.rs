@@ -106,6 +106,21 @@ pub struct Equilibrium {
     pub overshoot: bool,
 }
 
+impl Passive {
+    /// The spring force at position `q`: `−k (q − r ∓ b)` on a flank, zero
+    /// inside the dead band `|q − r| ≤ b`.
+    pub fn spring(&self, q: f64) -> f64 {
+        let e = q - self.rest;
+        if e > self.backlash {
+            -self.stiffness * (e - self.backlash)
+        } else if e < -self.backlash {
+            -self.stiffness * (e + self.backlash)
+        } else {
+            0.0
+        }
+    }
+}
+
 /// Speed below which a joint with friction counts as stuck (the simulated
 /// robot's switch between static and kinetic friction).
 pub const STICK_SPEED: f64 = 1e-6;
@@ -242,14 +257,7 @@ pub fn solve(
             eval(&q, &mut gq, &mut h);
             for i in 0..n {
                 let p = &passive[i];
-                let e = q[i] - p.rest;
-                let spring = if e > p.backlash {
-                    -p.stiffness * (e - p.backlash)
-                } else if e < -p.backlash {
-                    -p.stiffness * (e + p.backlash)
-                } else {
-                    0.0
-                };
+                let spring = p.spring(q[i]);
                 match fric[i] {
                     Friction::Held(_) => {
                         let carried = gq[i] + spring;
@@ -381,19 +389,7 @@ mod tests {
         let mut gq = DVector::zeros(3);
         let mut h = DMatrix::zeros(3, 3);
         gravity(&chain(q), g, &mut gq, &mut h);
-        (0..3)
-            .map(|i| {
-                let e = q[i] - p[i].rest;
-                let s = if e > p[i].backlash {
-                    -p[i].stiffness * (e - p[i].backlash)
-                } else if e < -p[i].backlash {
-                    -p[i].stiffness * (e + p[i].backlash)
-                } else {
-                    0.0
-                };
-                gq[i] + s
-            })
-            .collect()
+        (0..3).map(|i| gq[i] + p[i].spring(q[i])).collect()
     }
 
     fn eval(g: Vector3<f64>) -> impl FnMut(&[f64], &mut DVector<f64>, &mut DMatrix<f64>) {

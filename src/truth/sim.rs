@@ -738,16 +738,16 @@ impl SimRobot {
         for step in 1..=self.spec.max_steps {
             self.step()
                 .map_err(|e| within(e, &format!("settling, at step {step}")))?;
-            if self.qd.iter().all(|x| x.abs() < self.spec.settle_speed)
-                && self.max_speed() < self.spec.settle_speed
-            {
+            // The largest generalised speed covers the joints and the hinges.
+            let speed = self.max_speed();
+            if speed < self.spec.settle_speed {
                 calm += 1;
             } else {
                 calm = 0;
             }
             if self.spec.static_below > 0.0
                 && step > 1
-                && self.max_speed() < self.spec.static_below
+                && speed < self.spec.static_below
                 && self
                     .static_settle()
                     .map_err(|e| within(e, &format!("settling, after step {step}")))?
