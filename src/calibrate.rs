@@ -2,18 +2,57 @@
 //! analysis, identification, verification and the report.
 
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::{GnOptions, GnResult, identify};
+use crate::identify::diagnostics::{Diagnostics, diagnose};
+use crate::identify::fit::{Fit, fit};
+use crate::identify::gauss_newton::{GnOptions, GnResult};
+use crate::identify::outliers::{Outlier, OutlierMode, flag, studentized, without};
 use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
-use crate::identify::registration::register;
 use crate::identify::report::*;
+use crate::identify::select::{CvOptions, DEFAULT_K_GRID, Selection, cross_validate};
+use crate::identify::significance::{Significance, sigma_hat};
 use crate::identify::stats::ErrorStats;
+use crate::identify::warnings::{self, WEAK_T, Warning};
 use crate::model::KinematicModel;
 use crate::model::chain::JointForm;
 use crate::model::params::{Group, GroupSet, TCP_SCALE};
+use serde_json::json;
 use std::time::Instant;
 
+/// How much model the data support (README, "Model selection").
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Select {
+    /// Every numerically identifiable parameter (`--rank-tolerance` only).
+    Rank,
+    /// The statistically supported rank (the default).
+    Significance,
+    /// Cross-validated choice among group codes and significance factors.
+    Cv,
+}
+
+impl Select {
+    /// Parses `rank`, `significance` or `cv`.
+    pub fn parse(s: &str) -> Result<Select> {
+        match s {
+            "rank" => Ok(Select::Rank),
+            "significance" => Ok(Select::Significance),
+            "cv" => Ok(Select::Cv),
+            _ => Err(Error::Identification(format!(
+                "selection '{s}': expected rank, significance or cv"
+            ))),
+        }
+    }
+    /// The name used in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Select::Rank => "rank",
+            Select::Significance => "significance",
+            Select::Cv => "cv",
+        }
+    }
+}
+
 /// Options of a calibration.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct CalibrateOptions {
     /// Groups to identify (the base frame and tool points are always fitted).
     pub groups: GroupSet,
@@ -21,6 +60,26 @@ pub struct CalibrateOptions {
     pub gn: GnOptions,
     /// Correlations above this absolute value are reported.
     pub correlation_threshold: f64,
+    /// Model selection policy.
+    pub select: Select,
+    /// Significance rule (its `k` is the factor of `Select::Significance`).
+    pub significance: Significance,
+    /// Codes among which `Select::Cv` chooses (empty: `groups` only).
+    pub cv_groups: Vec<GroupSet>,
+    /// Significance factors among which `Select::Cv` chooses.
+    pub k_grid: Vec<f64>,
+    /// Cross-validation folds.
+    pub folds: usize,
+    /// Seed of the fold assignment.
+    pub cv_seed: u64,
+    /// Outlier analysis.
+    pub outliers: OutlierMode,
+    /// Studentized-residual threshold of the outlier analysis.
+    pub outlier_threshold: f64,
+    /// Name of the identification data (outlier listings).
+    pub source: String,
+    /// Whether to compute the residual diagnostics.
+    pub diagnostics: bool,
 }
 
 impl Default for CalibrateOptions {
@@ -29,6 +88,16 @@ impl Default for CalibrateOptions {
             groups: GroupSet::KINEMATIC,
             gn: GnOptions::default(),
             correlation_threshold: 0.95,
+            select: Select::Significance,
+            significance: Significance::default(),
+            cv_groups: Vec::new(),
+            k_grid: DEFAULT_K_GRID.to_vec(),
+            folds: 5,
+            cv_seed: 0,
+            outliers: OutlierMode::Report,
+            outlier_threshold: 4.0,
+            source: "data".into(),
+            diagnostics: true,
         }
     }
 }
@@ -46,7 +115,7 @@ pub struct Calibration {
     pub gn: GnResult,
     /// The report.
     pub report: Report,
-    /// The identification poses.
+    /// The identification poses (as given, rejected points included).
     pub ident: Vec<Observation>,
     /// The verification poses.
     pub verif: Vec<Observation>,
@@ -80,9 +149,138 @@ fn check_obs(model: &KinematicModel, obs: &[Observation], what: &str) -> Result<
     Ok(())
 }
 
+/// The final model: which groups, which significance factor, and why.
+fn choose(
+    model: &KinematicModel,
+    ident: &[Observation],
+    opts: &CalibrateOptions,
+) -> Result<(GroupSet, Significance, Selection)> {
+    let sig = opts.significance;
+    Ok(match opts.select {
+        Select::Rank => (
+            opts.groups,
+            Significance { k: 0.0, ..sig },
+            Selection {
+                method: "rank".into(),
+                chosen: format!("{} k=0", opts.groups.code()),
+                reason: format!(
+                    "numerical rank: every selected parameter whose |R_jj| exceeds {} µm per scale unit",
+                    opts.gn.rank_tolerance
+                ),
+                candidates: Vec::new(),
+            },
+        ),
+        Select::Significance => (
+            opts.groups,
+            sig,
+            Selection {
+                method: "significance".into(),
+                chosen: format!("{} k={}", opts.groups.code(), sig.k),
+                reason: format!(
+                    "statistically supported rank: a parameter is kept if a tolerance-sized error of it (angle {:.3}°, length {:.1} mm) moves the residuals by at least k = {} times the noise, |R_jj| δ ≥ k σ",
+                    sig.plausible.angle.to_degrees(),
+                    sig.plausible.length * 1e3,
+                    sig.k
+                ),
+                candidates: Vec::new(),
+            },
+        ),
+        Select::Cv => {
+            let cv = CvOptions {
+                folds: opts.folds,
+                seed: opts.cv_seed,
+                groups: if opts.cv_groups.is_empty() {
+                    vec![opts.groups]
+                } else {
+                    opts.cv_groups.clone()
+                },
+                k_grid: opts.k_grid.clone(),
+            };
+            let (c, s) = cross_validate(model, ident, &opts.gn, &sig, &cv)?;
+            (c.groups, Significance { k: c.k, ..sig }, s)
+        }
+    })
+}
+
+/// The fit on the identification poses with the outlier analysis: flagged
+/// points are reported, or (`reject`) removed and the model refitted until
+/// no new point is flagged (at most 5 rounds).
+fn fit_with_outliers(
+    first: Fit,
+    model: &KinematicModel,
+    ident: &[Observation],
+    groups: GroupSet,
+    sig: &Significance,
+    opts: &CalibrateOptions,
+) -> Result<(Fit, Vec<Observation>, Vec<Outlier>)> {
+    let mut current = ident.to_vec();
+    let mut f = first;
+    let mut outliers: Vec<Outlier> = Vec::new();
+    if opts.outliers == OutlierMode::Off {
+        return Ok((f, current, outliers));
+    }
+    for _round in 0..5 {
+        let pb = CalibrationProblem::new(&f.model, &current);
+        let t = studentized(&pb, &f.supported.gn, sig.sigma)?;
+        let mut r = Vec::new();
+        pb.residuals_m(f.p(), &mut r);
+        let flagged = flag(&current, &t, &r, opts.outlier_threshold, &opts.source);
+        if opts.outliers == OutlierMode::Report {
+            outliers = flagged;
+            break;
+        }
+        if flagged.is_empty() {
+            break;
+        }
+        outliers.extend(flagged.into_iter().map(|mut o| {
+            o.removed = true;
+            o
+        }));
+        current = without(ident, &outliers);
+        if residual_count(&current) < f.free.len() {
+            return Err(Error::Identification(format!(
+                "outlier rejection removed {} points: {} residuals are left for {} parameters",
+                outliers.len(),
+                residual_count(&current),
+                f.free.len()
+            )));
+        }
+        f = fit(model, &current, groups, &opts.gn, sig)?;
+    }
+    Ok((f, current, outliers))
+}
+
+/// The pose visited before every pose of `eval`: the observations of one file
+/// are visited in line order. When identification and verification lines
+/// are all distinct they are taken as one file (a `split` column); otherwise
+/// each set is its own sequence.
+fn previous_poses(
+    ident: &[Observation],
+    verif: &[Observation],
+    eval: &[Observation],
+) -> Vec<Option<Vec<f64>>> {
+    let mut lines: Vec<usize> = ident.iter().chain(verif).map(|o| o.line).collect();
+    lines.sort_unstable();
+    let distinct = lines.windows(2).all(|w| w[0] != w[1]);
+    let mut seq: Vec<&Observation> = if distinct {
+        ident.iter().chain(verif).collect()
+    } else if std::ptr::eq(eval.as_ptr(), verif.as_ptr()) {
+        verif.iter().collect()
+    } else {
+        ident.iter().collect()
+    };
+    seq.sort_by_key(|o| o.line);
+    eval.iter()
+        .map(|o| {
+            let i = seq.partition_point(|s| s.line < o.line);
+            (i > 0).then(|| seq[i - 1].q.clone())
+        })
+        .collect()
+}
+
 /// Calibrates `model` on the identification poses and verifies it on `verif`.
 pub fn calibrate(
-    mut model: KinematicModel,
+    model: KinematicModel,
     ident: &[Observation],
     verif: &[Observation],
     opts: &CalibrateOptions,
@@ -101,24 +299,29 @@ pub fn calibrate(
             free.len()
         )));
     }
+    let t_sel = Instant::now();
+    let (groups, sig, selection) = choose(&model, ident, opts)?;
+    let selection_ms = if opts.select == Select::Cv {
+        t_sel.elapsed().as_secs_f64() * 1e3
+    } else {
+        0.0
+    };
     let t0 = Instant::now();
-    let mut p = model.params.nominal();
-    register(&mut model, &mut p, ident)?;
-    let reg = model.params.registration();
-    let pi = CalibrationProblem::new(&model, ident);
-    let pv = CalibrationProblem::new(&model, verif);
-    let before = identify(&pi, &p, &reg, &opts.gn)?;
-    let p_before = before.p.clone();
-    let gn = identify(&pi, &p_before, &free, &opts.gn)?;
+    let f = fit(&model, ident, groups, &opts.gn, &sig)?;
     let identify_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let t1 = Instant::now();
+    let (f, used, outliers) = fit_with_outliers(f, &model, ident, groups, &sig, opts)?;
+    let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let model = f.model.clone();
+    let gn = f.supported.gn.clone();
+    let p_before = f.p_before().to_vec();
     let p = gn.p.clone();
+    let pi = CalibrationProblem::new(&model, &used);
+    let pv = CalibrationProblem::new(&model, verif);
 
     // Covariance of the identified parameters in scaled units.
-    let k = gn.final_qr.rank;
-    let m = gn.final_residuals.len();
-    let dof = m.saturating_sub(k).max(1);
-    let rss: f64 = gn.final_residuals.iter().map(|v| v * v).sum();
-    let sigma = (rss / dof as f64).sqrt(); // µm per coordinate
+    let sigma_fit = sigma_hat(&gn); // µm per coordinate
+    let sigma = sig.sigma.unwrap_or(sigma_fit);
     let (cov_cols, inv) = gn.scaled_covariance_factor();
     let mut std = vec![None; model.params.len()];
     for (a, &pi) in cov_cols.iter().enumerate() {
@@ -139,8 +342,11 @@ pub fn calibrate(
     }
     let condition_number = condition(&gn)?;
 
-    let warnings = form_warnings(&model, &p);
-    let backlash_excluded = if opts.groups.contains(Group::Backlash) {
+    let mut warnings: Vec<Warning> = form_warnings(&model, &p)
+        .into_iter()
+        .map(|m| Warning::new("model_form", m, json!({})))
+        .collect();
+    let backlash_excluded = if groups.contains(Group::Backlash) {
         model
             .chain
             .joints
@@ -168,39 +374,126 @@ pub fn calibrate(
             }
             _ => p[i] == 0.0,
         });
-    let stats_ident_before = ErrorStats::from_norms_m(&pi.norms(&p_before), ident.len());
-    let si = ErrorStats::from_norms_m(&pi.norms(&p), ident.len());
+    let stats_ident_before = ErrorStats::from_norms_m(&pi.norms(&p_before), used.len());
+    let si = ErrorStats::from_norms_m(&pi.norms(&p), used.len());
+    let verif_norms = pv.norms(&p);
     let verification = if verif.is_empty() {
         None
     } else {
         Some(VerificationReport {
             before: ErrorStats::from_norms_m(&pv.norms(&p_before), verif.len()),
-            after: ErrorStats::from_norms_m(&pv.norms(&p), verif.len()),
+            after: ErrorStats::from_norms_m(&verif_norms, verif.len()),
         })
     };
     let name = |i: usize| model.params.params[i].name.clone();
-    let parameters = model
+    let parameters: Vec<ParamReport> = model
         .params
         .params
         .iter()
         .enumerate()
-        .map(|(i, q)| ParamReport {
-            name: q.name.clone(),
-            group: q.group.name().to_string(),
-            nominal: q.nominal,
-            value: p[i],
-            std: std[i],
-            identified: gn.identified.contains(&i),
-            scale: q.scale,
+        .map(|(i, q)| {
+            let dropped = if f.supported.not_significant.contains(&i) {
+                Some("not_significant")
+            } else if gn.unidentifiable.contains(&i) {
+                Some("numerical")
+            } else {
+                None
+            };
+            ParamReport {
+                name: q.name.clone(),
+                group: q.group.name().to_string(),
+                nominal: q.nominal,
+                value: p[i],
+                std: std[i],
+                identified: gn.identified.contains(&i),
+                scale: q.scale,
+                t: std[i].filter(|s| *s > 0.0).map(|s| (p[i] - q.nominal) / s),
+                dropped,
+            }
         })
         .collect();
+    // Plausibility and extrapolation warnings.
+    let pl = &sig.plausible;
+    warnings.extend(warnings::large_corrections(
+        &model.params.params,
+        &p,
+        &gn.identified,
+        pl,
+    ));
+    let weak: Vec<(String, f64)> = parameters
+        .iter()
+        .zip(&model.params.params)
+        .filter(|(r, q)| !q.registration && r.identified)
+        .filter_map(|(r, _)| {
+            r.t.filter(|t| t.abs() < WEAK_T)
+                .map(|t| (r.name.clone(), t))
+        })
+        .collect();
+    warnings.extend(warnings::weak_parameters(&weak));
+    let joint_names: Vec<String> = model.chain.joints.iter().map(|j| j.name.clone()).collect();
+    warnings.extend(warnings::extrapolation(&joint_names, &used, verif));
+    warnings.extend(warnings::worst_points(verif, &verif_norms));
+    if !outliers.is_empty() {
+        let removed = outliers.iter().filter(|o| o.removed).count();
+        let total = ident.iter().map(|o| o.measured()).sum::<usize>();
+        let loud = removed * 20 > total;
+        warnings.push(Warning::new(
+            "outliers",
+            format!(
+                "{}{} measured point(s) with a studentized residual above {}{}: {}",
+                if loud { "MORE THAN 5 % OF THE POINTS REJECTED — check the measuring system: " } else { "" },
+                outliers.len(),
+                opts.outlier_threshold,
+                if removed > 0 { format!(", {removed} removed before the final fit") } else { String::new() },
+                outliers
+                    .iter()
+                    .take(8)
+                    .map(|o| format!("{}:{} point {} (t = {:.1}, {:.3} mm)", o.file, o.line, o.point, o.studentized, o.residual_mm))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            json!({"points": outliers.len(), "removed": removed, "fraction_removed": removed as f64 / total.max(1) as f64}),
+        ));
+    }
+    let diagnostics = if opts.diagnostics {
+        let (eval, what) = if verif.is_empty() {
+            (&used[..], "identification")
+        } else {
+            (verif, "verification")
+        };
+        let prev = previous_poses(&used, verif, eval);
+        diagnose(&model, &p, eval, &prev, what)
+    } else {
+        Diagnostics::default()
+    };
+    let lagging: Vec<String> = diagnostics
+        .previous_move
+        .iter()
+        .filter(|d| d.flagged)
+        .map(|d| {
+            format!(
+                "{} ({:.4} mm, noise {:.4} mm)",
+                d.joint, d.effect_mm, d.noise_mm
+            )
+        })
+        .collect();
+    if !lagging.is_empty() {
+        warnings.push(Warning::new(
+            "previous_move",
+            format!(
+                "the {} residuals depend on the direction of the previous move of {}: a lag or hysteresis (backlash, friction, joint values read before the arm settled) that no static parameter explains",
+                diagnostics.evaluated,
+                lagging.join(", ")
+            ),
+            json!({"joints": lagging}),
+        ));
+    }
     let robot = model.robot_frame(&p);
     let report = Report {
         version: env!("CARGO_PKG_VERSION").to_string(),
         robot: model.polygon.name.clone(),
-        code: opts.groups.code(),
-        groups: opts
-            .groups
+        code: groups.code(),
+        groups: groups
             .groups()
             .iter()
             .map(|g| g.name().to_string())
@@ -223,14 +516,14 @@ pub fn calibrate(
         iterations: gn.iterations,
         correlations,
         identification: ResidualReport {
-            poses: ident.len(),
+            poses: used.len(),
             points: si.points,
             rms_mm: si.rms_mm,
             mean_mm: si.mean_mm,
             max_mm: si.max_mm,
             std_mm: si.std_mm,
             p95_mm: si.p95_mm,
-            sigma_mm: sigma * TCP_SCALE * 1e3,
+            sigma_mm: sigma_fit * TCP_SCALE * 1e3,
             before: stats_ident_before,
         },
         verification,
@@ -238,8 +531,19 @@ pub fn calibrate(
             xyz: robot.origin.coords.into(),
             rpy: robot.rpy(),
         },
-        timing: Timing { identify_ms },
+        timing: Timing {
+            identify_ms,
+            selection_ms,
+            outliers_ms,
+        },
         warnings,
+        sigma_hat_mm: sigma * TCP_SCALE * 1e3,
+        sigma_estimated: sig.sigma.is_none(),
+        significance: sig.k,
+        selection,
+        outliers,
+        outlier_threshold: opts.outlier_threshold,
+        diagnostics,
         model_notes: model.notes.clone(),
         backlash_excluded,
         purely_kinematic,

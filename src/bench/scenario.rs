@@ -4,9 +4,11 @@
 //! error names the file, the key and the problem. The README lists every key
 //! with its unit and default.
 
-use crate::calibrate::CalibrateOptions;
+use crate::calibrate::{CalibrateOptions, Select};
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::GnOptions;
+use crate::identify::outliers::OutlierMode;
+use crate::identify::significance::{DEFAULT_K, Significance};
 use crate::model::KinematicModel;
 use crate::model::describe::toml_error;
 use crate::model::params::GroupSet;
@@ -35,6 +37,9 @@ struct IdentifyToml {
     codes: Vec<String>,
     compensation: Option<String>,
     rank_tolerance: Option<f64>,
+    select: Option<String>,
+    significance: Option<f64>,
+    folds: Option<usize>,
 }
 
 /// `[monte_carlo]`.
@@ -111,6 +116,12 @@ pub struct Scenario {
     pub compensation: GroupSet,
     /// Pseudo-rank tolerance of the identification.
     pub rank_tolerance: f64,
+    /// Model selection of every identification (`identify.select`).
+    pub select: Select,
+    /// Significance factor `k` (`identify.significance`).
+    pub significance: f64,
+    /// Cross-validation folds (`identify.folds`).
+    pub folds: usize,
     /// Monte-Carlo robots.
     pub robots: usize,
 }
@@ -124,6 +135,15 @@ impl Scenario {
                 rank_tolerance: self.rank_tolerance,
                 ..GnOptions::default()
             },
+            select: self.select,
+            significance: Significance {
+                k: self.significance,
+                ..Significance::default()
+            },
+            folds: self.folds,
+            // The tables use neither: no outlier analysis, no diagnostics.
+            outliers: OutlierMode::Off,
+            diagnostics: false,
             ..CalibrateOptions::default()
         }
     }
@@ -256,6 +276,32 @@ pub fn load(path: &Path) -> Result<Scenario> {
             "key 'identify.rank_tolerance': must be a positive number",
         ));
     }
+    let select = match &i.select {
+        Some(v) => Select::parse(v).map_err(|_| {
+            Error::description(
+                &file,
+                format!("key 'identify.select': '{v}' is not rank, significance or cv"),
+            )
+        })?,
+        None => Select::Significance,
+    };
+    let significance = i.significance.unwrap_or(DEFAULT_K);
+    if !(significance.is_finite() && significance >= 0.0) {
+        return Err(Error::description(
+            &file,
+            "key 'identify.significance': must be a number ≥ 0",
+        ));
+    }
+    let folds = i.folds.unwrap_or(5);
+    if folds < 2 || folds > p.identification {
+        return Err(Error::description(
+            &file,
+            format!(
+                "key 'identify.folds': {folds} folds, 2 to poses.identification = {} needed",
+                p.identification
+            ),
+        ));
+    }
     let robots = t.monte_carlo.robots.unwrap_or(20);
     if robots == 0 {
         return Err(Error::description(
@@ -288,6 +334,9 @@ pub fn load(path: &Path) -> Result<Scenario> {
         codes,
         compensation,
         rank_tolerance,
+        select,
+        significance,
+        folds,
         robots,
     })
 }

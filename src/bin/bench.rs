@@ -1,13 +1,16 @@
 //! `bench`: the calbench command line.
 
 use anyhow::{Context, Result, bail};
-use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::calibrate::{CalibrateOptions, Select, calibrate};
 use calbench::identify::gauss_newton::GnOptions;
+use calbench::identify::outliers::OutlierMode;
+use calbench::identify::significance::{Plausible, Significance};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::io::report::{render, write_all};
 use calbench::model::KinematicModel;
 use calbench::model::describe::{load_robot, to_toml_string};
 use calbench::model::params::GroupSet;
+use calbench::model::params::TCP_SCALE;
 use calbench::model::polygon::PolyTool;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -344,6 +347,35 @@ struct CalibrateArgs {
     /// Pseudo-rank tolerance on |R_jj| of the scaled Jacobian (µm per scale unit).
     #[arg(long, default_value_t = GnOptions::default().rank_tolerance)]
     rank_tolerance: f64,
+    /// Model selection: rank (numerical only), significance (statistically
+    /// supported rank) or cv (cross-validated choice of groups and k).
+    #[arg(long, default_value = "significance")]
+    select: String,
+    /// Significance factor k of `--select significance`: keep a parameter if
+    /// a tolerance-sized error of it moves the residuals by k σ.
+    #[arg(long, default_value_t = calbench::identify::significance::DEFAULT_K)]
+    significance: f64,
+    /// Known noise of one measured coordinate (mm); default: estimated.
+    #[arg(long)]
+    sigma_mm: Option<f64>,
+    /// Cross-validation folds (`--select cv`).
+    #[arg(long, default_value_t = 5)]
+    folds: usize,
+    /// Codes among which `--select cv` chooses, comma-separated (default: --groups).
+    #[arg(long)]
+    cv_groups: Option<String>,
+    /// Gross errors: report, reject or off.
+    #[arg(long, default_value = "report")]
+    outliers: String,
+    /// Studentized-residual threshold of the outlier analysis.
+    #[arg(long, default_value_t = 4.0)]
+    outlier_threshold: f64,
+    /// Largest plausible angular correction (deg): significance δ and warnings.
+    #[arg(long, default_value_t = 1.0)]
+    plausible_deg: f64,
+    /// Largest plausible length correction (mm): significance δ and warnings.
+    #[arg(long, default_value_t = 10.0)]
+    plausible_mm: f64,
     /// Output directory.
     #[arg(long)]
     out: PathBuf,
@@ -393,12 +425,60 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         }
     }
     let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
+    let select = Select::parse(&a.select)?;
+    let positive = |v: f64, name: &str| -> Result<f64> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            bail!("{name} must be a positive number, got {v}")
+        }
+    };
+    if !(a.significance.is_finite() && a.significance >= 0.0) {
+        bail!(
+            "--significance must be a number ≥ 0, got {}",
+            a.significance
+        );
+    }
+    let sigma = match a.sigma_mm {
+        Some(v) => Some(positive(v, "--sigma-mm")? * 1e-3 / TCP_SCALE),
+        None => None,
+    };
+    let plausible = Plausible {
+        angle: positive(a.plausible_deg, "--plausible-deg")?.to_radians(),
+        length: positive(a.plausible_mm, "--plausible-mm")? * 1e-3,
+    };
+    positive(a.outlier_threshold, "--outlier-threshold")?;
+    if a.folds < 2 {
+        bail!("--folds must be at least 2, got {}", a.folds);
+    }
+    let cv_groups = match &a.cv_groups {
+        Some(list) => list
+            .split(',')
+            .map(|c| GroupSet::parse(c.trim()))
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .with_context(|| format!("--cv-groups '{list}'"))?,
+        None => Vec::new(),
+    };
+    if !cv_groups.is_empty() && select != Select::Cv {
+        bail!("--cv-groups needs --select cv");
+    }
     let opts = CalibrateOptions {
         groups,
         gn: GnOptions {
             rank_tolerance: a.rank_tolerance,
             ..GnOptions::default()
         },
+        select,
+        significance: Significance {
+            k: a.significance,
+            sigma,
+            plausible,
+        },
+        cv_groups,
+        folds: a.folds,
+        outliers: OutlierMode::parse(&a.outliers)?,
+        outlier_threshold: a.outlier_threshold,
+        source: a.data.display().to_string(),
         ..CalibrateOptions::default()
     };
     let cal = calibrate(model, &ident, &verif, &opts)
@@ -433,6 +513,13 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
             v.before.mean_mm,
             v.before.max_mm
         );
+    }
+    println!(
+        "selection: {} chose {} — {}",
+        r.selection.method, r.selection.chosen, r.selection.reason
+    );
+    for w in &r.warnings {
+        eprintln!("warning ({}): {}", w.kind, w.message);
     }
     if !r.converged {
         eprintln!(

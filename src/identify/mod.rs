@@ -1,10 +1,16 @@
 //! Identification (DESIGN §3): HFTI, line-search Gauss–Newton, registration,
 //! and the identification report.
 
+pub mod diagnostics;
+pub mod fit;
 pub mod gauss_newton;
 pub mod hfti;
 pub mod observability;
+pub mod outliers;
 pub mod problem;
 pub mod registration;
 pub mod report;
+pub mod select;
+pub mod significance;
 pub mod stats;
+pub mod warnings;

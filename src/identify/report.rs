@@ -1,7 +1,11 @@
 //! The identification report (the `report.json` schema, documented in the README).
 
+use crate::identify::diagnostics::Diagnostics;
 use crate::identify::gauss_newton::Termination;
+use crate::identify::outliers::Outlier;
+use crate::identify::select::Selection;
 use crate::identify::stats::ErrorStats;
+use crate::identify::warnings::Warning;
 use serde::Serialize;
 
 /// One parameter of the report.
@@ -22,6 +26,11 @@ pub struct ParamReport {
     pub identified: bool,
     /// Model-based scale (SI change per µm of TCP effect).
     pub scale: f64,
+    /// `(value − nominal) / std`; null when not identified.
+    pub t: Option<f64>,
+    /// Why a selected parameter was not identified: `numerical` (the rank
+    /// analysis), `not_significant` (the significance rule), or null.
+    pub dropped: Option<&'static str>,
 }
 
 /// A strongly correlated pair of identified parameters.
@@ -72,6 +81,10 @@ pub struct VerificationReport {
 pub struct Timing {
     /// Registration plus identification, milliseconds.
     pub identify_ms: f64,
+    /// Model selection by cross-validation (ms; 0 unless `cv`).
+    pub selection_ms: f64,
+    /// Outlier analysis and refits (ms).
+    pub outliers_ms: f64,
 }
 
 /// The base frame (robot frame in the measuring frame) after calibration.
@@ -132,7 +145,22 @@ pub struct Report {
     /// Timing.
     pub timing: Timing,
     /// Warnings (e.g. a joint form that should be switched at the identified values).
-    pub warnings: Vec<String>,
+    pub warnings: Vec<Warning>,
+    /// Noise per measured coordinate used by the significance rule and the
+    /// standard deviations (mm): estimated, or given by `--sigma-mm`.
+    pub sigma_hat_mm: f64,
+    /// Whether `sigma_hat_mm` was estimated from the residuals.
+    pub sigma_estimated: bool,
+    /// The significance factor `k` of the final model (0: numerical rank).
+    pub significance: f64,
+    /// How the model was chosen.
+    pub selection: Selection,
+    /// Flagged measured points (studentized residual above the threshold).
+    pub outliers: Vec<Outlier>,
+    /// Studentized-residual threshold of the outlier analysis.
+    pub outlier_threshold: f64,
+    /// Residual diagnostics (previous-move effect, joint trends).
+    pub diagnostics: Diagnostics,
     /// Notes of the model generation (e.g. beams along rotary axes).
     pub model_notes: Vec<String>,
     /// For every joint whose backlash is identified: how many identification

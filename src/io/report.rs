@@ -7,9 +7,11 @@ use crate::calibrate::Calibration;
 use crate::error::{Error, Result};
 use crate::identify::problem::CalibrationProblem;
 use crate::identify::report::Report;
+use crate::identify::select::Selection;
 use crate::identify::stats::ErrorStats;
 use crate::model::describe::to_toml_string;
 use crate::model::urdf::to_urdf_string;
+use crate::study::plots::{Series, lines};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -33,6 +35,14 @@ pub fn render(cal: &Calibration) -> Result<Vec<(String, String)>> {
         ),
     ];
     files.push(("residuals.csv".to_string(), residuals_csv(cal)));
+    let sel = &cal.report.selection;
+    if !sel.candidates.is_empty() {
+        files.push(("selection.csv".to_string(), selection_csv(sel)));
+        files.push(("selection.svg".to_string(), selection_svg(sel)?));
+    }
+    if !cal.report.diagnostics.joint_trend.is_empty() {
+        files.push(("joint_trend.svg".to_string(), joint_trend_svg(&cal.report)?));
+    }
     // A URDF holds geometry only: written when the model is purely kinematic.
     if cal.report.purely_kinematic {
         files.push((
@@ -41,6 +51,85 @@ pub fn render(cal: &Calibration) -> Result<Vec<(String, String)>> {
         ));
     }
     Ok(files)
+}
+
+/// `selection.csv`: one row per candidate of the cross-validation.
+pub fn selection_csv(sel: &Selection) -> String {
+    let mut s = String::from("candidate,groups,k,rank,cv_rms_mm,cv_se_mm,failed_folds,chosen\n");
+    for c in &sel.candidates {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.6},{:.6},{},{}",
+            c.name,
+            c.groups,
+            c.k,
+            c.rank,
+            c.cv_rms_mm,
+            c.cv_se_mm,
+            c.failed_folds,
+            c.name == sel.chosen
+        );
+    }
+    s
+}
+
+/// `selection.svg`: cross-validated RMS (and its mean + one standard error)
+/// against the significance factor, one pair of lines per group code.
+fn selection_svg(sel: &Selection) -> Result<String> {
+    let mut series = Vec::new();
+    let mut codes: Vec<&str> = sel.candidates.iter().map(|c| c.groups.as_str()).collect();
+    codes.dedup();
+    for code in codes {
+        let of: Vec<_> = sel.candidates.iter().filter(|c| c.groups == code).collect();
+        // k = 0 (numerical rank only) drawn at k = 0.1 on the log axis.
+        let x = |k: f64| if k > 0.0 { k } else { 0.1 };
+        series.push(Series {
+            label: format!("{code} CV RMS"),
+            points: of.iter().map(|c| (x(c.k), c.cv_rms_mm)).collect(),
+        });
+        series.push(Series {
+            label: format!("{code} + 1 SE"),
+            points: of
+                .iter()
+                .map(|c| (x(c.k), c.cv_rms_mm + c.cv_se_mm))
+                .collect(),
+        });
+    }
+    lines(
+        &format!("Cross-validation: chosen {}", sel.chosen),
+        "significance factor k (0.1 = numerical rank only)",
+        "held-out prediction RMS (mm)",
+        true,
+        &series,
+    )
+}
+
+/// `joint_trend.svg`: mean error norm against every joint's value.
+fn joint_trend_svg(r: &Report) -> Result<String> {
+    let series: Vec<Series> = r
+        .diagnostics
+        .joint_trend
+        .iter()
+        .map(|t| Series {
+            label: t.joint.clone(),
+            points: t
+                .bins
+                .iter()
+                .filter(|b| b.n > 0)
+                .map(|b| (0.5 * (b.from + b.to), b.mean_mm))
+                .collect(),
+        })
+        .collect();
+    lines(
+        &format!(
+            "Error norm against joint value ({} poses)",
+            r.diagnostics.evaluated
+        ),
+        "joint value (rad or m)",
+        "mean error norm (mm)",
+        false,
+        &series,
+    )
 }
 
 /// Per measured point, the error before and after calibration (mm):
@@ -167,8 +256,102 @@ pub fn markdown(r: &Report) -> String {
         }
         let _ = writeln!(s);
     }
+    let sel = &r.selection;
+    let _ = writeln!(
+        s,
+        "## Model selection\n\nMethod `{}`: chosen `{}` — {}. Noise used: σ = {:.4} mm per coordinate ({}).\n",
+        sel.method,
+        sel.chosen,
+        sel.reason,
+        r.sigma_hat_mm,
+        if r.sigma_estimated {
+            "estimated from the residuals"
+        } else {
+            "given"
+        }
+    );
+    if !sel.candidates.is_empty() {
+        let _ = writeln!(
+            s,
+            "| candidate | groups | k | parameters | CV RMS (mm) | SE (mm) | failed folds |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for c in &sel.candidates {
+            let _ = writeln!(
+                s,
+                "| `{}` | {} | {} | {:.1} | {:.4} | {:.4} | {} |",
+                c.name, c.groups, c.k, c.rank, c.cv_rms_mm, c.cv_se_mm, c.failed_folds
+            );
+        }
+        let _ = writeln!(s, "\n![cross-validation](selection.svg)\n");
+    }
+    let dropped: Vec<String> = r
+        .parameters
+        .iter()
+        .filter(|p| p.dropped == Some("not_significant"))
+        .map(|p| format!("`{}`", p.name))
+        .collect();
+    if !dropped.is_empty() {
+        let _ = writeln!(
+            s,
+            "Not significant (kept at their start values): {}.\n",
+            dropped.join(", ")
+        );
+    }
+    if !r.outliers.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Outliers (|studentized residual| > {})\n",
+            r.outlier_threshold
+        );
+        let _ = writeln!(
+            s,
+            "| file | line | point | studentized | residual (mm) | removed |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for o in &r.outliers {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {:.2} | {:.4} | {} |",
+                o.file,
+                o.line,
+                o.point,
+                o.studentized,
+                o.residual_mm,
+                if o.removed { "yes" } else { "no" }
+            );
+        }
+        let _ = writeln!(s);
+    }
+    let d = &r.diagnostics;
+    if !d.previous_move.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Residual diagnostics ({} poses)\n\nPrevious-move effect (a joint stopping behind the direction of the move that reached the pose; flagged above {} standard errors):\n",
+            d.evaluated,
+            crate::identify::diagnostics::PREVIOUS_MOVE_FACTOR
+        );
+        let _ = writeln!(
+            s,
+            "| joint | lag | effect (mm) | noise (mm) | poses | flagged |"
+        );
+        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        for m in &d.previous_move {
+            let _ = writeln!(
+                s,
+                "| {} | {:.3e} | {:.4} | {:.4} | {} | {} |",
+                m.joint,
+                m.lag,
+                m.effect_mm,
+                m.noise_mm,
+                m.poses,
+                if m.flagged { "**yes**" } else { "no" }
+            );
+        }
+        let _ = writeln!(s, "\n![error against joint value](joint_trend.svg)\n");
+    }
     for w in &r.warnings {
-        let _ = writeln!(s, "> warning: {w}\n");
+        let _ = writeln!(s, "> warning ({}): {}\n", w.kind, w.message);
     }
     for w in &r.model_notes {
         let _ = writeln!(s, "> model: {w}\n");
@@ -187,12 +370,15 @@ pub fn markdown(r: &Report) -> String {
         );
     }
     let _ = writeln!(s, "## Parameters (m, rad)\n");
-    let _ = writeln!(s, "| name | group | nominal | value | std | identified |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| name | group | nominal | value | std | t | identified |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for p in &r.parameters {
         let _ = writeln!(
             s,
-            "| `{}` | {} | {:.9} | {:.9} | {} | {} |",
+            "| `{}` | {} | {:.9} | {:.9} | {} | {} | {} |",
             p.name,
             p.group,
             p.nominal,
@@ -200,7 +386,13 @@ pub fn markdown(r: &Report) -> String {
             p.std
                 .map(|v| format!("{v:.3e}"))
                 .unwrap_or_else(|| "–".into()),
-            if p.identified { "yes" } else { "no" }
+            p.t.map(|v| format!("{v:.2}")).unwrap_or_else(|| "–".into()),
+            match (p.identified, p.dropped) {
+                (true, _) => "yes",
+                (false, Some("not_significant")) => "no (not significant)",
+                (false, Some(_)) => "no (numerical rank)",
+                (false, None) => "no",
+            }
         );
     }
     let b = &r.base_frame;

@@ -1,0 +1,61 @@
+//! One fit of a model to identification poses: registration of the measuring
+//! frame and the measured points (the *before* model), then identification of
+//! the selected groups with the statistically supported rank
+//! ([`crate::identify::significance`]). Shared by `calibrate`, the
+//! cross-validation and the outlier refits.
+
+use crate::error::Result;
+use crate::identify::gauss_newton::{GnOptions, GnResult, identify};
+use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::registration::register;
+use crate::identify::significance::{Significance, SupportedFit, fit_supported};
+use crate::model::KinematicModel;
+use crate::model::params::GroupSet;
+
+/// A registered and identified model.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// The model with its registered measuring frame.
+    pub model: KinematicModel,
+    /// Registration only (nominal geometry, base frame and points fitted).
+    pub before: GnResult,
+    /// The identification of the selected groups.
+    pub supported: SupportedFit,
+    /// The selected (free) parameters.
+    pub free: Vec<usize>,
+}
+
+impl Fit {
+    /// Identified parameter vector.
+    pub fn p(&self) -> &[f64] {
+        &self.supported.gn.p
+    }
+    /// Parameter vector of the before model.
+    pub fn p_before(&self) -> &[f64] {
+        &self.before.p
+    }
+}
+
+/// Registers `model` on `ident` and identifies `groups` on it.
+pub fn fit(
+    model: &KinematicModel,
+    ident: &[Observation],
+    groups: GroupSet,
+    gn: &GnOptions,
+    sig: &Significance,
+) -> Result<Fit> {
+    let mut model = model.clone();
+    let mut p = model.params.nominal();
+    register(&mut model, &mut p, ident)?;
+    let reg = model.params.registration();
+    let free = model.params.selected(groups);
+    let pi = CalibrationProblem::new(&model, ident);
+    let before = identify(&pi, &p, &reg, gn)?;
+    let supported = fit_supported(&pi, &before.p, &free, &model.params.params, gn, sig)?;
+    Ok(Fit {
+        model,
+        before,
+        supported,
+        free,
+    })
+}

@@ -1,0 +1,291 @@
+//! Plausibility and extrapolation warnings of a calibration (`report.json`
+//! `warnings`): what a user must know before trusting the calibrated robot.
+
+use crate::identify::problem::Observation;
+use crate::identify::significance::Plausible;
+use crate::model::params::Param;
+use serde::Serialize;
+use serde_json::{Value, json};
+
+/// |t| below which a kept parameter is reported as weak.
+pub const WEAK_T: f64 = 2.0;
+
+/// Verification points listed as the worst predicted.
+pub const WORST_POINTS: usize = 5;
+
+/// One warning: its kind (`large_correction`, `weak_parameter`,
+/// `extrapolation`, `worst_points`, `outliers`, `previous_move`,
+/// `model_form`), a sentence, and the data behind it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Warning {
+    /// Kind of the warning.
+    pub kind: String,
+    /// What it means, in one sentence.
+    pub message: String,
+    /// Details (parameters, poses, …); merged into the warning's JSON object.
+    #[serde(flatten)]
+    pub details: serde_json::Map<String, Value>,
+}
+
+impl Warning {
+    /// A warning with details (an object; anything else is dropped).
+    pub fn new(kind: &str, message: String, details: Value) -> Warning {
+        Warning {
+            kind: kind.into(),
+            message,
+            details: match details {
+                Value::Object(m) => m,
+                _ => serde_json::Map::new(),
+            },
+        }
+    }
+}
+
+/// Kinematic and non-geometric corrections larger than the description's
+/// tolerance would explain (registration parameters excluded).
+pub fn large_corrections(
+    params: &[Param],
+    p: &[f64],
+    identified: &[usize],
+    plausible: &Plausible,
+) -> Option<Warning> {
+    let big: Vec<Value> = identified
+        .iter()
+        .filter(|&&i| plausible.exceeded(&params[i], p[i] - params[i].nominal))
+        .map(|&i| {
+            json!({"parameter": params[i].name, "correction": p[i] - params[i].nominal,
+                   "plausible": plausible.units(&params[i]) * params[i].scale})
+        })
+        .collect();
+    if big.is_empty() {
+        return None;
+    }
+    let names: Vec<&str> = big.iter().filter_map(|v| v["parameter"].as_str()).collect();
+    Some(Warning::new(
+        "large_correction",
+        format!(
+            "{} correction(s) larger than a tolerance explains (angle > {:.3}°, length or TCP effect > {:.1} mm): {} — check units, zero positions and the description",
+            big.len(),
+            plausible.angle.to_degrees(),
+            plausible.length * 1e3,
+            names.join(", ")
+        ),
+        json!({ "parameters": big }),
+    ))
+}
+
+/// Kept (non-registration) parameters with |t| < [`WEAK_T`]: `(name, t)`.
+pub fn weak_parameters(weak: &[(String, f64)]) -> Option<Warning> {
+    if weak.is_empty() {
+        return None;
+    }
+    let list: Vec<Value> = weak
+        .iter()
+        .map(|(n, t)| json!({"parameter": n, "t": t}))
+        .collect();
+    Some(Warning::new(
+        "weak_parameter",
+        format!(
+            "{} identified parameter(s) with |t| < {WEAK_T} (correction within two standard deviations of nominal): {}",
+            weak.len(),
+            weak.iter()
+                .map(|(n, t)| format!("{n} ({t:+.2})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        json!({ "parameters": list }),
+    ))
+}
+
+/// Verification poses with a joint value outside the identification poses'
+/// range of that joint.
+pub fn extrapolation(
+    joints: &[String],
+    ident: &[Observation],
+    verif: &[Observation],
+) -> Option<Warning> {
+    let n = joints.len();
+    let mut lo = vec![f64::INFINITY; n];
+    let mut hi = vec![f64::NEG_INFINITY; n];
+    for o in ident {
+        for j in 0..n {
+            lo[j] = lo[j].min(o.q[j]);
+            hi[j] = hi[j].max(o.q[j]);
+        }
+    }
+    let mut out = Vec::new();
+    for o in verif {
+        for j in 0..n {
+            if o.q[j] < lo[j] || o.q[j] > hi[j] {
+                out.push(json!({"line": o.line, "joint": joints[j], "value": o.q[j], "range": [lo[j], hi[j]]}));
+            }
+        }
+    }
+    if out.is_empty() {
+        return None;
+    }
+    let lines: std::collections::BTreeSet<u64> =
+        out.iter().filter_map(|v| v["line"].as_u64()).collect();
+    let first: Vec<String> = out
+        .iter()
+        .take(6)
+        .map(|v| {
+            format!(
+                "line {} {} = {:.4} outside [{:.4}, {:.4}]",
+                v["line"],
+                v["joint"].as_str().unwrap_or(""),
+                v["value"].as_f64().unwrap_or(0.0),
+                v["range"][0].as_f64().unwrap_or(0.0),
+                v["range"][1].as_f64().unwrap_or(0.0)
+            )
+        })
+        .collect();
+    Some(Warning::new(
+        "extrapolation",
+        format!(
+            "{} verification pose(s) have joint values outside the identification poses' range (the model extrapolates there): {}{}",
+            lines.len(),
+            first.join("; "),
+            if out.len() > first.len() { "; …" } else { "" }
+        ),
+        json!({ "poses": out }),
+    ))
+}
+
+/// The [`WORST_POINTS`] verification points predicted worst, with their
+/// joint values. `norms` (m) in point order of `verif`.
+pub fn worst_points(verif: &[Observation], norms: &[f64]) -> Option<Warning> {
+    let mut pts = Vec::new();
+    let mut k = 0;
+    for o in verif {
+        for (pi, m) in o.points.iter().enumerate() {
+            if m.is_some() {
+                pts.push((norms[k], o.line, pi + 1, &o.q));
+                k += 1;
+            }
+        }
+    }
+    if pts.is_empty() {
+        return None;
+    }
+    pts.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let worst: Vec<Value> = pts
+        .iter()
+        .take(WORST_POINTS)
+        .map(
+            |(e, line, pt, q)| json!({"line": line, "point": pt, "error_mm": e * 1e3, "joints": q}),
+        )
+        .collect();
+    Some(Warning::new(
+        "worst_points",
+        format!(
+            "worst predicted verification points: {}",
+            pts.iter()
+                .take(WORST_POINTS)
+                .map(|(e, line, pt, _)| format!("line {line} point {pt} {:.3} mm", e * 1e3))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        json!({ "points": worst }),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::{Group, Quantity};
+    use nalgebra::Point3;
+
+    fn param(name: &str, quantity: Quantity, registration: bool) -> Param {
+        Param {
+            name: name.into(),
+            group: Group::Kinematic,
+            quantity,
+            nominal: 0.1,
+            scale: if quantity == Quantity::Angle {
+                1e-6
+            } else {
+                1e-6
+            },
+            registration,
+        }
+    }
+
+    fn obs(q: &[f64], line: usize) -> Observation {
+        Observation {
+            q: q.to_vec(),
+            points: vec![Some(Point3::origin())],
+            line,
+        }
+    }
+
+    #[test]
+    fn large_corrections_use_the_plausible_sizes_and_skip_registration() {
+        let params = [
+            param("j1.theta", Quantity::Angle, false),
+            param("j2.d", Quantity::Length, false),
+            param("base.x", Quantity::Length, true),
+            param("j3.alpha", Quantity::Angle, false),
+        ];
+        let pl = Plausible::default();
+        // 1.2° and 12 mm too large; the base frame may move anywhere; 0.5° fine.
+        let p = [
+            0.1 + 1.2f64.to_radians(),
+            0.1 + 0.012,
+            0.1 + 5.0,
+            0.1 + 0.5f64.to_radians(),
+        ];
+        let w = large_corrections(&params, &p, &[0, 1, 2, 3], &pl).unwrap();
+        assert_eq!(w.kind, "large_correction");
+        let names: Vec<&str> = w.details["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v["parameter"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, ["j1.theta", "j2.d"]);
+        let p_ok = [0.1 + 0.9f64.to_radians(), 0.1 + 0.009, 5.0, 0.1];
+        assert!(large_corrections(&params, &p_ok, &[0, 1, 2, 3], &pl).is_none());
+    }
+
+    #[test]
+    fn weak_parameters_are_listed_with_their_t() {
+        assert!(weak_parameters(&[]).is_none());
+        let w = weak_parameters(&[("j7.alpha".into(), 1.4)]).unwrap();
+        assert_eq!(w.kind, "weak_parameter");
+        assert!(w.message.contains("j7.alpha (+1.40)"), "{}", w.message);
+    }
+
+    #[test]
+    fn extrapolation_names_pose_joint_value_and_range() {
+        let joints = vec!["a".to_string(), "b".to_string()];
+        let ident = [obs(&[0.0, -1.0], 2), obs(&[1.0, 1.0], 3)];
+        assert!(extrapolation(&joints, &ident, &[obs(&[0.5, 0.0], 9)]).is_none());
+        let w = extrapolation(
+            &joints,
+            &ident,
+            &[obs(&[0.5, 0.0], 9), obs(&[0.5, 1.5], 10)],
+        )
+        .unwrap();
+        assert_eq!(w.kind, "extrapolation");
+        let poses = w.details["poses"].as_array().unwrap();
+        assert_eq!(poses.len(), 1);
+        assert_eq!(poses[0]["line"], 10);
+        assert_eq!(poses[0]["joint"], "b");
+        assert_eq!(poses[0]["value"], 1.5);
+        assert_eq!(poses[0]["range"], json!([-1.0, 1.0]));
+    }
+
+    #[test]
+    fn worst_points_are_the_five_largest_with_joints() {
+        let verif: Vec<Observation> = (0..7).map(|i| obs(&[i as f64], 10 + i)).collect();
+        let norms = [1e-3, 7e-3, 2e-3, 6e-3, 3e-3, 5e-3, 4e-3];
+        let w = worst_points(&verif, &norms).unwrap();
+        let pts = w.details["points"].as_array().unwrap();
+        let lines: Vec<u64> = pts.iter().map(|p| p["line"].as_u64().unwrap()).collect();
+        assert_eq!(lines, [11, 13, 15, 16, 14]);
+        assert_eq!(pts[0]["joints"], json!([1.0]));
+        assert!((pts[0]["error_mm"].as_f64().unwrap() - 7.0).abs() < 1e-12);
+        assert!(worst_points(&[], &[]).is_none());
+    }
+}
