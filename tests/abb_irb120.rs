@@ -90,7 +90,41 @@ fn irb120_geometric_calibration_matches_the_reference() {
         after_m > 1.8 * after,
         "read-back joints are worse: {after_m} mm"
     );
-    eprintln!("irb120: commanded {after:.4} mm, read-back {after_m:.4} mm");
+    // Residual diagnostics (previous-move effect): the read-back joints, read
+    // before the arm has settled, lag their moves; the commanded ones do not.
+    let flagged = |r: &serde_json::Value| -> Vec<String> {
+        r["diagnostics"]["previous_move"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|d| d["flagged"] == true)
+            .map(|d| d["joint"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(
+        flagged(&r).is_empty(),
+        "commanded joints flagged: {:?}",
+        flagged(&r)
+    );
+    assert!(
+        flagged(&m).contains(&"joint1".to_string()),
+        "read-back joints not flagged: {:#?}",
+        m["diagnostics"]["previous_move"]
+    );
+    let kinds = |r: &serde_json::Value| -> Vec<String> {
+        r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w["kind"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(kinds(&m).contains(&"previous_move".to_string()));
+    assert!(!kinds(&r).contains(&"previous_move".to_string()));
+    eprintln!(
+        "irb120: commanded {after:.4} mm, read-back {after_m:.4} mm; read-back flagged {:?}",
+        flagged(&m)
+    );
 }
 
 /// Joint elasticity (estimated IRB 120 masses, `scenarios/robots/abb_irb120.toml`)
@@ -118,7 +152,7 @@ fn irb120_joint_elasticity_reaches_the_reference() {
     );
     let after = r["verification"]["after"]["rms_mm"].as_f64().unwrap();
     assert!(
-        after <= 0.143,
+        after <= 0.137,
         "verification RMS with joint elasticity {after} mm"
     );
     let un: Vec<&str> = r["unidentifiable"]

@@ -190,3 +190,66 @@ fn calibrated_descriptions_round_trip_through_the_cli() {
         );
     }
 }
+
+/// One measured coordinate of one identification pose corrupted by +50 mm
+/// (a mis-sighted instrument): `report` names its line; `reject` removes it
+/// and verifies within 5 % of the clean fit.
+#[test]
+fn kr150_gross_error_is_flagged_and_rejected() {
+    use calbench::identify::outliers::OutlierMode;
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let poly = load_robot(&dir.join("kr150_like.urdf"), None, None).unwrap();
+    let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
+    let (mut ident, verif) = (data.of(Split::Ident), data.of(Split::Verif));
+    let model = KinematicModel::from_polygon(poly);
+    let opts = CalibrateOptions {
+        source: "six_axis_200.csv".into(),
+        ..CalibrateOptions::default()
+    };
+    let clean = calibrate(model.clone(), &ident, &verif, &opts).unwrap();
+    assert!(
+        clean.report.outliers.is_empty(),
+        "{:?}",
+        clean.report.outliers
+    );
+    let clean_rms = clean.report.verification.as_ref().unwrap().after.rms_mm;
+    let bad = 117;
+    let line = ident[bad].line;
+    if let Some(p) = ident[bad].points[0].as_mut() {
+        p.y += 0.050;
+    }
+    let reported = calibrate(model.clone(), &ident, &verif, &opts).unwrap();
+    let r = &reported.report;
+    assert_eq!(r.outliers.len(), 1, "{:?}", r.outliers);
+    assert_eq!((r.outliers[0].line, r.outliers[0].point), (line, 1));
+    assert_eq!(r.outliers[0].file, "six_axis_200.csv");
+    assert!(!r.outliers[0].removed);
+    assert!(r.warnings.iter().any(|w| w.kind == "outliers"));
+    let corrupted_rms = r.verification.as_ref().unwrap().after.rms_mm;
+    let rejected = calibrate(
+        model,
+        &ident,
+        &verif,
+        &CalibrateOptions {
+            outliers: OutlierMode::Reject,
+            ..opts
+        },
+    )
+    .unwrap();
+    let r = &rejected.report;
+    assert_eq!(r.outliers.len(), 1);
+    assert!(r.outliers[0].removed);
+    assert_eq!(r.identification.points, 199);
+    assert_eq!(r.rank, 27);
+    let after = r.verification.as_ref().unwrap().after.rms_mm;
+    assert!(
+        (after - clean_rms).abs() <= 0.05 * clean_rms,
+        "rejected {after} mm vs clean {clean_rms} mm (corrupted {corrupted_rms} mm)"
+    );
+    eprintln!(
+        "kr150 +50 mm at line {line}: clean {clean_rms:.4}, corrupted {corrupted_rms:.4}, rejected {after:.4} mm; t = {:.1}",
+        r.outliers[0].studentized
+    );
+}

@@ -483,7 +483,23 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     };
     let cal = calibrate(model, &ident, &verif, &opts)
         .with_context(|| format!("calibrating on {}", a.data.display()))?;
-    let files = render(&cal)?;
+    let is_urdf = a
+        .robot
+        .robot
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+    let urdf = if is_urdf {
+        Some(calbench::io::report::UrdfSource {
+            text: std::fs::read_to_string(&a.robot.robot)
+                .with_context(|| format!("reading {}", a.robot.robot.display()))?,
+            file: a.robot.robot.display().to_string(),
+            root: a.robot.root.clone(),
+            tip: a.robot.tip.clone(),
+        })
+    } else {
+        None
+    };
+    let files = render(&cal, urdf.as_ref())?;
     write_all(&a.out, &files)?;
     let r = &cal.report;
     println!(

@@ -9,14 +9,32 @@ use crate::identify::problem::CalibrationProblem;
 use crate::identify::report::Report;
 use crate::identify::select::Selection;
 use crate::identify::stats::ErrorStats;
+use crate::io::calibration_yaml::calibration_yaml;
+use crate::io::urdf_patch::patch_urdf;
 use crate::model::describe::to_toml_string;
 use crate::model::urdf::to_urdf_string;
 use crate::study::plots::{Series, lines};
 use std::fmt::Write;
 use std::path::Path;
 
-/// The rendered output files of a calibration: (file name, contents).
-pub fn render(cal: &Calibration) -> Result<Vec<(String, String)>> {
+/// The URDF a calibration's model was built from, to be patched.
+#[derive(Debug, Clone)]
+pub struct UrdfSource {
+    /// The file's text.
+    pub text: String,
+    /// Its path (messages).
+    pub file: String,
+    /// `--root`, if given.
+    pub root: Option<String>,
+    /// `--tip`, if given.
+    pub tip: Option<String>,
+}
+
+/// The rendered output files of a calibration: (file name, contents). With
+/// the source URDF, `calibrated.urdf` is that file with the identified
+/// geometry folded into its joint origins (any code: the geometry part);
+/// without it, a bare chain, for purely kinematic models only.
+pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(String, String)>> {
     let json = serde_json::to_string_pretty(&cal.report)
         .map_err(|e| Error::Numerics(format!("cannot serialise the report: {e}")))?;
     let poly = cal.model.to_polygon(&cal.p);
@@ -43,13 +61,27 @@ pub fn render(cal: &Calibration) -> Result<Vec<(String, String)>> {
     if !cal.report.diagnostics.joint_trend.is_empty() {
         files.push(("joint_trend.svg".to_string(), joint_trend_svg(&cal.report)?));
     }
-    // A URDF holds geometry only: written when the model is purely kinematic.
-    if cal.report.purely_kinematic {
+    // A URDF holds geometry only; the rest goes to calibration.yaml.
+    if let Some(u) = urdf {
+        let text = patch_urdf(
+            &u.text,
+            &u.file,
+            u.root.as_deref(),
+            u.tip.as_deref(),
+            &cal.model,
+            &cal.p,
+        )?;
+        files.push(("calibrated.urdf".to_string(), text));
+    } else if cal.report.purely_kinematic {
         files.push((
             "calibrated.urdf".to_string(),
             to_urdf_string(&cal.model, &cal.p),
         ));
     }
+    files.push((
+        "calibration.yaml".to_string(),
+        calibration_yaml(&cal.model, &cal.p, &cal.report.code),
+    ));
     Ok(files)
 }
 
@@ -366,7 +398,7 @@ pub fn markdown(r: &Report) -> String {
     if !r.purely_kinematic {
         let _ = writeln!(
             s,
-            "The calibrated model is not purely kinematic: no calibrated.urdf is written (calibrated.toml holds every group).\n"
+            "The calibrated model is not purely kinematic: the gear, elasticity, eccentricity and backlash corrections cannot live in a URDF origin. They are in calibration.yaml (per joint) and calibrated.toml (every group); calibrated.urdf, when written (URDF input), holds the geometry only.\n"
         );
     }
     let _ = writeln!(s, "## Parameters (m, rad)\n");

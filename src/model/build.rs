@@ -629,6 +629,23 @@ impl KinematicModel {
         f
     }
 
+    /// Per joint, its frame at `q = 0` in the robot frame right after its
+    /// joint-variable element (`Rz(θ + q)` of a rotary joint, `Tz(q + d)` of a
+    /// prismatic one): its z axis is the joint axis, and the joint moves the
+    /// following links by `Rz(q)` (`Tz(q)`) in it. Geometric elements only.
+    pub fn joint_frames_at_zero(&self, p: &[f64]) -> Vec<Frame> {
+        let chain = &self.chain;
+        let mut f = chain.base_post;
+        let mut out = Vec::with_capacity(chain.dof());
+        for e in &chain.elements[chain.base_elements..] {
+            f.apply(e.kind, p[e.param]);
+            if e.joint.is_some() {
+                out.push(f);
+            }
+        }
+        out
+    }
+
     /// The polygon model of the robot at parameters `p`: joint axes and measured
     /// points at the zero position in the robot frame, and the robot frame as
     /// the base. By the product-of-exponentials form of a serial chain, the

@@ -23,77 +23,12 @@ pub fn parse_urdf(
 ) -> Result<Polygon> {
     let err = |m: String| Error::description(file, m);
     let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("invalid URDF: {e}")))?;
-    let links: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let (root, tip, path) = chain_path(&robot, file, root, tip)?;
     let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
         .joints
         .iter()
         .map(|j| (j.child.link.as_str(), j))
         .collect();
-    let has_link = |n: &str| links.contains(&n);
-    let root = match root {
-        Some(r) => {
-            if !has_link(r) {
-                return Err(err(format!("unknown link '{r}' (--root)")));
-            }
-            r.to_string()
-        }
-        None => {
-            let roots: Vec<&str> = links
-                .iter()
-                .copied()
-                .filter(|l| !parent_joint.contains_key(l))
-                .collect();
-            match roots.as_slice() {
-                [r] => r.to_string(),
-                _ => return Err(err("cannot find a unique root link; give --root".into())),
-            }
-        }
-    };
-    let tip = match tip {
-        Some(t) => {
-            if !has_link(t) {
-                return Err(err(format!("unknown link '{t}' (--tip)")));
-            }
-            t.to_string()
-        }
-        None => {
-            let parents: std::collections::HashSet<&str> = robot
-                .joints
-                .iter()
-                .map(|j| j.parent.link.as_str())
-                .collect();
-            let leaves: Vec<&str> = links
-                .iter()
-                .copied()
-                .filter(|l| !parents.contains(l))
-                .collect();
-            match leaves.as_slice() {
-                [t] => t.to_string(),
-                _ => {
-                    return Err(err(format!(
-                        "the URDF has {} leaf links; give --tip",
-                        leaves.len()
-                    )));
-                }
-            }
-        }
-    };
-    // Walk from the tip up to the root.
-    let mut path = Vec::new();
-    let mut cur = tip.as_str();
-    while cur != root {
-        let Some(j) = parent_joint.get(cur) else {
-            return Err(err(format!(
-                "tip link '{tip}' is not below root link '{root}'"
-            )));
-        };
-        path.push(*j);
-        cur = j.parent.link.as_str();
-        if path.len() > robot.joints.len() {
-            return Err(err("the URDF's joints form a cycle".into()));
-        }
-    }
-    path.reverse();
     let mut t = Frame::identity();
     let mut joints = Vec::new();
     let mut chain_links = vec![root.clone()];
@@ -191,6 +126,89 @@ pub fn parse_urdf(
     Ok(p)
 }
 
+/// The serial chain of a URDF from `root` (default: its unique root link) to
+/// `tip` (default: its only leaf): (root, tip, the joints from root to tip).
+pub fn chain_path<'a>(
+    robot: &'a urdf_rs::Robot,
+    file: &str,
+    root: Option<&str>,
+    tip: Option<&str>,
+) -> Result<(String, String, Vec<&'a urdf_rs::Joint>)> {
+    let err = |m: String| Error::description(file, m);
+    let links: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
+    let has_link = |n: &str| links.contains(&n);
+    let root = match root {
+        Some(r) => {
+            if !has_link(r) {
+                return Err(err(format!("unknown link '{r}' (--root)")));
+            }
+            r.to_string()
+        }
+        None => {
+            let roots: Vec<&str> = links
+                .iter()
+                .copied()
+                .filter(|l| !parent_joint.contains_key(l))
+                .collect();
+            match roots.as_slice() {
+                [r] => r.to_string(),
+                _ => return Err(err("cannot find a unique root link; give --root".into())),
+            }
+        }
+    };
+    let tip = match tip {
+        Some(t) => {
+            if !has_link(t) {
+                return Err(err(format!("unknown link '{t}' (--tip)")));
+            }
+            t.to_string()
+        }
+        None => {
+            let parents: std::collections::HashSet<&str> = robot
+                .joints
+                .iter()
+                .map(|j| j.parent.link.as_str())
+                .collect();
+            let leaves: Vec<&str> = links
+                .iter()
+                .copied()
+                .filter(|l| !parents.contains(l))
+                .collect();
+            match leaves.as_slice() {
+                [t] => t.to_string(),
+                _ => {
+                    return Err(err(format!(
+                        "the URDF has {} leaf links; give --tip",
+                        leaves.len()
+                    )));
+                }
+            }
+        }
+    };
+    // Walk from the tip up to the root.
+    let mut path = Vec::new();
+    let mut cur = tip.as_str();
+    while cur != root {
+        let Some(j) = parent_joint.get(cur) else {
+            return Err(err(format!(
+                "tip link '{tip}' is not below root link '{root}'"
+            )));
+        };
+        path.push(*j);
+        cur = j.parent.link.as_str();
+        if path.len() > robot.joints.len() {
+            return Err(err("the URDF's joints form a cycle".into()));
+        }
+    }
+    path.reverse();
+    Ok((root, tip, path))
+}
+
 /// Writes the kinematic model at parameters `p` as a URDF: a `measuring_frame`
 /// root, the identified base as the fixed joint `base_registration`, every
 /// movable joint with its corrected origin and axis `0 0 1`, and one fixed
@@ -212,17 +230,9 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
     for e in &chain.elements[..chain.base_elements] {
         robot.apply(e.kind, p[e.param]);
     }
-    // Joint frames J_i (frame right after the joint-variable element at q = 0), robot frame.
-    let mut f = chain.base_post;
-    let mut jframes = Vec::new();
-    for e in &chain.elements[chain.base_elements..] {
-        // The joint-variable element at q = 0 carries its constant part; URDF
-        // then rotates (translates) the child link about (along) its z.
-        f.apply(e.kind, p[e.param]);
-        if e.joint.is_some() {
-            jframes.push(f);
-        }
-    }
+    // Joint frames J_i (frame right after the joint-variable element at q = 0),
+    // robot frame; URDF then rotates (translates) the child link about (along) its z.
+    let jframes = model.joint_frames_at_zero(p);
     let num = |v: f64| {
         if v == 0.0 {
             "0".to_string()

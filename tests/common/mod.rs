@@ -3,7 +3,8 @@
 
 use std::path::PathBuf;
 
-/// `../shared/data/<name>` beside the crate, or `None` (with a message) if absent.
+/// `../shared/data/<name>` beside the crate, or `None` (with a message) if
+/// absent. Under `CI=true` an absent dataset is a failure, not a skip.
 pub fn dataset(name: &str) -> Option<PathBuf> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("..")
@@ -12,6 +13,11 @@ pub fn dataset(name: &str) -> Option<PathBuf> {
         .join(name);
     if p.is_dir() {
         Some(p)
+    } else if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "dataset folder {} is absent, and CI=true: dataset tests must run in CI",
+            p.display()
+        );
     } else {
         eprintln!("SKIPPED: dataset folder {} is absent", p.display());
         None

@@ -1,0 +1,355 @@
+//! `calibrated.urdf` is the user's own URDF with the identified geometry
+//! folded into its joint origins: checked with a small URDF reader and
+//! forward kinematics written here (independent of urdf-rs and of the
+//! project's chain code), on kr150 (known truth) and TIAGo (56 links, meshes,
+//! fixed joints along the chain).
+
+mod common;
+
+use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::identify::problem::{CalibrationProblem, Observation};
+use calbench::io::measurements::{Split, Units, read_csv};
+use calbench::io::report::{UrdfSource, render};
+use calbench::model::KinematicModel;
+use calbench::model::describe::load_robot;
+use calbench::model::params::{Group, Quantity};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// One `<joint>` of a URDF, as a hand-written reader sees it.
+#[derive(Debug, Clone)]
+struct J {
+    name: String,
+    kind: String,
+    parent: String,
+    child: String,
+    origin: Isometry3<f64>,
+    axis: Vector3<f64>,
+}
+
+fn attr(tag: &str, name: &str) -> Option<String> {
+    let key = format!(" {name}=");
+    let i = tag.find(&key)? + key.len();
+    let q = tag[i..].chars().next()?;
+    let rest = &tag[i + 1..];
+    Some(rest[..rest.find(q)?].to_string())
+}
+
+fn nums(s: &str) -> [f64; 3] {
+    let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().unwrap()).collect();
+    [v[0], v[1], v[2]]
+}
+
+/// Every joint outside comments; tags found by plain text search.
+fn joints(text: &str) -> Vec<J> {
+    let mut clean = String::new();
+    let mut rest = text;
+    while let Some(s) = rest.find("<!--") {
+        clean.push_str(&rest[..s]);
+        let e = rest[s..].find("-->").unwrap() + s + 3;
+        rest = &rest[e..];
+    }
+    clean.push_str(rest);
+    let mut out = Vec::new();
+    for piece in clean.split("<joint").skip(1) {
+        if !piece.starts_with(char::is_whitespace) {
+            continue;
+        }
+        let head = &piece[..piece.find('>').unwrap()];
+        // A <transmission>'s <joint> has no type: not a kinematic joint.
+        if attr(&format!(" {}", head.trim()), "type").is_none() {
+            continue;
+        }
+        let body = &piece[..piece.find("</joint>").unwrap_or(piece.len())];
+        let tag = |t: &str| -> Option<String> {
+            let i = body.find(&format!("<{t}"))?;
+            Some(body[i..i + body[i..].find('>')?].to_string())
+        };
+        let (xyz, rpy) = match tag("origin") {
+            Some(o) => (
+                attr(&o, "xyz").map_or([0.0; 3], |v| nums(&v)),
+                attr(&o, "rpy").map_or([0.0; 3], |v| nums(&v)),
+            ),
+            None => ([0.0; 3], [0.0; 3]),
+        };
+        let axis = tag("axis")
+            .and_then(|a| attr(&a, "xyz"))
+            .map_or([1.0, 0.0, 0.0], |v| nums(&v));
+        out.push(J {
+            name: attr(&format!(" {}", head.trim()), "name").unwrap(),
+            kind: attr(&format!(" {}", head.trim()), "type").unwrap(),
+            parent: attr(&tag("parent").unwrap(), "link").unwrap(),
+            child: attr(&tag("child").unwrap(), "link").unwrap(),
+            origin: Isometry3::from_parts(
+                Translation3::new(xyz[0], xyz[1], xyz[2]),
+                UnitQuaternion::from_euler_angles(rpy[0], rpy[1], rpy[2]),
+            ),
+            axis: Vector3::from(axis).normalize(),
+        });
+    }
+    out
+}
+
+/// Pose of `link` in `root`'s frame for joint values `q` (by joint name;
+/// joints not named are at 0).
+fn fk(js: &[J], root: &str, link: &str, q: &HashMap<String, f64>) -> Isometry3<f64> {
+    let by_child: HashMap<&str, &J> = js.iter().map(|j| (j.child.as_str(), j)).collect();
+    let mut f = Isometry3::identity();
+    let mut cur = link;
+    while cur != root {
+        let j = by_child[cur];
+        let v = q.get(&j.name).copied().unwrap_or(0.0);
+        let motion = match j.kind.as_str() {
+            "revolute" | "continuous" => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_scaled_axis(j.axis * v),
+            ),
+            "prismatic" => {
+                Isometry3::from_parts(Translation3::from(j.axis * v), UnitQuaternion::identity())
+            }
+            _ => Isometry3::identity(),
+        };
+        f = j.origin * motion * f;
+        cur = &j.parent;
+    }
+    f
+}
+
+struct Case {
+    cal: calbench::calibrate::Calibration,
+    text: String,
+    patched: String,
+    names: Vec<String>,
+}
+
+fn case(urdf: &Path, tip: Option<&str>, ident: &[Observation], verif: &[Observation]) -> Case {
+    let poly = load_robot(urdf, None, tip).unwrap();
+    let model = KinematicModel::from_polygon(poly);
+    let names = model.chain.joints.iter().map(|j| j.name.clone()).collect();
+    let cal = calibrate(model, ident, verif, &CalibrateOptions::default()).unwrap();
+    let text = std::fs::read_to_string(urdf).unwrap();
+    let src = UrdfSource {
+        text: text.clone(),
+        file: urdf.display().to_string(),
+        root: None,
+        tip: tip.map(String::from),
+    };
+    let files = render(&cal, Some(&src)).unwrap();
+    let patched = files
+        .iter()
+        .find(|f| f.0 == "calibrated.urdf")
+        .unwrap()
+        .1
+        .clone();
+    Case {
+        cal,
+        text,
+        patched,
+        names,
+    }
+}
+
+/// The patched URDF's FK reproduces the calibrated model at every
+/// verification pose (to 1e-9 m) and so the report's verification RMS.
+fn check_fk(c: &Case, point_links: &[String]) {
+    let js = joints(&c.patched);
+    let pv = CalibrationProblem::new(&c.cal.model, &c.cal.verif);
+    let mut r = Vec::new();
+    pv.residuals_m(&c.cal.p, &mut r);
+    let mut worst: f64 = 0.0;
+    let mut sq = 0.0;
+    let mut n = 0;
+    let mut row = 0;
+    for o in &c.cal.verif {
+        let q: HashMap<String, f64> = c.names.iter().cloned().zip(o.q.iter().copied()).collect();
+        for (k, m) in o.points.iter().enumerate() {
+            let Some(m) = m else { continue };
+            let x = fk(&js, "measuring_frame", &point_links[k], &q) * Point3::origin();
+            let predicted = m + Vector3::new(r[row], r[row + 1], r[row + 2]);
+            worst = worst.max((x - predicted).norm());
+            sq += (x - m).norm_squared();
+            n += 1;
+            row += 3;
+        }
+    }
+    assert!(worst < 1e-9, "patched URDF vs calibrated model: {worst} m");
+    let rms_mm = (sq / n as f64).sqrt() * 1e3;
+    let report = c.cal.report.verification.as_ref().unwrap().after.rms_mm;
+    assert!((rms_mm - report).abs() < 1e-6, "{rms_mm} vs {report} mm");
+}
+
+/// At q = 0 every link frame is within the corrections' size of the
+/// nominal one: rotation ≤ Σ|Δangle|, translation ≤ Σ|Δlength| + R Σ|Δangle|
+/// (R the largest distance of a link origin from the root).
+fn check_link_frames(c: &Case, root: &str) {
+    let (orig, new) = (joints(&c.text), joints(&c.patched));
+    let q = HashMap::new();
+    let (mut sum_len, mut sum_ang) = (0.0, 0.0);
+    for (i, par) in c.cal.model.params.params.iter().enumerate() {
+        if par.registration || par.group != Group::Kinematic || !c.cal.gn.identified.contains(&i) {
+            continue;
+        }
+        let d = (c.cal.p[i] - par.nominal).abs();
+        match par.quantity {
+            Quantity::Length => sum_len += d,
+            Quantity::Angle => sum_ang += d,
+        }
+    }
+    let links: Vec<&str> = orig.iter().map(|j| j.child.as_str()).collect();
+    let radius = links
+        .iter()
+        .map(|l| fk(&orig, root, l, &q).translation.vector.norm())
+        .fold(0.0, f64::max);
+    let mut worst = (0.0f64, 0.0f64);
+    for l in &links {
+        let (a, b) = (fk(&orig, root, l, &q), fk(&new, root, l, &q));
+        let dt = (a.translation.vector - b.translation.vector).norm();
+        let da = a.rotation.angle_to(&b.rotation);
+        worst = (worst.0.max(dt), worst.1.max(da));
+        assert!(da <= sum_ang + 1e-12, "{l}: turned {da} rad > {sum_ang}");
+        assert!(
+            dt <= sum_len + radius * sum_ang + 1e-12,
+            "{l}: moved {dt} m > {}",
+            sum_len + radius * sum_ang
+        );
+    }
+    eprintln!(
+        "link frames at q = 0: moved ≤ {:.3} mm, turned ≤ {:.4}° (bounds {:.3} mm, {:.4}°)",
+        worst.0 * 1e3,
+        worst.1.to_degrees(),
+        (sum_len + radius * sum_ang) * 1e3,
+        sum_ang.to_degrees()
+    );
+}
+
+/// Every line of the original is kept, but the origins of chain joints;
+/// the additions come before `</robot>`.
+fn check_untouched(c: &Case) -> usize {
+    let a: Vec<&str> = c.text.lines().collect();
+    let b: Vec<&str> = c.patched.lines().collect();
+    let end = a.iter().rposition(|l| l.contains("</robot>")).unwrap();
+    let added = b.len() - a.len();
+    let mut changed = 0;
+    for (i, l) in a.iter().enumerate() {
+        let m = if i < end { b[i] } else { b[i + added] };
+        if *l != m {
+            assert!(
+                l.contains("<origin") && m.contains("<origin"),
+                "line {}: {l} → {m}",
+                i + 1
+            );
+            changed += 1;
+        }
+    }
+    changed
+}
+
+#[test]
+fn kr150_patched_urdf_reproduces_the_calibration() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let urdf = dir.join("kr150_like.urdf");
+    let poly = load_robot(&urdf, None, None).unwrap();
+    let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
+    let c = case(&urdf, None, &data.of(Split::Ident), &data.of(Split::Verif));
+    check_fk(&c, &["tcp_measured".to_string()]);
+    check_link_frames(&c, "base_link");
+    let changed = check_untouched(&c);
+    assert!(changed <= 6, "{changed} origins changed");
+    // joint1's origin is not touched by the calibration (its θ, d are not identifiable).
+    assert!(
+        c.patched
+            .contains("<origin xyz=\"0 0 0.75\" rpy=\"0 -0 0\"/>")
+    );
+}
+
+#[test]
+fn tiago_patched_urdf_keeps_every_link_and_reproduces_the_calibration() {
+    let Some(dir) = common::dataset("tiago_mocap") else {
+        return;
+    };
+    let urdf = dir.join("tiago_48_schunk.urdf");
+    let tip = "wrist_ft_tool_link";
+    let poly = load_robot(&urdf, None, Some(tip)).unwrap();
+    let train = read_csv(
+        &dir.join("qualisys_2021-11-30_static_postures.csv"),
+        &poly,
+        Units::default(),
+    )
+    .unwrap();
+    let valid = read_csv(
+        &dir.join("qualisys_2021-11-26_static_postures.csv"),
+        &poly,
+        Units::default(),
+    )
+    .unwrap();
+    let mut poly4 = poly.clone();
+    poly4.tools = (1..=train.points)
+        .map(|k| calbench::model::polygon::PolyTool {
+            name: format!("point{k}"),
+            point: poly.tools[0].point,
+        })
+        .collect();
+    let tmp = tempfile::tempdir().unwrap();
+    let desc = tmp.path().join("tiago.urdf");
+    std::fs::copy(&urdf, &desc).unwrap();
+    // Four markers: the description's one point stands for all four.
+    let model = KinematicModel::from_polygon(poly4);
+    let names: Vec<String> = model.chain.joints.iter().map(|j| j.name.clone()).collect();
+    let verif: Vec<Observation> = valid.rows.into_iter().map(|(_, o)| o).collect();
+    let cal = calibrate(
+        model,
+        &train.of(Split::Ident),
+        &verif,
+        &CalibrateOptions::default(),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(&urdf).unwrap();
+    let files = render(
+        &cal,
+        Some(&UrdfSource {
+            text: text.clone(),
+            file: urdf.display().to_string(),
+            root: None,
+            tip: Some(tip.into()),
+        }),
+    )
+    .unwrap();
+    let patched = files
+        .iter()
+        .find(|f| f.0 == "calibrated.urdf")
+        .unwrap()
+        .1
+        .clone();
+    let c = Case {
+        cal,
+        text,
+        patched,
+        names,
+    };
+    let count = |t: &str, s: &str| t.matches(s).count();
+    assert_eq!(count(&c.text, "<link "), 56);
+    assert_eq!(
+        count(&c.patched, "<link "),
+        56 + 4 + 1,
+        "four points and the measuring frame"
+    );
+    for el in [
+        "<visual",
+        "<collision",
+        "<inertial",
+        "<limit",
+        "<mesh",
+        "<transmission",
+    ] {
+        assert_eq!(count(&c.text, el), count(&c.patched, el), "{el}");
+    }
+    let points: Vec<String> = (1..=4).map(|k| format!("point{k}_measured")).collect();
+    check_fk(&c, &points);
+    check_link_frames(&c, "base_footprint");
+    let changed = check_untouched(&c);
+    assert!((1..=9).contains(&changed), "{changed} origins changed");
+    assert!(files.iter().any(|f| f.0 == "calibration.yaml"));
+}
