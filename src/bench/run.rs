@@ -102,6 +102,10 @@ pub struct Metadata {
     pub dt_s: f64,
     /// Seconds per move.
     pub move_s: f64,
+    /// Model selection of the identifications (`identify.select` or `--select`).
+    pub select: String,
+    /// Significance factor `k` (`identify.significance`).
+    pub significance: f64,
 }
 
 fn git_commit() -> String {
@@ -233,6 +237,8 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
         o1_random: run.poses.o1_random,
         dt_s: sc.loaded.settings.dt,
         move_s: sc.loaded.move_time,
+        select: sc.select.name().into(),
+        significance: sc.significance,
     };
     Ok(vec![
         ("table.md".into(), md),

@@ -59,11 +59,18 @@ struct RunArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Model selection, overriding the scenario's `identify.select`: rank,
+    /// significance or cv.
+    #[arg(long)]
+    select: Option<String>,
 }
 
 fn run_bench(a: &RunArgs) -> Result<()> {
     use calbench::bench::{run, scenario};
-    let sc = scenario::load(&a.scenario)?;
+    let mut sc = scenario::load(&a.scenario)?;
+    if let Some(s) = &a.select {
+        sc.select = Select::parse(s)?;
+    }
     let robots = a.robots.unwrap_or(sc.robots);
     if robots == 0 {
         bail!("--robots must be at least 1");

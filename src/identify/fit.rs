@@ -36,6 +36,21 @@ impl Fit {
     }
 }
 
+/// The before model of `ident`: `model` with its registered measuring frame,
+/// and the registration fit (base frame and measured points only).
+pub fn register_before(
+    model: &KinematicModel,
+    ident: &[Observation],
+    gn: &GnOptions,
+) -> Result<(KinematicModel, GnResult)> {
+    let mut model = model.clone();
+    let mut p = model.params.nominal();
+    register(&mut model, &mut p, ident)?;
+    let reg = model.params.registration();
+    let before = identify(&CalibrationProblem::new(&model, ident), &p, &reg, gn)?;
+    Ok((model, before))
+}
+
 /// Registers `model` on `ident` and identifies `groups` on it.
 pub fn fit(
     model: &KinematicModel,
@@ -44,13 +59,9 @@ pub fn fit(
     gn: &GnOptions,
     sig: &Significance,
 ) -> Result<Fit> {
-    let mut model = model.clone();
-    let mut p = model.params.nominal();
-    register(&mut model, &mut p, ident)?;
-    let reg = model.params.registration();
+    let (model, before) = register_before(model, ident, gn)?;
     let free = model.params.selected(groups);
     let pi = CalibrationProblem::new(&model, ident);
-    let before = identify(&pi, &p, &reg, gn)?;
     let supported = fit_supported(&pi, &before.p, &free, &model.params.params, gn, sig)?;
     Ok(Fit {
         model,

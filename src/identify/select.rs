@@ -9,10 +9,10 @@
 //! candidate).
 
 use crate::error::{Error, Result};
-use crate::identify::fit::fit;
+use crate::identify::fit::register_before;
 use crate::identify::gauss_newton::GnOptions;
 use crate::identify::problem::{CalibrationProblem, Observation};
-use crate::identify::significance::Significance;
+use crate::identify::significance::{Significance, continue_supported, fit_supported};
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use rand::seq::SliceRandom;
@@ -139,32 +139,59 @@ pub fn cross_validate(
             (train, held)
         })
         .collect();
+    // Per fold and code: register once, then walk the k grid upward, each
+    // candidate going on from the previous one's fit (a larger k only drops
+    // more), so that a k that drops nothing new costs no fit.
+    let mut ks = cv.k_grid.clone();
+    ks.sort_by(f64::total_cmp);
+    ks.dedup();
     let mut cands = Vec::new();
     for &groups in &cv.groups {
-        for &k in &cv.k_grid {
+        for &k in &ks {
             cands.push(Candidate { groups, k });
         }
     }
-    let mut scores = Vec::with_capacity(cands.len());
-    for c in &cands {
-        let s = Significance { k: c.k, ..*sig };
-        let mut rms = Vec::new();
-        let mut ranks = Vec::new();
-        let mut failed = 0;
-        for (train, held) in &sets {
-            match fit(model, train, c.groups, gn, &s) {
-                Ok(f) if f.supported.gn.termination.converged() => {
-                    let v = held_out_rms(&f.model, f.p(), held);
-                    if v.is_finite() {
-                        rms.push(v);
-                        ranks.push(f.supported.gn.rank as f64);
-                    } else {
-                        failed += 1;
+    // results[candidate] = per fold (held-out RMS, rank) or None.
+    let mut results: Vec<Vec<Option<(f64, f64)>>> = vec![Vec::new(); cands.len()];
+    for (train, held) in &sets {
+        for (g, &groups) in cv.groups.iter().enumerate() {
+            let base = g * ks.len();
+            let prepared = register_before(model, train, gn).ok();
+            let mut state = None;
+            for (j, &k) in ks.iter().enumerate() {
+                let s = Significance { k, ..*sig };
+                let r = prepared.as_ref().and_then(|(m, before)| {
+                    let pb = CalibrationProblem::new(m, train);
+                    let params = &m.params.params;
+                    let next = match state.take() {
+                        None => fit_supported(
+                            &pb,
+                            &before.p,
+                            &m.params.selected(groups),
+                            params,
+                            gn,
+                            &s,
+                        ),
+                        Some(st) => continue_supported(&pb, &before.p, params, gn, &s, st),
                     }
-                }
-                _ => failed += 1,
+                    .ok()?;
+                    let out = next
+                        .gn
+                        .termination
+                        .converged()
+                        .then(|| (held_out_rms(m, &next.gn.p, held), next.gn.rank as f64));
+                    state = Some(next);
+                    out.filter(|v| v.0.is_finite())
+                });
+                results[base + j].push(r);
             }
         }
+    }
+    let mut scores = Vec::with_capacity(cands.len());
+    for (c, res) in cands.iter().zip(&results) {
+        let rms: Vec<f64> = res.iter().flatten().map(|v| v.0).collect();
+        let ranks: Vec<f64> = res.iter().flatten().map(|v| v.1).collect();
+        let failed = res.iter().filter(|v| v.is_none()).count();
         let n = rms.len() as f64;
         let mean = rms.iter().sum::<f64>() / n;
         let sd = if rms.len() > 1 {

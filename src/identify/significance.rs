@@ -122,6 +122,8 @@ pub struct SupportedFit {
     pub sigma_estimated: bool,
     /// Parameters dropped as not significant, in the order they were dropped.
     pub not_significant: Vec<usize>,
+    /// The free parameters of the final fit.
+    pub free: Vec<usize>,
     /// Fits done (1 + dropped).
     pub fits: usize,
 }
@@ -154,15 +156,35 @@ pub fn fit_supported(
     gn_opts: &GnOptions,
     sig: &Significance,
 ) -> Result<SupportedFit> {
-    let mut free_now = free.to_vec();
-    let mut not_significant = Vec::new();
-    let mut fits = 0;
+    let gn = identify(problem, p0, free, gn_opts)?;
+    let start = SupportedFit {
+        sigma: sig.sigma.unwrap_or_else(|| sigma_hat(&gn)),
+        gn,
+        sigma_estimated: sig.sigma.is_none(),
+        not_significant: Vec::new(),
+        free: free.to_vec(),
+        fits: 1,
+    };
+    continue_supported(problem, p0, params, gn_opts, sig, start)
+}
+
+/// Goes on from a fit (of [`fit_supported`] at a smaller or equal `k`, or a
+/// plain one) with the factor of `sig`: drops the weakest unsupported column
+/// and refits until every kept column passes. A fit that already passes is
+/// returned as it is, without a new identification — so a path over
+/// increasing `k` costs one fit plus one per dropped parameter.
+pub fn continue_supported(
+    problem: &dyn LeastSquares,
+    p0: &[f64],
+    params: &[Param],
+    gn_opts: &GnOptions,
+    sig: &Significance,
+    mut state: SupportedFit,
+) -> Result<SupportedFit> {
     loop {
-        let gn = identify(problem, p0, &free_now, gn_opts)?;
-        fits += 1;
-        let sigma = sig.sigma.unwrap_or_else(|| sigma_hat(&gn));
+        let sigma = state.sigma;
         let weakest = if sig.k > 0.0 {
-            pivots(&gn)
+            pivots(&state.gn)
                 .into_iter()
                 .filter(|&(i, _)| !params[i].registration)
                 .map(|(i, r)| (i, r * sig.plausible.units(&params[i]) / (sig.k * sigma)))
@@ -171,21 +193,14 @@ pub fn fit_supported(
         } else {
             None
         };
-        match weakest {
-            Some((i, _)) => {
-                free_now.retain(|&j| j != i);
-                not_significant.push(i);
-            }
-            None => {
-                return Ok(SupportedFit {
-                    gn,
-                    sigma,
-                    sigma_estimated: sig.sigma.is_none(),
-                    not_significant,
-                    fits,
-                });
-            }
-        }
+        let Some((i, _)) = weakest else {
+            return Ok(state);
+        };
+        state.free.retain(|&j| j != i);
+        state.not_significant.push(i);
+        state.gn = identify(problem, p0, &state.free, gn_opts)?;
+        state.fits += 1;
+        state.sigma = sig.sigma.unwrap_or_else(|| sigma_hat(&state.gn));
     }
 }
 
