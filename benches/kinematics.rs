@@ -61,6 +61,36 @@ fn benches(c: &mut Criterion) {
     c.bench_function("identify_kr150_27of30params_200poses", |b| {
         b.iter(|| black_box(identify(&pb, black_box(&p), &free, &opts).unwrap().rank))
     });
+    // One identification as `timing.identify_ms` measures it (registration +
+    // identification with the significance rule), and the CV selection on top.
+    let sig = calbench::identify::significance::Significance::default();
+    c.bench_function("fit_kr150_register_identify_significance", |b| {
+        b.iter(|| {
+            black_box(
+                calbench::identify::fit::fit(&nominal, &ident, GroupSet::KINEMATIC, &opts, &sig)
+                    .unwrap()
+                    .supported
+                    .gn
+                    .rank,
+            )
+        })
+    });
+    let cv = calbench::identify::select::CvOptions {
+        folds: 5,
+        seed: 0,
+        groups: vec![GroupSet::KINEMATIC],
+        k_grid: calbench::identify::select::DEFAULT_K_GRID.to_vec(),
+    };
+    c.bench_function("select_cv_kr150_5folds_6k", |b| {
+        b.iter(|| {
+            black_box(
+                calbench::identify::select::cross_validate(&nominal, &ident, &opts, &sig, &cv)
+                    .unwrap()
+                    .0
+                    .k,
+            )
+        })
+    });
     let copts = CalibrateOptions::default();
     c.bench_function("calibrate_kr150_full_pipeline", |b| {
         b.iter(|| {

@@ -115,7 +115,7 @@ fn tiago_kinematic_calibration() {
     // Default (statistically supported rank): the two wrist twists whose
     // predicted standard deviations exceed twice the plausible 1° are dropped;
     // FIGAROH (31 parameters): 1.64 / 3.07 mm.
-    assert_eq!(not_significant(&r), ["j7.alpha", "j6.alpha"]);
+    assert_eq!(not_significant(&r), ["j6.alpha", "j7.alpha"]);
     assert_eq!(r["rank"], 31);
     let (tr, va) = rms(&r);
     assert!(tr <= 1.70, "training RMS {tr} mm");

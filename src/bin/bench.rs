@@ -509,13 +509,19 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let files = render(&cal, urdf.as_ref())?;
     write_all(&a.out, &files)?;
     let r = &cal.report;
+    let not_significant = r
+        .parameters
+        .iter()
+        .filter(|p| p.dropped == Some("not_significant"))
+        .count();
     println!(
-        "{}: code {} — rank {} of {} selected, {} unidentifiable, condition {:.1}, {} after {} iterations ({:.2} ms)",
+        "{}: code {} — rank {} of {} selected, {} unidentifiable, {} not significant, condition {:.1}, {} after {} iterations ({:.2} ms)",
         r.robot,
         r.code,
         r.rank,
-        r.rank + r.unidentifiable.len(),
+        r.rank + r.unidentifiable.len() + not_significant,
         r.unidentifiable.len(),
+        not_significant,
         r.condition_number,
         serde_json::to_string(&r.termination)?.trim_matches('"'),
         r.iterations,

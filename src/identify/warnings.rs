@@ -202,11 +202,7 @@ mod tests {
             group: Group::Kinematic,
             quantity,
             nominal: 0.1,
-            scale: if quantity == Quantity::Angle {
-                1e-6
-            } else {
-                1e-6
-            },
+            scale: 1e-6,
             registration,
         }
     }

@@ -21,20 +21,9 @@
 use crate::error::{Error, Result};
 use crate::model::KinematicModel;
 use crate::model::transform::Frame;
-use crate::model::urdf::chain_path;
+use crate::model::urdf::{chain_path, urdf_origin};
 use nalgebra::Point3;
 use std::fmt::Write;
-
-/// Shortest round-trip text of a number (`0` for zero; exponent form below 1e-4).
-fn num(v: f64) -> String {
-    if v == 0.0 {
-        "0".into()
-    } else if v.abs() < 1e-4 {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
 
 /// Roll, pitch, yaw of `rot` closest to `start` (the file's own angles):
 /// of the two exact decompositions, `(r, p, y)` and `(r + π, π − p, y + π)`,
@@ -60,23 +49,14 @@ fn rpy_near(rot: &nalgebra::Matrix3<f64>, start: [f64; 3]) -> [f64; 3] {
     }
 }
 
-/// `<origin xyz=".." rpy=".."/>` of a frame.
+/// `<origin/>` of a frame (its own roll, pitch, yaw).
 fn origin(f: &Frame) -> String {
-    origin_near(f, f.rpy())
+    urdf_origin(f, f.rpy())
 }
 
 /// `<origin/>` of a frame with the angles closest to `rpy`.
 fn origin_near(f: &Frame, rpy: [f64; 3]) -> String {
-    let r = rpy_near(&f.rot, rpy);
-    format!(
-        "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
-        num(f.origin.x),
-        num(f.origin.y),
-        num(f.origin.z),
-        num(r[0]),
-        num(r[1]),
-        num(r[2])
-    )
+    urdf_origin(f, rpy_near(&f.rot, rpy))
 }
 
 /// Byte ranges of the XML comments of `text`.

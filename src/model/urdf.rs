@@ -209,6 +209,32 @@ pub fn chain_path<'a>(
     Ok((root, tip, path))
 }
 
+/// Shortest round-trip text of a number for a URDF attribute (`0` for zero;
+/// exponent form below 1e-4).
+pub fn urdf_number(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else if v.abs() < 1e-4 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// `<origin xyz=".." rpy=".."/>` of a frame, with the given roll, pitch, yaw.
+pub fn urdf_origin(f: &Frame, rpy: [f64; 3]) -> String {
+    let n = urdf_number;
+    format!(
+        "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
+        n(f.origin.x),
+        n(f.origin.y),
+        n(f.origin.z),
+        n(rpy[0]),
+        n(rpy[1]),
+        n(rpy[2])
+    )
+}
+
 /// Writes the kinematic model at parameters `p` as a URDF: a `measuring_frame`
 /// root, the identified base as the fixed joint `base_registration`, every
 /// movable joint with its corrected origin and axis `0 0 1`, and one fixed
@@ -233,26 +259,6 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
     // Joint frames J_i (frame right after the joint-variable element at q = 0),
     // robot frame; URDF then rotates (translates) the child link about (along) its z.
     let jframes = model.joint_frames_at_zero(p);
-    let num = |v: f64| {
-        if v == 0.0 {
-            "0".to_string()
-        } else {
-            format!("{v}")
-        }
-    };
-    let origin = |fr: &Frame| {
-        let x = fr.origin;
-        let r = fr.rpy();
-        format!(
-            "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
-            num(x.x),
-            num(x.y),
-            num(x.z),
-            num(r[0]),
-            num(r[1]),
-            num(r[2])
-        )
-    };
     let mut s = String::new();
     let _ = writeln!(s, "<?xml version=\"1.0\"?>");
     let _ = writeln!(
@@ -267,7 +273,7 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
         s,
         "  <joint name=\"base_registration\" type=\"fixed\"><parent link=\"measuring_frame\"/><child link=\"{}\"/>{}</joint>",
         link_name(0),
-        origin(&robot)
+        urdf_origin(&robot, robot.rpy())
     );
     let mut prev = Frame::identity();
     for (i, j) in chain.joints.iter().enumerate() {
@@ -283,8 +289,8 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
             .map(|[lo, hi]| {
                 format!(
                     "<limit lower=\"{}\" upper=\"{}\" effort=\"0\" velocity=\"0\"/>",
-                    num(lo),
-                    num(hi)
+                    urdf_number(lo),
+                    urdf_number(hi)
                 )
             })
             .unwrap_or_default();
@@ -295,7 +301,7 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
             j.name,
             link_name(i),
             link_name(i + 1),
-            origin(&rel)
+            urdf_origin(&rel, rel.rpy())
         );
         prev = jframes[i];
     }
@@ -313,7 +319,7 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
         let _ = writeln!(
             s,
             "  <joint name=\"{name}_joint\" type=\"fixed\"><parent link=\"{last}\"/><child link=\"{name}\"/>{}</joint>",
-            origin(&fr)
+            urdf_origin(&fr, fr.rpy())
         );
     }
     let _ = writeln!(s, "</robot>");
