@@ -35,7 +35,7 @@ enum Command {
     Study(StudyArgs),
     /// Calibrate a robot on measured data: identify, verify, write a report and
     /// the calibrated robot description.
-    Calibrate(CalibrateArgs),
+    Calibrate(Box<CalibrateArgs>),
     /// Write the polygon-model TOML of a robot description (e.g. of a URDF, to
     /// add masses, gear data and stiffness to it).
     Describe(DescribeArgs),
