@@ -248,3 +248,68 @@ fn bad_non_geometric_data() {
         assert!(e.contains(name) && e.contains(want), "{name}: got {e}");
     }
 }
+
+#[test]
+fn bad_model_selection_options() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(d, "r.toml", ROBOT);
+    let data = write(d, "good.csv", &good_csv(40));
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["--groups", "00001,00101"],
+            "several codes need --select cv",
+        ),
+        (
+            &["--select", "magic"],
+            "selection 'magic': expected rank, significance or cv",
+        ),
+        (
+            &["--outliers", "maybe"],
+            "outlier mode 'maybe': expected report, reject or off",
+        ),
+        (
+            &["--select", "cv", "--folds", "1"],
+            "--folds must be at least 2",
+        ),
+        (&["--sigma-mm=-1"], "--sigma-mm must be a positive number"),
+        (
+            &["--significance=-0.5"],
+            "--significance must be a number ≥ 0",
+        ),
+        (
+            &[
+                "--select",
+                "cv",
+                "--groups",
+                "00001,00101",
+                "--cv-groups",
+                "00001",
+            ],
+            "give the codes to choose among once",
+        ),
+    ];
+    for (extra, want) in cases {
+        let e = fails(d, &robot, &data, extra);
+        assert!(e.contains(want), "{extra:?}: got {e}");
+    }
+    // A well-formed cross-validation over two codes writes its selection.
+    let out = d.join("cv");
+    let (ok, stdout, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        &robot,
+        "--data",
+        &data,
+        "--select",
+        "cv",
+        "--groups",
+        "00000,00001",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stdout.contains("selection: cv chose"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("selection.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 2 * 6, "{csv}");
+}

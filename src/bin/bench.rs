@@ -368,7 +368,8 @@ struct CalibrateArgs {
     /// Cross-validation folds (`--select cv`).
     #[arg(long, default_value_t = 5)]
     folds: usize,
-    /// Codes among which `--select cv` chooses, comma-separated (default: --groups).
+    /// Codes among which `--select cv` chooses, comma-separated (default:
+    /// --groups, which may itself be such a list with --select cv).
     #[arg(long)]
     cv_groups: Option<String>,
     /// Gross errors: report, reject or off.
@@ -389,7 +390,18 @@ struct CalibrateArgs {
 }
 
 fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
-    let groups = GroupSet::parse(&a.groups)?;
+    // `--select cv --groups 00001,00101,00111`: a list of bit codes is the
+    // set of codes cross-validation chooses among (names stay one group set).
+    let code_list: Vec<&str> = a.groups.split(',').map(str::trim).collect();
+    let is_code_list = code_list.len() > 1
+        && code_list
+            .iter()
+            .all(|c| !c.is_empty() && c.chars().all(|ch| ch == '0' || ch == '1'));
+    let groups = if is_code_list {
+        GroupSet::parse(code_list[0])?
+    } else {
+        GroupSet::parse(&a.groups)?
+    };
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     if !(a.rank_tolerance.is_finite() && a.rank_tolerance > 0.0) {
         bail!("--rank-tolerance must be a positive number");
@@ -458,14 +470,26 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     if a.folds < 2 {
         bail!("--folds must be at least 2, got {}", a.folds);
     }
-    let cv_groups = match &a.cv_groups {
+    let cv_list = match (&a.cv_groups, is_code_list) {
+        (Some(_), true) => bail!("give the codes to choose among once: --groups or --cv-groups"),
+        (Some(list), false) => Some(list.as_str()),
+        (None, true) => Some(a.groups.as_str()),
+        (None, false) => None,
+    };
+    let cv_groups = match cv_list {
         Some(list) => list
             .split(',')
             .map(|c| GroupSet::parse(c.trim()))
             .collect::<std::result::Result<Vec<_>, _>>()
-            .with_context(|| format!("--cv-groups '{list}'"))?,
+            .with_context(|| format!("codes '{list}'"))?,
         None => Vec::new(),
     };
+    if is_code_list && select != Select::Cv {
+        bail!(
+            "--groups '{}': several codes need --select cv (one code, or group names joined by commas, otherwise)",
+            a.groups
+        );
+    }
     if !cv_groups.is_empty() && select != Select::Cv {
         bail!("--cv-groups needs --select cv");
     }
