@@ -186,13 +186,25 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
         ));
     }
     let split_col = col("split");
+    // Line numbers from the byte offsets: the csv reader's own line count is
+    // wrong with CRLF line ends (it reports the first data row as line 1), and
+    // a record's offset can sit on the line end (or blank lines) before it.
+    let bytes = text.as_bytes();
+    let newlines: Vec<usize> = (0..bytes.len()).filter(|&i| bytes[i] == b'\n').collect();
+    let line_of = |p: Option<&csv::Position>| {
+        p.map_or(0, |p| {
+            let mut b = (p.byte() as usize).min(bytes.len());
+            while b < bytes.len() && matches!(bytes[b], b'\r' | b'\n') {
+                b += 1;
+            }
+            1 + newlines.partition_point(|&n| n < b)
+        })
+    };
     let mut rows = Vec::new();
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map_or(0, |p| p.line() as usize);
-            Error::data(file, line, format!("malformed row: {e}"))
-        })?;
-        let line = rec.position().map_or(0, |p| p.line() as usize);
+        let rec = rec
+            .map_err(|e| Error::data(file, line_of(e.position()), format!("malformed row: {e}")))?;
+        let line = line_of(rec.position());
         let cell = |c: usize| rec.get(c).unwrap_or("");
         let number = |c: usize| -> Result<Option<f64>> {
             let s = cell(c);
@@ -313,6 +325,37 @@ point = [1, 0, 0.5]
             m.of(Split::Verif)[0].points[1],
             Some(Point3::new(0.004, 0.005, 0.006))
         );
+    }
+
+    #[test]
+    fn line_numbers_are_right_with_crlf_line_ends() {
+        let robot = Polygon {
+            joints: vec![],
+            ..Polygon::default()
+        };
+        for text in [
+            "x,y,z\n1,2,3\n4,5,6\n",
+            "x,y,z\r\n1,2,3\r\n4,5,6\r\n",
+            "x,y,z\r\n\r\n1,2,3\r\n4,5,6",
+        ] {
+            let m = parse_csv(text, "f.csv", &robot, Units::default()).unwrap();
+            let lines: Vec<usize> = m.rows.iter().map(|r| r.1.line).collect();
+            let want = if text.contains("\r\n\r\n") {
+                [3, 4]
+            } else {
+                [2, 3]
+            };
+            assert_eq!(lines, want, "{text:?}");
+        }
+        let e = parse_csv(
+            "x,y,z\r\n1,2,3\r\n4,five,6\r\n",
+            "f.csv",
+            &robot,
+            Units::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("f.csv:3:"), "{e}");
     }
 
     #[test]

@@ -359,9 +359,11 @@ pub fn markdown(r: &Report) -> String {
     if !d.previous_move.is_empty() {
         let _ = writeln!(
             s,
-            "## Residual diagnostics ({} poses)\n\nPrevious-move effect (a joint stopping behind the direction of the move that reached the pose; flagged above {} standard errors):\n",
+            "## Residual diagnostics ({} poses)\n\nPrevious-move effect (a joint stopping behind the direction of the move that reached the pose; flagged above {} standard errors and {} of the residual RMS per coordinate, {:.4} mm):\n",
             d.evaluated,
-            crate::identify::diagnostics::PREVIOUS_MOVE_FACTOR
+            crate::identify::diagnostics::PREVIOUS_MOVE_FACTOR,
+            crate::identify::diagnostics::PREVIOUS_MOVE_SHARE,
+            d.previous_move.first().map_or(0.0, |m| m.residual_mm)
         );
         let _ = writeln!(
             s,
