@@ -6,6 +6,7 @@ use crate::identify::diagnostics::{Diagnostics, diagnose};
 use crate::identify::fit::{Fit, fit};
 use crate::identify::gauss_newton::{GnOptions, GnResult};
 use crate::identify::outliers::{Outlier, OutlierMode, flag, studentized, without};
+use crate::identify::plausibility;
 use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
 use crate::identify::report::*;
 use crate::identify::select::{CvOptions, DEFAULT_K_GRID, Selection, cross_validate};
@@ -299,6 +300,8 @@ pub fn calibrate(
             free.len()
         )));
     }
+    // Data that make no physical sense stop here, with a hint.
+    plausibility::check_scale(&model, ident)?;
     let t_sel = Instant::now();
     let (groups, sig, selection) = choose(&model, ident, opts)?;
     let selection_ms = if opts.select == Select::Cv {
@@ -309,6 +312,7 @@ pub fn calibrate(
     let t0 = Instant::now();
     let f = fit(&model, ident, groups, &opts.gn, &sig)?;
     let identify_ms = t0.elapsed().as_secs_f64() * 1e3;
+    plausibility::check_before(&f.model, ident, f.p_before())?;
     let t1 = Instant::now();
     let (f, used, outliers) = fit_with_outliers(f, &model, ident, groups, &sig, opts)?;
     let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;

@@ -41,18 +41,34 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
     p.to_str().unwrap().to_string()
 }
 
+/// Measurements of the `ROBOT` 3R arm from its own kinematics (the
+/// measuring frame 2 m away along x), with a small deterministic error.
 fn good_csv(rows: usize) -> String {
+    // Rotation by `t` about the y axis through `(cx, 0, cz)`.
+    let about_y = |p: [f64; 3], cx: f64, cz: f64, t: f64| {
+        let (x, z) = (p[0] - cx, p[2] - cz);
+        [
+            cx + x * t.cos() + z * t.sin(),
+            p[1],
+            cz - x * t.sin() + z * t.cos(),
+        ]
+    };
     let mut s = String::from("a,b,c,x,y,z\n");
     for i in 0..rows {
         let t = i as f64 * 0.37;
+        let (a, b, c) = (t.sin(), 0.5 * t.cos(), 0.3 * (0.5 * t).sin());
+        let p = about_y([1.0, 0.0, 0.5], 0.6, 0.5, c);
+        let p = about_y(p, 0.0, 0.5, b);
+        let (x, y) = (
+            p[0] * a.cos() - p[1] * a.sin(),
+            p[0] * a.sin() + p[1] * a.cos(),
+        );
+        let e = 1e-4 * (3.0 * t).sin();
         s.push_str(&format!(
-            "{},{},{},{},{},{}\n",
-            t.sin(),
-            t.cos(),
-            0.5 * t,
-            1.0 + t,
-            t * t,
-            0.5
+            "{a},{b},{c},{},{},{}\n",
+            2.0 + x + e,
+            y - e,
+            p[2] + e
         ));
     }
     s
@@ -312,4 +328,79 @@ fn bad_model_selection_options() {
     assert!(stdout.contains("selection: cv chose"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("selection.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 6, "{csv}");
+}
+
+/// Data that make no physical sense never give a calibrated robot: points in
+/// mm read as m, m read as mm, joint angles in degrees read as radians.
+#[test]
+fn implausible_units_stop_with_a_hint() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(d, "r.toml", ROBOT);
+    let good = good_csv(40);
+    let rows: Vec<Vec<f64>> = good
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let table = |f: &dyn Fn(&[f64]) -> Vec<f64>| {
+        let mut s = String::from("a,b,c,x,y,z\n");
+        for r in &rows {
+            let v: Vec<String> = f(r).iter().map(|x| x.to_string()).collect();
+            s.push_str(&(v.join(",") + "\n"));
+        }
+        s
+    };
+    let mm = write(
+        d,
+        "mm.csv",
+        &table(&|r| {
+            [
+                &r[..3],
+                &r[3..].iter().map(|x| x * 1e3).collect::<Vec<_>>()[..],
+            ]
+            .concat()
+        }),
+    );
+    let e = fails(d, &robot, &mm, &[]);
+    assert!(e.contains("spread") && e.contains("--length-unit"), "{e}");
+    let e = fails(
+        d,
+        &robot,
+        &write(d, "m.csv", &good),
+        &["--length-unit", "mm"],
+    );
+    assert!(e.contains("--length-unit"), "{e}");
+    let deg = write(
+        d,
+        "deg.csv",
+        &table(&|r| {
+            [
+                &r[..3].iter().map(|x| x.to_degrees()).collect::<Vec<_>>()[..],
+                &r[3..],
+            ]
+            .concat()
+        }),
+    );
+    let e = fails(d, &robot, &deg, &[]);
+    assert!(e.contains("--angle-unit"), "{e}");
+    // The same files with the right units calibrate.
+    for (file, extra) in [
+        (mm, vec!["--length-unit", "mm"]),
+        (deg, vec!["--angle-unit", "deg"]),
+    ] {
+        let out = d.join(format!("ok_{}", extra[1]));
+        let mut args = vec![
+            "calibrate",
+            "--robot",
+            &robot,
+            "--data",
+            &file,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let (ok, _, stderr) = common::bench(&args);
+        assert!(ok, "{stderr}");
+    }
 }

@@ -7,6 +7,7 @@ pub mod gauss_newton;
 pub mod hfti;
 pub mod observability;
 pub mod outliers;
+pub mod plausibility;
 pub mod problem;
 pub mod registration;
 pub mod report;

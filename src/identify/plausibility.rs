@@ -1,0 +1,98 @@
+//! Data that make no physical sense stop before a robot is calibrated on
+//! them: a length unit forgotten (points 1000× too far apart or too close
+//! together for this robot) or an angle unit, joint order or zero position
+//! that the nominal model cannot follow at all.
+
+use crate::error::{Error, Result};
+use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::model::KinematicModel;
+
+/// The measured points' spread may differ from the nominal model's by at
+/// most this factor (either way) before the data are refused.
+pub const SPREAD_FACTOR: f64 = 2.0;
+
+/// The before model (nominal geometry, base frame and points registered)
+/// may miss the data by at most this fraction of the points' spread (RMS).
+pub const BEFORE_SHARE: f64 = 0.25;
+
+/// RMS distance of points from their centroid, per point index, pooled.
+fn spread(points: &[Vec<nalgebra::Point3<f64>>]) -> f64 {
+    let (mut sq, mut n) = (0.0, 0usize);
+    for pts in points {
+        if pts.is_empty() {
+            continue;
+        }
+        let c = pts
+            .iter()
+            .fold(nalgebra::Vector3::zeros(), |a, p| a + p.coords)
+            / pts.len() as f64;
+        sq += pts
+            .iter()
+            .map(|p| (p.coords - c).norm_squared())
+            .sum::<f64>();
+        n += pts.len();
+    }
+    if n == 0 { 0.0 } else { (sq / n as f64).sqrt() }
+}
+
+/// Compares the spread of the measured points with the spread of the
+/// nominal model's points at the same joint values (frame-independent).
+pub fn check_scale(model: &KinematicModel, obs: &[Observation]) -> Result<()> {
+    let k = model.chain.tools.len();
+    let p = model.params.nominal();
+    let mut r = Vec::new();
+    CalibrationProblem::new(model, obs).residuals_m(&p, &mut r);
+    let (mut meas, mut pred) = (vec![Vec::new(); k], vec![Vec::new(); k]);
+    let mut row = 0;
+    for o in obs {
+        for (j, m) in o.points.iter().enumerate() {
+            if let Some(m) = m {
+                meas[j].push(*m);
+                pred[j].push(m + nalgebra::Vector3::new(r[row], r[row + 1], r[row + 2]));
+                row += 3;
+            }
+        }
+    }
+    let (sm, sp) = (spread(&meas), spread(&pred));
+    if sp <= 0.0 || sm <= 0.0 {
+        return Ok(());
+    }
+    let ratio = sm / sp;
+    if !(1.0 / SPREAD_FACTOR..=SPREAD_FACTOR).contains(&ratio) {
+        return Err(Error::Identification(format!(
+            "the measured points spread {:.4} m (RMS about their centre) where the robot's nominal points at the same joint values spread {:.4} m ({ratio:.3e} times): check the length unit (--length-unit m|mm) and the robot description",
+            sm, sp
+        )));
+    }
+    Ok(())
+}
+
+/// After registration: the nominal model must follow the data to a fraction
+/// of the points' spread, else the joint values do not mean what the model
+/// thinks (angle unit, joint order or signs, zero positions).
+pub fn check_before(model: &KinematicModel, obs: &[Observation], p_before: &[f64]) -> Result<()> {
+    let pb = CalibrationProblem::new(model, obs);
+    let norms = pb.norms(p_before);
+    if norms.is_empty() {
+        return Ok(());
+    }
+    let rms = (norms.iter().map(|v| v * v).sum::<f64>() / norms.len() as f64).sqrt();
+    let mut pts: Vec<Vec<nalgebra::Point3<f64>>> = vec![Vec::new(); model.chain.tools.len()];
+    for o in obs {
+        for (j, m) in o.points.iter().enumerate() {
+            if let Some(m) = m {
+                pts[j].push(*m);
+            }
+        }
+    }
+    let s = spread(&pts);
+    if s > 0.0 && rms > BEFORE_SHARE * s {
+        return Err(Error::Identification(format!(
+            "the nominal robot misses the measured points by {:.1} mm RMS after registration, {:.0} % of their spread ({:.1} mm): the joint values cannot mean what the description says — check the angle unit (--angle-unit rad|deg), the joint order and directions, and the zero positions",
+            rms * 1e3,
+            100.0 * rms / s,
+            s * 1e3
+        )));
+    }
+    Ok(())
+}
