@@ -150,6 +150,31 @@ fn check_obs(model: &KinematicModel, obs: &[Observation], what: &str) -> Result<
     Ok(())
 }
 
+/// Poses of the model's shape, finite, and at least as many residuals as
+/// parameters.
+fn check_inputs(
+    model: &KinematicModel,
+    ident: &[Observation],
+    verif: &[Observation],
+    groups: GroupSet,
+) -> Result<()> {
+    check_obs(model, ident, "identification")?;
+    check_obs(model, verif, "verification")?;
+    if ident.is_empty() {
+        return Err(Error::Identification("no identification poses".into()));
+    }
+    let free = model.params.selected(groups);
+    let rows = residual_count(ident);
+    if rows < free.len() {
+        return Err(Error::Identification(format!(
+            "{rows} residuals ({} measured points) for {} parameters: at least as many residuals as parameters are needed",
+            rows / 3,
+            free.len()
+        )));
+    }
+    Ok(())
+}
+
 /// The final model: which groups, which significance factor, and why.
 fn choose(
     model: &KinematicModel,
@@ -286,20 +311,7 @@ pub fn calibrate(
     verif: &[Observation],
     opts: &CalibrateOptions,
 ) -> Result<Calibration> {
-    check_obs(&model, ident, "identification")?;
-    check_obs(&model, verif, "verification")?;
-    if ident.is_empty() {
-        return Err(Error::Identification("no identification poses".into()));
-    }
-    let free = model.params.selected(opts.groups);
-    let rows = residual_count(ident);
-    if rows < free.len() {
-        return Err(Error::Identification(format!(
-            "{rows} residuals ({} measured points) for {} parameters: at least as many residuals as parameters are needed",
-            rows / 3,
-            free.len()
-        )));
-    }
+    check_inputs(&model, ident, verif, opts.groups)?;
     // Data that make no physical sense stop here, with a hint.
     plausibility::check_scale(&model, ident)?;
     let t_sel = Instant::now();
@@ -326,58 +338,15 @@ pub fn calibrate(
     // Covariance of the identified parameters in scaled units.
     let sigma_fit = sigma_hat(&gn); // µm per coordinate
     let sigma = sig.sigma.unwrap_or(sigma_fit);
-    let (cov_cols, inv) = gn.scaled_covariance_factor();
-    let mut std = vec![None; model.params.len()];
-    for (a, &pi) in cov_cols.iter().enumerate() {
-        std[pi] = Some(sigma * inv[(a, a)].sqrt() * model.params.params[pi].scale);
-    }
-    let mut correlations = Vec::new();
-    for a in 0..cov_cols.len() {
-        for b in a + 1..cov_cols.len() {
-            let r = inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt();
-            if r.abs() > opts.correlation_threshold {
-                correlations.push(Correlation {
-                    a: model.params.params[cov_cols[a]].name.clone(),
-                    b: model.params.params[cov_cols[b]].name.clone(),
-                    r,
-                });
-            }
-        }
-    }
+    let (std, correlations) = covariance(&model, &gn, sigma, opts.correlation_threshold);
     let condition_number = condition(&gn)?;
 
     let mut warnings: Vec<Warning> = form_warnings(&model, &p)
         .into_iter()
         .map(|m| Warning::new("model_form", m, json!({})))
         .collect();
-    let backlash_excluded = if groups.contains(Group::Backlash) {
-        model
-            .chain
-            .joints
-            .iter()
-            .enumerate()
-            .map(|(j, jt)| BacklashExclusion {
-                joint: jt.name.clone(),
-                poses: pi.loads.iter().filter(|l| l.sign[j] == 0.0).count(),
-            })
-            .collect()
-    } else {
-        Vec::new()
-    };
-    // Purely kinematic: every non-kinematic parameter at its neutral value.
-    let purely_kinematic = model
-        .params
-        .params
-        .iter()
-        .enumerate()
-        .all(|(i, q)| match q.group {
-            Group::Kinematic | Group::Structural => true,
-            Group::Transmission => {
-                let is_ratio = q.name.ends_with(".ratio");
-                p[i] == if is_ratio { 1.0 } else { 0.0 }
-            }
-            _ => p[i] == 0.0,
-        });
+    let backlash_excluded = backlash_exclusions(&model, &pi, groups);
+    let purely_kinematic = purely_kinematic(&model, &p);
     let stats_ident_before = ErrorStats::from_norms_m(&pi.norms(&p_before), used.len());
     let si = ErrorStats::from_norms_m(&pi.norms(&p), used.len());
     let verif_norms = pv.norms(&p);
@@ -390,75 +359,18 @@ pub fn calibrate(
         })
     };
     let name = |i: usize| model.params.params[i].name.clone();
-    let parameters: Vec<ParamReport> = model
-        .params
-        .params
-        .iter()
-        .enumerate()
-        .map(|(i, q)| {
-            let dropped = if f.supported.not_significant.contains(&i) {
-                Some("not_significant")
-            } else if gn.unidentifiable.contains(&i) {
-                Some("numerical")
-            } else {
-                None
-            };
-            ParamReport {
-                name: q.name.clone(),
-                group: q.group.name().to_string(),
-                nominal: q.nominal,
-                value: p[i],
-                std: std[i],
-                identified: gn.identified.contains(&i),
-                scale: q.scale,
-                t: std[i].filter(|s| *s > 0.0).map(|s| (p[i] - q.nominal) / s),
-                dropped,
-            }
-        })
-        .collect();
-    // Plausibility and extrapolation warnings.
-    let pl = &sig.plausible;
-    warnings.extend(warnings::large_corrections(
-        &model.params.params,
+    let parameters = parameter_reports(&model, &p, &std, &gn, &f.supported.not_significant);
+    warnings.extend(plausibility_warnings(
+        &model,
         &p,
-        &gn.identified,
-        pl,
+        &gn,
+        &parameters,
+        &sig,
+        &used,
+        verif,
+        &verif_norms,
     ));
-    let weak: Vec<(String, f64)> = parameters
-        .iter()
-        .zip(&model.params.params)
-        .filter(|(r, q)| !q.registration && r.identified)
-        .filter_map(|(r, _)| {
-            r.t.filter(|t| t.abs() < WEAK_T)
-                .map(|t| (r.name.clone(), t))
-        })
-        .collect();
-    warnings.extend(warnings::weak_parameters(&weak));
-    let joint_names: Vec<String> = model.chain.joints.iter().map(|j| j.name.clone()).collect();
-    warnings.extend(warnings::extrapolation(&joint_names, &used, verif));
-    warnings.extend(warnings::worst_points(verif, &verif_norms));
-    if !outliers.is_empty() {
-        let removed = outliers.iter().filter(|o| o.removed).count();
-        let total = ident.iter().map(|o| o.measured()).sum::<usize>();
-        let loud = removed * 20 > total;
-        warnings.push(Warning::new(
-            "outliers",
-            format!(
-                "{}{} measured point(s) with a studentized residual above {}{}: {}",
-                if loud { "MORE THAN 5 % OF THE POINTS REJECTED — check the measuring system: " } else { "" },
-                outliers.len(),
-                opts.outlier_threshold,
-                if removed > 0 { format!(", {removed} removed before the final fit") } else { String::new() },
-                outliers
-                    .iter()
-                    .take(8)
-                    .map(|o| format!("{}:{} point {} (t = {:.1}, {:.3} mm)", o.file, o.line, o.point, o.studentized, o.residual_mm))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            json!({"points": outliers.len(), "removed": removed, "fraction_removed": removed as f64 / total.max(1) as f64}),
-        ));
-    }
+    warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
     let diagnostics = if opts.diagnostics {
         let (eval, what) = if verif.is_empty() {
             (&used[..], "identification")
@@ -470,28 +382,7 @@ pub fn calibrate(
     } else {
         Diagnostics::default()
     };
-    let lagging: Vec<String> = diagnostics
-        .previous_move
-        .iter()
-        .filter(|d| d.flagged)
-        .map(|d| {
-            format!(
-                "{} ({:.4} mm, noise {:.4} mm)",
-                d.joint, d.effect_mm, d.noise_mm
-            )
-        })
-        .collect();
-    if !lagging.is_empty() {
-        warnings.push(Warning::new(
-            "previous_move",
-            format!(
-                "the {} residuals depend on the direction of the previous move of {}: a lag or hysteresis (backlash, friction, joint values read before the arm settled) that no static parameter explains",
-                diagnostics.evaluated,
-                lagging.join(", ")
-            ),
-            json!({"joints": lagging}),
-        ));
-    }
+    warnings.extend(previous_move_warning(&diagnostics));
     let robot = model.robot_frame(&p);
     let report = Report {
         version: env!("CARGO_PKG_VERSION").to_string(),
@@ -561,6 +452,211 @@ pub fn calibrate(
         ident: ident.to_vec(),
         verif: verif.to_vec(),
     })
+}
+
+/// Standard deviations (SI) of the identified parameters, `σ √diag((J_sᵀJ_s)⁻¹)`
+/// times their scales, and the correlations above `threshold`.
+fn covariance(
+    model: &KinematicModel,
+    gn: &GnResult,
+    sigma: f64,
+    threshold: f64,
+) -> (Vec<Option<f64>>, Vec<Correlation>) {
+    let (cov_cols, inv) = gn.scaled_covariance_factor();
+    let mut std = vec![None; model.params.len()];
+    for (a, &pi) in cov_cols.iter().enumerate() {
+        std[pi] = Some(sigma * inv[(a, a)].sqrt() * model.params.params[pi].scale);
+    }
+    let mut correlations = Vec::new();
+    for a in 0..cov_cols.len() {
+        for b in a + 1..cov_cols.len() {
+            let r = inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt();
+            if r.abs() > threshold {
+                correlations.push(Correlation {
+                    a: model.params.params[cov_cols[a]].name.clone(),
+                    b: model.params.params[cov_cols[b]].name.clone(),
+                    r,
+                });
+            }
+        }
+    }
+    (std, correlations)
+}
+
+/// Per joint, the identification poses whose load is too small to inform
+/// its backlash (empty unless backlash is identified).
+fn backlash_exclusions(
+    model: &KinematicModel,
+    pi: &CalibrationProblem,
+    groups: GroupSet,
+) -> Vec<BacklashExclusion> {
+    if !groups.contains(Group::Backlash) {
+        return Vec::new();
+    }
+    model
+        .chain
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(j, jt)| BacklashExclusion {
+            joint: jt.name.clone(),
+            poses: pi.loads.iter().filter(|l| l.sign[j] == 0.0).count(),
+        })
+        .collect()
+}
+
+/// Purely kinematic: every non-kinematic parameter at its neutral value.
+fn purely_kinematic(model: &KinematicModel, p: &[f64]) -> bool {
+    model
+        .params
+        .params
+        .iter()
+        .enumerate()
+        .all(|(i, q)| match q.group {
+            Group::Kinematic | Group::Structural => true,
+            Group::Transmission => {
+                let is_ratio = q.name.ends_with(".ratio");
+                p[i] == if is_ratio { 1.0 } else { 0.0 }
+            }
+            _ => p[i] == 0.0,
+        })
+}
+
+/// The `parameters` of the report: value, std, `t`, why dropped.
+fn parameter_reports(
+    model: &KinematicModel,
+    p: &[f64],
+    std: &[Option<f64>],
+    gn: &GnResult,
+    not_significant: &[usize],
+) -> Vec<ParamReport> {
+    model
+        .params
+        .params
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let dropped = if not_significant.contains(&i) {
+                Some("not_significant")
+            } else if gn.unidentifiable.contains(&i) {
+                Some("numerical")
+            } else {
+                None
+            };
+            ParamReport {
+                name: q.name.clone(),
+                group: q.group.name().to_string(),
+                nominal: q.nominal,
+                value: p[i],
+                std: std[i],
+                identified: gn.identified.contains(&i),
+                scale: q.scale,
+                t: std[i].filter(|s| *s > 0.0).map(|s| (p[i] - q.nominal) / s),
+                dropped,
+            }
+        })
+        .collect()
+}
+
+/// Large corrections, weak parameters, extrapolating verification poses and
+/// the worst verification points.
+#[allow(clippy::too_many_arguments)]
+fn plausibility_warnings(
+    model: &KinematicModel,
+    p: &[f64],
+    gn: &GnResult,
+    parameters: &[ParamReport],
+    sig: &Significance,
+    used: &[Observation],
+    verif: &[Observation],
+    verif_norms: &[f64],
+) -> Vec<Warning> {
+    let mut w = Vec::new();
+    w.extend(warnings::large_corrections(
+        &model.params.params,
+        p,
+        &gn.identified,
+        &sig.plausible,
+    ));
+    let weak: Vec<(String, f64)> = parameters
+        .iter()
+        .zip(&model.params.params)
+        .filter(|(r, q)| !q.registration && r.identified)
+        .filter_map(|(r, _)| {
+            r.t.filter(|t| t.abs() < WEAK_T)
+                .map(|t| (r.name.clone(), t))
+        })
+        .collect();
+    w.extend(warnings::weak_parameters(&weak));
+    let joint_names: Vec<String> = model.chain.joints.iter().map(|j| j.name.clone()).collect();
+    w.extend(warnings::extrapolation(&joint_names, used, verif));
+    w.extend(warnings::worst_points(verif, verif_norms));
+    w
+}
+
+/// The `outliers` warning (loud when more than 5 % of the points were removed).
+fn outlier_warning(outliers: &[Outlier], ident: &[Observation], threshold: f64) -> Option<Warning> {
+    if outliers.is_empty() {
+        return None;
+    }
+    let removed = outliers.iter().filter(|o| o.removed).count();
+    let total = ident.iter().map(|o| o.measured()).sum::<usize>();
+    let loud = removed * 20 > total;
+    Some(Warning::new(
+        "outliers",
+        format!(
+            "{}{} measured point(s) with a studentized residual above {}{}: {}",
+            if loud {
+                "MORE THAN 5 % OF THE POINTS REJECTED — check the measuring system: "
+            } else {
+                ""
+            },
+            outliers.len(),
+            threshold,
+            if removed > 0 {
+                format!(", {removed} removed before the final fit")
+            } else {
+                String::new()
+            },
+            outliers
+                .iter()
+                .take(8)
+                .map(|o| format!(
+                    "{}:{} point {} (t = {:.1}, {:.3} mm)",
+                    o.file, o.line, o.point, o.studentized, o.residual_mm
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        json!({"points": outliers.len(), "removed": removed, "fraction_removed": removed as f64 / total.max(1) as f64}),
+    ))
+}
+
+/// The `previous_move` warning of the flagged joints.
+fn previous_move_warning(d: &Diagnostics) -> Option<Warning> {
+    let lagging: Vec<String> = d
+        .previous_move
+        .iter()
+        .filter(|m| m.flagged)
+        .map(|m| {
+            format!(
+                "{} ({:.4} mm, noise {:.4} mm)",
+                m.joint, m.effect_mm, m.noise_mm
+            )
+        })
+        .collect();
+    if lagging.is_empty() {
+        return None;
+    }
+    Some(Warning::new(
+        "previous_move",
+        format!(
+            "the {} residuals depend on the direction of the previous move of {}: a lag or hysteresis (backlash, friction, joint values read before the arm settled) that no static parameter explains",
+            d.evaluated,
+            lagging.join(", ")
+        ),
+        json!({"joints": lagging}),
+    ))
 }
 
 /// Condition number `σ_max / σ_min` of the scaled Jacobian of the identified

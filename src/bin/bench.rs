@@ -389,7 +389,8 @@ struct CalibrateArgs {
     out: PathBuf,
 }
 
-fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
+/// The calibration options of the command line, checked before any file is read.
+fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
     // `--select cv --groups 00001,00101,00111`: a list of bit codes is the
     // set of codes cross-validation chooses among (names stay one group set).
     let code_list: Vec<&str> = a.groups.split(',').map(str::trim).collect();
@@ -402,48 +403,9 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     } else {
         GroupSet::parse(&a.groups)?
     };
-    let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     if !(a.rank_tolerance.is_finite() && a.rank_tolerance > 0.0) {
         bail!("--rank-tolerance must be a positive number");
     }
-    let mut poly = a.robot.load()?;
-    let data = read_csv(&a.data, &poly, units)?;
-    let ident = data.of(Split::Ident);
-    let mut verif = data.of(Split::Verif);
-    if let Some(v) = &a.verify {
-        let vd = read_csv(v, &poly, units)?;
-        if vd.points != data.points {
-            bail!(
-                "{}: {} measured points per pose, {} has {}",
-                v.display(),
-                vd.points,
-                a.data.display(),
-                data.points
-            );
-        }
-        verif.extend(vd.rows.into_iter().map(|(_, o)| o));
-    }
-    // Measured points: a description with one point stands for all of them.
-    if poly.tools.len() != data.points {
-        if poly.tools.len() == 1 {
-            let t = poly.tools[0].clone();
-            poly.tools = (1..=data.points)
-                .map(|k| PolyTool {
-                    name: format!("point{k}"),
-                    point: t.point,
-                })
-                .collect();
-        } else {
-            bail!(
-                "{}: the robot describes {} measured points (key 'tool'), {} has {} per pose",
-                a.robot.robot.display(),
-                poly.tools.len(),
-                a.data.display(),
-                data.points
-            );
-        }
-    }
-    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
     let select = Select::parse(&a.select)?;
     let positive = |v: f64, name: &str| -> Result<f64> {
         if v.is_finite() && v > 0.0 {
@@ -512,6 +474,50 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         source: a.data.display().to_string(),
         ..CalibrateOptions::default()
     };
+    Ok(opts)
+}
+
+fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
+    let opts = calibrate_options(a)?;
+    let units = Units::parse(&a.length_unit, &a.angle_unit)?;
+    let mut poly = a.robot.load()?;
+    let data = read_csv(&a.data, &poly, units)?;
+    let ident = data.of(Split::Ident);
+    let mut verif = data.of(Split::Verif);
+    if let Some(v) = &a.verify {
+        let vd = read_csv(v, &poly, units)?;
+        if vd.points != data.points {
+            bail!(
+                "{}: {} measured points per pose, {} has {}",
+                v.display(),
+                vd.points,
+                a.data.display(),
+                data.points
+            );
+        }
+        verif.extend(vd.rows.into_iter().map(|(_, o)| o));
+    }
+    // Measured points: a description with one point stands for all of them.
+    if poly.tools.len() != data.points {
+        if poly.tools.len() == 1 {
+            let t = poly.tools[0].clone();
+            poly.tools = (1..=data.points)
+                .map(|k| PolyTool {
+                    name: format!("point{k}"),
+                    point: t.point,
+                })
+                .collect();
+        } else {
+            bail!(
+                "{}: the robot describes {} measured points (key 'tool'), {} has {} per pose",
+                a.robot.robot.display(),
+                poly.tools.len(),
+                a.data.display(),
+                data.points
+            );
+        }
+    }
+    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
     let cal = calibrate(model, &ident, &verif, &opts)
         .with_context(|| format!("calibrating on {}", a.data.display()))?;
     let is_urdf = a

@@ -104,6 +104,33 @@ fn held_out_rms(model: &KinematicModel, p: &[f64], held: &[Observation]) -> f64 
     (n.iter().map(|v| v * v).sum::<f64>() / n.len() as f64).sqrt() * 1e3
 }
 
+/// Mean and standard error over the folds of every candidate.
+fn score(cands: &[Candidate], results: &[Vec<Option<(f64, f64)>>]) -> Vec<CandidateScore> {
+    let mut scores = Vec::with_capacity(cands.len());
+    for (c, res) in cands.iter().zip(results) {
+        let rms: Vec<f64> = res.iter().flatten().map(|v| v.0).collect();
+        let ranks: Vec<f64> = res.iter().flatten().map(|v| v.1).collect();
+        let failed = res.iter().filter(|v| v.is_none()).count();
+        let n = rms.len() as f64;
+        let mean = rms.iter().sum::<f64>() / n;
+        let sd = if rms.len() > 1 {
+            (rms.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0)).sqrt()
+        } else {
+            f64::NAN
+        };
+        scores.push(CandidateScore {
+            name: c.name(),
+            groups: c.groups.code(),
+            k: c.k,
+            rank: ranks.iter().sum::<f64>() / n,
+            cv_rms_mm: mean,
+            cv_se_mm: sd / n.sqrt(),
+            failed_folds: failed,
+        });
+    }
+    scores
+}
+
 /// Cross-validates every candidate (`groups × k_grid`) and picks one.
 /// Returns the chosen candidate and the selection record.
 pub fn cross_validate(
@@ -187,28 +214,7 @@ pub fn cross_validate(
             }
         }
     }
-    let mut scores = Vec::with_capacity(cands.len());
-    for (c, res) in cands.iter().zip(&results) {
-        let rms: Vec<f64> = res.iter().flatten().map(|v| v.0).collect();
-        let ranks: Vec<f64> = res.iter().flatten().map(|v| v.1).collect();
-        let failed = res.iter().filter(|v| v.is_none()).count();
-        let n = rms.len() as f64;
-        let mean = rms.iter().sum::<f64>() / n;
-        let sd = if rms.len() > 1 {
-            (rms.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0)).sqrt()
-        } else {
-            f64::NAN
-        };
-        scores.push(CandidateScore {
-            name: c.name(),
-            groups: c.groups.code(),
-            k: c.k,
-            rank: ranks.iter().sum::<f64>() / n,
-            cv_rms_mm: mean,
-            cv_se_mm: sd / n.sqrt(),
-            failed_folds: failed,
-        });
-    }
+    let scores = score(&cands, &results);
     let ok: Vec<usize> = (0..scores.len())
         .filter(|&i| scores[i].failed_folds == 0 && scores[i].cv_rms_mm.is_finite())
         .collect();

@@ -224,70 +224,8 @@ fn stats_row(s: &mut String, label: &str, e: &ErrorStats) {
     );
 }
 
-/// The Markdown report.
-pub fn markdown(r: &Report) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "# Calibration report: {}\n", r.robot);
-    let _ = writeln!(
-        s,
-        "calbench {} · code `{}` ({}) · termination `{}` after {} iterations · identification {:.2} ms\n",
-        r.version,
-        r.code,
-        r.groups.join(", "),
-        serde_json::to_string(&r.termination)
-            .unwrap_or_default()
-            .trim_matches('"'),
-        r.iterations,
-        r.timing.identify_ms
-    );
-    let _ = writeln!(
-        s,
-        "## Accuracy (3-D error norm of every measured point, mm)\n"
-    );
-    let _ = writeln!(s, "| set | poses | points | RMS | mean | std | max | p95 |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
-    stats_row(&mut s, "identification, before", &r.identification.before);
-    let id = &r.identification;
-    let _ = writeln!(
-        s,
-        "| identification, after | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
-        id.poses, id.points, id.rms_mm, id.mean_mm, id.std_mm, id.max_mm, id.p95_mm
-    );
-    if let Some(v) = &r.verification {
-        stats_row(&mut s, "verification, before", &v.before);
-        stats_row(&mut s, "verification, after", &v.after);
-    }
-    let _ = writeln!(
-        s,
-        "\n\"Before\" is the nominal model with only the base frame and the measured points fitted. Estimated measurement noise σ = {:.4} mm per coordinate.\n",
-        id.sigma_mm
-    );
-    let _ = writeln!(s, "## Identifiability\n");
-    let _ = writeln!(
-        s,
-        "Pseudo-rank {} (tolerance {:e} on |R_jj| of the scaled Jacobian); condition number of the scaled Jacobian of the identified parameters {:.1}.\n",
-        r.rank, r.rank_tolerance, r.condition_number
-    );
-    if r.unidentifiable.is_empty() {
-        let _ = writeln!(s, "All selected parameters are identifiable.\n");
-    } else {
-        let _ = writeln!(
-            s,
-            "Unidentifiable (kept at their start values): {}.\n",
-            r.unidentifiable
-                .iter()
-                .map(|n| format!("`{n}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    if !r.correlations.is_empty() {
-        let _ = writeln!(s, "Strongly correlated pairs (|r| > 0.95):\n");
-        for c in &r.correlations {
-            let _ = writeln!(s, "- `{}` – `{}`: {:.4}", c.a, c.b, c.r);
-        }
-        let _ = writeln!(s);
-    }
+/// The model selection, outlier and residual-diagnostics sections.
+fn selection_and_diagnostics(s: &mut String, r: &Report) {
     let sel = &r.selection;
     let _ = writeln!(
         s,
@@ -384,6 +322,73 @@ pub fn markdown(r: &Report) -> String {
         }
         let _ = writeln!(s, "\n![error against joint value](joint_trend.svg)\n");
     }
+}
+
+/// The Markdown report.
+pub fn markdown(r: &Report) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Calibration report: {}\n", r.robot);
+    let _ = writeln!(
+        s,
+        "calbench {} · code `{}` ({}) · termination `{}` after {} iterations · identification {:.2} ms\n",
+        r.version,
+        r.code,
+        r.groups.join(", "),
+        serde_json::to_string(&r.termination)
+            .unwrap_or_default()
+            .trim_matches('"'),
+        r.iterations,
+        r.timing.identify_ms
+    );
+    let _ = writeln!(
+        s,
+        "## Accuracy (3-D error norm of every measured point, mm)\n"
+    );
+    let _ = writeln!(s, "| set | poses | points | RMS | mean | std | max | p95 |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+    stats_row(&mut s, "identification, before", &r.identification.before);
+    let id = &r.identification;
+    let _ = writeln!(
+        s,
+        "| identification, after | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+        id.poses, id.points, id.rms_mm, id.mean_mm, id.std_mm, id.max_mm, id.p95_mm
+    );
+    if let Some(v) = &r.verification {
+        stats_row(&mut s, "verification, before", &v.before);
+        stats_row(&mut s, "verification, after", &v.after);
+    }
+    let _ = writeln!(
+        s,
+        "\n\"Before\" is the nominal model with only the base frame and the measured points fitted. Estimated measurement noise σ = {:.4} mm per coordinate.\n",
+        id.sigma_mm
+    );
+    let _ = writeln!(s, "## Identifiability\n");
+    let _ = writeln!(
+        s,
+        "Pseudo-rank {} (tolerance {:e} on |R_jj| of the scaled Jacobian); condition number of the scaled Jacobian of the identified parameters {:.1}.\n",
+        r.rank, r.rank_tolerance, r.condition_number
+    );
+    if r.unidentifiable.is_empty() {
+        let _ = writeln!(s, "All selected parameters are identifiable.\n");
+    } else {
+        let _ = writeln!(
+            s,
+            "Unidentifiable (kept at their start values): {}.\n",
+            r.unidentifiable
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if !r.correlations.is_empty() {
+        let _ = writeln!(s, "Strongly correlated pairs (|r| > 0.95):\n");
+        for c in &r.correlations {
+            let _ = writeln!(s, "- `{}` – `{}`: {:.4}", c.a, c.b, c.r);
+        }
+        let _ = writeln!(s);
+    }
+    selection_and_diagnostics(&mut s, r);
     for w in &r.warnings {
         let _ = writeln!(s, "> warning ({}): {}\n", w.kind, w.message);
     }
