@@ -404,3 +404,30 @@ fn implausible_units_stop_with_a_hint() {
         assert!(ok, "{stderr}");
     }
 }
+
+/// `bench calibrate … | head`: a closed stdout ends the command quietly
+/// (status 141, as a process killed by SIGPIPE), never a panic.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(d, "r.toml", ROBOT);
+    let data = write(d, "d.csv", &good_csv(30));
+    let out = d.join("out");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["calibrate", "--robot", &robot, "--data", &data, "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(o.status.code(), Some(141), "{stderr}");
+    assert!(
+        out.join("report.json").is_file(),
+        "outputs are written before the summary"
+    );
+}

@@ -16,6 +16,24 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 /// calbench: a virtual robot calibration bench (Duelen & Schröer, 1991).
+
+/// `println!` that ends the process quietly when stdout is a closed pipe
+/// (`bench calibrate … | head`), with the status a shell gives a process
+/// killed by SIGPIPE (141), as Unix tools do; any other write error is one
+/// line on stderr and status 1.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        if let Err(e) = writeln!(std::io::stdout().lock(), $($t)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(141);
+            }
+            eprintln!("error: writing to stdout: {e}");
+            std::process::exit(1);
+        }
+    }};
+}
+
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
@@ -135,7 +153,7 @@ fn run_bench(a: &RunArgs) -> Result<()> {
             .collect(),
     );
     let s = &r.summary;
-    println!(
+    out!(
         "{}: {} robots × ({} + {} poses), {} simulated, {} dropped, {:.1} s on {} threads",
         s.scenario,
         s.robots,
@@ -146,17 +164,22 @@ fn run_bench(a: &RunArgs) -> Result<()> {
         s.wall_s,
         s.threads
     );
-    println!(
+    out!(
         "uncalibrated: mean {:.3} mm, std {:.3} mm",
-        s.uncalibrated.mean_mm, s.uncalibrated.std_mm
+        s.uncalibrated.mean_mm,
+        s.uncalibrated.std_mm
     );
     print!("{}", calbench::bench::table::markdown(s));
     let c = &s.compensation;
-    println!(
+    out!(
         "compensation ({}): positioning {:.3} mm before, {:.3} mm after (max {:.3}); prediction {:.3} mm",
-        c.code, c.before_mean_mm, c.after_mean_mm, c.after_max_mm, c.predicted_mean_mm
+        c.code,
+        c.before_mean_mm,
+        c.after_mean_mm,
+        c.after_max_mm,
+        c.predicted_mean_mm
     );
-    println!("wrote {}", out.display());
+    out!("wrote {}", out.display());
     Ok(())
 }
 
@@ -202,12 +225,15 @@ fn run_study(a: &StudyArgs) -> Result<()> {
     let (s, files) = calbench::study::run::study(&sc, a.robots, a.target_mm, threads)
         .with_context(|| format!("studying {}", a.scenario.display()))?;
     write_all(&out, &files)?;
-    println!(
+    out!(
         "{}: {} robots, {:.1} s on {} threads",
-        s.scenario, s.robots, s.wall_s, s.threads
+        s.scenario,
+        s.robots,
+        s.wall_s,
+        s.threads
     );
     for c in &s.codes {
-        println!(
+        out!(
             "code {}: rank {} of {}, condition {:.1}, O1 {:.3e}; unidentifiable: {}",
             c.nominal.code,
             c.nominal.rank,
@@ -221,14 +247,14 @@ fn run_study(a: &StudyArgs) -> Result<()> {
             }
         );
     }
-    println!(
+    out!(
         "recommended identification poses: {} (mean ≤ {:.3} mm, {})",
         s.recommended_poses
             .map_or("none reaches the target".to_string(), |n| n.to_string()),
         s.target_mm,
         s.target_from
     );
-    println!(
+    out!(
         "flagged joints: {}",
         if s.flagged_joints.is_empty() {
             "none".to_string()
@@ -236,7 +262,7 @@ fn run_study(a: &StudyArgs) -> Result<()> {
             s.flagged_joints.join(", ")
         }
     );
-    println!("wrote {}", out.display());
+    out!("wrote {}", out.display());
     Ok(())
 }
 
@@ -265,7 +291,7 @@ fn run_simulate(a: &SimulateArgs) -> Result<()> {
         bail!("{}: no pose could be measured", a.scenario.display());
     }
     std::fs::write(&a.out, &s.csv).with_context(|| format!("writing {}", a.out.display()))?;
-    println!(
+    out!(
         "{}: {} poses measured ({} dropped); wrote {}",
         a.scenario.display(),
         s.poses,
@@ -318,7 +344,7 @@ fn run_describe(a: &DescribeArgs) -> Result<()> {
     );
     let text = to_toml_string(&model.polygon, &header);
     std::fs::write(&a.out, text).with_context(|| format!("writing {}", a.out.display()))?;
-    println!(
+    out!(
         "{}: {} joints, {} measured points, {} beams; wrote {}",
         model.polygon.name,
         model.chain.dof(),
@@ -327,7 +353,7 @@ fn run_describe(a: &DescribeArgs) -> Result<()> {
         a.out.display()
     );
     for n in &model.notes {
-        println!("note: {n}");
+        out!("note: {n}");
     }
     Ok(())
 }
@@ -544,7 +570,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         .iter()
         .filter(|p| p.dropped == Some("not_significant"))
         .count();
-    println!(
+    out!(
         "{}: code {} — rank {} of {} selected, {} unidentifiable, {} not significant, condition {:.1}, {} after {} iterations ({:.2} ms)",
         r.robot,
         r.code,
@@ -557,12 +583,14 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         r.iterations,
         r.timing.identify_ms
     );
-    println!(
+    out!(
         "identification: {} poses, RMS {:.4} mm (before {:.4} mm)",
-        r.identification.poses, r.identification.rms_mm, r.identification.before.rms_mm
+        r.identification.poses,
+        r.identification.rms_mm,
+        r.identification.before.rms_mm
     );
     if let Some(v) = &r.verification {
-        println!(
+        out!(
             "verification:   {} poses, RMS {:.4} mm, mean {:.4}, max {:.4} (before: RMS {:.4}, mean {:.4}, max {:.4})",
             v.after.poses,
             v.after.rms_mm,
@@ -573,9 +601,11 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
             v.before.max_mm
         );
     }
-    println!(
+    out!(
         "selection: {} chose {} — {}",
-        r.selection.method, r.selection.chosen, r.selection.reason
+        r.selection.method,
+        r.selection.chosen,
+        r.selection.reason
     );
     for w in &r.warnings {
         eprintln!("warning ({}): {}", w.kind, w.message);
@@ -586,7 +616,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
             r.termination
         );
     }
-    println!("wrote {}", a.out.display());
+    out!("wrote {}", a.out.display());
     Ok(())
 }
 
