@@ -15,8 +15,6 @@ use calbench::model::polygon::PolyTool;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
-/// calbench: a virtual robot calibration bench (Duelen & Schröer, 1991).
-
 /// `println!` that ends the process quietly when stdout is a closed pipe
 /// (`bench calibrate … | head`), with the status a shell gives a process
 /// killed by SIGPIPE (141), as Unix tools do; any other write error is one
@@ -34,6 +32,7 @@ macro_rules! out {
     }};
 }
 
+/// calbench: a virtual robot calibration bench (Duelen & Schröer, 1991).
 #[derive(Parser)]
 #[command(version, about)]
 struct Cli {
