@@ -414,14 +414,17 @@ fn a_closed_stdout_is_not_a_panic() {
     let robot = write(d, "r.toml", ROBOT);
     let data = write(d, "d.csv", &good_csv(30));
     let out = d.join("out");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+    // The pipe's read end is closed before the command starts: its first
+    // line to stdout meets a closed pipe.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
         .args(["calibrate", "--robot", &robot, "--data", &data, "--out"])
         .arg(&out)
-        .stdout(std::process::Stdio::piped())
+        .stdout(writer)
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    drop(child.stdout.take());
     let o = child.wait_with_output().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
@@ -430,4 +433,71 @@ fn a_closed_stdout_is_not_a_panic() {
         out.join("report.json").is_file(),
         "outputs are written before the summary"
     );
+}
+
+/// A duplicate or aliased joint column is an error, and so is a joint value
+/// outside the description's limits (unless `--allow-outside-limits`).
+#[test]
+fn duplicate_columns_and_joint_values_outside_limits() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(d, "r.toml", ROBOT);
+    let good = good_csv(30);
+    let body: String = good.lines().skip(1).map(|l| format!("{l}\n")).collect();
+    let dup = write(d, "dup.csv", &format!("a,b,c,x,y,a\n{body}"));
+    let e = fails(d, &robot, &dup, &[]);
+    assert!(
+        e.contains("dup.csv:1: column 'a' appears twice (columns 1 and 6)"),
+        "{e}"
+    );
+    let alias = write(
+        d,
+        "alias.csv",
+        &format!(
+            "a,b,c,x,y,z,q1\n{}",
+            good.lines()
+                .skip(1)
+                .map(|l| format!("{l},0\n"))
+                .collect::<String>()
+        ),
+    );
+    let e = fails(d, &robot, &alias, &[]);
+    assert!(
+        e.contains("joint 1 is given twice: columns 'a' and 'q1'"),
+        "{e}"
+    );
+    // Joint a limited to ±3 rad; line 5 says 8 turns more (the same pose).
+    let limited = write(
+        d,
+        "lim.toml",
+        &ROBOT.replacen(
+            "direction = [0, 0, 1]",
+            "direction = [0, 0, 1]\nlimits = [-3, 3]",
+            1,
+        ),
+    );
+    let mut lines: Vec<String> = good.lines().map(String::from).collect();
+    let mut cells: Vec<String> = lines[4].split(',').map(String::from).collect();
+    let a: f64 = cells[0].parse().unwrap();
+    cells[0] = (a + 16.0 * std::f64::consts::PI).to_string();
+    lines[4] = cells.join(",");
+    let far = write(d, "far.csv", &(lines.join("\n") + "\n"));
+    let e = fails(d, &limited, &far, &[]);
+    assert!(
+        e.contains("far.csv:5: joint 1 'a' = 5") && e.contains("is outside its limits [-3, 3]"),
+        "{e}"
+    );
+    // Accepted on request: the same pose, so the data fit.
+    let out = d.join("allowed");
+    let (ok, _, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        &limited,
+        "--data",
+        &far,
+        "--allow-outside-limits",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
 }

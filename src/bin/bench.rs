@@ -5,7 +5,7 @@ use calbench::calibrate::{CalibrateOptions, Select, calibrate};
 use calbench::identify::gauss_newton::GnOptions;
 use calbench::identify::outliers::OutlierMode;
 use calbench::identify::significance::{Plausible, Significance};
-use calbench::io::measurements::{Split, Units, read_csv};
+use calbench::io::measurements::{Split, Units, check_limits, read_csv};
 use calbench::io::report::{render, write_all};
 use calbench::model::KinematicModel;
 use calbench::model::describe::{load_robot, to_toml_string};
@@ -403,6 +403,9 @@ struct CalibrateArgs {
     /// Studentized-residual threshold of the outlier analysis.
     #[arg(long, default_value_t = 4.0)]
     outlier_threshold: f64,
+    /// Accept joint values outside the description's limits.
+    #[arg(long)]
+    allow_outside_limits: bool,
     /// Largest plausible angular correction (deg): significance δ and warnings.
     #[arg(long, default_value_t = 1.0)]
     plausible_deg: f64,
@@ -509,8 +512,16 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let data = read_csv(&a.data, &poly, units)?;
     let ident = data.of(Split::Ident);
     let mut verif = data.of(Split::Verif);
+    if !a.allow_outside_limits {
+        let all: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
+        check_limits(&all, &poly, &a.data.display().to_string())?;
+    }
     if let Some(v) = &a.verify {
         let vd = read_csv(v, &poly, units)?;
+        if !a.allow_outside_limits {
+            let all: Vec<_> = vd.rows.iter().map(|r| r.1.clone()).collect();
+            check_limits(&all, &poly, &v.display().to_string())?;
+        }
         if vd.points != data.points {
             bail!(
                 "{}: {} measured points per pose, {} has {}",

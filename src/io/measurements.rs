@@ -87,6 +87,32 @@ impl Measurements {
     }
 }
 
+/// Joint values outside the description's limits (beyond a margin of 2 % of
+/// the range, for read-back noise) are an error naming the file, line and
+/// joint: a value there is a unit or column mistake, or a pose the robot
+/// cannot reach. Encoder values are compared through the nominal ratio.
+pub fn check_limits(obs: &[Observation], robot: &Polygon, file: &str) -> Result<()> {
+    for o in obs {
+        for (j, (v, jt)) in o.q.iter().zip(&robot.joints).enumerate() {
+            let Some([lo, hi]) = jt.limits else { continue };
+            let q = v * jt.gear.ratio;
+            let margin = 0.02 * (hi - lo);
+            if q < lo - margin || q > hi + margin {
+                return Err(Error::data(
+                    file,
+                    o.line,
+                    format!(
+                        "joint {} '{}' = {q} is outside its limits [{lo}, {hi}] (SI units after --length-unit/--angle-unit; --allow-outside-limits to accept)",
+                        j + 1,
+                        jt.name
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads a measurement CSV for the joints of `robot`.
 pub fn read_csv(path: &Path, robot: &Polygon, units: Units) -> Result<Measurements> {
     let file = path.display().to_string();
@@ -109,6 +135,47 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
         .collect();
     let col = |name: &str| header.iter().position(|h| h == name);
     let n = robot.joints.len();
+    // A column read twice, or a joint given by name and by `q{i}`, is an
+    // error: which copy counts would be a guess.
+    let read = |h: &str| {
+        let numbered = |p: &str| {
+            h.strip_prefix(p)
+                .is_some_and(|r| r.chars().all(|c| c.is_ascii_digit()))
+        };
+        robot.joints.iter().any(|j| j.name == h)
+            || (numbered("q") && h.len() > 1)
+            || ["x", "y", "z"].iter().any(|a| numbered(a))
+            || h == "split"
+    };
+    for (i, h) in header.iter().enumerate() {
+        if read(h)
+            && let Some(j) = header[..i].iter().position(|g| g == h)
+        {
+            return Err(Error::data(
+                file,
+                1,
+                format!(
+                    "column '{h}' appears twice (columns {} and {})",
+                    j + 1,
+                    i + 1
+                ),
+            ));
+        }
+    }
+    for (i, j) in robot.joints.iter().enumerate() {
+        let alt = format!("q{}", i + 1);
+        if j.name != alt && col(&j.name).is_some() && col(&alt).is_some() {
+            return Err(Error::data(
+                file,
+                1,
+                format!(
+                    "joint {} is given twice: columns '{}' and '{alt}'",
+                    i + 1,
+                    j.name
+                ),
+            ));
+        }
+    }
     // Joint columns.
     let mut jcols = Vec::with_capacity(n);
     for (i, j) in robot.joints.iter().enumerate() {
