@@ -325,6 +325,7 @@ pub fn calibrate(
     let f = fit(&model, ident, groups, &opts.gn, &sig)?;
     let identify_ms = t0.elapsed().as_secs_f64() * 1e3;
     plausibility::check_before(&f.model, ident, f.p_before())?;
+    plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)?;
     let t1 = Instant::now();
     let (f, used, outliers) = fit_with_outliers(f, &model, ident, groups, &sig, opts)?;
     let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;

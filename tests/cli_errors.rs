@@ -501,3 +501,38 @@ fn duplicate_columns_and_joint_values_outside_limits() {
     ]);
     assert!(ok, "{stderr}");
 }
+
+/// A description off by 150 mm (joint c's axis placed at x = 0.75 m instead
+/// of 0.6 m) is not calibrated into a robot: the correction is named.
+#[test]
+fn an_absurd_correction_is_a_failed_calibration() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let wrong = write(
+        d,
+        "wrong.toml",
+        &ROBOT.replacen("point = [0.6, 0, 0.5]", "point = [0.75, 0, 0.5]", 1),
+    );
+    let data = write(d, "d.csv", &good_csv(40));
+    let e = fails(d, &wrong, &data, &[]);
+    assert!(
+        e.contains("more than 10 times a plausible correction")
+            && e.contains("check that parameter's joint"),
+        "{e}"
+    );
+    // The bound follows the plausible sizes: with 20 mm the same fit passes.
+    let out = d.join("ok");
+    let (ok, _, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        &wrong,
+        "--data",
+        &data,
+        "--plausible-mm",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(stderr.contains("large_correction"), "{stderr}");
+}

@@ -5,6 +5,7 @@
 
 use crate::error::{Error, Result};
 use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::significance::Plausible;
 use crate::model::KinematicModel;
 
 /// The measured points' spread may differ from the nominal model's by at
@@ -14,6 +15,46 @@ pub const SPREAD_FACTOR: f64 = 2.0;
 /// The before model (nominal geometry, base frame and points registered)
 /// may miss the data by at most this fraction of the points' spread (RMS).
 pub const BEFORE_SHARE: f64 = 0.25;
+
+/// A correction this many times the plausible size (100 mm, 10° by default)
+/// is not a calibration but a wrong description or wrong data.
+pub const ABSURD_FACTOR: f64 = 10.0;
+
+/// Identified corrections beyond [`ABSURD_FACTOR`] times the plausible
+/// size stop the calibration (the largest one is named).
+pub fn check_corrections(
+    model: &KinematicModel,
+    p: &[f64],
+    identified: &[usize],
+    plausible: &Plausible,
+) -> Result<()> {
+    let limit = Plausible {
+        angle: plausible.angle * ABSURD_FACTOR,
+        length: plausible.length * ABSURD_FACTOR,
+    };
+    let worst = identified
+        .iter()
+        .map(|&i| (i, &model.params.params[i]))
+        .filter(|(i, q)| limit.exceeded(q, p[*i] - q.nominal))
+        .max_by(|a, b| {
+            let r = |(i, q): &(usize, &crate::model::params::Param)| {
+                (p[*i] - q.nominal).abs() / q.scale / limit.units(q)
+            };
+            r(a).total_cmp(&r(b))
+        });
+    if let Some((i, q)) = worst {
+        return Err(Error::Identification(format!(
+            "the fit moves {} by {:.6} (SI) from its nominal {:.6}, more than {} times a plausible correction ({:.1}°, {:.0} mm): not a calibration — check that parameter's joint in the description (axis direction, point, joint order) and the data; --plausible-deg/--plausible-mm raise the bound",
+            q.name,
+            p[i] - q.nominal,
+            q.nominal,
+            ABSURD_FACTOR,
+            plausible.angle.to_degrees(),
+            plausible.length * 1e3
+        )));
+    }
+    Ok(())
+}
 
 /// RMS distance of points from their centroid, per point index, pooled.
 fn spread(points: &[Vec<nalgebra::Point3<f64>>]) -> f64 {
