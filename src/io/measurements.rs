@@ -113,30 +113,10 @@ pub fn check_limits(obs: &[Observation], robot: &Polygon, file: &str) -> Result<
     Ok(())
 }
 
-/// Reads a measurement CSV for the joints of `robot`.
-pub fn read_csv(path: &Path, robot: &Polygon, units: Units) -> Result<Measurements> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
-    parse_csv(&text, &file, robot, units)
-}
-
-/// Parses measurement CSV text; `file` names it in errors.
-pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Result<Measurements> {
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .trim(csv::Trim::All)
-        .flexible(false)
-        .from_reader(text.as_bytes());
-    let header: Vec<String> = rdr
-        .headers()
-        .map_err(|e| Error::data(file, 1, format!("cannot read the header: {e}")))?
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+/// A column read twice, or a joint given by name and by `q{i}`, is an
+/// error: which copy counts would be a guess.
+fn check_columns(header: &[String], robot: &Polygon, file: &str) -> Result<()> {
     let col = |name: &str| header.iter().position(|h| h == name);
-    let n = robot.joints.len();
-    // A column read twice, or a joint given by name and by `q{i}`, is an
-    // error: which copy counts would be a guess.
     let read = |h: &str| {
         let numbered = |p: &str| {
             h.strip_prefix(p)
@@ -176,6 +156,59 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
             ));
         }
     }
+    Ok(())
+}
+
+/// Line numbers of csv records from their byte offsets: the csv reader's own
+/// line count is wrong with CRLF line ends (it reports the first data row as
+/// line 1), and a record's offset can sit on the line end (or blank lines)
+/// before it.
+struct LineIndex<'a> {
+    bytes: &'a [u8],
+    newlines: Vec<usize>,
+}
+
+impl<'a> LineIndex<'a> {
+    fn new(text: &'a str) -> Self {
+        let bytes = text.as_bytes();
+        let newlines = (0..bytes.len()).filter(|&i| bytes[i] == b'\n').collect();
+        LineIndex { bytes, newlines }
+    }
+    /// 1-based line of the record at `p` (0 if unknown).
+    fn line(&self, p: Option<&csv::Position>) -> usize {
+        p.map_or(0, |p| {
+            let mut b = (p.byte() as usize).min(self.bytes.len());
+            while b < self.bytes.len() && matches!(self.bytes[b], b'\r' | b'\n') {
+                b += 1;
+            }
+            1 + self.newlines.partition_point(|&n| n < b)
+        })
+    }
+}
+
+/// Reads a measurement CSV for the joints of `robot`.
+pub fn read_csv(path: &Path, robot: &Polygon, units: Units) -> Result<Measurements> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
+    parse_csv(&text, &file, robot, units)
+}
+
+/// Parses measurement CSV text; `file` names it in errors.
+pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Result<Measurements> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let header: Vec<String> = rdr
+        .headers()
+        .map_err(|e| Error::data(file, 1, format!("cannot read the header: {e}")))?
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let n = robot.joints.len();
+    check_columns(&header, robot, file)?;
     // Joint columns.
     let mut jcols = Vec::with_capacity(n);
     for (i, j) in robot.joints.iter().enumerate() {
@@ -253,25 +286,17 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
         ));
     }
     let split_col = col("split");
-    // Line numbers from the byte offsets: the csv reader's own line count is
-    // wrong with CRLF line ends (it reports the first data row as line 1), and
-    // a record's offset can sit on the line end (or blank lines) before it.
-    let bytes = text.as_bytes();
-    let newlines: Vec<usize> = (0..bytes.len()).filter(|&i| bytes[i] == b'\n').collect();
-    let line_of = |p: Option<&csv::Position>| {
-        p.map_or(0, |p| {
-            let mut b = (p.byte() as usize).min(bytes.len());
-            while b < bytes.len() && matches!(bytes[b], b'\r' | b'\n') {
-                b += 1;
-            }
-            1 + newlines.partition_point(|&n| n < b)
-        })
-    };
+    let lines = LineIndex::new(text);
     let mut rows = Vec::new();
     for rec in rdr.records() {
-        let rec = rec
-            .map_err(|e| Error::data(file, line_of(e.position()), format!("malformed row: {e}")))?;
-        let line = line_of(rec.position());
+        let rec = rec.map_err(|e| {
+            Error::data(
+                file,
+                lines.line(e.position()),
+                format!("malformed row: {e}"),
+            )
+        })?;
+        let line = lines.line(rec.position());
         let cell = |c: usize| rec.get(c).unwrap_or("");
         let number = |c: usize| -> Result<Option<f64>> {
             let s = cell(c);
