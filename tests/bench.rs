@@ -100,6 +100,30 @@ fn bad_scenarios_are_refused_before_work() {
             vec![("static_below = 1e9", "static_below = -1.0")],
             "simulation.static_below",
         ),
+        (
+            "unknown selection policy",
+            vec![(
+                "compensation = \"01111\"",
+                "compensation = \"01111\"\nselect = \"magic\"",
+            )],
+            "identify.select",
+        ),
+        (
+            "negative significance factor",
+            vec![(
+                "compensation = \"01111\"",
+                "compensation = \"01111\"\nsignificance = -1.0",
+            )],
+            "identify.significance",
+        ),
+        (
+            "one fold",
+            vec![(
+                "compensation = \"01111\"",
+                "compensation = \"01111\"\nfolds = 1",
+            )],
+            "identify.folds",
+        ),
     ];
     for (what, edits, key) in cases {
         let sc = scenario(d, "six_axis", &edits);

@@ -149,6 +149,41 @@ impl Scenario {
     }
 }
 
+/// `identify.select`, `identify.significance`, `identify.folds`, checked.
+fn selection_settings(
+    file: &str,
+    i: &IdentifyToml,
+    identification: usize,
+) -> Result<(Select, f64, usize)> {
+    let select = match &i.select {
+        Some(v) => Select::parse(v).map_err(|_| {
+            Error::description(
+                file,
+                format!("key 'identify.select': '{v}' is not rank, significance or cv"),
+            )
+        })?,
+        None => Select::Significance,
+    };
+    let significance = i.significance.unwrap_or(DEFAULT_K);
+    if !(significance.is_finite() && significance >= 0.0) {
+        return Err(Error::description(
+            file,
+            "key 'identify.significance': must be a number ≥ 0",
+        ));
+    }
+    let folds = i.folds.unwrap_or(5);
+    if folds < 2 || folds > identification {
+        return Err(Error::description(
+            file,
+            format!(
+                "key 'identify.folds': {folds} folds, 2 to poses.identification = {} needed",
+                identification
+            ),
+        ));
+    }
+    Ok((select, significance, folds))
+}
+
 fn code(file: &str, key: &str, s: &str) -> Result<GroupSet> {
     GroupSet::parse(s).map_err(|e| {
         let m = e.to_string();
@@ -276,32 +311,7 @@ pub fn load(path: &Path) -> Result<Scenario> {
             "key 'identify.rank_tolerance': must be a positive number",
         ));
     }
-    let select = match &i.select {
-        Some(v) => Select::parse(v).map_err(|_| {
-            Error::description(
-                &file,
-                format!("key 'identify.select': '{v}' is not rank, significance or cv"),
-            )
-        })?,
-        None => Select::Significance,
-    };
-    let significance = i.significance.unwrap_or(DEFAULT_K);
-    if !(significance.is_finite() && significance >= 0.0) {
-        return Err(Error::description(
-            &file,
-            "key 'identify.significance': must be a number ≥ 0",
-        ));
-    }
-    let folds = i.folds.unwrap_or(5);
-    if folds < 2 || folds > p.identification {
-        return Err(Error::description(
-            &file,
-            format!(
-                "key 'identify.folds': {folds} folds, 2 to poses.identification = {} needed",
-                p.identification
-            ),
-        ));
-    }
+    let (select, significance, folds) = selection_settings(&file, i, p.identification)?;
     let robots = t.monte_carlo.robots.unwrap_or(20);
     if robots == 0 {
         return Err(Error::description(
