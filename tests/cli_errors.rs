@@ -536,3 +536,45 @@ fn an_absurd_correction_is_a_failed_calibration() {
     assert!(ok, "{stderr}");
     assert!(stderr.contains("large_correction"), "{stderr}");
 }
+
+/// A re-run into the same directory leaves no file of the earlier run's set
+/// beside the new one (here the cross-validation's `selection.*`).
+#[test]
+fn a_rerun_leaves_no_stale_output() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(d, "r.toml", ROBOT);
+    let data = write(d, "d.csv", &good_csv(40));
+    let out = d.join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "calibrate",
+            "--robot",
+            &robot,
+            "--data",
+            &data,
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let (ok, _, stderr) = common::bench(&args);
+        assert!(ok, "{stderr}");
+    };
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    run(&["--select", "cv"]);
+    assert!(out.join("selection.csv").is_file() && out.join("selection.svg").is_file());
+    run(&[]);
+    assert!(!out.join("selection.csv").exists() && !out.join("selection.svg").exists());
+    assert!(out.join("report.json").is_file() && out.join("calibrated.urdf").is_file());
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine",
+        "other files are kept"
+    );
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+}

@@ -573,7 +573,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         None
     };
     let files = render(&cal, urdf.as_ref())?;
-    write_all(&a.out, &files)?;
+    calbench::io::report::write_set(&a.out, &files, &calbench::io::report::CALIBRATE_OUTPUTS)?;
     let r = &cal.report;
     let not_significant = r
         .parameters

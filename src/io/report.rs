@@ -216,6 +216,39 @@ pub fn write_all(dir: &Path, files: &[(String, String)]) -> Result<()> {
     Ok(())
 }
 
+/// Every file `bench calibrate` may write: [`render`]'s set varies with the
+/// options (`selection.*` only with cv, `calibrated.urdf` only for URDF input
+/// or a kinematic model), so a re-run into the same directory removes what it
+/// did not write again rather than leave an earlier run's file beside the
+/// new set.
+pub const CALIBRATE_OUTPUTS: [&str; 9] = [
+    "report.json",
+    "report.md",
+    "calibrated.toml",
+    "calibrated.urdf",
+    "calibration.yaml",
+    "residuals.csv",
+    "selection.csv",
+    "selection.svg",
+    "joint_trend.svg",
+];
+
+/// [`write_all`], then removes the files of `known` that this set does not
+/// contain (left by an earlier run with other options).
+pub fn write_set(dir: &Path, files: &[(String, String)], known: &[&str]) -> Result<()> {
+    write_all(dir, files)?;
+    for name in known {
+        if files.iter().any(|f| f.0 == *name) {
+            continue;
+        }
+        let stale = dir.join(name);
+        if stale.is_file() {
+            std::fs::remove_file(&stale).map_err(|e| Error::io(stale.display().to_string(), e))?;
+        }
+    }
+    Ok(())
+}
+
 fn stats_row(s: &mut String, label: &str, e: &ErrorStats) {
     let _ = writeln!(
         s,
