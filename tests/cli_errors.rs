@@ -578,3 +578,49 @@ fn a_rerun_leaves_no_stale_output() {
         .collect();
     assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
 }
+
+/// Names with XML's special characters are escaped in `calibrated.urdf`,
+/// which `describe` then reads back.
+#[test]
+fn calibrated_urdf_escapes_names() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let robot = write(
+        d,
+        "r.toml",
+        &ROBOT
+            .replacen("name = \"rrr\"", "name = \"R&D \\\"arm\\\" <1>\"", 1)
+            .replacen("name = \"tcp\"", "name = \"tip & 'point'\"", 1),
+    );
+    let data = write(d, "d.csv", &good_csv(30));
+    let out = d.join("out");
+    let (ok, _, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        &robot,
+        "--data",
+        &data,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let urdf = std::fs::read_to_string(out.join("calibrated.urdf")).unwrap();
+    assert!(
+        urdf.contains("<robot name=\"R&amp;D &quot;arm&quot; &lt;1&gt;\">"),
+        "{urdf}"
+    );
+    let toml = d.join("again.toml");
+    let (ok, _, stderr) = common::bench(&[
+        "describe",
+        "--robot",
+        out.join("calibrated.urdf").to_str().unwrap(),
+        "--out",
+        toml.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    assert!(
+        std::fs::read_to_string(&toml)
+            .unwrap()
+            .contains("R&D \"arm\" <1>")
+    );
+}

@@ -21,7 +21,7 @@
 use crate::error::{Error, Result};
 use crate::model::KinematicModel;
 use crate::model::transform::Frame;
-use crate::model::urdf::{chain_path, urdf_origin};
+use crate::model::urdf::{chain_path, urdf_origin, xml_escape};
 use nalgebra::Point3;
 use std::fmt::Write;
 
@@ -228,6 +228,7 @@ pub fn patch_urdf(
             name.push('_');
         }
         let f = Frame::new(nalgebra::Matrix3::identity(), Point3::from(local.coords));
+        let (name, tip) = (xml_escape(&name), xml_escape(&tip));
         let _ = writeln!(add, "  <link name=\"{name}\"/>");
         let _ = writeln!(
             add,
@@ -239,6 +240,7 @@ pub fn patch_urdf(
     while existing.contains(&mf.as_str()) {
         mf.push('_');
     }
+    let root = xml_escape(&root);
     let _ = writeln!(add, "  <link name=\"{mf}\"/>");
     let _ = writeln!(
         add,

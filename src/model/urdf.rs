@@ -209,6 +209,22 @@ pub fn chain_path<'a>(
     Ok((root, tip, path))
 }
 
+/// `s` as XML attribute text (`&`, `<`, `>`, `"`, `'` escaped).
+pub fn xml_escape(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
 /// Shortest round-trip text of a number for a URDF attribute (`0` for zero;
 /// exponent form below 1e-4).
 pub fn urdf_number(v: f64) -> String {
@@ -243,13 +259,13 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
     let chain = &model.chain;
     let poly = &model.polygon;
     let link_name = |i: usize| -> String {
-        poly.links.get(i).cloned().unwrap_or_else(|| {
+        xml_escape(&poly.links.get(i).cloned().unwrap_or_else(|| {
             if i == 0 {
                 "base_link".to_string()
             } else {
                 format!("{}_link", chain.joints[i - 1].name)
             }
-        })
+        }))
     };
     // Robot frame = base_pre · base correction.
     let mut robot = chain.base_pre;
@@ -266,7 +282,7 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
         "<!-- calibrated by calbench {}: joint origins from the identified kinematic parameters -->",
         env!("CARGO_PKG_VERSION")
     );
-    let _ = writeln!(s, "<robot name=\"{}\">", poly.name);
+    let _ = writeln!(s, "<robot name=\"{}\">", xml_escape(&poly.name));
     let _ = writeln!(s, "  <link name=\"measuring_frame\"/>");
     let _ = writeln!(s, "  <link name=\"{}\"/>", link_name(0));
     let _ = writeln!(
@@ -298,7 +314,7 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
         let _ = writeln!(
             s,
             "  <joint name=\"{}\" type=\"{kind}\"><parent link=\"{}\"/><child link=\"{}\"/>{}<axis xyz=\"0 0 1\"/>{limit}</joint>",
-            j.name,
+            xml_escape(&j.name),
             link_name(i),
             link_name(i + 1),
             urdf_origin(&rel, rel.rpy())
@@ -310,11 +326,11 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
     for t in &chain.tools {
         let local = Point3::new(p[t.params[0]], p[t.params[1]], p[t.params[2]]);
         let fr = Frame::new(nalgebra::Matrix3::identity(), local);
-        let name = if poly.links.contains(&t.name) {
+        let name = xml_escape(&if poly.links.contains(&t.name) {
             format!("{}_point", t.name)
         } else {
             t.name.clone()
-        };
+        });
         let _ = writeln!(s, "  <link name=\"{name}\"/>");
         let _ = writeln!(
             s,
