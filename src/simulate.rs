@@ -306,12 +306,25 @@ pub fn load_parts(parts: &Parts<'_>) -> Result<Loaded> {
     let ds = SimSettings::default();
     let settings = SimSettings {
         dt: positive(&file, "simulation.dt", s.dt.unwrap_or(ds.dt))?,
-        settle_speed: positive(
-            &file,
-            "simulation.settle_speed",
-            s.settle_speed.unwrap_or(ds.settle_speed),
-        )?,
-        max_steps: s.max_steps.unwrap_or(ds.max_steps),
+        settle_speed: match s.settle_speed.unwrap_or(ds.settle_speed) {
+            // 0 would never be reached: every pose would run to max_steps.
+            v if v.is_finite() && v > 0.0 => v,
+            v => {
+                return Err(Error::description(
+                    &file,
+                    format!("key 'simulation.settle_speed': must be a finite number > 0, got {v}"),
+                ));
+            }
+        },
+        max_steps: match s.max_steps.unwrap_or(ds.max_steps) {
+            0 => {
+                return Err(Error::description(
+                    &file,
+                    "key 'simulation.max_steps': at least 1 step",
+                ));
+            }
+            v => v,
+        },
         static_below: match s.static_below {
             Some(v) if !(v.is_finite() && v >= 0.0) => {
                 return Err(Error::description(

@@ -117,6 +117,26 @@ fn bad_scenarios_are_refused_before_work() {
             "identify.significance",
         ),
         (
+            "a settle speed of zero (never reached)",
+            vec![("settle_speed = 1e-9", "settle_speed = 0.0")],
+            "simulation.settle_speed",
+        ),
+        (
+            "no settle steps",
+            vec![("max_steps = 20000", "max_steps = 0")],
+            "simulation.max_steps",
+        ),
+        (
+            "a billion poses",
+            vec![("identification = 200", "identification = 1000000000")],
+            "poses.identification",
+        ),
+        (
+            "two billion candidates",
+            vec![("candidates = 1500", "candidates = 2000000000")],
+            "poses.candidates",
+        ),
+        (
             "one fold",
             vec![(
                 "compensation = \"01111\"",

@@ -68,6 +68,12 @@ struct BenchToml {
     monte_carlo: MonteCarloToml,
 }
 
+/// Most identification or verification poses a scenario may ask for.
+pub const MAX_POSES: usize = 100_000;
+
+/// Most random configurations a candidate pool may draw.
+pub const MAX_CANDIDATES: usize = 10_000_000;
+
 /// How identification poses are chosen from the candidates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Selection {
@@ -247,9 +253,29 @@ pub fn load(path: &Path) -> Result<Scenario> {
             ));
         }
     };
+    // Upper bounds, so that a typo fails at once instead of filling memory.
+    for (key, v) in [
+        ("poses.identification", p.identification),
+        ("poses.verification", p.verification),
+    ] {
+        if v > MAX_POSES {
+            return Err(Error::description(
+                &file,
+                format!("key '{key}': {v} poses, at most {MAX_POSES}"),
+            ));
+        }
+    }
     let candidates = p
         .candidates
         .unwrap_or(5 * (p.identification + p.verification).max(200));
+    if candidates > MAX_CANDIDATES {
+        return Err(Error::description(
+            &file,
+            format!(
+                "key 'poses.candidates': {candidates} configurations, at most {MAX_CANDIDATES}"
+            ),
+        ));
+    }
     if candidates < p.identification.max(p.verification) {
         return Err(Error::description(
             &file,
