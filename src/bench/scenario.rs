@@ -155,6 +155,31 @@ impl Scenario {
     }
 }
 
+/// Upper bounds on the pose and candidate counts, so that a typo fails at
+/// once instead of filling memory.
+fn check_counts(file: &str, p: &PosesToml, candidates: usize) -> Result<()> {
+    for (key, v) in [
+        ("poses.identification", p.identification),
+        ("poses.verification", p.verification),
+    ] {
+        if v > MAX_POSES {
+            return Err(Error::description(
+                file,
+                format!("key '{key}': {v} poses, at most {MAX_POSES}"),
+            ));
+        }
+    }
+    if candidates > MAX_CANDIDATES {
+        return Err(Error::description(
+            file,
+            format!(
+                "key 'poses.candidates': {candidates} configurations, at most {MAX_CANDIDATES}"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// `identify.select`, `identify.significance`, `identify.folds`, checked.
 fn selection_settings(
     file: &str,
@@ -253,29 +278,10 @@ pub fn load(path: &Path) -> Result<Scenario> {
             ));
         }
     };
-    // Upper bounds, so that a typo fails at once instead of filling memory.
-    for (key, v) in [
-        ("poses.identification", p.identification),
-        ("poses.verification", p.verification),
-    ] {
-        if v > MAX_POSES {
-            return Err(Error::description(
-                &file,
-                format!("key '{key}': {v} poses, at most {MAX_POSES}"),
-            ));
-        }
-    }
     let candidates = p
         .candidates
         .unwrap_or(5 * (p.identification + p.verification).max(200));
-    if candidates > MAX_CANDIDATES {
-        return Err(Error::description(
-            &file,
-            format!(
-                "key 'poses.candidates': {candidates} configurations, at most {MAX_CANDIDATES}"
-            ),
-        ));
-    }
+    check_counts(&file, p, candidates)?;
     if candidates < p.identification.max(p.verification) {
         return Err(Error::description(
             &file,
