@@ -180,6 +180,18 @@ fn check_counts(file: &str, p: &PosesToml, candidates: usize) -> Result<()> {
     Ok(())
 }
 
+/// `monte_carlo.robots` (default 20), at least one.
+fn monte_carlo_robots(file: &str, m: &MonteCarloToml) -> Result<usize> {
+    let robots = m.robots.unwrap_or(20);
+    if robots == 0 {
+        return Err(Error::description(
+            file,
+            "key 'monte_carlo.robots': at least one robot",
+        ));
+    }
+    Ok(robots)
+}
+
 /// `identify.select`, `identify.significance`, `identify.folds`, checked.
 fn selection_settings(
     file: &str,
@@ -344,13 +356,7 @@ pub fn load(path: &Path) -> Result<Scenario> {
         ));
     }
     let (select, significance, folds) = selection_settings(&file, i, p.identification)?;
-    let robots = t.monte_carlo.robots.unwrap_or(20);
-    if robots == 0 {
-        return Err(Error::description(
-            &file,
-            "key 'monte_carlo.robots': at least one robot",
-        ));
-    }
+    let robots = monte_carlo_robots(&file, &t.monte_carlo)?;
     let name = t.name.clone().unwrap_or_else(|| {
         path.file_stem()
             .map(|s| s.to_string_lossy().into_owned())
