@@ -329,9 +329,16 @@ pub fn calibrate(
     let t1 = Instant::now();
     let (f, used, outliers) = fit_with_outliers(f, &model, ident, groups, &sig, opts)?;
     let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;
-    let model = f.model.clone();
-    let gn = f.supported.gn.clone();
-    let p_before = f.p_before().to_vec();
+    // The fit is consumed here: its model and results move into the report.
+    let Fit {
+        model,
+        before,
+        supported,
+        ..
+    } = f;
+    let gn = supported.gn;
+    let not_significant = supported.not_significant;
+    let p_before = before.p;
     let p = gn.p.clone();
     let pi = CalibrationProblem::new(&model, &used);
     let pv = CalibrationProblem::new(&model, verif);
@@ -360,7 +367,7 @@ pub fn calibrate(
         })
     };
     let name = |i: usize| model.params.params[i].name.clone();
-    let parameters = parameter_reports(&model, &p, &std, &gn, &f.supported.not_significant);
+    let parameters = parameter_reports(&model, &p, &std, &gn, &not_significant);
     warnings.extend(plausibility_warnings(
         &model,
         &p,

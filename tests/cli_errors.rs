@@ -74,6 +74,24 @@ fn good_csv(rows: usize) -> String {
     s
 }
 
+/// Runs calibrate on `robot` and `data` into `out` with `extra` options and
+/// checks that it succeeds; returns (stdout, stderr).
+fn calibrates(robot: &str, data: &str, out: &Path, extra: &[&str]) -> (String, String) {
+    let mut args = vec![
+        "calibrate",
+        "--robot",
+        robot,
+        "--data",
+        data,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let (ok, stdout, stderr) = common::bench(&args);
+    assert!(ok, "{stderr}");
+    (stdout, stderr)
+}
+
 /// Runs calibrate and checks the failure contract; returns stderr.
 fn fails(dir: &Path, robot: &str, data: &str, extra: &[&str]) -> String {
     let out = dir.join("out");
@@ -311,20 +329,12 @@ fn bad_model_selection_options() {
     }
     // A well-formed cross-validation over two codes writes its selection.
     let out = d.join("cv");
-    let (ok, stdout, stderr) = common::bench(&[
-        "calibrate",
-        "--robot",
+    let (stdout, _) = calibrates(
         &robot,
-        "--data",
         &data,
-        "--select",
-        "cv",
-        "--groups",
-        "00000,00001",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok, "{stderr}");
+        &out,
+        &["--select", "cv", "--groups", "00000,00001"],
+    );
     assert!(stdout.contains("selection: cv chose"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("selection.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 2 * 6, "{csv}");
@@ -390,18 +400,7 @@ fn implausible_units_stop_with_a_hint() {
         (deg, vec!["--angle-unit", "deg"]),
     ] {
         let out = d.join(format!("ok_{}", extra[1]));
-        let mut args = vec![
-            "calibrate",
-            "--robot",
-            &robot,
-            "--data",
-            &file,
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let (ok, _, stderr) = common::bench(&args);
-        assert!(ok, "{stderr}");
+        calibrates(&robot, &file, &out, &extra);
     }
 }
 
@@ -489,17 +488,7 @@ fn duplicate_columns_and_joint_values_outside_limits() {
     );
     // Accepted on request: the same pose, so the data fit.
     let out = d.join("allowed");
-    let (ok, _, stderr) = common::bench(&[
-        "calibrate",
-        "--robot",
-        &limited,
-        "--data",
-        &far,
-        "--allow-outside-limits",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok, "{stderr}");
+    calibrates(&limited, &far, &out, &["--allow-outside-limits"]);
 }
 
 /// A description off by 150 mm (joint c's axis placed at x = 0.75 m instead
@@ -522,18 +511,7 @@ fn an_absurd_correction_is_a_failed_calibration() {
     );
     // The bound follows the plausible sizes: with 20 mm the same fit passes.
     let out = d.join("ok");
-    let (ok, _, stderr) = common::bench(&[
-        "calibrate",
-        "--robot",
-        &wrong,
-        "--data",
-        &data,
-        "--plausible-mm",
-        "20",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok, "{stderr}");
+    let (_, stderr) = calibrates(&wrong, &data, &out, &["--plausible-mm", "20"]);
     assert!(stderr.contains("large_correction"), "{stderr}");
 }
 
@@ -547,18 +525,7 @@ fn a_rerun_leaves_no_stale_output() {
     let data = write(d, "d.csv", &good_csv(40));
     let out = d.join("out");
     let run = |extra: &[&str]| {
-        let mut args = vec![
-            "calibrate",
-            "--robot",
-            &robot,
-            "--data",
-            &data,
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(extra);
-        let (ok, _, stderr) = common::bench(&args);
-        assert!(ok, "{stderr}");
+        calibrates(&robot, &data, &out, extra);
     };
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
@@ -594,16 +561,7 @@ fn calibrated_urdf_escapes_names() {
     );
     let data = write(d, "d.csv", &good_csv(30));
     let out = d.join("out");
-    let (ok, _, stderr) = common::bench(&[
-        "calibrate",
-        "--robot",
-        &robot,
-        "--data",
-        &data,
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(ok, "{stderr}");
+    calibrates(&robot, &data, &out, &[]);
     let urdf = std::fs::read_to_string(out.join("calibrated.urdf")).unwrap();
     assert!(
         urdf.contains("<robot name=\"R&amp;D &quot;arm&quot; &lt;1&gt;\">"),
