@@ -181,11 +181,24 @@ fn simulated_pose(c: &mut Criterion) {
         .collect();
     let mut group = c.benchmark_group("sim");
     group.sample_size(20);
-    // scenarios/simulate_six_axis.toml as is: time stepping only (dt = 1 ms,
-    // 1 s move), stick-slip on joint 2.
-    let sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/simulate_six_axis.toml");
-    let l = calbench::simulate::load(&sc).expect("scenario");
-    let truth = sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), 0);
+    // The six-axis scenario's robot stepped in time only (dt = 1 ms, 1 s
+    // move, no static settle), with light stick-slip on joint 2 (kinetic
+    // friction 0.3 % of its typical gravity load, static 2×): the settings
+    // of the former scenarios/simulate_six_axis.toml.
+    let sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
+    let time_stepped = || {
+        let mut l = calbench::scenario::load_cell(&sc).expect("scenario").cell;
+        l.settings.dt = 1e-3;
+        l.settings.settle_speed = 1e-10;
+        l.settings.max_steps = 100_000;
+        l.settings.static_below = 0.0;
+        l.move_time = 1.0;
+        l.tolerances.friction[1] = 0.003;
+        l.tolerances.static_ratio = 2.0;
+        l
+    };
+    let l = time_stepped();
+    let truth = sample(&l.nominal, &l.tolerances, &l.settings, l.seed, 0);
     settled_pose(
         &mut group,
         "sim_pose_six_axis_move_1s_and_settle",
@@ -197,7 +210,7 @@ fn simulated_pose(c: &mut Criterion) {
     // stepping with the large step and early exit that this truth allows:
     // dt = 10 ms, 0.1 s move, settled below 1e-6 rad/s (18 nm from a
     // dt = 0.25 ms run, see results/PERFORMANCE.md).
-    let mut fast = calbench::simulate::load(&sc).expect("scenario");
+    let mut fast = time_stepped();
     fast.tolerances.backlash = 0.0;
     fast.tolerances.friction.clear();
     fast.tolerances.link_ei.clear();
@@ -207,7 +220,7 @@ fn simulated_pose(c: &mut Criterion) {
         &fast.nominal,
         &fast.tolerances,
         &fast.settings,
-        fast.seed(),
+        fast.seed,
         0,
     );
     settled_pose(
@@ -221,8 +234,8 @@ fn simulated_pose(c: &mut Criterion) {
     // compliant links; dt = 10 ms, 0.2 s move, static equilibrium right after
     // the move).
     let bench_sc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
-    let s6 = calbench::bench::scenario::load(&bench_sc).expect("scenario");
-    let l6 = &s6.loaded;
+    let s6 = calbench::scenario::load(&bench_sc).expect("scenario");
+    let l6 = &s6.cell;
     let truth = sample(&l6.nominal, &l6.tolerances, &l6.settings, l6.seed, 0);
     settled_pose(
         &mut group,
@@ -265,8 +278,8 @@ fn simulated_pose(c: &mut Criterion) {
 /// targets simulated (the poses planned once, outside the loop).
 fn monte_carlo_robot(c: &mut Criterion) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
-    let sc = calbench::bench::scenario::load(&path).expect("scenario");
-    let poses = calbench::bench::poses::plan(&sc).expect("plan");
+    let sc = calbench::scenario::load(&path).expect("scenario");
+    let poses = calbench::plan::sets::plan(&sc).expect("plan");
     let mut group = c.benchmark_group("bench");
     group.sample_size(10);
     group.bench_function("monte_carlo_robot_six_axis", |b| {

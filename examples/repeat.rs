@@ -7,8 +7,8 @@ fn main() -> anyhow::Result<()> {
     let path = args
         .get(1)
         .map_or("scenarios/six_axis.toml", |s| s.as_str());
-    let mut sc = calbench::bench::scenario::load(std::path::Path::new(path))?;
-    let l = &mut sc.loaded;
+    let mut sc = calbench::scenario::load(std::path::Path::new(path))?;
+    let l = &mut sc.cell;
     if args.iter().any(|a| a == "--no-friction") {
         l.tolerances.friction.clear();
     }

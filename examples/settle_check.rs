@@ -13,27 +13,26 @@ fn main() -> anyhow::Result<()> {
     let path = args
         .get(1)
         .map_or("scenarios/six_axis.toml", |s| s.as_str());
-    let sc = calbench::bench::scenario::load(std::path::Path::new(path))?;
+    let sc = calbench::scenario::load(std::path::Path::new(path))?;
     // --planned: the bench's own planned poses (identification in visiting
     // order, then verification) instead of 40 large random jumps.
     let targets: Vec<Vec<f64>> = if args.iter().any(|a| a == "--planned") {
-        let sets = calbench::bench::poses::plan(&sc)?;
-        let lu = calbench::simulate::nominal_gear(&sc.loaded.nominal);
+        let sets = calbench::plan::sets::plan(&sc)?;
         sets.identification
             .iter()
             .chain(&sets.verification)
-            .map(|q| calbench::simulate::command(&sc.loaded, &lu, q))
-            .collect::<Result<_, _>>()?
+            .map(|h| sc.cell.quantised(h))
+            .collect()
     } else {
         (0..40)
             .map(|k| {
-                (0..sc.loaded.nominal.joints.len())
+                (0..sc.cell.nominal.joints.len())
                     .map(|j| 0.8 * ((k * 7 + j) as f64 * 1.37).sin())
                     .collect()
             })
             .collect()
     };
-    let mut l = sc.loaded;
+    let mut l = sc.cell;
     let mut ref_dt = None;
     let mut ref_static = 0.0;
     // --no-friction: the truth without stick-slip.

@@ -7,8 +7,8 @@ fn main() -> anyhow::Result<()> {
     let path = args
         .get(1)
         .map_or("scenarios/six_axis.toml", |s| s.as_str());
-    let sc = calbench::bench::scenario::load(std::path::Path::new(path))?;
-    let l = &sc.loaded;
+    let sc = calbench::scenario::load(std::path::Path::new(path))?;
+    let l = &sc.cell;
     let truth = calbench::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, l.seed, 0);
     let mut sim = calbench::truth::sim::SimRobot::new(truth.spec)?;
     sim.move_and_settle(&[0.3, -1.0, 0.4, 0.5, 0.6, 0.2], l.move_time)?;

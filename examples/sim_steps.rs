@@ -1,9 +1,13 @@
 //! Prints the settle step counts and the time per step of the bundled
-//! simulation scenario (a diagnostic for results/PERFORMANCE.md).
+//! scenario, or of the scenario given first (a diagnostic for results/PERFORMANCE.md).
 //! `cargo run --release --example sim_steps`
 use std::time::Instant;
 fn main() -> anyhow::Result<()> {
-    let mut l = calbench::simulate::load(std::path::Path::new("scenarios/simulate_six_axis.toml"))?;
+    let path = std::env::args()
+        .nth(1)
+        .filter(|a| !a.starts_with("--"))
+        .unwrap_or_else(|| "scenarios/six_axis.toml".into());
+    let mut l = calbench::scenario::load_cell(std::path::Path::new(&path))?.cell;
     // --rigid: no link compliance; --no-friction: no stick-slip.
     if std::env::args().any(|a| a == "--rigid") {
         l.tolerances.link_ei.clear();
@@ -24,8 +28,7 @@ fn main() -> anyhow::Result<()> {
             _ => {}
         }
     }
-    let truth =
-        calbench::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), 0);
+    let truth = calbench::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, l.seed, 0);
     let mut sim = calbench::truth::sim::SimRobot::new(truth.spec)?;
     let mut total_steps = 0;
     let mut last = Vec::new();

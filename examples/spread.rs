@@ -5,11 +5,11 @@ fn main() -> anyhow::Result<()> {
     let path = args
         .get(1)
         .map_or("scenarios/six_axis.toml", |s| s.as_str());
-    let mut sc = calbench::bench::scenario::load(std::path::Path::new(path))?;
+    let mut sc = calbench::scenario::load(std::path::Path::new(path))?;
     if args.iter().any(|a| a == "--no-friction") {
-        sc.loaded.tolerances.friction.clear();
+        sc.cell.tolerances.friction.clear();
     }
-    let poses = calbench::bench::poses::plan(&sc)?;
+    let poses = calbench::plan::sets::plan(&sc)?;
     let s = calbench::study::spread::diagnose(&sc, &poses, 0)?;
     for j in &s.joints {
         println!(

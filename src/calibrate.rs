@@ -37,7 +37,7 @@ impl Select {
             "rank" => Ok(Select::Rank),
             "significance" => Ok(Select::Significance),
             "cv" => Ok(Select::Cv),
-            _ => Err(Error::Identification(format!(
+            _ => Err(Error::Option(format!(
                 "selection '{s}': expected rank, significance or cv"
             ))),
         }

@@ -9,8 +9,8 @@
 
 use crate::error::{Error, Result};
 use crate::model::KinematicModel;
+use crate::model::inverse::{IkOptions, inverse, inverse_pose_joints};
 use crate::model::transform::Frame;
-use crate::truth::controller::{IkOptions, inverse, inverse_pose_joints};
 use nalgebra::Point3;
 
 /// A compensated target.
@@ -62,7 +62,6 @@ mod tests {
     use super::*;
     use crate::model::describe::load_robot;
     use crate::model::params::Group;
-    use crate::truth::controller::forward;
 
     /// With a "calibrated" model that differs from the nominal one, the
     /// programmed position sent to the nominal controller gives back motor
@@ -80,10 +79,10 @@ mod tests {
             }
         }
         let h0 = [0.3, -0.8, 0.6, 0.2, -0.5, 0.4];
-        let target = forward(&nominal, &p_nom, &[0.32, -0.78, 0.62, 0.2, -0.52, 0.41], 0);
+        let target = nominal.point(&p_nom, &[0.32, -0.78, 0.62, 0.2, -0.52, 0.41], 0);
         let c = compensate((&nominal, &p_nom), (&nominal, &p_cal), &target, 0, &h0).unwrap();
         // The calibrated model reaches the target at h*.
-        assert!((forward(&nominal, &p_cal, &c.motors, 0) - target).norm() < 1e-9);
+        assert!((nominal.point(&p_cal, &c.motors, 0) - target).norm() < 1e-9);
         // The controller, from where it stands, turns the programmed pose back into h*.
         let back = controller_motors((&nominal, &p_nom), &c.program, &h0).unwrap();
         let d = back
@@ -92,7 +91,7 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(d < 1e-9, "{back:?} vs {:?}", c.motors);
-        assert!((forward(&nominal, &p_cal, &back, 0) - target).norm() < 1e-9);
+        assert!((nominal.point(&p_cal, &back, 0) - target).norm() < 1e-9);
         // The programmed pose differs from the uncompensated one by the model difference.
         let plain = nominal.chain.flange(
             &p_nom,

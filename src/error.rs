@@ -26,17 +26,21 @@ pub enum Error {
         /// What is wrong, naming the column.
         message: String,
     },
+    /// A command-line option or setting has a value that is not one of its
+    /// choices (the message names the option).
+    #[error("{0}")]
+    Option(String),
     /// The identification cannot be run on this input.
     #[error("identification: {0}")]
     Identification(String),
-    /// Reading or writing a file failed.
-    #[error("{file}: {source}")]
+    /// Reading or writing a file failed. The OS error is part of the
+    /// message, not a separate cause, so it is printed once.
+    #[error("{file}: {error}")]
     Io {
         /// The file.
         file: String,
         /// The underlying error.
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// The simulated robot diverged or did not settle.
     #[error("simulation: {0}")]
@@ -65,11 +69,38 @@ impl Error {
             message: message.into(),
         }
     }
+    /// The same error, its message prefixed with `what` (e.g. `robot 3`):
+    /// the kind is kept.
+    pub fn context(self, what: &str) -> Self {
+        match self {
+            Error::Description { file, message } => Error::Description {
+                file,
+                message: format!("{what}: {message}"),
+            },
+            Error::Data {
+                file,
+                line,
+                message,
+            } => Error::Data {
+                file,
+                line,
+                message: format!("{what}: {message}"),
+            },
+            Error::Option(m) => Error::Option(format!("{what}: {m}")),
+            Error::Identification(m) => Error::Identification(format!("{what}: {m}")),
+            Error::Io { file, error } => Error::Io {
+                file: format!("{what}: {file}"),
+                error,
+            },
+            Error::Simulation(m) => Error::Simulation(format!("{what}: {m}")),
+            Error::Numerics(m) => Error::Numerics(format!("{what}: {m}")),
+        }
+    }
     /// An I/O error on `file`.
-    pub fn io(file: impl Into<String>, source: std::io::Error) -> Self {
+    pub fn io(file: impl Into<String>, error: std::io::Error) -> Self {
         Error::Io {
             file: file.into(),
-            source,
+            error,
         }
     }
 }

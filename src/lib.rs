@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod calibrate;
+pub mod cell;
 pub mod compensate;
 pub mod error;
 pub mod identify;
@@ -10,8 +11,8 @@ pub mod io;
 pub mod measure;
 pub mod model;
 pub mod plan;
+pub mod scenario;
 pub mod seeds;
-pub mod simulate;
 pub mod study;
 pub mod truth;
 

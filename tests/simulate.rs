@@ -1,19 +1,21 @@
-//! `bench simulate` end to end: simulated measurements of a true robot
-//! calibrate through `bench calibrate`; the same seed gives the same bits for
-//! any thread count.
+//! `bench simulate` end to end: a bench scenario simulates a data set that
+//! calibrates through `bench calibrate`; the same seed gives the same bits
+//! for any thread count.
 
 mod common;
 
-use calbench::simulate::{load, simulate};
-use calbench::truth::sampler::sample;
-use calbench::truth::sim::SimRobot;
+use calbench::cell::Cell;
+use calbench::cell::dataset::simulate;
+use calbench::scenario::load_cell;
 use rayon::prelude::*;
 use std::path::PathBuf;
 
 fn scenario() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/simulate_six_axis.toml")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml")
 }
 
+/// The acceptance: the bundled bench scenario simulates 60 + 20
+/// poses of one robot, and calibrating on them removes most of the error.
 #[test]
 fn simulate_then_calibrate() {
     let tmp = tempfile::tempdir().unwrap();
@@ -23,14 +25,16 @@ fn simulate_then_calibrate() {
         "simulate",
         sc.to_str().unwrap(),
         "--poses",
-        "40",
+        "60",
         "--verif",
         "20",
+        "--robot",
+        "3",
         "--out",
         csv.to_str().unwrap(),
     ]);
     assert!(ok, "{stderr}");
-    assert!(stdout.contains("poses measured"), "{stdout}");
+    assert!(stdout.contains("(robot 3, seed 1991)"), "{stdout}");
     let robot = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
     let out = tmp.path().join("cal");
     let (ok, stdout, stderr) = common::bench(&[
@@ -49,15 +53,35 @@ fn simulate_then_calibrate() {
     let r = common::report(&out);
     let before = r["verification"]["before"]["rms_mm"].as_f64().unwrap();
     let after = r["verification"]["after"]["rms_mm"].as_f64().unwrap();
-    // The truth's tolerances give millimetres before; calibration removes most.
+    // The truth's tolerances give millimetres before; calibration removes
+    // most (what stays is joint 2's stick-slip, ≈ 0.4 mm in the bench table).
     assert!(before > 1.0, "before {before} mm");
     assert!(after < 0.3 * before, "after {after} mm, before {before} mm");
+    // Another seed is another robot.
+    let csv2 = tmp.path().join("sim2.csv");
+    let (ok, _, stderr) = common::bench(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--poses",
+        "3",
+        "--robot",
+        "3",
+        "--seed",
+        "7",
+        "--out",
+        csv2.to_str().unwrap(),
+    ]);
+    assert!(ok, "{stderr}");
+    let a = std::fs::read_to_string(&csv).unwrap();
+    let b = std::fs::read_to_string(&csv2).unwrap();
+    assert_ne!(a.lines().nth(1), b.lines().nth(1));
 }
 
-/// Several robots simulated in parallel with 1 and with 2 threads: identical CSVs.
+/// Several robots simulated in parallel with 1 and with 2 threads: identical
+/// states; and the data set of one robot is reproducible.
 #[test]
 fn bit_identical_for_any_thread_count() {
-    let l = load(&scenario()).unwrap();
+    let sc = load_cell(&scenario()).unwrap();
     let run = |threads: usize| -> Vec<Vec<u8>> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -67,14 +91,13 @@ fn bit_identical_for_any_thread_count() {
             (0..3u64)
                 .into_par_iter()
                 .map(|r| {
-                    let truth = sample(&l.nominal, &l.tolerances, &l.settings, l.seed(), r);
-                    let mut sim = SimRobot::new(truth.spec).unwrap();
+                    let mut cell = Cell::new(&sc.cell, r).unwrap();
                     let mut bytes = Vec::new();
                     for k in 0..3 {
                         let h: Vec<f64> =
                             (0..6).map(|j| 0.3 * ((k * 6 + j) as f64).sin()).collect();
-                        let s = sim.move_and_settle(&h, 0.2).unwrap();
-                        for p in s.tools.iter().chain(&sim.link_points()) {
+                        let s = cell.visit(&h).unwrap();
+                        for p in s.tools.iter().chain(&s.links) {
                             for c in p.iter() {
                                 bytes.extend_from_slice(&c.to_le_bytes());
                             }
@@ -86,9 +109,8 @@ fn bit_identical_for_any_thread_count() {
         })
     };
     assert_eq!(run(1), run(2));
-    // And the CLI's measurement stream is reproducible.
-    let a = simulate(&l, 4, 0).unwrap().csv;
-    let b = simulate(&l, 4, 0).unwrap().csv;
+    let a = simulate(&sc.cell, &sc.model, 1, 4, 1).unwrap();
+    let b = simulate(&sc.cell, &sc.model, 1, 4, 1).unwrap();
     assert_eq!(a, b);
 }
 
@@ -129,7 +151,7 @@ fn scenario_errors_and_tracker() {
     );
     let (ok, _, e) = run(
         "joint.toml",
-        &base.replace("friction = { a2 = 0.003 }", "friction = { b2 = 0.003 }"),
+        &base.replace("friction = { a2 = 0.12 }", "friction = { b2 = 0.12 }"),
     );
     assert!(
         !ok && e.contains("key 'truth.friction': unknown joint 'b2'"),

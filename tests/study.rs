@@ -4,7 +4,8 @@
 
 mod common;
 
-use calbench::bench::{poses::plan, scenario};
+use calbench::plan::sets::plan;
+use calbench::scenario;
 use std::path::PathBuf;
 
 fn scenario_path(name: &str) -> PathBuf {
@@ -36,7 +37,7 @@ fn the_spread_diagnosis_flags_joint_2_and_only_it() {
         assert!(j.campaigns_mm < 0.1, "{j:?}");
     }
 
-    sc.loaded.tolerances.friction.clear();
+    sc.cell.tolerances.friction.clear();
     let d = calbench::study::spread::diagnose(&sc, &poses, 0).unwrap();
     assert!(d.flagged_joints.is_empty(), "{:?}", d.joints);
     for j in &d.joints {

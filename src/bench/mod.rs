@@ -3,8 +3,6 @@
 //! verification, off-line compensation, tables and histograms.
 
 pub mod histogram;
-pub mod poses;
 pub mod robot;
 pub mod run;
-pub mod scenario;
 pub mod table;

@@ -3,16 +3,28 @@
 //! output is bit-identical for any thread count), summarise and render.
 
 use crate::bench::histogram;
-use crate::bench::poses::{PoseSets, plan};
 use crate::bench::robot::{RobotResult, run_robot};
-use crate::bench::scenario::Scenario;
 use crate::bench::table::{self, Summary};
 use crate::error::{Error, Result};
+use crate::plan::sets::{PoseSets, plan};
+use crate::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write;
 use std::time::Instant;
+
+/// Every file `bench run` writes into its output directory (the rest of
+/// the directory, e.g. `study/`, is carried over untouched).
+pub const OUTPUTS: [&str; 7] = [
+    "table.md",
+    "table.csv",
+    "summary.json",
+    "histogram.txt",
+    "histogram.svg",
+    "robots.csv",
+    "metadata.json",
+];
 
 /// A finished run.
 pub struct Run {
@@ -57,7 +69,7 @@ pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<
     bar.finish_and_clear();
     let mut done = Vec::with_capacity(robots);
     for (r, res) in results.into_iter().enumerate() {
-        done.push(res.map_err(|e| Error::Simulation(format!("robot {r}: {e}")))?);
+        done.push(res.map_err(|e| e.context(&format!("robot {r}")))?);
     }
     let wall = t0.elapsed().as_secs_f64();
     let summary = table::summarise(sc, &done, wall, threads);
@@ -146,7 +158,7 @@ fn git_commit() -> String {
 pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
     let s = &run.summary;
     // The final model: the one compensation uses.
-    let final_code = sc.compensation;
+    let final_code = sc.identify.compensation;
     let values = table::pooled(sc, &run.robots, final_code);
     let w = histogram::bin_width(&values);
     let title = format!(
@@ -192,7 +204,7 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
     );
     let mut robots_csv =
         String::from("robot,identification,verification,dropped,uncalibrated_mean_mm");
-    for c in &sc.codes {
+    for c in &sc.identify.codes {
         let _ = write!(robots_csv, ",mean_mm_{}", c.code());
     }
     robots_csv.push_str(",compensated_mean_mm\n");
@@ -235,10 +247,10 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
         selected_parameters: run.poses.selected_parameters,
         o1_selected: run.poses.o1,
         o1_random: run.poses.o1_random,
-        dt_s: sc.loaded.settings.dt,
-        move_s: sc.loaded.move_time,
-        select: sc.select.name().into(),
-        significance: sc.significance,
+        dt_s: sc.cell.settings.dt,
+        move_s: sc.cell.move_time,
+        select: sc.identify.select.name().into(),
+        significance: sc.identify.significance,
     };
     Ok(vec![
         ("table.md".into(), md),

@@ -5,9 +5,9 @@
 //! its keys are documented in the README and stable.
 
 use crate::bench::robot::RobotResult;
-use crate::bench::scenario::Scenario;
 use crate::identify::stats::ErrorStats;
 use crate::model::params::GroupSet;
+use crate::scenario::Scenario;
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -143,6 +143,7 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
         .collect();
     let us = stats(&unc);
     let rows = sc
+        .identify
         .codes
         .iter()
         .enumerate()
@@ -188,11 +189,11 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
     let pm = mean(&predicted);
     Summary {
         scenario: sc.name.clone(),
-        seed: sc.loaded.seed,
+        seed: sc.cell.seed,
         robots: robots.len(),
-        identification_poses: sc.identification,
-        verification_poses: sc.verification,
-        selection: sc.selection.name().into(),
+        identification_poses: sc.poses.identification,
+        verification_poses: sc.poses.verification,
+        selection: sc.poses.selection.name().into(),
         uncalibrated: Uncalibrated {
             mean_mm: us.mean_mm,
             std_mm: us.std_mm,
@@ -200,7 +201,7 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
         },
         rows,
         compensation: CompensationSummary {
-            code: sc.compensation.code(),
+            code: sc.identify.compensation.code(),
             before_mean_mm: mean(&before),
             after_mean_mm: a.mean_mm,
             after_max_mm: a.max_mm,
@@ -301,7 +302,7 @@ pub fn csv(s: &Summary) -> String {
 
 /// The norms of the row of `code`, pooled over the robots (for histograms).
 pub fn pooled(sc: &Scenario, robots: &[RobotResult], code: GroupSet) -> Vec<f64> {
-    let Some(i) = sc.codes.iter().position(|&c| c == code) else {
+    let Some(i) = sc.identify.codes.iter().position(|&c| c == code) else {
         return Vec::new();
     };
     robots

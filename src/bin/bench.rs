@@ -6,7 +6,8 @@ use calbench::identify::gauss_newton::GnOptions;
 use calbench::identify::outliers::OutlierMode;
 use calbench::identify::significance::{Plausible, Significance};
 use calbench::io::measurements::{Split, Units, check_limits, read_csv};
-use calbench::io::report::{render, write_all};
+use calbench::io::output_set::{check_writable, commit, write_file};
+use calbench::io::report::render;
 use calbench::model::KinematicModel;
 use calbench::model::describe::{load_robot, to_toml_string};
 use calbench::model::params::GroupSet;
@@ -82,29 +83,48 @@ struct RunArgs {
     select: Option<String>,
 }
 
-fn run_bench(a: &RunArgs) -> Result<()> {
-    use calbench::bench::{run, scenario};
-    let mut sc = scenario::load(&a.scenario)?;
-    if let Some(s) = &a.select {
-        sc.select = Select::parse(s)?;
-    }
-    let robots = a.robots.unwrap_or(sc.robots);
-    if robots == 0 {
-        bail!("--robots must be at least 1");
-    }
-    let threads = match a.threads {
+/// Worker threads: `--threads` capped at the machine's cores (more only
+/// slow the run down), with a warning; all cores by default.
+fn threads(requested: Option<usize>) -> Result<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    match requested {
         Some(0) => bail!("--threads must be at least 1"),
-        Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+        Some(t) if t > cores => {
+            eprintln!("warning: --threads {t}: capped at the {cores} cores of this machine");
+            Ok(cores)
+        }
+        Some(t) => Ok(t),
+        None => Ok(cores),
+    }
+}
+
+/// `--robots`, else the scenario's, within the scenario bound.
+fn robots(requested: Option<usize>, default: usize) -> Result<usize> {
+    use calbench::scenario::MAX_ROBOTS;
+    let r = requested.unwrap_or(default);
+    if r == 0 || r > MAX_ROBOTS {
+        bail!("--robots must be 1 to {MAX_ROBOTS}, got {r}");
+    }
+    Ok(r)
+}
+
+fn run_bench(a: &RunArgs) -> Result<()> {
+    use calbench::bench::run;
+    let mut sc = calbench::scenario::load(&a.scenario)?;
+    if let Some(s) = &a.select {
+        sc.set_select(Select::parse(s)?);
+    }
+    let robots = robots(a.robots, sc.identify.robots)?;
+    let threads = threads(a.threads)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    check_writable(&out, true)?;
     let r = run::run(&sc, robots, threads, a.quiet)
         .with_context(|| format!("running {}", a.scenario.display()))?;
     let files = run::render(&sc, &r)?;
-    write_all(&out, &files)?;
+    commit(&out, &files, &run::OUTPUTS)?;
     // Reported, not hidden: the first problems of every kind, with counts.
     let report = |what: &str, items: Vec<String>| {
         for m in items.iter().take(5) {
@@ -202,28 +222,22 @@ struct StudyArgs {
 }
 
 fn run_study(a: &StudyArgs) -> Result<()> {
-    use calbench::bench::scenario;
-    if a.robots == 0 {
-        bail!("--robots must be at least 1");
-    }
+    let robots = robots(Some(a.robots), 4)?;
     if let Some(t) = a.target_mm
         && !(t.is_finite() && t > 0.0)
     {
         bail!("--target-mm must be a positive number of millimetres");
     }
-    let threads = match a.threads {
-        Some(0) => bail!("--threads must be at least 1"),
-        Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    let sc = scenario::load(&a.scenario)?;
+    let threads = threads(a.threads)?;
+    let sc = calbench::scenario::load(&a.scenario)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join("study"));
-    let (s, files) = calbench::study::run::study(&sc, a.robots, a.target_mm, threads)
+    check_writable(&out, true)?;
+    let (s, files) = calbench::study::run::study(&sc, robots, a.target_mm, threads)
         .with_context(|| format!("studying {}", a.scenario.display()))?;
-    write_all(&out, &files)?;
+    commit(&out, &files, &calbench::study::run::OUTPUTS)?;
     out!(
         "{}: {} robots, {:.1} s on {} threads",
         s.scenario,
@@ -267,7 +281,8 @@ fn run_study(a: &StudyArgs) -> Result<()> {
 
 #[derive(clap::Args)]
 struct SimulateArgs {
-    /// Scenario file (TOML).
+    /// Scenario file (TOML): any bench scenario; `[poses]` and `[identify]`
+    /// are not needed.
     scenario: PathBuf,
     /// Identification poses.
     #[arg(long, default_value_t = 200)]
@@ -275,26 +290,65 @@ struct SimulateArgs {
     /// Verification poses (rows with split = verif).
     #[arg(long, default_value_t = 0)]
     verif: usize,
+    /// Which Monte-Carlo robot of the seed to simulate.
+    #[arg(long, default_value_t = 0)]
+    robot: u64,
+    /// Seed (default: the scenario's `seed`).
+    #[arg(long)]
+    seed: Option<u64>,
     /// Output CSV.
     #[arg(long)]
     out: PathBuf,
 }
 
 fn run_simulate(a: &SimulateArgs) -> Result<()> {
-    let l = calbench::simulate::load(&a.scenario)?;
-    let s = calbench::simulate::simulate(&l, a.poses, a.verif)?;
-    for d in &s.dropped {
-        eprintln!("warning: {d}: not used as a measurement");
+    use calbench::scenario::MAX_POSES;
+    for (flag, v) in [("--poses", a.poses), ("--verif", a.verif)] {
+        if v > MAX_POSES {
+            bail!("{flag} {v}: at most {MAX_POSES} poses");
+        }
     }
-    if s.poses == 0 {
-        bail!("{}: no pose could be measured", a.scenario.display());
+    if a.poses == 0 {
+        bail!("--poses must be at least 1");
     }
-    std::fs::write(&a.out, &s.csv).with_context(|| format!("writing {}", a.out.display()))?;
+    let mut sc = calbench::scenario::load_cell(&a.scenario)?;
+    if let Some(seed) = a.seed {
+        sc.cell.seed = seed;
+    }
+    check_writable(&a.out, false)?;
+    let d = calbench::cell::dataset::simulate(&sc.cell, &sc.model, a.robot, a.poses, a.verif)?;
+    for m in &d.dropped {
+        eprintln!("warning: {m}: not used as a measurement");
+    }
+    let written = d.identification.len() + d.verification.len();
+    if d.identification.is_empty() {
+        bail!(
+            "{}: none of the {} identification poses could be measured",
+            a.scenario.display(),
+            a.poses
+        );
+    }
+    let joints: Vec<&str> = sc
+        .cell
+        .nominal
+        .joints
+        .iter()
+        .map(|j| j.name.as_str())
+        .collect();
+    let csv = calbench::io::dataset_csv::to_csv(
+        &joints,
+        sc.cell.nominal.tools.len(),
+        &d.identification,
+        &d.verification,
+    );
+    write_file(&a.out, &csv)?;
     out!(
-        "{}: {} poses measured ({} dropped); wrote {}",
+        "{} (robot {}, seed {}): {} poses measured ({} dropped); wrote {}",
         a.scenario.display(),
-        s.poses,
-        s.dropped.len(),
+        a.robot,
+        sc.cell.seed,
+        written,
+        d.dropped.len(),
         a.out.display()
     );
     Ok(())
@@ -334,6 +388,7 @@ struct DescribeArgs {
 }
 
 fn run_describe(a: &DescribeArgs) -> Result<()> {
+    check_writable(&a.out, false)?;
     let poly = a.robot.load()?;
     let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
     let header = format!(
@@ -342,7 +397,7 @@ fn run_describe(a: &DescribeArgs) -> Result<()> {
         env!("CARGO_PKG_VERSION")
     );
     let text = to_toml_string(&model.polygon, &header);
-    std::fs::write(&a.out, text).with_context(|| format!("writing {}", a.out.display()))?;
+    write_file(&a.out, &text)?;
     out!(
         "{}: {} joints, {} measured points, {} beams; wrote {}",
         model.polygon.name,
@@ -508,6 +563,7 @@ fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
 fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
+    check_writable(&a.out, true)?;
     let mut poly = a.robot.load()?;
     let data = read_csv(&a.data, &poly, units)?;
     let ident = data.of(Split::Ident);
@@ -573,7 +629,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         None
     };
     let files = render(&cal, urdf.as_ref())?;
-    calbench::io::report::write_set(&a.out, &files, &calbench::io::report::CALIBRATE_OUTPUTS)?;
+    commit(&a.out, &files, &calbench::io::report::CALIBRATE_OUTPUTS)?;
     let r = &cal.report;
     let not_significant = r
         .parameters

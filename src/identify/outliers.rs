@@ -42,7 +42,7 @@ impl OutlierMode {
             "report" => Ok(OutlierMode::Report),
             "reject" => Ok(OutlierMode::Reject),
             "off" => Ok(OutlierMode::Off),
-            _ => Err(Error::Identification(format!(
+            _ => Err(Error::Option(format!(
                 "outlier mode '{s}': expected report, reject or off"
             ))),
         }

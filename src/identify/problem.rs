@@ -80,30 +80,6 @@ impl<'a> CalibrationProblem<'a> {
         }
     }
 
-    /// Whether beam deflections must be applied at `p` (some beam compliance
-    /// non-zero, or one of them differentiated); skipping them otherwise is exact.
-    fn beams_active(&self, p: &[f64], cols: &[usize]) -> bool {
-        self.model.beam_params.iter().any(|&(a, b)| {
-            p[a] != 0.0
-                || b.is_some_and(|b| p[b] != 0.0)
-                || cols.contains(&a)
-                || b.is_some_and(|b| cols.contains(&b))
-        })
-    }
-
-    /// Beam sub-element values at `p` for the loads of one pose.
-    fn beam_values(&self, p: &[f64], loads: &PoseLoads, out: &mut Vec<[f64; 6]>) {
-        out.clear();
-        for (&(kxy, kz), (bend, tors)) in self.model.beam_params.iter().zip(&loads.beams) {
-            let (a, b) = (p[kxy], kz.map_or(0.0, |k| p[k]));
-            let mut v = [0.0; 6];
-            for c in 0..6 {
-                v[c] = a * bend[c] + b * tors[c];
-            }
-            out.push(v);
-        }
-    }
-
     /// Error norms `‖T(p, h) − M‖` of every measured point (m).
     pub fn norms(&self, p: &[f64]) -> Vec<f64> {
         let mut r = Vec::new();
@@ -117,7 +93,7 @@ impl<'a> CalibrationProblem<'a> {
     pub fn residuals_m(&self, p: &[f64], out: &mut Vec<f64>) {
         out.clear();
         let model = self.model;
-        let beams_on = self.beams_active(p, &[]);
+        let beams_on = self.model.beams_active(p, &[]);
         let prep = model.chain.prepare(p, beams_on);
         let tools: Vec<Point3<f64>> = model
             .chain
@@ -132,7 +108,7 @@ impl<'a> CalibrationProblem<'a> {
                 .gear
                 .joint_values(p, &o.q, &l.joint, &l.sign, &mut q, None);
             if beams_on {
-                self.beam_values(p, l, &mut bv);
+                self.model.beam_values(p, l, &mut bv);
             }
             let f = prep.flange(&q, &bv);
             for (m, t) in o.points.iter().zip(&tools) {
@@ -208,7 +184,7 @@ impl<'a> CalibrationProblem<'a> {
             .map(|(b, &(kxy, kz))| (b, colmap[kxy], kz.and_then(|k| colmap[k])))
             .filter(|(_, a, b)| a.is_some() || b.is_some())
             .collect();
-        let beams_on = self.beams_active(p, cols);
+        let beams_on = self.model.beams_active(p, cols);
         let mut pf = PoseFrames::default();
         let prep = model.chain.prepare(p, beams_on);
         let mut q = vec![0.0; model.chain.dof()];
@@ -225,7 +201,7 @@ impl<'a> CalibrationProblem<'a> {
                 gear_cols.then_some(&mut dq),
             );
             if beams_on {
-                self.beam_values(p, l, &mut bv);
+                self.model.beam_values(p, l, &mut bv);
             }
             prep.frames_into(&q, &bv, &mut pf);
             for (m, (t, tcols)) in o.points.iter().zip(&tools) {

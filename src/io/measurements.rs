@@ -38,18 +38,14 @@ impl Units {
             "m" => 1.0,
             "mm" => 1e-3,
             o => {
-                return Err(Error::Identification(format!(
-                    "--length-unit '{o}': use m or mm"
-                )));
+                return Err(Error::Option(format!("--length-unit '{o}': use m or mm")));
             }
         };
         let angle = match angle {
             "rad" => 1.0,
             "deg" => std::f64::consts::PI / 180.0,
             o => {
-                return Err(Error::Identification(format!(
-                    "--angle-unit '{o}': use rad or deg"
-                )));
+                return Err(Error::Option(format!("--angle-unit '{o}': use rad or deg")));
             }
         };
         Ok(Units { length, angle })

@@ -1,6 +1,8 @@
 //! Input and output: measurement CSV files, reports, calibrated descriptions.
 
 pub mod calibration_yaml;
+pub mod dataset_csv;
 pub mod measurements;
+pub mod output_set;
 pub mod report;
 pub mod urdf_patch;

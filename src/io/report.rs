@@ -15,7 +15,6 @@ use crate::model::describe::to_toml_string;
 use crate::model::urdf::to_urdf_string;
 use crate::study::plots::{Series, lines};
 use std::fmt::Write;
-use std::path::Path;
 
 /// The URDF a calibration's model was built from, to be patched.
 #[derive(Debug, Clone)]
@@ -202,20 +201,6 @@ pub fn residuals_csv(cal: &Calibration) -> String {
     s
 }
 
-/// Writes rendered files into `dir` (created if needed). Each file is written
-/// to a temporary name and renamed, so an interrupted run leaves no
-/// half-written result file.
-pub fn write_all(dir: &Path, files: &[(String, String)]) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir.display().to_string(), e))?;
-    for (name, text) in files {
-        let path = dir.join(name);
-        let tmp = dir.join(format!(".{name}.tmp"));
-        std::fs::write(&tmp, text).map_err(|e| Error::io(tmp.display().to_string(), e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| Error::io(path.display().to_string(), e))?;
-    }
-    Ok(())
-}
-
 /// Every file `bench calibrate` may write: [`render`]'s set varies with the
 /// options (`selection.*` only with cv, `calibrated.urdf` only for URDF input
 /// or a kinematic model), so a re-run into the same directory removes what it
@@ -232,22 +217,6 @@ pub const CALIBRATE_OUTPUTS: [&str; 9] = [
     "selection.svg",
     "joint_trend.svg",
 ];
-
-/// [`write_all`], then removes the files of `known` that this set does not
-/// contain (left by an earlier run with other options).
-pub fn write_set(dir: &Path, files: &[(String, String)], known: &[&str]) -> Result<()> {
-    write_all(dir, files)?;
-    for name in known {
-        if files.iter().any(|f| f.0 == *name) {
-            continue;
-        }
-        let stale = dir.join(name);
-        if stale.is_file() {
-            std::fs::remove_file(&stale).map_err(|e| Error::io(stale.display().to_string(), e))?;
-        }
-    }
-    Ok(())
-}
 
 fn stats_row(s: &mut String, label: &str, e: &ErrorStats) {
     let _ = writeln!(

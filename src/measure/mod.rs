@@ -1,5 +1,6 @@
 //! Measuring systems of the bench (DESIGN §5): theodolites and a laser tracker.
 
+pub mod campaign;
 pub mod theodolite;
 pub mod tracker;
 

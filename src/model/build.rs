@@ -8,7 +8,7 @@ use crate::model::gear::{Gear, GearJoint};
 use crate::model::params::{Group, Param, ParamSet, Quantity, TCP_SCALE};
 use crate::model::polygon::{JointKind, LINE_TOLERANCE, Polygon};
 use crate::model::statics::{BeamStatic, MassPoint, Statics, walk};
-use crate::model::transform::{Axis, Elementary, Frame};
+use crate::model::transform::{Axis, Elementary, Frame, signed_angle};
 use nalgebra::{Matrix3, Point3, Vector3};
 
 /// The calibration model of a robot (DESIGN §2): its chain of elementary
@@ -63,11 +63,6 @@ fn frame_on_axis(origin: Point3<f64>, dir: Vector3<f64>, hint: Vector3<f64>) -> 
     let x = x.normalize();
     let y = z.cross(&x);
     Frame::new(Matrix3::from_columns(&[x, y, z]), origin)
-}
-
-/// Signed angle from `a` to `b` about `axis` (all unit, `a`, `b` ⟂ `axis`).
-fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
-    a.cross(b).dot(axis).atan2(a.dot(b))
 }
 
 /// Closest points of two non-parallel lines `o1 + t d1`, `o2 + u d2`: (t, u).

@@ -99,7 +99,7 @@ impl GroupSet {
     /// names (`kinematic,joint_elasticity`).
     pub fn parse(s: &str) -> Result<GroupSet> {
         let s = s.trim();
-        let bad = |m: String| Error::Identification(format!("--groups '{s}': {m}"));
+        let bad = |m: String| Error::Option(format!("--groups '{s}': {m}"));
         if s.is_empty() {
             return Err(bad("empty selection".into()));
         }

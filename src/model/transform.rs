@@ -39,6 +39,18 @@ impl Axis {
     }
 }
 
+/// Signed angle from `a` to `b` about the unit `axis`,
+/// `atan2((a × b)·axis, a·b)`: the rotation about `axis` that turns `a` into
+/// `b` when both are ⟂ `axis` (project them first with [`perpendicular`]).
+pub fn signed_angle(a: &Vector3<f64>, b: &Vector3<f64>, axis: &Vector3<f64>) -> f64 {
+    a.cross(b).dot(axis).atan2(a.dot(b))
+}
+
+/// The component of `a` perpendicular to the unit `axis`.
+pub fn perpendicular(a: &Vector3<f64>, axis: &Vector3<f64>) -> Vector3<f64> {
+    a - axis * a.dot(axis)
+}
+
 /// An elementary transform: a rotation about, or a translation along, a frame axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Elementary {

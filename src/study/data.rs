@@ -5,26 +5,13 @@
 //! (The approximation: a pose of a subset was approached from the pool's
 //! previous pose, not from the subset's.)
 
-use crate::bench::poses::Pools;
-use crate::bench::scenario::Scenario;
+use crate::cell::{Cell, TruePose};
 use crate::error::Result;
 use crate::identify::problem::Observation;
-use crate::simulate::{Campaign, quantise};
-use crate::truth::sampler::sample;
-use crate::truth::sim::SimRobot;
-use nalgebra::Point3;
+use crate::measure::campaign::Campaign;
+use crate::plan::sets::Pools;
+use crate::scenario::Scenario;
 use rand::Rng;
-
-/// A settled true state.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TruePose {
-    /// Commanded motor values.
-    pub h: Vec<f64>,
-    /// True joint axis points (robot frame), for the lines of sight.
-    pub links: Vec<Point3<f64>>,
-    /// True measured points (robot frame).
-    pub tools: Vec<Point3<f64>>,
-}
 
 /// One robot's settled states: `None` where the pose did not settle.
 pub struct RobotStates {
@@ -36,22 +23,9 @@ pub struct RobotStates {
     pub verification: Vec<Option<TruePose>>,
 }
 
-/// Moves through `targets` in order; the settled states.
-pub fn visit(sc: &Scenario, sim: &mut SimRobot, targets: &[Vec<f64>]) -> Vec<Option<TruePose>> {
-    let l = &sc.loaded;
-    targets
-        .iter()
-        .map(|h| {
-            let mut h = h.clone();
-            quantise(l, &mut h);
-            let s = sim.move_and_settle(&h, l.move_time).ok()?;
-            Some(TruePose {
-                h,
-                links: sim.link_points(),
-                tools: s.tools,
-            })
-        })
-        .collect()
+/// Moves `cell` through `targets` in order; the settled states.
+pub fn visit(cell: &mut Cell<'_>, targets: &[Vec<f64>]) -> Vec<Option<TruePose>> {
+    targets.iter().map(|h| cell.visit(h).ok()).collect()
 }
 
 /// Simulates robot `index` over the pool and `verification` verification poses.
@@ -61,16 +35,14 @@ pub fn simulate_robot(
     verification: usize,
     index: u64,
 ) -> Result<RobotStates> {
-    let l = &sc.loaded;
-    let truth = sample(&l.nominal, &l.tolerances, &l.settings, l.seed, index);
-    let mut sim = SimRobot::new(truth.spec)?;
+    let mut cell = Cell::new(&sc.cell, index)?;
     let pool_targets: Vec<Vec<f64>> = pools.identification.iter().map(|o| o.q.clone()).collect();
     let verif_targets: Vec<Vec<f64>> = pools.verification[..verification]
         .iter()
         .map(|o| o.q.clone())
         .collect();
-    let pool = visit(sc, &mut sim, &pool_targets);
-    let verification = visit(sc, &mut sim, &verif_targets);
+    let pool = visit(&mut cell, &pool_targets);
+    let verification = visit(&mut cell, &verif_targets);
     Ok(RobotStates {
         index,
         pool,

@@ -6,7 +6,6 @@
 //! correlation matrix — at the nominal model, and at the parameters
 //! identified on sampled true robots.
 
-use crate::bench::scenario::Scenario;
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::LeastSquares;
 use crate::identify::hfti::hfti;
@@ -14,6 +13,7 @@ use crate::identify::observability::Observability;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
+use crate::scenario::Scenario;
 use nalgebra::DMatrix;
 use serde::Serialize;
 
@@ -240,7 +240,7 @@ pub fn at_robots(code: GroupSet, per: &[CodeIdentifiability]) -> AtRobots {
 /// theodolites' predicted covariance (or the tracker's σ) averaged over the
 /// points of `obs`.
 pub fn measuring_sigma_um(sc: &Scenario, obs: &[Observation]) -> f64 {
-    let c = crate::simulate::Campaign::new(&sc.loaded, 0);
+    let c = sc.cell.campaign(0);
     if let Some(t) = &c.tracker {
         let d = obs
             .iter()

@@ -2,12 +2,11 @@
 //! sweeps on reused simulated states, and the parameter-spread diagnosis;
 //! `study.json`, a Markdown report with the SVG figures, and CSVs.
 
-use crate::bench::poses::{plan_from, pools};
-use crate::bench::scenario::Scenario;
 use crate::calibrate::calibrate;
 use crate::error::{Error, Result};
 use crate::identify::problem::Observation;
-use crate::simulate::Campaign;
+use crate::plan::sets::{plan_from, pools};
+use crate::scenario::Scenario;
 use crate::study::data::{RobotStates, simulate_robot, subset};
 use crate::study::identifiability::{
     AtRobots, CodeIdentifiability, analyse, at_robots, measuring_sigma_um,
@@ -68,6 +67,20 @@ pub struct Study {
     pub threads: usize,
 }
 
+/// Every file `bench study` writes into its output directory.
+pub const OUTPUTS: [&str; 10] = [
+    "study.md",
+    "study.json",
+    "identifiability.csv",
+    "pose_sweep.csv",
+    "noise_sweep.csv",
+    "spread.csv",
+    "pose_sweep.svg",
+    "o1_sweep.svg",
+    "noise_sweep.svg",
+    "correlation.svg",
+];
+
 /// Runs the study of `sc` with `robots` robots on `threads` threads.
 pub fn study(
     sc: &Scenario,
@@ -97,16 +110,16 @@ fn run(
     let p_nom = sc.model.params.nominal();
     let mut nominal = Vec::new();
     let mut final_corr = (Vec::new(), Vec::new());
-    for &code in &sc.codes {
+    for &code in &sc.identify.codes {
         let (ci, ids, corr) = analyse(
             &sc.model,
             &p_nom,
             &nominal_obs,
             code,
-            sc.rank_tolerance,
+            sc.identify.rank_tolerance,
             sigma,
         )?;
-        if code == sc.compensation {
+        if code == sc.identify.compensation {
             final_corr = (
                 ids.iter()
                     .map(|&i| sc.model.params.params[i].name.clone())
@@ -119,21 +132,15 @@ fn run(
     // 2. The robots' settled states, once.
     let states: Vec<RobotStates> = (0..robots as u64)
         .into_par_iter()
-        .map(|r| simulate_robot(sc, &pools, sc.verification, r))
+        .map(|r| simulate_robot(sc, &pools, sc.poses.verification, r))
         .collect::<Result<_>>()?;
     let measured: Vec<Measured> = states
         .par_iter()
-        .map(|st| {
-            measure_robot(
-                sc,
-                st,
-                &Campaign::new(&sc.loaded, st.index),
-                "study.noise.default",
-            )
-        })
+        .map(|st| measure_robot(sc, st, &sc.cell.campaign(st.index), "study.noise.default"))
         .collect();
     // 3. Identifiability at the identified parameters of each robot.
     let codes: Vec<CodeEntry> = sc
+        .identify
         .codes
         .iter()
         .zip(nominal)
@@ -149,7 +156,7 @@ fn run(
                         &cal.p,
                         &cal.ident,
                         code,
-                        sc.rank_tolerance,
+                        sc.identify.rank_tolerance,
                         sigma,
                     )
                     .ok()
@@ -184,9 +191,9 @@ fn run(
         .map(|p| p.poses);
     let s = Study {
         scenario: sc.name.clone(),
-        seed: sc.loaded.seed,
+        seed: sc.cell.seed,
         robots,
-        final_code: sc.compensation.code(),
+        final_code: sc.identify.compensation.code(),
         measuring_sigma_um: sigma,
         flagged_joints: spread.flagged_joints.clone(),
         recommended_poses: recommended,
@@ -407,7 +414,7 @@ fn render(
     let _ = writeln!(
         md,
         "## Identifiability ({} selected poses, nominal model; range over the robots' identified parameters)\n",
-        sc.identification
+        sc.poses.identification
     );
     let _ = writeln!(
         md,

@@ -9,17 +9,14 @@
 //! ~0.1 mm level; a joint far above it carries an unmodelled or stochastic
 //! error (the paper found joint 2's stick-slip this way) and is flagged.
 
-use crate::bench::poses::PoseSets;
-use crate::bench::scenario::Scenario;
 use crate::calibrate::{Calibration, calibrate};
+use crate::cell::Cell;
 use crate::error::Result;
 use crate::identify::gauss_newton::GnOptions;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::model::params::GroupSet;
-use crate::seeds;
-use crate::simulate::{Campaign, quantise};
-use crate::truth::sampler::sample;
-use crate::truth::sim::SimRobot;
+use crate::plan::sets::PoseSets;
+use crate::scenario::Scenario;
 use nalgebra::DVector;
 use serde::Serialize;
 
@@ -81,11 +78,8 @@ fn campaign(
     approach: f64,
     k: usize,
 ) -> Result<Vec<Observation>> {
-    let l = &sc.loaded;
-    let truth = sample(&l.nominal, &l.tolerances, &l.settings, l.seed, robot);
-    let mut sim = SimRobot::new(truth.spec)?;
-    let meas = Campaign::new(l, robot);
-    let mut rng = seeds::rng(l.seed, robot, &format!("study.spread.{k}"));
+    let l = &sc.cell;
+    let mut cell = Cell::with_noise(l, robot, &format!("study.spread.{k}"))?;
     let prism: Vec<bool> = l
         .nominal
         .joints
@@ -100,15 +94,14 @@ fn campaign(
         poses.identification.iter().collect()
     };
     for (i, h) in order.into_iter().enumerate() {
-        let mut h = h.clone();
-        quantise(l, &mut h);
+        let h = l.quantised(h);
         if approach != 0.0 {
             let pre: Vec<f64> = h
                 .iter()
                 .zip(&prism)
                 .map(|(v, &p)| v + approach * if p { APPROACH * 0.1 } else { APPROACH })
                 .collect();
-            if sim.move_and_settle(&pre, l.move_time).is_err() {
+            if cell.settle(&pre, l.move_time).is_err() {
                 continue;
             }
         }
@@ -121,16 +114,11 @@ fn campaign(
         } else {
             l.move_time
         };
-        let Ok(s) = sim.move_and_settle(&h, duration) else {
+        let Ok(pose) = cell.settle(&h, duration) else {
             continue;
         };
-        let points = meas.measure(&sim, &s.tools, &mut rng);
-        if points.iter().any(|p| p.is_some()) {
-            out.push(Observation {
-                q: h,
-                points,
-                line: i + 1,
-            });
+        if let Some(o) = cell.observe(&pose, i + 1) {
+            out.push(o);
         }
     }
     Ok(out)
@@ -205,12 +193,13 @@ pub fn diagnose(sc: &Scenario, poses: &PoseSets, robot: u64) -> Result<Spread> {
         .enumerate()
         .map(|(k, (_, a))| campaign(sc, poses, robot, *a, k))
         .collect::<Result<_>>()?;
-    let final_code = sc.compensation;
+    let final_code = sc.identify.compensation;
     let cals: Vec<Calibration> = obs
         .par_iter()
         .map(|o| identify(sc, o, final_code))
         .collect::<Result<_>>()?;
     let codes: Vec<GroupSet> = sc
+        .identify
         .codes
         .iter()
         .copied()
@@ -239,7 +228,7 @@ pub fn diagnose(sc: &Scenario, poses: &PoseSets, robot: u64) -> Result<Spread> {
         .map(|o| {
             let pb = CalibrationProblem::new(&ref_cal.model, o);
             let opts = GnOptions {
-                rank_tolerance: sc.rank_tolerance,
+                rank_tolerance: sc.identify.rank_tolerance,
                 ..GnOptions::default()
             };
             crate::identify::gauss_newton::identify(&pb, &ref_cal.p, &free, &opts).map(|r| r.p)

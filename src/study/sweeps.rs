@@ -2,16 +2,16 @@
 //! O1 against the number of identification poses (optimised and random
 //! selection), and accuracy against the measuring system's noise.
 
-use crate::bench::poses::{Pools, o1, select};
-use crate::bench::scenario::{Scenario, Selection};
 use crate::calibrate::calibrate;
 use crate::error::Result;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::identify::stats::percentile;
+use crate::measure::campaign::Campaign;
 use crate::measure::tracker::LaserTracker;
 use crate::model::params::GroupSet;
+use crate::plan::sets::{Pools, o1, select};
+use crate::scenario::{Scenario, Selection};
 use crate::seeds;
-use crate::simulate::Campaign;
 use crate::study::data::{RobotStates, measure_all, subset};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -75,7 +75,7 @@ pub fn measure_robot(
     campaign: &Campaign,
     purpose: &str,
 ) -> Measured {
-    let mut rng = seeds::rng(sc.loaded.seed, states.index, purpose);
+    let mut rng = seeds::rng(sc.cell.seed, states.index, purpose);
     let pool = measure_all(campaign, &states.pool, &mut rng);
     let verification = measure_all(campaign, &states.verification, &mut rng)
         .into_iter()
@@ -119,11 +119,11 @@ pub fn accuracy(sc: &Scenario, measured: &[Measured], idx: &[usize], code: Group
 
 /// Pose counts of the sweep: 20 … 300 and the scenario's own count, within the pool.
 pub fn pose_counts(sc: &Scenario, pools: &Pools) -> Vec<usize> {
-    let m = sc.model.params.selected(sc.compensation).len();
+    let m = sc.model.params.selected(sc.identify.compensation).len();
     let points = sc.model.chain.tools.len();
     let mut c: Vec<usize> = [20, 30, 50, 75, 100, 150, 200, 300]
         .into_iter()
-        .chain(std::iter::once(sc.identification))
+        .chain(std::iter::once(sc.poses.identification))
         .filter(|&n| n <= pools.identification.len() && 3 * points * n >= m)
         .collect();
     c.sort_unstable();
@@ -141,7 +141,7 @@ pub fn pose_sweep(sc: &Scenario, pools: &Pools, measured: &[Measured]) -> Result
                 selection: sel.name().into(),
                 poses: n,
                 o1: o1(sc, pools, &idx)?,
-                accuracy: accuracy(sc, measured, &idx, sc.compensation),
+                accuracy: accuracy(sc, measured, &idx, sc.identify.compensation),
             });
         }
     }
@@ -152,7 +152,7 @@ pub fn pose_sweep(sc: &Scenario, pools: &Pools, measured: &[Measured]) -> Result
 /// tracker at the first station (1″, 10 µm in distance), the scenario's
 /// identification selection, the final code.
 pub fn noise_sweep(sc: &Scenario, states: &[RobotStates], chosen: &[usize]) -> Vec<NoisePoint> {
-    let m = &sc.loaded.measurement;
+    let m = &sc.cell.measurement;
     let mut instruments: Vec<(String, f64, Option<f64>)> = Vec::new();
     if m.tracker.is_none() {
         for s in [0.25, 0.5, 1.0, 2.0, 4.0, 8.0] {
@@ -166,16 +166,13 @@ pub fn noise_sweep(sc: &Scenario, states: &[RobotStates], chosen: &[usize]) -> V
             let measured: Vec<Measured> = states
                 .par_iter()
                 .map(|st| {
-                    let mut c = Campaign::new(&sc.loaded, st.index);
+                    let mut c = sc.cell.campaign(st.index);
                     let rad = (sigma / 3600.0).to_radians();
                     c.system.sigma_angle = rad;
                     if let Some(d) = dist {
                         let (position, rotation) =
                             match (m.tracker.as_ref(), c.system.stations.first()) {
-                                (Some(t), _) => (
-                                    nalgebra::Point3::from(t.position),
-                                    nalgebra::Matrix3::identity(),
-                                ),
+                                (Some(t), _) => (t.position, nalgebra::Matrix3::identity()),
                                 (None, Some(s)) => (s.surveyed_position, s.surveyed_rotation),
                                 (None, None) => {
                                     (nalgebra::Point3::origin(), nalgebra::Matrix3::identity())
@@ -194,7 +191,7 @@ pub fn noise_sweep(sc: &Scenario, states: &[RobotStates], chosen: &[usize]) -> V
             // The measuring error itself, at the verification points.
             let mut err = Vec::new();
             for (st, me) in states.iter().zip(&measured) {
-                let c = Campaign::new(&sc.loaded, st.index);
+                let c = sc.cell.campaign(st.index);
                 for o in &me.verification {
                     let Some(s) = st.verification[o.line - 1].as_ref() else {
                         continue;
@@ -210,7 +207,7 @@ pub fn noise_sweep(sc: &Scenario, states: &[RobotStates], chosen: &[usize]) -> V
                 instrument: name.clone(),
                 sigma_arcsec: *sigma,
                 measurement_error_mm: err.iter().sum::<f64>() / err.len().max(1) as f64,
-                accuracy: accuracy(sc, &measured, chosen, sc.compensation),
+                accuracy: accuracy(sc, &measured, chosen, sc.identify.compensation),
             }
         })
         .collect()

@@ -1081,8 +1081,8 @@ point = [1.6, 0.0, 0.5]
     #[test]
     fn link_points_are_the_joint_axis_points() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
-        let sc = crate::bench::scenario::load(&path).unwrap();
-        let l = &sc.loaded;
+        let sc = crate::scenario::load(&path).unwrap();
+        let l = &sc.cell;
         let truth = crate::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, 3, 0);
         let points: Vec<Point3<f64>> = truth.spec.joints.iter().map(|j| j.point).collect();
         let sim = SimRobot::new(truth.spec).unwrap();
@@ -1101,8 +1101,8 @@ point = [1.6, 0.0, 0.5]
     #[test]
     fn compliant_links_have_no_memory() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
-        let mut sc = crate::bench::scenario::load(&path).unwrap();
-        let l = &mut sc.loaded;
+        let mut sc = crate::scenario::load(&path).unwrap();
+        let l = &mut sc.cell;
         l.tolerances.friction.clear();
         l.tolerances.backlash = 0.0;
         let truth = crate::truth::sampler::sample(&l.nominal, &l.tolerances, &l.settings, 7, 0);
@@ -1144,8 +1144,8 @@ point = [1.6, 0.0, 0.5]
     #[test]
     fn static_settle_matches_a_fine_time_stepping_reference() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
-        let mut sc = crate::bench::scenario::load(&path).unwrap();
-        let l = &mut sc.loaded;
+        let mut sc = crate::scenario::load(&path).unwrap();
+        let l = &mut sc.cell;
         let sticky = l.tolerances.clone();
         assert!(!sticky.friction.is_empty());
         l.tolerances.friction.clear();

@@ -1,7 +1,7 @@
-//! The robot controller: it knows only its model (the nominal one, or a
-//! calibrated one for compensation) and turns target positions of a measured
-//! point into motor encoder values by inverse kinematics, or passes joint
-//! targets through its nominal gear.
+//! Inverse kinematics of the calibration model, what a controller knowing
+//! only its model (the nominal one, or a calibrated one for compensation)
+//! uses to turn target positions of a measured point into motor encoder
+//! values.
 //!
 //! Position targets of a measured point: Levenberg–Marquardt on the motor
 //! values `h` of the full model, `min ‖T(p, h) − X‖² + μ‖h − h₀‖²`, from the
@@ -12,7 +12,6 @@
 //! fallback otherwise ([`inverse_pose_joints`]).
 
 use crate::error::{Error, Result};
-use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use nalgebra::{DMatrix, DVector, Point3};
 
@@ -38,19 +37,6 @@ impl Default for IkOptions {
     }
 }
 
-/// Position of point `k` at motor values `h` under `model` and parameters `p`.
-pub fn forward(model: &KinematicModel, p: &[f64], h: &[f64], k: usize) -> Point3<f64> {
-    let n = model.chain.tools.len();
-    let obs = [Observation {
-        q: h.to_vec(),
-        points: (0..n).map(|i| (i == k).then(Point3::origin)).collect(),
-        line: 0,
-    }];
-    let mut r = Vec::new();
-    CalibrationProblem::new(model, &obs).residuals_m(p, &mut r);
-    Point3::new(r[0], r[1], r[2])
-}
-
 /// Motor values that put point `k` at `target`, starting from `h0`.
 pub fn inverse(
     model: &KinematicModel,
@@ -60,7 +46,7 @@ pub fn inverse(
     h0: &[f64],
     opts: &IkOptions,
 ) -> Result<Vec<f64>> {
-    let err = |h: &[f64]| DVector::from_column_slice((forward(model, p, h, k) - target).as_slice());
+    let err = |h: &[f64]| DVector::from_column_slice((model.point(p, h, k) - target).as_slice());
     let h = levenberg_marquardt(&err, h0, opts, true)?;
     check_limits(model, h)
 }
@@ -178,9 +164,9 @@ mod tests {
                     .iter()
                     .map(|v| v + rng.random_range(-0.05..0.05))
                     .collect();
-                let target = forward(&model, &p, &h1, 0);
+                let target = model.point(&p, &h1, 0);
                 let h = inverse(&model, &p, &target, 0, &h0, &IkOptions::default()).unwrap();
-                let e = (forward(&model, &p, &h, 0) - target).norm();
+                let e = (model.point(&p, &h, 0) - target).norm();
                 assert!(e < 1e-10, "{name}: {e:e} m");
             }
         }
@@ -210,13 +196,13 @@ fn rot(axis: &nalgebra::Vector3<f64>, a: f64) -> nalgebra::Matrix3<f64> {
 }
 
 /// Signed angle from `a` to `b` about `axis`, of their components ⟂ `axis`.
-fn signed_angle(
+fn angle_about(
     a: &nalgebra::Vector3<f64>,
     b: &nalgebra::Vector3<f64>,
     axis: &nalgebra::Vector3<f64>,
 ) -> f64 {
-    let (a, b) = (a - axis * a.dot(axis), b - axis * b.dot(axis));
-    a.cross(&b).dot(axis).atan2(a.dot(&b))
+    use crate::model::transform::{perpendicular, signed_angle};
+    signed_angle(&perpendicular(a, axis), &perpendicular(b, axis), axis)
 }
 
 /// Closed-form inverse kinematics of a 6R arm with a spherical wrist (axes 2
@@ -227,7 +213,7 @@ fn signed_angle(
 /// (up to 8: shoulder, elbow, wrist) as chain joint values, the ones nearest
 /// to `q0` first.
 pub mod spherical_wrist {
-    use super::{nearest_first, rot, signed_angle, wrap_near};
+    use super::{angle_about, nearest_first, rot, wrap_near};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
@@ -331,12 +317,12 @@ pub mod spherical_wrist {
                 if cg.abs() > 1.0 + 1e-12 {
                     continue;
                 }
-                let g0 = signed_angle(&(-a32), &wc0, &z[1]);
+                let g0 = angle_about(&(-a32), &wc0, &z[1]);
                 let g = cg.clamp(-1.0, 1.0).acos();
                 for gs in [g, -g] {
                     let q3 = gs - g0;
                     let w3 = o[2] + rot(&z[2], q3) * (self.wrist - o[2]);
-                    let q2 = signed_angle(&flat(w3 - o[1]), &d, &z[1]);
+                    let q2 = angle_about(&flat(w3 - o[1]), &d, &z[1]);
                     // Wrist: R_w = (R1 R2 R3)ᵀ R R0ᵀ = Rot(z4,q4) Rot(z5,q5) Rot(z6,q6).
                     let r123 = rot(&z[0], q1) * rot(&z[1], q2) * rot(&z[2], q3);
                     let rw = r123.transpose() * target.rot * self.flange0.rot.transpose();
@@ -344,10 +330,10 @@ pub mod spherical_wrist {
                     let b5 = z[3].dot(&z[4].cross(&z[5]));
                     for q5 in trig(z[3].dot(&z[5]), b5, z[3].dot(&v)) {
                         let m = rot(&z[4], q5) * z[5];
-                        let q4 = signed_angle(&m, &v, &z[3]);
+                        let q4 = angle_about(&m, &v, &z[3]);
                         let r45 = rot(&z[3], q4) * rot(&z[4], q5);
                         let x = z[4];
-                        let q6 = signed_angle(&x, &(r45.transpose() * rw * x), &z[5]);
+                        let q6 = angle_about(&x, &(r45.transpose() * rw * x), &z[5]);
                         let mut q = [q1, q2, q3, q4, q5, q6];
                         wrap_near(&mut q, q0, &[]);
                         out.push(q);
@@ -409,7 +395,7 @@ pub mod spherical_wrist {
 /// from the height, the tool rotation from the remaining angle about the
 /// vertical. Same conventions as [`spherical_wrist`]; up to 2 solutions.
 pub mod scara {
-    use super::{nearest_first, rot, signed_angle, wrap_near};
+    use super::{angle_about, nearest_first, rot, wrap_near};
     use crate::error::{Error, Result};
     use crate::model::KinematicModel;
     use crate::model::chain::PoseFrames;
@@ -472,13 +458,13 @@ pub mod scara {
             if c2.abs() > 1.0 + 1e-12 {
                 return out;
             }
-            let g0 = signed_angle(&a12, &a24, &z[0]);
+            let g0 = angle_about(&a12, &a24, &z[0]);
             let g = c2.clamp(-1.0, 1.0).acos();
             for gs in [g, -g] {
                 // Angle at joint 2 between the arm directions, about z1 (z2 may be ±z1).
                 let q2 = (gs - g0) * z[1].dot(&z[0]).signum();
                 let reach = a12 + rot(&z[1], q2) * a24;
-                let q1 = signed_angle(&reach, &d, &z[0]);
+                let q1 = angle_about(&reach, &d, &z[0]);
                 let r12 = rot(&z[0], q1) * rot(&z[1], q2);
                 let moved = o[0] + r12 * (o[3] - o[0]);
                 let z3 = r12 * z[2];
@@ -488,7 +474,7 @@ pub mod scara {
                     .cross(&Vector3::x())
                     .try_normalize(1e-9)
                     .unwrap_or_else(|| z[3].cross(&Vector3::y()).normalize());
-                let q4 = signed_angle(&x, &(rw * x), &z[3]);
+                let q4 = angle_about(&x, &(rw * x), &z[3]);
                 let mut q = [q1, q2, q3, q4];
                 wrap_near(&mut q, q0, &[2]);
                 out.push(q);

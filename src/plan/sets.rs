@@ -3,20 +3,20 @@
 //! candidate pool (D-optimal or random), verification poses drawn from an
 //! independent pool, never used in identification.
 
-use crate::bench::scenario::{Scenario, Selection};
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::LeastSquares;
 use crate::identify::hfti::hfti;
 use crate::identify::observability::Observability;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::measure::Capsule;
+use crate::measure::campaign::Campaign;
 use crate::model::params::Group;
 use crate::plan::candidates::{
     CandidateRules, candidates, collides, link_capsules, random_configuration,
 };
 use crate::plan::select::select_d_optimal;
+use crate::scenario::{Scenario, Selection};
 use crate::seeds;
-use crate::simulate::Campaign;
 use nalgebra::Point3;
 
 /// The planned poses (motor encoder values).
@@ -55,26 +55,26 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
     let p = model.params.nominal();
     let file = sc.file.display().to_string();
     // The planner sees the instrument as surveyed (no set-up error).
-    let campaign = Campaign::new(&sc.loaded, 0);
+    let campaign = sc.cell.campaign(0);
     check_stations(sc, &campaign)?;
     let visible = |_k: usize, x: &Point3<f64>, caps: &[Capsule]| campaign.visible(x, caps);
-    let radius = sc.loaded.measurement.link_radius.unwrap_or(0.1);
+    let radius = sc.cell.measurement.link_radius;
     let rules = CandidateRules {
         link_radius: radius,
-        floor_z: sc.floor_z,
+        floor_z: sc.poses.floor_z,
         visible: &visible,
-        loaded: sc.select_for.contains(Group::Backlash),
+        loaded: sc.poses.select_for.contains(Group::Backlash),
     };
-    let mut rng = seeds::rng(sc.loaded.seed, 0, "plan.identification");
-    let pool = candidates(model, &p, &rules, sc.candidates, &mut rng);
-    if pool.len() < sc.identification {
+    let mut rng = seeds::rng(sc.cell.seed, 0, "plan.identification");
+    let pool = candidates(model, &p, &rules, sc.poses.candidates, &mut rng);
+    if pool.len() < sc.poses.identification {
         return Err(Error::description(
             &file,
             format!(
                 "key 'poses.identification': {} poses wanted, but only {} of {} random configurations are collision free and measured (raise 'poses.candidates' or move the stations)",
-                sc.identification,
+                sc.poses.identification,
                 pool.len(),
-                sc.candidates
+                sc.poses.candidates
             ),
         ));
     }
@@ -82,26 +82,26 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
         loaded: false,
         ..rules
     };
-    let mut rng_v = seeds::rng(sc.loaded.seed, 0, "plan.verification");
-    let vpool = candidates(model, &p, &rules_v, sc.candidates, &mut rng_v);
-    if vpool.len() < sc.verification {
+    let mut rng_v = seeds::rng(sc.cell.seed, 0, "plan.verification");
+    let vpool = candidates(model, &p, &rules_v, sc.poses.candidates, &mut rng_v);
+    if vpool.len() < sc.poses.verification {
         return Err(Error::description(
             &file,
             format!(
                 "key 'poses.verification': {} poses wanted, but only {} of {} random configurations are collision free and measured (raise 'poses.candidates' or move the stations)",
-                sc.verification,
+                sc.poses.verification,
                 vpool.len(),
-                sc.candidates
+                sc.poses.candidates
             ),
         ));
     }
     // Parameters to optimise: those of `select_for` identifiable on the pool.
-    let all = model.params.selected(sc.select_for);
+    let all = model.params.selected(sc.poses.select_for);
     let pb = CalibrationProblem::new(model, &pool);
     let mut jac = faer::Mat::zeros(0, 0);
     let mut res = Vec::new();
     pb.jacobian(&p, &all, &mut jac, &mut res);
-    let h = hfti(jac.as_ref(), &res, sc.rank_tolerance)?;
+    let h = hfti(jac.as_ref(), &res, sc.identify.rank_tolerance)?;
     let cols: Vec<usize> = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
     Ok(Pools {
         identification: pool,
@@ -183,12 +183,12 @@ pub fn plan(sc: &Scenario) -> Result<PoseSets> {
 
 /// The pose sets from drawn pools, and the selected pool indices.
 pub fn plan_from(sc: &Scenario, pools: &Pools) -> Result<(PoseSets, Vec<usize>)> {
-    let chosen = select(sc, pools, sc.selection, sc.identification)?;
+    let chosen = select(sc, pools, sc.poses.selection, sc.poses.identification)?;
     let o1_sel = o1(sc, pools, &chosen)?;
-    let o1_random = o1(sc, pools, &(0..sc.identification).collect::<Vec<_>>())?;
+    let o1_random = o1(sc, pools, &(0..sc.poses.identification).collect::<Vec<_>>())?;
     let sets = PoseSets {
         identification: visiting_order(&pools.identification, &chosen),
-        verification: pools.verification[..sc.verification]
+        verification: pools.verification[..sc.poses.verification]
             .iter()
             .map(|o| o.q.clone())
             .collect(),
@@ -209,8 +209,8 @@ fn check_stations(sc: &Scenario, campaign: &Campaign) -> Result<()> {
     }
     let model = &sc.model;
     let p = model.params.nominal();
-    let radius = sc.loaded.measurement.link_radius.unwrap_or(0.1);
-    let mut rng = seeds::rng(sc.loaded.seed, 0, "plan.stations");
+    let radius = sc.cell.measurement.link_radius;
+    let mut rng = seeds::rng(sc.cell.seed, 0, "plan.stations");
     let mut seen = vec![0usize; campaign.system.stations.len()];
     let mut tried = 0;
     for _ in 0..400 {
@@ -219,7 +219,7 @@ fn check_stations(sc: &Scenario, campaign: &Campaign) -> Result<()> {
             continue;
         };
         let caps = link_capsules(model, &p, &h, radius);
-        if collides(&caps, sc.floor_z) {
+        if collides(&caps, sc.poses.floor_z) {
             continue;
         }
         tried += 1;

@@ -1,0 +1,184 @@
+//! The virtual cell: one sampled true robot, its simulated multibody, the
+//! controller's encoder and the measuring campaign, behind
+//! [`Cell::measure`] and [`Cell::position`]. `bench simulate`, the bench,
+//! the study and the spread diagnosis all move and measure robots through it.
+//!
+//! The truth is read only here, to build the simulator and to report where a
+//! point really is; the calibration model never sees it.
+
+pub mod dataset;
+
+use crate::error::Result;
+use crate::identify::problem::Observation;
+use crate::measure::campaign::{Campaign, MeasurementSpec};
+use crate::model::polygon::Polygon;
+use crate::seeds;
+use crate::truth::sampler::{SimSettings, Tolerances, sample};
+use crate::truth::sim::SimRobot;
+use nalgebra::Point3;
+use rand_chacha::ChaCha8Rng;
+
+/// What a cell is built from: the nominal robot, the distribution of true
+/// robots, the simulation settings and the measuring system (a scenario
+/// without its poses and table rows).
+#[derive(Debug, Clone)]
+pub struct CellSpec {
+    /// The nominal description (payload mass applied).
+    pub nominal: Polygon,
+    /// The run's seed.
+    pub seed: u64,
+    /// The measuring system.
+    pub measurement: MeasurementSpec,
+    /// Tolerances of the true robots.
+    pub tolerances: Tolerances,
+    /// Simulation settings.
+    pub settings: SimSettings,
+    /// Seconds per move.
+    pub move_time: f64,
+    /// Encoder quantum (joint units per count), 0 for none.
+    pub encoder_resolution: f64,
+}
+
+impl CellSpec {
+    /// Capsule radius per link: the description's `body.radius` of the joint
+    /// the capsule starts at, else `measurement.link_radius`.
+    pub fn radii(&self) -> Vec<f64> {
+        self.nominal
+            .joints
+            .iter()
+            .map(|j| {
+                j.body
+                    .and_then(|b| b.radius)
+                    .unwrap_or(self.measurement.link_radius)
+            })
+            .collect()
+    }
+
+    /// The measuring campaign of robot `robot` (its own set-up error).
+    pub fn campaign(&self, robot: u64) -> Campaign {
+        Campaign::new(&self.measurement, self.seed, robot, self.radii())
+    }
+
+    /// Motor values rounded to whole encoder counts (the servo holds
+    /// counts); unchanged without an encoder resolution.
+    pub fn quantised(&self, h: &[f64]) -> Vec<f64> {
+        let mut h = h.to_vec();
+        if self.encoder_resolution > 0.0 {
+            for v in &mut h {
+                *v = (*v / self.encoder_resolution).round() * self.encoder_resolution;
+            }
+        }
+        h
+    }
+}
+
+/// A settled true state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TruePose {
+    /// Commanded motor values.
+    pub h: Vec<f64>,
+    /// True joint axis points (robot frame), for the lines of sight.
+    pub links: Vec<Point3<f64>>,
+    /// True measured points (robot frame).
+    pub tools: Vec<Point3<f64>>,
+}
+
+/// One true robot in its measuring cell.
+pub struct Cell<'a> {
+    spec: &'a CellSpec,
+    /// Monte-Carlo index of the robot.
+    pub index: u64,
+    sim: SimRobot,
+    campaign: Campaign,
+    noise: ChaCha8Rng,
+    simulated: usize,
+}
+
+impl<'a> Cell<'a> {
+    /// Robot `index` of `spec`: its truth drawn from (seed, index), its
+    /// campaign's set-up error, and the measurement noise stream
+    /// (seed, index, `measure.noise`).
+    pub fn new(spec: &'a CellSpec, index: u64) -> Result<Cell<'a>> {
+        Cell::with_noise(spec, index, "measure.noise")
+    }
+
+    /// [`Cell::new`] with the measurement noise from stream `purpose`.
+    pub fn with_noise(spec: &'a CellSpec, index: u64, purpose: &str) -> Result<Cell<'a>> {
+        let truth = sample(
+            &spec.nominal,
+            &spec.tolerances,
+            &spec.settings,
+            spec.seed,
+            index,
+        );
+        Ok(Cell {
+            spec,
+            index,
+            sim: SimRobot::new(truth.spec)?,
+            campaign: spec.campaign(index),
+            noise: seeds::rng(spec.seed, index, purpose),
+            simulated: 0,
+        })
+    }
+
+    /// The measuring campaign.
+    pub fn campaign(&self) -> &Campaign {
+        &self.campaign
+    }
+
+    /// Moves and settles simulated so far.
+    pub fn simulated(&self) -> usize {
+        self.simulated
+    }
+
+    /// Moves the motors to `h` (used as given: whole counts already) in
+    /// `duration` seconds and lets the robot settle; the settled true state.
+    pub fn settle(&mut self, h: &[f64], duration: f64) -> Result<TruePose> {
+        self.simulated += 1;
+        let s = self.sim.move_and_settle(h, duration)?;
+        Ok(TruePose {
+            h: h.to_vec(),
+            links: self.sim.link_points(),
+            tools: s.tools,
+        })
+    }
+
+    /// Measures a settled state with the cell's noise stream; `None` when the
+    /// instrument sees none of its points. `line` numbers the observation.
+    pub fn observe(&mut self, pose: &TruePose, line: usize) -> Option<Observation> {
+        let points = self
+            .campaign
+            .measure_points(&pose.links, &pose.tools, &mut self.noise);
+        points.iter().any(|p| p.is_some()).then(|| Observation {
+            q: pose.h.clone(),
+            points,
+            line,
+        })
+    }
+
+    /// Commands motor values `h` as the controller does (rounded to encoder
+    /// counts, one move of the scenario's move time) and settles.
+    pub fn visit(&mut self, h: &[f64]) -> Result<TruePose> {
+        self.settle(&self.spec.quantised(h), self.spec.move_time)
+    }
+
+    /// Commands `h`, settles and measures: `Ok(None)` when nothing is seen,
+    /// an error when the simulation fails.
+    pub fn measure(&mut self, h: &[f64], line: usize) -> Result<Option<Observation>> {
+        let pose = self.visit(h)?;
+        Ok(self.observe(&pose, line))
+    }
+
+    /// Commands `h`, settles, and returns where point `k` truly is, in the
+    /// measuring frame (the truth, for the positioning error of a
+    /// compensated target).
+    pub fn position(&mut self, h: &[f64], k: usize) -> Result<Point3<f64>> {
+        let pose = self.visit(h)?;
+        Ok(self.true_point(&pose, k))
+    }
+
+    /// Where point `k` of a settled state truly is (measuring frame).
+    pub fn true_point(&self, pose: &TruePose, k: usize) -> Point3<f64> {
+        self.campaign.base.transform_point(&pose.tools[k])
+    }
+}

@@ -1,0 +1,100 @@
+//! The full model's forward kinematics (DESIGN §2): motor values `h` →
+//! joint values through the gear (`q = C h` plus eccentricity and the joint
+//! compliance under the static loads of the nominal model) → the chain with
+//! its beam deflections → the measured points in the measuring frame. The
+//! identification residuals and the controller's inverse kinematics use this
+//! one definition.
+
+use crate::model::KinematicModel;
+use crate::model::statics::PoseLoads;
+use nalgebra::Point3;
+
+impl KinematicModel {
+    /// Whether beam deflections must be applied at `p` (some beam compliance
+    /// non-zero, or one of them in `cols`, the parameters differentiated);
+    /// skipping them otherwise is exact.
+    pub fn beams_active(&self, p: &[f64], cols: &[usize]) -> bool {
+        self.beam_params.iter().any(|&(a, b)| {
+            p[a] != 0.0
+                || b.is_some_and(|b| p[b] != 0.0)
+                || cols.contains(&a)
+                || b.is_some_and(|b| cols.contains(&b))
+        })
+    }
+
+    /// Beam sub-element values at `p` for the loads of one pose: bending
+    /// compliance × bending load plus torsion compliance × torsion load.
+    pub fn beam_values(&self, p: &[f64], loads: &PoseLoads, out: &mut Vec<[f64; 6]>) {
+        out.clear();
+        for (&(kxy, kz), (bend, tors)) in self.beam_params.iter().zip(&loads.beams) {
+            let (a, b) = (p[kxy], kz.map_or(0.0, |k| p[k]));
+            let mut v = [0.0; 6];
+            for c in 0..6 {
+                v[c] = a * bend[c] + b * tors[c];
+            }
+            out.push(v);
+        }
+    }
+
+    /// Every measured point at motor values `h` under parameters `p`, in the
+    /// measuring frame (m); the loads are those of the nominal model, as in
+    /// the identification.
+    pub fn points(&self, p: &[f64], h: &[f64]) -> Vec<Point3<f64>> {
+        let loads = self.loads_at(&self.params.nominal(), h);
+        let beams_on = self.beams_active(p, &[]);
+        let prep = self.chain.prepare(p, beams_on);
+        let mut q = vec![0.0; self.chain.dof()];
+        self.gear
+            .joint_values(p, h, &loads.joint, &loads.sign, &mut q, None);
+        let mut bv = Vec::new();
+        if beams_on {
+            self.beam_values(p, &loads, &mut bv);
+        }
+        let f = prep.flange(&q, &bv);
+        self.chain
+            .tools
+            .iter()
+            .map(|t| {
+                f.transform_point(&Point3::new(p[t.params[0]], p[t.params[1]], p[t.params[2]]))
+            })
+            .collect()
+    }
+
+    /// Point `k` of [`KinematicModel::points`].
+    pub fn point(&self, p: &[f64], h: &[f64], k: usize) -> Point3<f64> {
+        self.points(p, h)[k]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::identify::problem::{Observation, residuals};
+    use crate::model::KinematicModel;
+    use crate::model::describe::load_robot;
+    use nalgebra::Point3;
+
+    /// The prediction is the identification's residual against a point at
+    /// the origin, to the bit, for the full six-axis model.
+    #[test]
+    fn points_are_the_residual_model() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
+        let model = KinematicModel::from_polygon(load_robot(&path, None, None).unwrap());
+        let mut p = model.params.nominal();
+        for (i, v) in p.iter_mut().enumerate() {
+            *v += 1e-4 * ((i as f64) * 0.7).sin();
+        }
+        let h = [0.3, -0.8, 0.6, 0.2, -0.4, 1.1];
+        let x = model.points(&p, &h);
+        let obs = [Observation {
+            q: h.to_vec(),
+            points: vec![Some(Point3::origin()); x.len()],
+            line: 0,
+        }];
+        let mut r = Vec::new();
+        residuals(&model, &p, &obs, &mut r);
+        for (k, x) in x.iter().enumerate() {
+            assert_eq!([x.x, x.y, x.z], [r[3 * k], r[3 * k + 1], r[3 * k + 2]]);
+        }
+    }
+}

@@ -1,0 +1,294 @@
+//! Scenario files: one schema ([`schema`]) read by `bench run`,
+//! `bench study` and `bench simulate`. A scenario names a nominal robot, the
+//! tolerances its true robots are drawn from, the simulation settings and the
+//! measuring system (together: a virtual cell, [`crate::cell::CellSpec`]),
+//! and, for the bench, the poses, the table rows and the Monte-Carlo size.
+//! Every value is checked before any work starts; every error names the
+//! file and the key.
+
+pub mod bench;
+pub mod check;
+pub mod schema;
+pub mod world;
+
+pub use bench::{Identify, MAX_CANDIDATES, MAX_POSES, MAX_ROBOTS, Poses, Selection};
+
+use crate::calibrate::{CalibrateOptions, Select};
+use crate::cell::CellSpec;
+use crate::error::{Error, Result};
+use crate::identify::gauss_newton::GnOptions;
+use crate::identify::outliers::OutlierMode;
+use crate::identify::significance::Significance;
+use crate::model::KinematicModel;
+use crate::model::describe::{load_robot, toml_error};
+use crate::model::params::GroupSet;
+use crate::model::polygon::Polygon;
+use check::{bad, non_negative};
+use schema::ScenarioToml;
+use std::path::{Path, PathBuf};
+
+/// A scenario read for its cell only (`bench simulate`): `[poses]` and
+/// `[identify]` may be absent (they are checked when present).
+pub struct CellScenario {
+    /// Name (the `name` key, else the file stem).
+    pub name: String,
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Robot, truth, simulation and measurement.
+    pub cell: CellSpec,
+    /// The nominal calibration model (what the controller knows).
+    pub model: KinematicModel,
+}
+
+/// A validated bench scenario.
+pub struct Scenario {
+    /// Name (the `name` key, else the file stem): `results/<name>/`.
+    pub name: String,
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Robot, truth, simulation and measurement.
+    pub cell: CellSpec,
+    /// The nominal calibration model (what the controller and the
+    /// identification know).
+    pub model: KinematicModel,
+    /// `[poses]`.
+    pub poses: Poses,
+    /// `[identify]` and `[monte_carlo]`.
+    pub identify: Identify,
+}
+
+impl Scenario {
+    /// The calibration options of a run of this scenario for `groups`.
+    pub fn calibrate_options(&self, groups: GroupSet) -> CalibrateOptions {
+        let i = &self.identify;
+        CalibrateOptions {
+            groups,
+            gn: GnOptions {
+                rank_tolerance: i.rank_tolerance,
+                ..GnOptions::default()
+            },
+            select: i.select,
+            significance: Significance {
+                k: i.significance,
+                ..Significance::default()
+            },
+            folds: i.folds,
+            // The tables use neither: no outlier analysis, no diagnostics.
+            outliers: OutlierMode::Off,
+            diagnostics: false,
+            ..CalibrateOptions::default()
+        }
+    }
+
+    /// Overrides the model selection of every identification.
+    pub fn set_select(&mut self, select: Select) {
+        self.identify.select = select;
+    }
+}
+
+/// The nominal robot named by key `robot`, relative to the scenario's
+/// directory; a missing file names the scenario, the key and the resolved
+/// path.
+fn nominal_robot(path: &Path, file: &str, robot: &Path) -> Result<Polygon> {
+    let resolved = path.parent().unwrap_or(Path::new(".")).join(robot);
+    load_robot(&resolved, None, None).map_err(|e| match e {
+        Error::Io { error, .. } => bad(
+            file,
+            "robot",
+            format!(
+                "cannot read '{}' (resolved to {}): {error}",
+                robot.display(),
+                resolved.display()
+            ),
+        ),
+        other => other,
+    })
+}
+
+/// The `name` key or the file stem, usable as a directory name.
+fn scenario_name(path: &Path, file: &str, t: &ScenarioToml) -> Result<String> {
+    let name = t.name.clone().unwrap_or_else(|| {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scenario".into())
+    });
+    if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+        return Err(bad(
+            file,
+            "name",
+            format!("'{name}' cannot name a results directory"),
+        ));
+    }
+    Ok(name)
+}
+
+/// Reads a scenario file and validates its cell.
+fn read(path: &Path) -> Result<(ScenarioToml, CellScenario)> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
+    let t: ScenarioToml = toml::from_str(&text).map_err(|e| toml_error(&text, &file, &e))?;
+    let name = scenario_name(path, &file, &t)?;
+    let mut nominal = nominal_robot(path, &file, &t.robot)?;
+    if let Some(m) = t.payload_kg {
+        let m = non_negative(&file, "payload_kg", m)?;
+        match &mut nominal.payload {
+            Some(b) => b.mass = m,
+            None => {
+                return Err(bad(
+                    &file,
+                    "payload_kg",
+                    "the robot description has no [payload] (its centre of gravity) to scale",
+                ));
+            }
+        }
+    }
+    let tolerances = world::tolerances(&file, &nominal, &t.truth)?;
+    let (settings, move_time, encoder_resolution) = world::simulation(&file, &t.simulation)?;
+    let measurement = world::measurement(&file, &t.measurement)?;
+    let model = KinematicModel::new(nominal.clone(), &file)?;
+    let cell = CellSpec {
+        nominal,
+        seed: t.seed,
+        measurement,
+        tolerances,
+        settings,
+        move_time,
+        encoder_resolution,
+    };
+    let sc = CellScenario {
+        name,
+        file: path.to_path_buf(),
+        cell,
+        model,
+    };
+    Ok((t, sc))
+}
+
+/// Reads and validates a scenario for its cell (`bench simulate`); the bench
+/// sections are checked too when the file has them.
+pub fn load_cell(path: &Path) -> Result<CellScenario> {
+    let (t, sc) = read(path)?;
+    if t.poses.is_some() && t.identify.is_some() {
+        bench_parts(&sc, &t)?;
+    }
+    Ok(sc)
+}
+
+/// `[poses]`, `[identify]` and `[monte_carlo]` of a read scenario.
+fn bench_parts(sc: &CellScenario, t: &ScenarioToml) -> Result<(Poses, Identify)> {
+    let file = sc.file.display().to_string();
+    let missing = |key: &str| {
+        bad(
+            &file,
+            key,
+            format!("missing: bench run and bench study need [{key}] (bench simulate does not)"),
+        )
+    };
+    let i = t.identify.as_ref().ok_or_else(|| missing("identify"))?;
+    let p = t.poses.as_ref().ok_or_else(|| missing("poses"))?;
+    let id = bench::identify(&file, i, &t.monte_carlo)?;
+    let poses = bench::poses(&file, p, &id, &sc.model)?;
+    Ok((poses, id))
+}
+
+/// Reads and validates a bench scenario: everything a run needs is checked
+/// here, before any work starts.
+pub fn load(path: &Path) -> Result<Scenario> {
+    let (t, sc) = read(path)?;
+    let (poses, identify) = bench_parts(&sc, &t)?;
+    Ok(Scenario {
+        name: sc.name,
+        file: sc.file,
+        cell: sc.cell,
+        model: sc.model,
+        poses,
+        identify,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::schema::{
+        BaseToml, IdentifyToml, MeasurementToml, MonteCarloToml, PosesToml, ScenarioToml,
+        SimulationToml, StationToml, TrackerToml, TruthToml, WrongRatio, keys,
+    };
+    use std::collections::BTreeSet;
+
+    /// The schema's keys, with the tables they are in.
+    fn schema_keys() -> BTreeSet<String> {
+        let mut out = BTreeSet::new();
+        let tables: [(&str, Vec<&str>); 7] = [
+            ("truth", keys::of::<TruthToml>()),
+            ("simulation", keys::of::<SimulationToml>()),
+            ("measurement", keys::of::<MeasurementToml>()),
+            ("poses", keys::of::<PosesToml>()),
+            ("identify", keys::of::<IdentifyToml>()),
+            ("monte_carlo", keys::of::<MonteCarloToml>()),
+            ("", keys::of::<ScenarioToml>()),
+        ];
+        for (table, fields) in &tables {
+            for f in fields {
+                let sub = tables.iter().any(|(t, _)| t == f);
+                if table.is_empty() && sub {
+                    continue;
+                }
+                out.insert(if table.is_empty() {
+                    f.to_string()
+                } else {
+                    format!("{table}.{f}")
+                });
+            }
+        }
+        out
+    }
+
+    /// The first cell of every row of the README's "Scenario keys" table.
+    fn readme_keys() -> Vec<String> {
+        let readme = include_str!("../../README.md");
+        let table = readme
+            .split("### Scenario keys")
+            .nth(1)
+            .and_then(|t| t.split("\n### ").next())
+            .expect("README has a Scenario keys section");
+        table
+            .lines()
+            .filter_map(|l| l.strip_prefix("| `"))
+            .filter_map(|l| l.split_once('`'))
+            .map(|(k, _)| k.to_string())
+            .collect()
+    }
+
+    /// Every key of the schema is in the README table exactly once and the
+    /// table names no key the schema does not have; the nested tables' own
+    /// fields are the ones the table's "unit" column lists.
+    #[test]
+    fn readme_documents_every_key_once() {
+        let schema = schema_keys();
+        let readme = readme_keys();
+        let listed: BTreeSet<String> = readme.iter().cloned().collect();
+        assert_eq!(listed.len(), readme.len(), "a key listed twice: {readme:?}");
+        let missing: Vec<_> = schema.difference(&listed).collect();
+        let extra: Vec<_> = listed.difference(&schema).collect();
+        assert!(missing.is_empty(), "not in the README: {missing:?}");
+        assert!(
+            extra.is_empty(),
+            "in the README, not in the schema: {extra:?}"
+        );
+        // The inline tables' fields, as the README writes them.
+        let text = include_str!("../../README.md");
+        for (key, fields) in [
+            ("truth.wrong_ratio", keys::of::<WrongRatio>()),
+            ("measurement.base", keys::of::<BaseToml>()),
+            ("measurement.stations", keys::of::<StationToml>()),
+            ("measurement.tracker", keys::of::<TrackerToml>()),
+        ] {
+            let row = text
+                .lines()
+                .find(|l| l.starts_with(&format!("| `{key}`")))
+                .unwrap_or_else(|| panic!("no row {key}"));
+            for f in fields {
+                assert!(row.contains(f), "{key}: field '{f}' not in its row: {row}");
+            }
+        }
+    }
+}
