@@ -5,4 +5,5 @@ pub mod dataset_csv;
 pub mod measurements;
 pub mod output_set;
 pub mod report;
+pub mod table;
 pub mod urdf_patch;

@@ -7,7 +7,7 @@ use crate::model::chain::{BeamSlot, Chain, ChainJoint, Element, JointForm, ToolP
 use crate::model::gear::{Gear, GearJoint};
 use crate::model::params::{Group, Param, ParamSet, Quantity, TCP_SCALE};
 use crate::model::polygon::{JointKind, LINE_TOLERANCE, Polygon};
-use crate::model::statics::{BeamStatic, MassPoint, Statics, walk};
+use crate::model::statics::{BeamStatic, MassPoint, Statics, Walk, walk};
 use crate::model::transform::{Axis, Elementary, Frame, signed_angle};
 use nalgebra::{Matrix3, Point3, Vector3};
 
@@ -288,12 +288,12 @@ impl KinematicModel {
         // Tool points in the flange frame.
         let finv = f.inverse();
         let mut tools = Vec::new();
-        for (k, t) in polygon.tools.iter().enumerate() {
+        for t in &polygon.tools {
             let local = finv.transform_point(&t.point);
             let mut idx = [0; 3];
             for (a, ax) in ["x", "y", "z"].iter().enumerate() {
                 let i = b.param(
-                    format!("tool{}.{ax}", k + 1),
+                    format!("tool.{}.{ax}", t.name),
                     Group::Kinematic,
                     Quantity::Length,
                     local[a],
@@ -337,38 +337,34 @@ impl KinematicModel {
     /// returns a message if a given beam compliance names no beam.
     fn add_non_geometric(&mut self) -> Option<String> {
         let n = self.chain.dof();
-        let poly = self.polygon.clone();
-        let l_char = characteristic_length(&self.params);
-        let g = poly.gravity;
-        let gn = g.norm();
-        let push = |ps: &mut ParamSet,
-                    name: String,
-                    group: Group,
-                    q: Quantity,
-                    nominal: f64,
-                    scale: f64| {
-            ps.push(Param {
-                name,
-                group,
-                quantity: q,
-                nominal,
-                scale,
-                registration: false,
-            })
-        };
-        let h_typ = |j: usize| {
-            poly.joints[j]
-                .limits
-                .map(|[lo, hi]| lo.abs().max(hi.abs()))
-                .unwrap_or(match poly.joints[j].kind {
-                    JointKind::Revolute => std::f64::consts::PI,
-                    JointKind::Prismatic => 1.0,
-                })
-                .max(1e-3)
-        };
-        // Masses in their link frames (walk at q = 0).
         let p0 = self.params.nominal();
         let w0 = walk(self, &p0, &vec![0.0; n]);
+        let masses = self.mass_points(&w0);
+        let typical = self.typical_loads(&w0, &masses);
+        let l_char = characteristic_length(&self.params);
+        self.gear = self.gear_params(l_char, &typical);
+        let (beam_statics, found) = if masses.is_empty() {
+            self.chain.beams.clear();
+            (Vec::new(), Vec::new())
+        } else {
+            self.add_beams(&p0, &w0, &masses, l_char)
+        };
+        let unknown = self.unknown_beam(&found);
+        self.beam_params = found.iter().map(|(_, a, b)| (*a, *b)).collect();
+        self.statics = Statics {
+            gravity: self.polygon.gravity,
+            masses,
+            beams: beam_statics,
+            typical_load: typical,
+            backlash_threshold: 0.02,
+        };
+        unknown
+    }
+
+    /// The link and payload masses in their link frames (walk `w0` at q = 0).
+    fn mass_points(&self, w0: &Walk) -> Vec<MassPoint> {
+        let poly = &self.polygon;
+        let n = poly.joints.len();
         let mut masses = Vec::new();
         for (i, j) in poly.joints.iter().enumerate() {
             if let Some(b) = &j.body {
@@ -386,8 +382,16 @@ impl KinematicModel {
                 mass: b.mass,
             });
         }
-        // Typical loads at the zero position (upper bounds of |F_i|).
-        let typical: Vec<f64> = (0..n)
+        masses
+    }
+
+    /// Typical loads at the zero position (upper bounds of `|F_i|`):
+    /// `Σ m g ‖c − o_i‖` over the masses joint `i` carries (`Σ m g` for a
+    /// prismatic joint), 1 where a joint carries none.
+    fn typical_loads(&self, w0: &Walk, masses: &[MassPoint]) -> Vec<f64> {
+        let poly = &self.polygon;
+        let gn = poly.gravity.norm();
+        (0..poly.joints.len())
             .map(|i| {
                 let (_, o) = w0.axes[i];
                 let t: f64 = masses
@@ -403,9 +407,43 @@ impl KinematicModel {
                     .sum();
                 if t > 0.0 { t } else { 1.0 }
             })
-            .collect();
-        // Gear parameters.
-        let mut joints = Vec::with_capacity(n);
+            .collect()
+    }
+
+    /// Adds a non-registration parameter; its index.
+    fn push_param(
+        &mut self,
+        name: String,
+        group: Group,
+        q: Quantity,
+        nominal: f64,
+        scale: f64,
+    ) -> usize {
+        self.params.push(Param {
+            name,
+            group,
+            quantity: q,
+            nominal,
+            scale,
+            registration: false,
+        })
+    }
+
+    /// The gear parameters of every joint (ratio, couplings, eccentricity,
+    /// compliance, backlash), scaled to a TCP effect of one scale unit.
+    fn gear_params(&mut self, l_char: f64, typical: &[f64]) -> Gear {
+        let poly = self.polygon.clone();
+        let h_typ = |j: usize| {
+            poly.joints[j]
+                .limits
+                .map(|[lo, hi]| lo.abs().max(hi.abs()))
+                .unwrap_or(match poly.joints[j].kind {
+                    JointKind::Revolute => std::f64::consts::PI,
+                    JointKind::Prismatic => 1.0,
+                })
+                .max(1e-3)
+        };
+        let mut joints = Vec::with_capacity(poly.joints.len());
         for (i, j) in poly.joints.iter().enumerate() {
             let jn = i + 1;
             let rev = j.kind == JointKind::Revolute;
@@ -414,23 +452,19 @@ impl KinematicModel {
             } else {
                 (Quantity::Length, 1.0)
             };
-            let ps = &mut self.params;
-            let ratio = push(
-                ps,
+            let ratio = self.push_param(
                 format!("j{jn}.ratio"),
                 Group::Transmission,
-                Quantity::Angle,
+                qty,
                 j.gear.ratio,
                 TCP_SCALE / (lever * h_typ(i)),
             );
-            ps.params[ratio].quantity = qty;
             let couplings = poly
                 .couplings
                 .iter()
                 .filter(|c| c.joint == i)
                 .map(|c| {
-                    let k = push(
-                        ps,
+                    let k = self.push_param(
                         format!("j{jn}.coupling{}", c.motor + 1),
                         Group::Transmission,
                         qty,
@@ -442,8 +476,7 @@ impl KinematicModel {
                 .collect();
             let eccentricity = (rev || j.gear.lead.is_some()).then(|| {
                 [0, 1].map(|c| {
-                    push(
-                        ps,
+                    self.push_param(
                         format!("j{jn}.{}", ["ecc_cos", "ecc_sin"][c]),
                         Group::Eccentricity,
                         qty,
@@ -452,16 +485,14 @@ impl KinematicModel {
                     )
                 })
             });
-            let compliance = push(
-                ps,
+            let compliance = self.push_param(
                 format!("j{jn}.compliance"),
                 Group::JointElasticity,
                 qty,
                 j.gear.compliance,
                 TCP_SCALE / (lever * typical[i]),
             );
-            let backlash = push(
-                ps,
+            let backlash = self.push_param(
                 format!("j{jn}.backlash"),
                 Group::Backlash,
                 qty,
@@ -478,138 +509,143 @@ impl KinematicModel {
                 backlash,
             });
         }
-        self.gear = Gear { joints };
-        // Beams: clearly non-zero translations of links marked as beams, when
-        // the model has masses to load them.
+        Gear { joints }
+    }
+
+    /// The beams: clearly non-zero translations of links marked as beams,
+    /// with their link and length (m, signed). Sets `chain.beams`.
+    fn beam_slots(&mut self, p0: &[f64]) -> Vec<(usize, f64)> {
+        let poly = &self.polygon;
         let mut slots = Vec::new();
-        let mut beam_statics = Vec::new();
+        let mut at = Vec::new();
+        let mut link: Option<usize> = None;
+        for (ei, e) in self
+            .chain
+            .elements
+            .iter()
+            .enumerate()
+            .skip(self.chain.base_elements)
+        {
+            if let Some(j) = e.joint {
+                link = Some(j);
+            }
+            let (Elementary::Trans(axis), Some(l)) = (e.kind, link) else {
+                continue;
+            };
+            if e.joint.is_some() && self.chain.joints[l].kind == JointKind::Prismatic {
+                // The prismatic joint's own travel is not a link.
+                continue;
+            }
+            let len = p0[e.param];
+            if len.abs() < poly.beam_min_length || !poly.joints[l].body.is_none_or(|b| b.beam) {
+                continue;
+            }
+            // Beam frame: z along the beam, a cyclic permutation of the axes.
+            let sgn = len.signum();
+            let (ex, ey, ez) = match axis {
+                Axis::X => (Vector3::y() * sgn, Vector3::z(), Vector3::x() * sgn),
+                Axis::Y => (Vector3::z() * sgn, Vector3::x(), Vector3::y() * sgn),
+                Axis::Z => (Vector3::x() * sgn, Vector3::y(), Vector3::z() * sgn),
+            };
+            let to_beam = Frame::new(Matrix3::from_columns(&[ex, ey, ez]), Point3::origin());
+            slots.push(BeamSlot {
+                element: ei,
+                to_beam,
+            });
+            at.push((l, len));
+        }
+        self.chain.beams = slots;
+        at
+    }
+
+    /// Adds the beams' compliances (`k_xy`, and `k_z` unless the beam lies
+    /// along a rotary axis of its own or the next joint, where torsion is
+    /// not separable from that joint's elasticity); their statics and
+    /// (name, k_xy, k_z) parameters.
+    fn add_beams(
+        &mut self,
+        p0: &[f64],
+        w0: &Walk,
+        masses: &[MassPoint],
+        l_char: f64,
+    ) -> (Vec<BeamStatic>, Vec<(String, usize, Option<usize>)>) {
+        let at = self.beam_slots(p0);
+        let n = self.chain.dof();
+        let ends = walk(self, p0, &vec![0.0; n]).beam_ends;
+        let poly = self.polygon.clone();
+        let gn = poly.gravity.norm();
+        let mut statics = Vec::new();
         let mut found = Vec::new();
-        if !masses.is_empty() {
-            let mut link: Option<usize> = None;
-            for (ei, e) in self
-                .chain
-                .elements
-                .iter()
-                .enumerate()
-                .skip(self.chain.base_elements)
-            {
-                if let Some(j) = e.joint {
-                    link = Some(j);
+        for (k, &(l, len)) in at.iter().enumerate() {
+            let stem = self.params.params[self.chain.elements[self.chain.beams[k].element].param]
+                .name
+                .clone();
+            let dir = ends[k].axis(Axis::Z);
+            let start = ends[k].origin - dir * len.abs();
+            let collinear = [l, l + 1].into_iter().filter(|&j| j < n).find(|&j| {
+                let (z, o) = w0.axes[j];
+                let off = start - o;
+                poly.joints[j].kind == JointKind::Revolute
+                    && 1.0 - z.dot(&dir).abs() < 1e-9
+                    && (off - z * off.dot(&z)).norm() < 1e-9
+            });
+            let half = poly.joints[l].body.map_or(0.0, |b| 0.5 * b.mass);
+            let distal: f64 = masses.iter().filter(|m| m.link > l).map(|m| m.mass).sum();
+            let f_typ = (gn * (half + distal)).max(1.0);
+            let given = poly.beams.iter().find(|b| b.name == stem);
+            let l_abs = len.abs();
+            let kxy = self.push_param(
+                format!("{stem}.k_xy"),
+                Group::LinkElasticity,
+                Quantity::Length,
+                given.map_or(0.0, |b| b.k_xy),
+                TCP_SCALE / (f_typ * (l_abs.powi(3) / 3.0 + l_abs * l_abs * l_char / 2.0)),
+            );
+            let kz = match collinear {
+                Some(j) => {
+                    self.notes.push(format!(
+                        "beam {stem} lies along the rotary axis of joint '{}': its torsion is not separable from that joint's elasticity and is not modelled",
+                        poly.joints[j].name
+                    ));
+                    None
                 }
-                let (Elementary::Trans(axis), Some(l)) = (e.kind, link) else {
-                    continue;
-                };
-                if e.joint.is_some() && self.chain.joints[l].kind == JointKind::Prismatic {
-                    // The prismatic joint's own travel is not a link.
-                    continue;
-                }
-                let len = p0[e.param];
-                if len.abs() < poly.beam_min_length || !poly.joints[l].body.is_none_or(|b| b.beam) {
-                    continue;
-                }
-                let stem = self.params.params[e.param].name.clone();
-                // Beam frame: z along the beam, a cyclic permutation of the axes.
-                let sgn = len.signum();
-                let (ex, ey, ez) = match axis {
-                    Axis::X => (Vector3::y() * sgn, Vector3::z(), Vector3::x() * sgn),
-                    Axis::Y => (Vector3::z() * sgn, Vector3::x(), Vector3::y() * sgn),
-                    Axis::Z => (Vector3::x() * sgn, Vector3::y(), Vector3::z() * sgn),
-                };
-                let to_beam = Frame::new(Matrix3::from_columns(&[ex, ey, ez]), Point3::origin());
-                // Collinear with the rotary axis of its own or the next joint?
-                let slot = BeamSlot {
-                    element: ei,
-                    to_beam,
-                };
-                self.chain.beams.push(slot.clone());
-                let wz = walk(self, &p0, &vec![0.0; n]);
-                let end = *wz.beam_ends.last().unwrap_or(&Frame::identity());
-                let dir = end.axis(Axis::Z);
-                let start = end.origin - dir * len.abs();
-                let collinear = [l, l + 1].into_iter().filter(|&k| k < n).find(|&k| {
-                    let (z, o) = w0.axes[k];
-                    let off = start - o;
-                    poly.joints[k].kind == JointKind::Revolute
-                        && 1.0 - z.dot(&dir).abs() < 1e-9
-                        && (off - z * off.dot(&z)).norm() < 1e-9
-                });
-                self.chain.beams.pop();
-                slots.push(slot);
-                let half = poly.joints[l].body.map_or(0.0, |b| 0.5 * b.mass);
-                let f_typ = (gn
-                    * (half
-                        + masses
-                            .iter()
-                            .filter(|m| m.link > l)
-                            .map(|m| m.mass)
-                            .sum::<f64>()))
-                .max(1.0);
-                let given = poly.beams.iter().find(|b| b.name == stem);
-                let l_abs = len.abs();
-                let kxy = push(
-                    &mut self.params,
-                    format!("{stem}.k_xy"),
+                None => Some(self.push_param(
+                    format!("{stem}.k_z"),
                     Group::LinkElasticity,
                     Quantity::Length,
-                    given.map_or(0.0, |b| b.k_xy),
-                    TCP_SCALE / (f_typ * (l_abs.powi(3) / 3.0 + l_abs * l_abs * l_char / 2.0)),
-                );
-                let kz = match collinear {
-                    Some(k) => {
-                        self.notes.push(format!(
-                            "beam {stem} lies along the rotary axis of joint '{}': its torsion is not separable from that joint's elasticity and is not modelled",
-                            poly.joints[k].name
-                        ));
-                        None
-                    }
-                    None => Some(push(
-                        &mut self.params,
-                        format!("{stem}.k_z"),
-                        Group::LinkElasticity,
-                        Quantity::Length,
-                        given.map_or(0.0, |b| b.k_z),
-                        TCP_SCALE / (f_typ * l_char * l_char * l_abs),
-                    )),
-                };
-                for q in [Some(kxy), kz].into_iter().flatten() {
-                    self.params.params[q].quantity = Quantity::Length;
-                }
-                beam_statics.push(BeamStatic {
-                    link: l,
-                    half_mass: half,
-                });
-                found.push((stem, kxy, kz));
-            }
+                    given.map_or(0.0, |b| b.k_z),
+                    TCP_SCALE / (f_typ * l_char * l_char * l_abs),
+                )),
+            };
+            statics.push(BeamStatic {
+                link: l,
+                half_mass: half,
+            });
+            found.push((stem, kxy, kz));
         }
-        let mut unknown = None;
-        for b in &poly.beams {
-            if !found.iter().any(|(s, _, _)| *s == b.name) {
-                unknown = Some(format!(
+        (statics, found)
+    }
+
+    /// The message for a `[[beams]]` entry that names no beam of the robot.
+    fn unknown_beam(&self, found: &[(String, usize, Option<usize>)]) -> Option<String> {
+        let poly = &self.polygon;
+        let names: Vec<String> = found.iter().map(|f| f.0.clone()).collect();
+        poly.beams
+            .iter()
+            .filter(|b| !names.contains(&b.name))
+            .last()
+            .map(|b| {
+                format!(
                     "key 'beams': '{}' is not a beam of this robot (a translation of a loaded link at least beam_min_length = {} m long); beams: {}",
                     b.name,
                     poly.beam_min_length,
-                    if found.is_empty() {
+                    if names.is_empty() {
                         "none".to_string()
                     } else {
-                        found
-                            .iter()
-                            .map(|f| f.0.clone())
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        names.join(", ")
                     }
-                ));
-            }
-        }
-        self.chain.beams = slots;
-        self.beam_params = found.iter().map(|(_, a, b)| (*a, *b)).collect();
-        self.statics = Statics {
-            gravity: g,
-            masses,
-            beams: beam_statics,
-            typical_load: typical,
-            backlash_threshold: 0.02,
-        };
-        unknown
+                )
+            })
     }
 }
 

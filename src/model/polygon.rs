@@ -220,9 +220,16 @@ impl Polygon {
                 )));
             }
         }
-        for t in &self.tools {
+        for (k, t) in self.tools.iter().enumerate() {
             if !t.point.coords.iter().all(|v| v.is_finite()) {
                 return Err(err(format!("tool '{}': point must be finite", t.name)));
+            }
+            // Tool names name the point's parameters (`tool.<name>.x`).
+            if self.tools[..k].iter().any(|o| o.name == t.name) {
+                return Err(err(format!(
+                    "tool '{}': two measured points have this name",
+                    t.name
+                )));
             }
         }
         for j in &self.joints {

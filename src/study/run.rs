@@ -5,6 +5,7 @@
 use crate::calibrate::calibrate;
 use crate::error::{Error, Result};
 use crate::identify::problem::Observation;
+use crate::io::table::Table;
 use crate::plan::sets::{plan_from, pools};
 use crate::scenario::Scenario;
 use crate::study::data::{RobotStates, simulate_robot, subset};
@@ -217,15 +218,30 @@ fn render(
 ) -> Result<Vec<(String, String)>> {
     let json =
         serde_json::to_string_pretty(s).map_err(|e| Error::Numerics(format!("JSON: {e}")))? + "\n";
-    let sweep_series = |sel: &str, f: &dyn Fn(&PosePoint) -> f64| Series {
-        label: sel.to_string(),
+    let mut files = vec![
+        ("study.md".to_string(), markdown(sc, s)),
+        ("study.json".to_string(), json),
+    ];
+    files.extend(csv_files(s));
+    files.extend(figures(s, corr)?);
+    Ok(files)
+}
+
+/// The pose sweep's series of one selection.
+fn sweep_series(s: &Study, sel: &str, label: &str, f: &dyn Fn(&PosePoint) -> f64) -> Series {
+    Series {
+        label: label.to_string(),
         points: s
             .pose_sweep
             .iter()
             .filter(|p| p.selection == sel)
             .map(|p| (p.poses as f64, f(p)))
             .collect(),
-    };
+    }
+}
+
+/// The pose, O1 and noise sweeps and the correlation heat map.
+fn figures(s: &Study, corr: &(Vec<String>, Vec<Vec<f64>>)) -> Result<Vec<(String, String)>> {
     let pose_svg = lines(
         &format!(
             "{}: verification error vs identification poses (code {})",
@@ -235,22 +251,10 @@ fn render(
         "mean / p95 error (mm)",
         true,
         &[
-            Series {
-                label: "d-optimal mean".into(),
-                ..sweep_series("d-optimal", &|p| p.accuracy.mean_mm)
-            },
-            Series {
-                label: "random mean".into(),
-                ..sweep_series("random", &|p| p.accuracy.mean_mm)
-            },
-            Series {
-                label: "d-optimal p95".into(),
-                ..sweep_series("d-optimal", &|p| p.accuracy.p95_mm)
-            },
-            Series {
-                label: "random p95".into(),
-                ..sweep_series("random", &|p| p.accuracy.p95_mm)
-            },
+            sweep_series(s, "d-optimal", "d-optimal mean", &|p| p.accuracy.mean_mm),
+            sweep_series(s, "random", "random mean", &|p| p.accuracy.mean_mm),
+            sweep_series(s, "d-optimal", "d-optimal p95", &|p| p.accuracy.p95_mm),
+            sweep_series(s, "random", "random p95", &|p| p.accuracy.p95_mm),
         ],
     )?;
     let o1_svg = lines(
@@ -259,14 +263,8 @@ fn render(
         "O1",
         true,
         &[
-            Series {
-                label: "d-optimal".into(),
-                ..sweep_series("d-optimal", &|p| p.o1)
-            },
-            Series {
-                label: "random".into(),
-                ..sweep_series("random", &|p| p.o1)
-            },
+            sweep_series(s, "d-optimal", "d-optimal", &|p| p.o1),
+            sweep_series(s, "random", "random", &|p| p.o1),
         ],
     )?;
     let theo: Vec<&NoisePoint> = s
@@ -274,6 +272,10 @@ fn render(
         .iter()
         .filter(|p| p.instrument == "theodolites")
         .collect();
+    let noise_series = |label: &str, f: &dyn Fn(&NoisePoint) -> f64| Series {
+        label: label.into(),
+        points: theo.iter().map(|p| (p.sigma_arcsec, f(p))).collect(),
+    };
     let noise_svg = lines(
         &format!(
             "{}: accuracy vs theodolite angle noise (code {})",
@@ -283,27 +285,9 @@ fn render(
         "error (mm)",
         true,
         &[
-            Series {
-                label: "verification mean".into(),
-                points: theo
-                    .iter()
-                    .map(|p| (p.sigma_arcsec, p.accuracy.mean_mm))
-                    .collect(),
-            },
-            Series {
-                label: "verification p95".into(),
-                points: theo
-                    .iter()
-                    .map(|p| (p.sigma_arcsec, p.accuracy.p95_mm))
-                    .collect(),
-            },
-            Series {
-                label: "measuring error".into(),
-                points: theo
-                    .iter()
-                    .map(|p| (p.sigma_arcsec, p.measurement_error_mm))
-                    .collect(),
-            },
+            noise_series("verification mean", &|p| p.accuracy.mean_mm),
+            noise_series("verification p95", &|p| p.accuracy.p95_mm),
+            noise_series("measuring error", &|p| p.measurement_error_mm),
         ],
     )?;
     let corr_svg = heat_map(
@@ -314,73 +298,113 @@ fn render(
         &corr.0,
         &corr.1,
     )?;
-    let mut ident_csv = String::from(
-        "code,parameters,rank,condition_number,O1,O2,O3,O4,unidentifiable,rank_min_robots,rank_max_robots,condition_max_robots\n",
-    );
+    Ok(vec![
+        ("pose_sweep.svg".into(), pose_svg),
+        ("o1_sweep.svg".into(), o1_svg),
+        ("noise_sweep.svg".into(), noise_svg),
+        ("correlation.svg".into(), corr_svg),
+    ])
+}
+
+/// `identifiability.csv`, `pose_sweep.csv`, `noise_sweep.csv`, `spread.csv`.
+fn csv_files(s: &Study) -> Vec<(String, String)> {
+    let mut ident = Table::new(&[
+        "code",
+        "parameters",
+        "rank",
+        "condition_number",
+        "O1",
+        "O2",
+        "O3",
+        "O4",
+        "unidentifiable",
+        "rank_min_robots",
+        "rank_max_robots",
+        "condition_max_robots",
+    ]);
     for c in &s.codes {
         let n = &c.nominal;
-        let _ = writeln!(
-            ident_csv,
-            "{},{},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{},{:.6e}",
-            n.code,
-            n.parameters,
-            n.rank,
-            n.condition_number,
-            n.o1,
-            n.o2,
-            n.o3,
-            n.o4,
+        ident.row(vec![
+            n.code.clone(),
+            n.parameters.to_string(),
+            n.rank.to_string(),
+            format!("{:.6e}", n.condition_number),
+            format!("{:.6e}", n.o1),
+            format!("{:.6e}", n.o2),
+            format!("{:.6e}", n.o3),
+            format!("{:.6e}", n.o4),
             n.unidentifiable.join(" "),
-            c.at_robots.rank_min,
-            c.at_robots.rank_max,
-            c.at_robots.condition_max
-        );
+            c.at_robots.rank_min.to_string(),
+            c.at_robots.rank_max.to_string(),
+            format!("{:.6e}", c.at_robots.condition_max),
+        ]);
     }
-    let mut pose_csv = String::from(
-        "selection,poses,O1,mean_mm,p95_mm,robot_mean_mm_min,robot_mean_mm_max,failed\n",
-    );
+    let accuracy = |a: &crate::study::sweeps::Accuracy| {
+        vec![
+            format!("{:.6}", a.mean_mm),
+            format!("{:.6}", a.p95_mm),
+            format!("{:.6}", a.robot_mean_mm_min),
+            format!("{:.6}", a.robot_mean_mm_max),
+            a.failed.to_string(),
+        ]
+    };
+    let tail = [
+        "mean_mm",
+        "p95_mm",
+        "robot_mean_mm_min",
+        "robot_mean_mm_max",
+        "failed",
+    ];
+    let mut pose = Table::new(&[&["selection", "poses", "O1"][..], &tail].concat());
     for p in &s.pose_sweep {
-        let a = &p.accuracy;
-        let _ = writeln!(
-            pose_csv,
-            "{},{},{:.6e},{:.6},{:.6},{:.6},{:.6},{}",
-            p.selection,
-            p.poses,
-            p.o1,
-            a.mean_mm,
-            a.p95_mm,
-            a.robot_mean_mm_min,
-            a.robot_mean_mm_max,
-            a.failed
-        );
+        let head = vec![
+            p.selection.clone(),
+            p.poses.to_string(),
+            format!("{:.6e}", p.o1),
+        ];
+        pose.row([head, accuracy(&p.accuracy)].concat());
     }
-    let mut noise_csv = String::from(
-        "instrument,sigma_arcsec,measurement_error_mm,mean_mm,p95_mm,robot_mean_mm_min,robot_mean_mm_max,failed\n",
+    let mut noise = Table::new(
+        &[
+            &["instrument", "sigma_arcsec", "measurement_error_mm"][..],
+            &tail,
+        ]
+        .concat(),
     );
     for p in &s.noise_sweep {
-        let a = &p.accuracy;
-        let _ = writeln!(
-            noise_csv,
-            "{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{}",
-            p.instrument,
-            p.sigma_arcsec,
-            p.measurement_error_mm,
-            a.mean_mm,
-            a.p95_mm,
-            a.robot_mean_mm_min,
-            a.robot_mean_mm_max,
-            a.failed
-        );
+        let head = vec![
+            p.instrument.clone(),
+            p.sigma_arcsec.to_string(),
+            format!("{:.6}", p.measurement_error_mm),
+        ];
+        noise.row([head, accuracy(&p.accuracy)].concat());
     }
-    let mut spread_csv = String::from("joint,campaigns_mm,parameters_mm,codes_mm,flagged\n");
+    let mut spread = Table::new(&[
+        "joint",
+        "campaigns_mm",
+        "parameters_mm",
+        "codes_mm",
+        "flagged",
+    ]);
     for j in &s.spread.joints {
-        let _ = writeln!(
-            spread_csv,
-            "{},{:.6},{:.6},{:.6},{}",
-            j.joint, j.campaigns_mm, j.parameters_mm, j.codes_mm, j.flagged
-        );
+        spread.row(vec![
+            j.joint.clone(),
+            format!("{:.6}", j.campaigns_mm),
+            format!("{:.6}", j.parameters_mm),
+            format!("{:.6}", j.codes_mm),
+            j.flagged.to_string(),
+        ]);
     }
-    // The report.
+    vec![
+        ("identifiability.csv".into(), ident.csv()),
+        ("pose_sweep.csv".into(), pose.csv()),
+        ("noise_sweep.csv".into(), noise.csv()),
+        ("spread.csv".into(), spread.csv()),
+    ]
+}
+
+/// `study.md`: the header, then one section per part of the study.
+fn markdown(sc: &Scenario, s: &Study) -> String {
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -411,40 +435,56 @@ fn render(
         s.target_mm,
         s.target_from
     );
+    md_identifiability(&mut md, sc, s);
+    md_sweeps(&mut md, s);
+    md_spread(&mut md, s);
+    md
+}
+
+/// The identifiability section of `study.md`.
+fn md_identifiability(md: &mut String, sc: &Scenario, s: &Study) {
     let _ = writeln!(
         md,
         "## Identifiability ({} selected poses, nominal model; range over the robots' identified parameters)\n",
         sc.poses.identification
     );
-    let _ = writeln!(
-        md,
-        "| code | parameters | rank | condition | O1 | O2 | O3 | O4 | rank at robots | condition at robots | unidentifiable |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut t = Table::new(&[
+        "code",
+        "parameters",
+        "rank",
+        "condition",
+        "O1",
+        "O2",
+        "O3",
+        "O4",
+        "rank at robots",
+        "condition at robots",
+        "unidentifiable",
+    ]);
     for c in &s.codes {
         let n = &c.nominal;
-        let _ = writeln!(
-            md,
-            "| `{}` | {} | {} | {:.1} | {:.3e} | {:.3e} | {:.3e} | {:.3e} | {}–{} | {:.1}–{:.1} | {} |",
-            n.code,
-            n.parameters,
-            n.rank,
-            n.condition_number,
-            n.o1,
-            n.o2,
-            n.o3,
-            n.o4,
-            c.at_robots.rank_min,
-            c.at_robots.rank_max,
-            c.at_robots.condition_min,
-            c.at_robots.condition_max,
+        t.row(vec![
+            format!("`{}`", n.code),
+            n.parameters.to_string(),
+            n.rank.to_string(),
+            format!("{:.1}", n.condition_number),
+            format!("{:.3e}", n.o1),
+            format!("{:.3e}", n.o2),
+            format!("{:.3e}", n.o3),
+            format!("{:.3e}", n.o4),
+            format!("{}–{}", c.at_robots.rank_min, c.at_robots.rank_max),
+            format!(
+                "{:.1}–{:.1}",
+                c.at_robots.condition_min, c.at_robots.condition_max
+            ),
             if n.unidentifiable.is_empty() {
                 "—".to_string()
             } else {
                 n.unidentifiable.join(", ")
-            }
-        );
+            },
+        ]);
     }
+    md.push_str(&t.markdown());
     if let Some(c) = s.codes.iter().find(|c| c.nominal.code == s.final_code) {
         let _ = writeln!(
             md,
@@ -465,47 +505,58 @@ fn render(
         }
     }
     let _ = writeln!(md, "\n![correlations](correlation.svg)\n");
+}
+
+/// The pose-count and measuring-system sections of `study.md`.
+fn md_sweeps(md: &mut String, s: &Study) {
     let _ = writeln!(md, "## Pose count\n");
-    let _ = writeln!(
-        md,
-        "| selection | poses | O1 | mean (mm) | p95 (mm) | robot means (mm) |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    let mut t = Table::new(&[
+        "selection",
+        "poses",
+        "O1",
+        "mean (mm)",
+        "p95 (mm)",
+        "robot means (mm)",
+    ]);
     for p in &s.pose_sweep {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.4} | {:.3} | {:.3} | {:.3}–{:.3} |",
-            p.selection,
-            p.poses,
-            p.o1,
-            p.accuracy.mean_mm,
-            p.accuracy.p95_mm,
-            p.accuracy.robot_mean_mm_min,
-            p.accuracy.robot_mean_mm_max
-        );
+        let a = &p.accuracy;
+        t.row(vec![
+            p.selection.clone(),
+            p.poses.to_string(),
+            format!("{:.4}", p.o1),
+            format!("{:.3}", a.mean_mm),
+            format!("{:.3}", a.p95_mm),
+            format!("{:.3}–{:.3}", a.robot_mean_mm_min, a.robot_mean_mm_max),
+        ]);
     }
+    md.push_str(&t.markdown());
     let _ = writeln!(
         md,
         "\n![pose sweep](pose_sweep.svg)\n\n![O1](o1_sweep.svg)\n"
     );
     let _ = writeln!(md, "## Measuring system\n");
-    let _ = writeln!(
-        md,
-        "| instrument | angle noise (″) | measuring error (mm) | mean (mm) | p95 (mm) |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|");
+    let mut t = Table::new(&[
+        "instrument",
+        "angle noise (″)",
+        "measuring error (mm)",
+        "mean (mm)",
+        "p95 (mm)",
+    ]);
     for p in &s.noise_sweep {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.4} | {:.3} | {:.3} |",
-            p.instrument,
-            p.sigma_arcsec,
-            p.measurement_error_mm,
-            p.accuracy.mean_mm,
-            p.accuracy.p95_mm
-        );
+        t.row(vec![
+            p.instrument.clone(),
+            p.sigma_arcsec.to_string(),
+            format!("{:.4}", p.measurement_error_mm),
+            format!("{:.3}", p.accuracy.mean_mm),
+            format!("{:.3}", p.accuracy.p95_mm),
+        ]);
     }
+    md.push_str(&t.markdown());
     let _ = writeln!(md, "\n![noise sweep](noise_sweep.svg)\n");
+}
+
+/// The parameter-spread section of `study.md`.
+fn md_spread(md: &mut String, s: &Study) {
     let _ = writeln!(
         md,
         "## Parameter spread (robot {}, code `{}`)\n",
@@ -518,32 +569,21 @@ fn render(
         s.spread.codes.join(", "),
         s.spread.threshold_mm
     );
-    let _ = writeln!(
-        md,
-        "| joint | zero offset across campaigns (mm) | all its parameters across campaigns (mm) | across codes (mm) | flagged |"
-    );
-    let _ = writeln!(md, "|---|---|---|---|---|");
+    let mut t = Table::new(&[
+        "joint",
+        "zero offset across campaigns (mm)",
+        "all its parameters across campaigns (mm)",
+        "across codes (mm)",
+        "flagged",
+    ]);
     for j in &s.spread.joints {
-        let _ = writeln!(
-            md,
-            "| {} | {:.3} | {:.3} | {:.3} | {} |",
-            j.joint,
-            j.campaigns_mm,
-            j.parameters_mm,
-            j.codes_mm,
-            if j.flagged { "**yes**" } else { "no" }
-        );
+        t.row(vec![
+            j.joint.clone(),
+            format!("{:.3}", j.campaigns_mm),
+            format!("{:.3}", j.parameters_mm),
+            format!("{:.3}", j.codes_mm),
+            if j.flagged { "**yes**" } else { "no" }.to_string(),
+        ]);
     }
-    Ok(vec![
-        ("study.md".into(), md),
-        ("study.json".into(), json),
-        ("identifiability.csv".into(), ident_csv),
-        ("pose_sweep.csv".into(), pose_csv),
-        ("noise_sweep.csv".into(), noise_csv),
-        ("spread.csv".into(), spread_csv),
-        ("pose_sweep.svg".into(), pose_svg),
-        ("o1_sweep.svg".into(), o1_svg),
-        ("noise_sweep.svg".into(), noise_svg),
-        ("correlation.svg".into(), corr_svg),
-    ])
+    md.push_str(&t.markdown());
 }
