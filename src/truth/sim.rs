@@ -216,219 +216,23 @@ impl SimRobot {
     /// frame at the joint's axis point (axes parallel to the world at the zero
     /// position), no colliders.
     pub fn new(spec: SimSpec) -> Result<SimRobot> {
+        check_spec(&spec)?;
         let n = spec.joints.len();
-        if n == 0 || spec.bodies.len() != n || spec.gear.c.len() != n {
-            return Err(Error::Simulation(
-                "a joint, a body and a gear row per joint are needed".into(),
-            ));
-        }
-        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        let joints_ok = spec.joints.iter().all(|j| {
-            finite(j.point.coords.as_slice())
-                && finite(j.direction.as_slice())
-                && j.stiffness > 0.0
-                && j.stiffness.is_finite()
-                && j.backlash >= 0.0
-                && j.static_friction >= 0.0
-                && j.kinetic_friction >= 0.0
-        });
-        let bodies_ok = spec.bodies.iter().all(|b| {
-            b.mass > 0.0
-                && b.mass.is_finite()
-                && finite(b.cog.coords.as_slice())
-                && finite(b.inertia.as_slice())
-        });
-        let ok = spec.dt > 0.0
-            && spec.dt.is_finite()
-            && finite(spec.gravity.as_slice())
-            && joints_ok
-            && bodies_ok
-            && spec.gear.c.iter().all(|r| finite(r))
-            && finite(&spec.gear.offset);
-        if !ok {
-            return Err(Error::Simulation(
-                "the true robot has non-finite or non-physical values (masses and stiffness must be positive)".into(),
-            ));
-        }
-        let mut world = PhysicsWorld::new();
-        world.gravity = v(&spec.gravity);
-        world.integration_parameters.dt = spec.dt;
-        // One solver iteration (substep) per step: the implicit springs need no
-        // more (the settled state is exact, tested), and each substep rebuilds
-        // the multibody mass matrix, the dominant cost (4 by default).
-        world.integration_parameters.num_solver_iterations = 1;
-        // 100 PGS iterations where there is friction: with 20, a joint held by
-        // static friction while another joint's friction constraint couples
-        // to it keeps creeping at ~3e-8 rad/s and never settles (measured).
-        // Without friction there are no constraints to iterate on.
-        let any_friction = spec
-            .joints
-            .iter()
-            .any(|j| j.static_friction > 0.0 || j.kinetic_friction > 0.0);
-        world.integration_parameters.num_internal_pgs_iterations =
-            if any_friction { 100 } else { 20 };
-        let base = world.insert_body(RigidBodyBuilder::fixed());
-        let mut bodies = Vec::with_capacity(n);
-        let mut joint_bodies = Vec::with_capacity(n);
-        let mut origins = Vec::with_capacity(n);
-        let mut prev = base;
-        let mut prev_origin = Point3::origin();
-        let mut last_joint = None;
-        let mut joint_handles = Vec::with_capacity(n);
-        let mut hinge_handles = Vec::new();
-        let mut axes = Vec::new();
-        let body = |world: &mut PhysicsWorld,
-                    o: Point3<f64>,
-                    mass: f64,
-                    cog: Point3<f64>,
-                    inertia: Vector3<f64>| {
-            let mp = MassProperties::new(v(&(cog - o)), mass, v(&inertia));
-            world.insert_body(
-                RigidBodyBuilder::dynamic()
-                    .translation(v(&o.coords))
-                    .additional_mass_properties(mp)
-                    .can_sleep(false),
-            )
-        };
-        for (i, (j, b)) in spec.joints.iter().zip(&spec.bodies).enumerate() {
-            let o = j.point;
-            let flex = spec.flex.get(i).copied().flatten();
-            // A split body: half of the mass on each side of the hinge, the
-            // first moment (the centre of gravity) kept.
-            let (m_a, c_a, m_b, c_b) = match flex {
-                Some(f) => {
-                    let ca = Point3::from((o.coords + f.split.coords) / 2.0);
-                    let cb = Point3::from(b.cog.coords * 2.0 - ca.coords);
-                    (0.5 * b.mass, ca, 0.5 * b.mass, cb)
-                }
-                None => (b.mass, b.cog, 0.0, b.cog),
-            };
-            let inertia = if flex.is_some() {
-                b.inertia * 0.5
-            } else {
-                b.inertia
-            };
-            let h = body(&mut world, o, m_a, c_a, inertia);
-            joint_bodies.push(h);
-            let axis = v(&j.direction);
-            let anchor1 = v(&(o - prev_origin));
-            let mut data: GenericJoint = match j.kind {
-                JointKind::Revolute => RevoluteJointBuilder::new(axis)
-                    .local_anchor1(anchor1)
-                    .local_anchor2(Vector::ZERO)
-                    .build()
-                    .into(),
-                JointKind::Prismatic => PrismaticJointBuilder::new(axis)
-                    .local_anchor1(anchor1)
-                    .local_anchor2(Vector::ZERO)
-                    .build()
-                    .into(),
-            };
-            // A stiff constraint regularisation (the default 1 MHz leaves a
-            // CFM that lets joints held by static friction creep at ~1e-8 rad/s).
-            let _ = data.set_softness(SpringCoefficients::new(1e9, 1.0));
-            last_joint = world.multibody_joints.insert(prev, h, data, true);
-            let Some(jh) = last_joint else {
-                return Err(Error::Simulation("rapier refused a multibody joint".into()));
-            };
-            joint_handles.push((jh, j.direction, j.kind));
-            prev = h;
-            prev_origin = o;
-            if let Some(f) = flex {
-                // Three 1-DOF hinges in series at the split point (bending
-                // about two perpendicular axes, then torsion), joined by two
-                // massless-in-effect bodies. Not one spherical joint: rapier
-                // integrates a spherical joint's spring coordinates from the
-                // angular velocity, which is path dependent (a 0.1–0.4 mm TCP
-                // drift over a few hundred moves, measured); a revolute
-                // joint's angle is exact.
-                let t_axis = f.axis;
-                let u = if t_axis.x.abs() < 0.9 {
-                    Vector3::x()
-                } else {
-                    Vector3::y()
-                };
-                let b1 = t_axis.cross(&u).normalize();
-                let b2 = t_axis.cross(&b1);
-                let distal: Vec<(f64, Point3<f64>, f64)> =
-                    std::iter::once((m_b, c_b, inertia.max()))
-                        .chain(
-                            spec.bodies[i + 1..]
-                                .iter()
-                                .map(|b| (b.mass, b.cog, b.inertia.max())),
-                        )
-                        .collect();
-                // Near-critical damping from the distal inertia about each hinge axis.
-                let inertia_about = |a: &Vector3<f64>| -> f64 {
-                    distal
-                        .iter()
-                        .map(|(m, c, i)| {
-                            let r = c - f.split;
-                            m * (r - a * r.dot(a)).norm_squared() + i
-                        })
-                        .sum::<f64>()
-                        .max(1e-9)
-                };
-                let stages = [(b1, f.bending), (b2, f.bending), (t_axis, f.torsion)];
-                let mut parent = h;
-                let mut anchor = f.split - o;
-                let mut hb = h;
-                for (k, (a, stiff)) in stages.iter().enumerate() {
-                    hb = if k == 2 {
-                        body(&mut world, f.split, m_b, c_b, inertia)
-                    } else {
-                        body(&mut world, f.split, 1e-6, f.split, Vector3::repeat(1e-9))
-                    };
-                    let mut hinge: GenericJoint = RevoluteJointBuilder::new(v(a))
-                        .local_anchor1(v(&anchor))
-                        .local_anchor2(Vector::ZERO)
-                        .build()
-                        .into();
-                    let _ = hinge.set_softness(SpringCoefficients::new(1e9, 1.0));
-                    last_joint = world.multibody_joints.insert(parent, hb, hinge, true);
-                    let Some(hh) = last_joint else {
-                        return Err(Error::Simulation("rapier refused a link hinge".into()));
-                    };
-                    hinge_handles.push((hh, *stiff, 2.0 * (stiff * inertia_about(a)).sqrt()));
-                    axes.push((hh, *a, JointKind::Revolute));
-                    parent = hb;
-                    anchor = Vector3::zeros();
-                }
-                prev = hb;
-                prev_origin = f.split;
-                bodies.push(hb);
-                origins.push(f.split);
-            } else {
-                bodies.push(h);
-                origins.push(o);
-            }
-        }
-        let joint = last_joint.ok_or_else(|| Error::Simulation("no joint".into()))?;
-        // Near-critical damping per joint from its own spring and the inertia
-        // it moves at the zero position (distal masses about the axis).
-        let damping = (0..n)
-            .map(|i| {
-                let j = &spec.joints[i];
-                let inertia: f64 = spec.bodies[i..]
-                    .iter()
-                    .map(|b| match j.kind {
-                        JointKind::Revolute => {
-                            let r = b.cog - j.point;
-                            let perp = r - j.direction * r.dot(&j.direction);
-                            b.mass * perp.norm_squared() + b.inertia.max()
-                        }
-                        JointKind::Prismatic => b.mass,
-                    })
-                    .sum();
-                2.0 * (j.stiffness * inertia.max(1e-9)).sqrt()
-            })
-            .collect();
+        let mut world = new_world(&spec);
+        let built = build_chain(&mut world, &spec)?;
+        let joint = built
+            .last_joint
+            .ok_or_else(|| Error::Simulation("no joint".into()))?;
+        let damping = joint_damping(&spec);
         let link_of =
             |h: MultibodyJointHandle| world.multibody_joints.get(h).map(|(_, l)| l).unwrap_or(0);
+        let joint_handles = &built.joint_handles;
+        let hinge_handles = &built.hinge_handles;
+        let axes = &built.axes;
         let joint_link: Vec<usize> = joint_handles.iter().map(|&(h, _, _)| link_of(h)).collect();
         let n_links = 1 + joint_handles.len() + hinge_handles.len();
         let mut dof_axes = vec![(Vector3::zeros(), JointKind::Revolute); n_links];
-        for &(h, a, kind) in joint_handles.iter().chain(&axes) {
+        for &(h, a, kind) in joint_handles.iter().chain(axes) {
             if let Some(slot) = dof_axes.get_mut(link_of(h)) {
                 *slot = (a, kind);
             }
@@ -450,10 +254,10 @@ impl SimRobot {
             damping,
             dof_axes,
             spec,
-            bodies,
-            joint_bodies,
+            bodies: built.bodies,
+            joint_bodies: built.joint_bodies,
             joint,
-            origins,
+            origins: built.origins,
         };
         if let Some((mb, _)) = r.world.multibody_joints.get_mut(r.joint) {
             for &(l, k, c) in &r.hinges {
@@ -799,6 +603,263 @@ impl SimRobot {
             })
             .collect()
     }
+}
+
+/// Rejects a spec the multibody cannot be built from.
+fn check_spec(spec: &SimSpec) -> Result<()> {
+    let n = spec.joints.len();
+    if n == 0 || spec.bodies.len() != n || spec.gear.c.len() != n {
+        return Err(Error::Simulation(
+            "a joint, a body and a gear row per joint are needed".into(),
+        ));
+    }
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    let joints_ok = spec.joints.iter().all(|j| {
+        finite(j.point.coords.as_slice())
+            && finite(j.direction.as_slice())
+            && j.stiffness > 0.0
+            && j.stiffness.is_finite()
+            && j.backlash >= 0.0
+            && j.static_friction >= 0.0
+            && j.kinetic_friction >= 0.0
+    });
+    let bodies_ok = spec.bodies.iter().all(|b| {
+        b.mass > 0.0
+            && b.mass.is_finite()
+            && finite(b.cog.coords.as_slice())
+            && finite(b.inertia.as_slice())
+    });
+    let ok = spec.dt > 0.0
+        && spec.dt.is_finite()
+        && finite(spec.gravity.as_slice())
+        && joints_ok
+        && bodies_ok
+        && spec.gear.c.iter().all(|r| finite(r))
+        && finite(&spec.gear.offset);
+    if !ok {
+        return Err(Error::Simulation(
+                "the true robot has non-finite or non-physical values (masses and stiffness must be positive)".into(),
+            ));
+    }
+    Ok(())
+}
+
+/// The physics world of a spec: gravity, step, solver iterations.
+fn new_world(spec: &SimSpec) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = v(&spec.gravity);
+    world.integration_parameters.dt = spec.dt;
+    // One solver iteration (substep) per step: the implicit springs need no
+    // more (the settled state is exact, tested), and each substep rebuilds
+    // the multibody mass matrix, the dominant cost (4 by default).
+    world.integration_parameters.num_solver_iterations = 1;
+    // 100 PGS iterations where there is friction: with 20, a joint held by
+    // static friction while another joint's friction constraint couples
+    // to it keeps creeping at ~3e-8 rad/s and never settles (measured).
+    // Without friction there are no constraints to iterate on.
+    let any_friction = spec
+        .joints
+        .iter()
+        .any(|j| j.static_friction > 0.0 || j.kinetic_friction > 0.0);
+    world.integration_parameters.num_internal_pgs_iterations = if any_friction { 100 } else { 20 };
+    world
+}
+
+/// Near-critical damping per joint from its own spring and the inertia it
+/// moves at the zero position (distal masses about the axis).
+fn joint_damping(spec: &SimSpec) -> Vec<f64> {
+    let n = spec.joints.len();
+    (0..n)
+        .map(|i| {
+            let j = &spec.joints[i];
+            let inertia: f64 = spec.bodies[i..]
+                .iter()
+                .map(|b| match j.kind {
+                    JointKind::Revolute => {
+                        let r = b.cog - j.point;
+                        let perp = r - j.direction * r.dot(&j.direction);
+                        b.mass * perp.norm_squared() + b.inertia.max()
+                    }
+                    JointKind::Prismatic => b.mass,
+                })
+                .sum();
+            2.0 * (j.stiffness * inertia.max(1e-9)).sqrt()
+        })
+        .collect()
+}
+
+/// A dynamic body at `o` with its mass at `cog`.
+fn insert_body(
+    world: &mut PhysicsWorld,
+    o: Point3<f64>,
+    mass: f64,
+    cog: Point3<f64>,
+    inertia: Vector3<f64>,
+) -> RigidBodyHandle {
+    let mp = MassProperties::new(v(&(cog - o)), mass, v(&inertia));
+    world.insert_body(
+        RigidBodyBuilder::dynamic()
+            .translation(v(&o.coords))
+            .additional_mass_properties(mp)
+            .can_sleep(false),
+    )
+}
+
+/// The bodies and joints of a built chain.
+struct Built {
+    bodies: Vec<RigidBodyHandle>,
+    joint_bodies: Vec<RigidBodyHandle>,
+    origins: Vec<Point3<f64>>,
+    joint_handles: Vec<(MultibodyJointHandle, Vector3<f64>, JointKind)>,
+    hinge_handles: Vec<(MultibodyJointHandle, f64, f64)>,
+    axes: Vec<(MultibodyJointHandle, Vector3<f64>, JointKind)>,
+    last_joint: Option<MultibodyJointHandle>,
+}
+
+/// Inserts the fixed base, one body and multibody joint per joint, and the
+/// link hinges of the compliant links.
+fn build_chain(world: &mut PhysicsWorld, spec: &SimSpec) -> Result<Built> {
+    let n = spec.joints.len();
+    let base = world.insert_body(RigidBodyBuilder::fixed());
+    let mut out = Built {
+        bodies: Vec::with_capacity(n),
+        joint_bodies: Vec::with_capacity(n),
+        origins: Vec::with_capacity(n),
+        joint_handles: Vec::with_capacity(n),
+        hinge_handles: Vec::new(),
+        axes: Vec::new(),
+        last_joint: None,
+    };
+    let mut prev = base;
+    let mut prev_origin = Point3::origin();
+    for (i, (j, b)) in spec.joints.iter().zip(&spec.bodies).enumerate() {
+        let o = j.point;
+        let flex = spec.flex.get(i).copied().flatten();
+        // A split body: half of the mass on each side of the hinge, the
+        // first moment (the centre of gravity) kept.
+        let (m_a, c_a, m_b, c_b) = match flex {
+            Some(f) => {
+                let ca = Point3::from((o.coords + f.split.coords) / 2.0);
+                let cb = Point3::from(b.cog.coords * 2.0 - ca.coords);
+                (0.5 * b.mass, ca, 0.5 * b.mass, cb)
+            }
+            None => (b.mass, b.cog, 0.0, b.cog),
+        };
+        let inertia = if flex.is_some() {
+            b.inertia * 0.5
+        } else {
+            b.inertia
+        };
+        let h = insert_body(world, o, m_a, c_a, inertia);
+        out.joint_bodies.push(h);
+        let axis = v(&j.direction);
+        let anchor1 = v(&(o - prev_origin));
+        let mut data: GenericJoint = match j.kind {
+            JointKind::Revolute => RevoluteJointBuilder::new(axis)
+                .local_anchor1(anchor1)
+                .local_anchor2(Vector::ZERO)
+                .build()
+                .into(),
+            JointKind::Prismatic => PrismaticJointBuilder::new(axis)
+                .local_anchor1(anchor1)
+                .local_anchor2(Vector::ZERO)
+                .build()
+                .into(),
+        };
+        // A stiff constraint regularisation (the default 1 MHz leaves a
+        // CFM that lets joints held by static friction creep at ~1e-8 rad/s).
+        let _ = data.set_softness(SpringCoefficients::new(1e9, 1.0));
+        out.last_joint = world.multibody_joints.insert(prev, h, data, true);
+        let Some(jh) = out.last_joint else {
+            return Err(Error::Simulation("rapier refused a multibody joint".into()));
+        };
+        out.joint_handles.push((jh, j.direction, j.kind));
+        prev = h;
+        prev_origin = o;
+        if let Some(f) = flex {
+            let hb = add_hinges(world, spec, i, (h, o), &f, (m_b, c_b, inertia), &mut out)?;
+            prev = hb;
+            prev_origin = f.split;
+            out.bodies.push(hb);
+            out.origins.push(f.split);
+        } else {
+            out.bodies.push(h);
+            out.origins.push(o);
+        }
+    }
+    Ok(out)
+}
+
+/// Three 1-DOF hinges in series at the split point of link `i` (bending
+/// about two perpendicular axes, then torsion), joined by two
+/// massless-in-effect bodies, from body `h` (at joint point `o`); the distal
+/// half of the link `(mass, cog, inertia)` is the last body, returned. Not
+/// one spherical joint: rapier integrates a spherical joint's spring
+/// coordinates from the angular velocity, which is path dependent (a
+/// 0.1–0.4 mm TCP drift over a few hundred moves, measured); a revolute
+/// joint's angle is exact.
+fn add_hinges(
+    world: &mut PhysicsWorld,
+    spec: &SimSpec,
+    i: usize,
+    (h, o): (RigidBodyHandle, Point3<f64>),
+    f: &LinkFlex,
+    (m_b, c_b, inertia): (f64, Point3<f64>, Vector3<f64>),
+    out: &mut Built,
+) -> Result<RigidBodyHandle> {
+    let t_axis = f.axis;
+    let u = if t_axis.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let b1 = t_axis.cross(&u).normalize();
+    let b2 = t_axis.cross(&b1);
+    let distal: Vec<(f64, Point3<f64>, f64)> = std::iter::once((m_b, c_b, inertia.max()))
+        .chain(
+            spec.bodies[i + 1..]
+                .iter()
+                .map(|b| (b.mass, b.cog, b.inertia.max())),
+        )
+        .collect();
+    // Near-critical damping from the distal inertia about each hinge axis.
+    let inertia_about = |a: &Vector3<f64>| -> f64 {
+        distal
+            .iter()
+            .map(|(m, c, i)| {
+                let r = c - f.split;
+                m * (r - a * r.dot(a)).norm_squared() + i
+            })
+            .sum::<f64>()
+            .max(1e-9)
+    };
+    let stages = [(b1, f.bending), (b2, f.bending), (t_axis, f.torsion)];
+    let mut parent = h;
+    let mut anchor = f.split - o;
+    let mut hb = h;
+    for (k, (a, stiff)) in stages.iter().enumerate() {
+        hb = if k == 2 {
+            insert_body(world, f.split, m_b, c_b, inertia)
+        } else {
+            insert_body(world, f.split, 1e-6, f.split, Vector3::repeat(1e-9))
+        };
+        let mut hinge: GenericJoint = RevoluteJointBuilder::new(v(a))
+            .local_anchor1(v(&anchor))
+            .local_anchor2(Vector::ZERO)
+            .build()
+            .into();
+        let _ = hinge.set_softness(SpringCoefficients::new(1e9, 1.0));
+        out.last_joint = world.multibody_joints.insert(parent, hb, hinge, true);
+        let Some(hh) = out.last_joint else {
+            return Err(Error::Simulation("rapier refused a link hinge".into()));
+        };
+        out.hinge_handles
+            .push((hh, *stiff, 2.0 * (stiff * inertia_about(a)).sqrt()));
+        out.axes.push((hh, *a, JointKind::Revolute));
+        parent = hb;
+        anchor = Vector3::zeros();
+    }
+    Ok(hb)
 }
 
 #[cfg(test)]
