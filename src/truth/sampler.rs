@@ -107,7 +107,8 @@ fn gauss(rng: &mut impl Rng, s: f64) -> f64 {
     }
 }
 
-/// Draws robot `robot` of a run with seed `seed`.
+/// Draws robot `robot` of a run with seed `seed`: geometry from the stream
+/// `truth.geometry`, gear from `truth.gear`, masses from `truth.mass`.
 pub fn sample(
     nominal: &Polygon,
     tol: &Tolerances,
@@ -115,63 +116,12 @@ pub fn sample(
     seed: u64,
     robot: u64,
 ) -> TrueRobot {
-    let mut geo = seeds::rng(seed, robot, "truth.geometry");
-    let mut gear_rng = seeds::rng(seed, robot, "truth.gear");
-    let mut mass_rng = seeds::rng(seed, robot, "truth.mass");
     let mut t = nominal.clone();
+    perturb_geometry(&mut t, tol, &mut seeds::rng(seed, robot, "truth.geometry"));
+    let mut gear_rng = seeds::rng(seed, robot, "truth.gear");
+    let gear = true_gear(nominal, tol, &mut gear_rng);
     let n = t.joints.len();
-    for j in &mut t.joints {
-        for c in 0..3 {
-            j.point[c] += gauss(&mut geo, tol.length);
-        }
-        let r = Rotation3::from_scaled_axis(Vector3::new(
-            gauss(&mut geo, tol.angle),
-            gauss(&mut geo, tol.angle),
-            gauss(&mut geo, tol.angle),
-        ));
-        j.direction = (r * j.direction).normalize();
-    }
-    for tp in &mut t.tools {
-        for c in 0..3 {
-            tp.point[c] += gauss(&mut geo, tol.length);
-        }
-    }
-    // Gear matrix, zero offsets, eccentricity.
-    let mut c = vec![vec![0.0; n]; n];
-    for (i, j) in nominal.joints.iter().enumerate() {
-        c[i][i] = j.gear.ratio * (1.0 + gauss(&mut gear_rng, tol.ratio));
-    }
-    for cp in &nominal.couplings {
-        c[cp.joint][cp.motor] = cp.value * (1.0 + gauss(&mut gear_rng, tol.ratio));
-    }
-    if let Some((j, e)) = tol.wrong_ratio
-        && j < n
-    {
-        c[j][j] *= 1.0 + e;
-    }
     let prism = |i: usize| nominal.joints[i].kind == JointKind::Prismatic;
-    let offset: Vec<f64> = (0..n)
-        .map(|i| {
-            gauss(
-                &mut gear_rng,
-                if prism(i) { tol.length } else { tol.offset },
-            )
-        })
-        .collect();
-    let eccentricity: Vec<[f64; 2]> = (0..n)
-        .map(|i| {
-            let s = if prism(i) {
-                if nominal.joints[i].gear.lead.is_some() {
-                    tol.length * 0.05
-                } else {
-                    0.0
-                }
-            } else {
-                tol.eccentricity
-            };
-            [gauss(&mut gear_rng, s), gauss(&mut gear_rng, s)]
-        })
-        .collect();
     let backlash: Vec<f64> = (0..n)
         .map(|i| {
             gear_rng.random_range(0.0..1.0)
@@ -194,16 +144,111 @@ pub fn sample(
             k * (1.0 + gauss(&mut gear_rng, tol.stiffness)).max(0.2)
         })
         .collect();
-    // Masses and centres of gravity.
+    perturb_masses(&mut t, tol, &mut seeds::rng(seed, robot, "truth.mass"));
+    let bodies = sim_bodies(&t);
+    let friction = friction_levels(&t, &bodies, tol);
+    let joints = (0..n)
+        .map(|i| SimJoint {
+            kind: t.joints[i].kind,
+            point: t.joints[i].point,
+            direction: t.joints[i].direction,
+            stiffness: stiffness[i],
+            backlash: backlash[i],
+            static_friction: friction[i].0,
+            kinetic_friction: friction[i].1,
+        })
+        .collect();
+    let spec = SimSpec {
+        flex: link_flex(&t, tol),
+        gear,
+        joints,
+        bodies,
+        tools: t.tools.iter().map(|p| p.point).collect(),
+        gravity: t.gravity,
+        dt: settings.dt,
+        settle_speed: settings.settle_speed,
+        max_steps: settings.max_steps,
+        static_below: settings.static_below,
+    };
+    TrueRobot { polygon: t, spec }
+}
+
+/// Axis positions and directions, and the measured points, as machined
+/// and assembled.
+fn perturb_geometry(t: &mut Polygon, tol: &Tolerances, geo: &mut impl Rng) {
+    for j in &mut t.joints {
+        for c in 0..3 {
+            j.point[c] += gauss(geo, tol.length);
+        }
+        let r = Rotation3::from_scaled_axis(Vector3::new(
+            gauss(geo, tol.angle),
+            gauss(geo, tol.angle),
+            gauss(geo, tol.angle),
+        ));
+        j.direction = (r * j.direction).normalize();
+    }
+    for tp in &mut t.tools {
+        for c in 0..3 {
+            tp.point[c] += gauss(geo, tol.length);
+        }
+    }
+}
+
+/// The true gear matrix, zero offsets and eccentricity.
+fn true_gear(nominal: &Polygon, tol: &Tolerances, gear_rng: &mut impl Rng) -> TrueGear {
+    let n = nominal.joints.len();
+    let mut c = vec![vec![0.0; n]; n];
+    for (i, j) in nominal.joints.iter().enumerate() {
+        c[i][i] = j.gear.ratio * (1.0 + gauss(gear_rng, tol.ratio));
+    }
+    for cp in &nominal.couplings {
+        c[cp.joint][cp.motor] = cp.value * (1.0 + gauss(gear_rng, tol.ratio));
+    }
+    if let Some((j, e)) = tol.wrong_ratio
+        && j < n
+    {
+        c[j][j] *= 1.0 + e;
+    }
+    let prism = |i: usize| nominal.joints[i].kind == JointKind::Prismatic;
+    let offset: Vec<f64> = (0..n)
+        .map(|i| gauss(gear_rng, if prism(i) { tol.length } else { tol.offset }))
+        .collect();
+    let eccentricity: Vec<[f64; 2]> = (0..n)
+        .map(|i| {
+            let s = if prism(i) {
+                if nominal.joints[i].gear.lead.is_some() {
+                    tol.length * 0.05
+                } else {
+                    0.0
+                }
+            } else {
+                tol.eccentricity
+            };
+            [gauss(gear_rng, s), gauss(gear_rng, s)]
+        })
+        .collect();
+    TrueGear {
+        c,
+        offset,
+        eccentricity,
+        lead: nominal.joints.iter().map(|j| j.gear.lead).collect(),
+    }
+}
+
+/// Link masses and centres of gravity.
+fn perturb_masses(t: &mut Polygon, tol: &Tolerances, mass_rng: &mut impl Rng) {
     for j in &mut t.joints {
         if let Some(b) = &mut j.body {
-            b.mass *= (1.0 + gauss(&mut mass_rng, tol.mass)).max(0.1);
+            b.mass *= (1.0 + gauss(mass_rng, tol.mass)).max(0.1);
             for k in 0..3 {
-                b.cog[k] += gauss(&mut mass_rng, tol.cog);
+                b.cog[k] += gauss(mass_rng, tol.cog);
             }
         }
     }
-    // Bodies for the simulator: the payload merged into the last one.
+}
+
+/// Bodies for the simulator: the payload merged into the last one.
+fn sim_bodies(t: &Polygon) -> Vec<SimBody> {
     let mut bodies: Vec<SimBody> = t
         .joints
         .iter()
@@ -238,9 +283,17 @@ pub fn sample(
         last.mass = m;
         last.cog = cog;
     }
-    // Typical gravity loads for the friction levels.
+    bodies
+}
+
+/// Static and kinetic friction per joint: the tolerances' fractions of the
+/// joint's typical gravity load `Σ m g ‖c − o‖` over the bodies it carries
+/// at the zero position (`Σ m g` for a prismatic joint).
+fn friction_levels(t: &Polygon, bodies: &[SimBody], tol: &Tolerances) -> Vec<(f64, f64)> {
+    let n = t.joints.len();
+    let prism = |i: usize| t.joints[i].kind == JointKind::Prismatic;
     let g = t.gravity.norm();
-    let friction: Vec<(f64, f64)> = (0..n)
+    (0..n)
         .map(|i| {
             let f = tol.friction.get(i).copied().unwrap_or(0.0);
             if f <= 0.0 {
@@ -258,19 +311,15 @@ pub fn sample(
                 .sum();
             (f * load * tol.static_ratio, f * load)
         })
-        .collect();
-    let joints = (0..n)
-        .map(|i| SimJoint {
-            kind: t.joints[i].kind,
-            point: t.joints[i].point,
-            direction: t.joints[i].direction,
-            stiffness: stiffness[i],
-            backlash: backlash[i],
-            static_friction: friction[i].0,
-            kinetic_friction: friction[i].1,
-        })
-        .collect();
-    let flex = (0..n)
+        .collect()
+}
+
+/// The compliant links: a hinge at the middle of each link with a bending
+/// rigidity, from its joint's point to the next one's (the first measured
+/// point for the last link).
+fn link_flex(t: &Polygon, tol: &Tolerances) -> Vec<Option<LinkFlex>> {
+    let n = t.joints.len();
+    (0..n)
         .map(|i| {
             let ei = tol.link_ei.get(i).copied().unwrap_or(0.0);
             let end = if i + 1 < n {
@@ -285,25 +334,7 @@ pub fn sample(
                 _ => None,
             }
         })
-        .collect();
-    let spec = SimSpec {
-        flex,
-        gear: TrueGear {
-            c,
-            offset,
-            eccentricity,
-            lead: nominal.joints.iter().map(|j| j.gear.lead).collect(),
-        },
-        joints,
-        bodies,
-        tools: t.tools.iter().map(|p| p.point).collect(),
-        gravity: t.gravity,
-        dt: settings.dt,
-        settle_speed: settings.settle_speed,
-        max_steps: settings.max_steps,
-        static_below: settings.static_below,
-    };
-    TrueRobot { polygon: t, spec }
+        .collect()
 }
 
 /// Principal inertia from a description's `[ixx, iyy, izz, …]`, or a compact
