@@ -202,10 +202,46 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
         .iter()
         .map(|s| s.to_string())
         .collect();
+    check_columns(&header, robot, file)?;
+    let cols = Columns {
+        joints: joint_columns(&header, robot, file)?,
+        points: point_columns(&header, file)?,
+        split: header.iter().position(|h| h == "split"),
+    };
+    let lines = LineIndex::new(text);
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            Error::data(
+                file,
+                lines.line(e.position()),
+                format!("malformed row: {e}"),
+            )
+        })?;
+        let line = lines.line(rec.position());
+        rows.push(parse_row(&rec, line, &header, &cols, robot, units, file)?);
+    }
+    if rows.is_empty() {
+        return Err(Error::data(file, 0, "no data rows".to_string()));
+    }
+    Ok(Measurements {
+        rows,
+        points: cols.points.len(),
+        has_split: cols.split.is_some(),
+    })
+}
+
+/// Where the joint, point and split columns are.
+struct Columns {
+    joints: Vec<usize>,
+    points: Vec<[usize; 3]>,
+    split: Option<usize>,
+}
+
+/// The column of every joint (by name, else `q{i}`).
+fn joint_columns(header: &[String], robot: &Polygon, file: &str) -> Result<Vec<usize>> {
     let col = |name: &str| header.iter().position(|h| h == name);
     let n = robot.joints.len();
-    check_columns(&header, robot, file)?;
-    // Joint columns.
     let mut jcols = Vec::with_capacity(n);
     for (i, j) in robot.joints.iter().enumerate() {
         let alt = format!("q{}", i + 1);
@@ -231,7 +267,12 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
             format!("column '{extra}' but the robot has {n} joints"),
         ));
     }
-    // Point columns.
+    Ok(jcols)
+}
+
+/// The `x,y,z` columns of every measured point (`x,y,z` or `x1,y1,z1,…`).
+fn point_columns(header: &[String], file: &str) -> Result<Vec<[usize; 3]>> {
+    let col = |name: &str| header.iter().position(|h| h == name);
     let mut pcols: Vec<[usize; 3]> = Vec::new();
     let xyz = ["x", "y", "z"].map(&col);
     if xyz.iter().any(|c| c.is_some()) {
@@ -281,99 +322,115 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
             "missing point columns: x,y,z or x1,y1,z1,…".to_string(),
         ));
     }
-    let split_col = col("split");
-    let lines = LineIndex::new(text);
-    let mut rows = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
+    Ok(pcols)
+}
+
+/// A cell as quoted in an error: at most 80 characters.
+fn quoted(s: &str) -> String {
+    match s.char_indices().nth(80) {
+        Some((i, _)) => format!("{}…", &s[..i]),
+        None => s.to_string(),
+    }
+}
+
+/// One data row: its split and its observation in SI units.
+fn parse_row(
+    rec: &csv::StringRecord,
+    line: usize,
+    header: &[String],
+    cols: &Columns,
+    robot: &Polygon,
+    units: Units,
+    file: &str,
+) -> Result<(Split, Observation)> {
+    let (jcols, pcols, split_col) = (&cols.joints, &cols.points, cols.split);
+    let n = jcols.len();
+    let cell = |c: usize| rec.get(c).unwrap_or("");
+    let number = |c: usize| -> Result<Option<f64>> {
+        let s = cell(c);
+        if s.is_empty() {
+            return Ok(None);
+        }
+        let v: f64 = s.parse().map_err(|_| {
             Error::data(
                 file,
-                lines.line(e.position()),
-                format!("malformed row: {e}"),
+                line,
+                format!("column '{}': '{}' is not a number", header[c], quoted(s)),
             )
         })?;
-        let line = lines.line(rec.position());
-        let cell = |c: usize| rec.get(c).unwrap_or("");
-        let number = |c: usize| -> Result<Option<f64>> {
-            let s = cell(c);
-            if s.is_empty() {
-                return Ok(None);
-            }
-            let v: f64 = s.parse().map_err(|_| {
-                Error::data(
-                    file,
-                    line,
-                    format!("column '{}': '{s}' is not a number", header[c]),
-                )
-            })?;
-            if !v.is_finite() {
+        if !v.is_finite() {
+            return Err(Error::data(
+                file,
+                line,
+                format!("column '{}': '{}' is not finite", header[c], quoted(s)),
+            ));
+        }
+        Ok(Some(v))
+    };
+    let mut q = Vec::with_capacity(n);
+    for (i, &c) in jcols.iter().enumerate() {
+        let v = number(c)?.ok_or_else(|| {
+            Error::data(
+                file,
+                line,
+                format!("column '{}': empty joint value", header[c]),
+            )
+        })?;
+        q.push(match robot.joints[i].kind {
+            JointKind::Revolute => v * units.angle,
+            JointKind::Prismatic => v * units.length,
+        });
+    }
+    let mut points = Vec::with_capacity(pcols.len());
+    for (k, cs) in pcols.iter().enumerate() {
+        let v = [number(cs[0])?, number(cs[1])?, number(cs[2])?];
+        points.push(match v {
+            [Some(x), Some(y), Some(z)] => Some(Point3::new(x, y, z) * units.length),
+            [None, None, None] => None,
+            _ => {
                 return Err(Error::data(
                     file,
                     line,
-                    format!("column '{}': '{s}' is not finite", header[c]),
+                    format!("point {}: some coordinates are empty, others not", k + 1),
                 ));
             }
-            Ok(Some(v))
-        };
-        let mut q = Vec::with_capacity(n);
-        for (i, &c) in jcols.iter().enumerate() {
-            let v = number(c)?.ok_or_else(|| {
-                Error::data(
+        });
+    }
+    let split = match split_col {
+        None => Split::Ident,
+        Some(c) => match cell(c).to_ascii_lowercase().as_str() {
+            "ident" => Split::Ident,
+            "verif" => Split::Verif,
+            o => {
+                return Err(Error::data(
                     file,
                     line,
-                    format!("column '{}': empty joint value", header[c]),
-                )
-            })?;
-            q.push(match robot.joints[i].kind {
-                JointKind::Revolute => v * units.angle,
-                JointKind::Prismatic => v * units.length,
-            });
-        }
-        let mut points = Vec::with_capacity(pcols.len());
-        for (k, cs) in pcols.iter().enumerate() {
-            let v = [number(cs[0])?, number(cs[1])?, number(cs[2])?];
-            points.push(match v {
-                [Some(x), Some(y), Some(z)] => Some(Point3::new(x, y, z) * units.length),
-                [None, None, None] => None,
-                _ => {
-                    return Err(Error::data(
-                        file,
-                        line,
-                        format!("point {}: some coordinates are empty, others not", k + 1),
-                    ));
-                }
-            });
-        }
-        let split = match split_col {
-            None => Split::Ident,
-            Some(c) => match cell(c).to_ascii_lowercase().as_str() {
-                "ident" => Split::Ident,
-                "verif" => Split::Verif,
-                o => {
-                    return Err(Error::data(
-                        file,
-                        line,
-                        format!("column 'split': '{o}' is neither 'ident' nor 'verif'"),
-                    ));
-                }
-            },
-        };
-        rows.push((split, Observation { q, points, line }));
-    }
-    if rows.is_empty() {
-        return Err(Error::data(file, 0, "no data rows".to_string()));
-    }
-    Ok(Measurements {
-        rows,
-        points: pcols.len(),
-        has_split: split_col.is_some(),
-    })
+                    format!("column 'split': '{o}' is neither 'ident' nor 'verif'"),
+                ));
+            }
+        },
+    };
+    Ok((split, Observation { q, points, line }))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::model::describe::parse_toml;
+
+    /// A bad cell is quoted, cut at 80 characters: a 2 MB cell gives a
+    /// short error line.
+    #[test]
+    fn long_bad_cells_are_cut() {
+        let cell = "z".repeat(2_000_000);
+        let text = format!("a,b,x,y,z\n0,1,2,{cell},3\n");
+        let e = parse_csv(&text, "d.csv", &robot(), Units::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.len() < 200, "{} characters", e.len());
+        assert!(e.starts_with("d.csv:2: column 'y': 'zzz"), "{e}");
+        assert!(e.contains("…' is not a number"), "{e}");
+    }
 
     fn robot() -> Polygon {
         parse_toml(
