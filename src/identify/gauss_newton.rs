@@ -149,17 +149,7 @@ pub fn identify(
     opts: &GnOptions,
 ) -> Result<GnResult> {
     let rows = problem.rows();
-    if free.len() > rows {
-        return Err(Error::Identification(format!(
-            "{rows} residuals for {} parameters: at least as many residuals as parameters are needed",
-            free.len()
-        )));
-    }
-    if p0.iter().any(|v| !v.is_finite()) {
-        return Err(Error::Identification(
-            "start parameters are not finite".into(),
-        ));
-    }
+    check_start(rows, p0, free)?;
     let scales = problem.scales();
     let mut p = p0.to_vec();
     let mut jac = Mat::<f64>::zeros(0, 0);
@@ -202,32 +192,10 @@ pub fn identify(
         }
         let f0 = half_sq(&res);
         // Predicted change J δ and the slope ∇f·δ = rᵀ J δ.
-        let mut jd = vec![0.0; rows];
-        for (c, d) in delta.iter().enumerate() {
-            if *d != 0.0 {
-                let col = jac.col(c);
-                for (i, v) in jd.iter_mut().enumerate() {
-                    *v += col[i] * d;
-                }
-            }
-        }
+        let jd = predicted_change(&jac, &delta, rows);
         let slope: f64 = res.iter().zip(&jd).map(|(a, b)| a * b).sum();
-        // Model-based stopping on the step just computed (at p): every
-        // parameter change below its tolerance in scale units, or a predicted
-        // TCP change far below the residual level. The step is not taken.
-        let max_step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        let rms_pred = (jd.iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt();
-        let rms_res = (2.0 * f0 / rows as f64).sqrt();
-        if max_step < opts.step_tolerance {
-            termination = Termination::ParameterChangeBelowTolerance;
-            break;
-        }
-        if rms_pred < opts.predicted_change_tolerance * rms_res {
-            termination = Termination::PredictedChangeBelowNoise;
-            break;
-        }
-        if slope >= 0.0 {
-            termination = Termination::NoDescentDirection;
+        if let Some(t) = stop_before_step(&delta, &jd, f0, slope, opts) {
+            termination = t;
             break;
         }
         // Line search on λ.
@@ -253,30 +221,9 @@ pub fn identify(
                 accepted = Some(lambda);
                 break;
             }
-            let next = if !f.is_finite() {
-                0.1 * lambda
-            } else {
-                match prev {
-                    None => -slope / (2.0 * (f - f0 - slope)),
-                    Some((lp, fp)) => {
-                        // Cubic through f0, slope, (λ, f), (λp, fp).
-                        let r1 = f - f0 - lambda * slope;
-                        let r2 = fp - f0 - lp * slope;
-                        let d = lambda - lp;
-                        let a = (r1 / (lambda * lambda) - r2 / (lp * lp)) / d;
-                        let b = (-lp * r1 / (lambda * lambda) + lambda * r2 / (lp * lp)) / d;
-                        if a.abs() < 1e-300 {
-                            -slope / (2.0 * b)
-                        } else {
-                            let disc = b * b - 3.0 * a * slope;
-                            (-b + disc.max(0.0).sqrt()) / (3.0 * a)
-                        }
-                    }
-                }
-            };
+            let next = backtrack(lambda, f, f0, slope, prev);
             prev = Some((lambda, f));
-            let next = if next.is_finite() { next } else { 0.1 * lambda };
-            lambda = next.clamp(0.1 * lambda, 0.5 * lambda);
+            lambda = next;
             if lambda < 1e-10 {
                 termination = Termination::LineSearchFailed;
                 break;
@@ -319,6 +266,94 @@ pub fn identify(
         final_residuals: res,
         rank_spectrum,
     })
+}
+
+/// The problem must have at least as many residuals as free parameters
+/// and a finite start.
+fn check_start(rows: usize, p0: &[f64], free: &[usize]) -> Result<()> {
+    if free.len() > rows {
+        return Err(Error::Identification(format!(
+            "{rows} residuals for {} parameters: at least as many residuals as parameters are needed",
+            free.len()
+        )));
+    }
+    if p0.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Identification(
+            "start parameters are not finite".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The predicted change of the residuals `J δ` of the step `delta`.
+fn predicted_change(jac: &Mat<f64>, delta: &[f64], rows: usize) -> Vec<f64> {
+    let mut jd = vec![0.0; rows];
+    for (c, d) in delta.iter().enumerate() {
+        if *d != 0.0 {
+            let col = jac.col(c);
+            for (i, v) in jd.iter_mut().enumerate() {
+                *v += col[i] * d;
+            }
+        }
+    }
+    jd
+}
+
+/// Model-based stopping on the step just computed (at `p`, objective
+/// `f0`): every parameter change below its tolerance in scale units, or a
+/// predicted TCP change far below the residual level, or no descent. The
+/// step is then not taken.
+fn stop_before_step(
+    delta: &[f64],
+    jd: &[f64],
+    f0: f64,
+    slope: f64,
+    opts: &GnOptions,
+) -> Option<Termination> {
+    let rows = jd.len();
+    let max_step = delta.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    let rms_pred = (jd.iter().map(|v| v * v).sum::<f64>() / rows as f64).sqrt();
+    let rms_res = (2.0 * f0 / rows as f64).sqrt();
+    if max_step < opts.step_tolerance {
+        Some(Termination::ParameterChangeBelowTolerance)
+    } else if rms_pred < opts.predicted_change_tolerance * rms_res {
+        Some(Termination::PredictedChangeBelowNoise)
+    } else if slope >= 0.0 {
+        Some(Termination::NoDescentDirection)
+    } else {
+        None
+    }
+}
+
+/// The next step length after `lambda` failed the Armijo test with
+/// objective `f` (start `f0`, slope `slope`): the minimiser of the quadratic
+/// through f0, slope and (λ, f) on the first backtrack, of the cubic through
+/// the last two trials after (Dennis & Schnabel, *Numerical Methods for
+/// Unconstrained Optimization*, §6.3.2), kept within [0.1 λ, 0.5 λ].
+fn backtrack(lambda: f64, f: f64, f0: f64, slope: f64, prev: Option<(f64, f64)>) -> f64 {
+    let next = if !f.is_finite() {
+        0.1 * lambda
+    } else {
+        match prev {
+            None => -slope / (2.0 * (f - f0 - slope)),
+            Some((lp, fp)) => {
+                // Cubic through f0, slope, (λ, f), (λp, fp).
+                let r1 = f - f0 - lambda * slope;
+                let r2 = fp - f0 - lp * slope;
+                let d = lambda - lp;
+                let a = (r1 / (lambda * lambda) - r2 / (lp * lp)) / d;
+                let b = (-lp * r1 / (lambda * lambda) + lambda * r2 / (lp * lp)) / d;
+                if a.abs() < 1e-300 {
+                    -slope / (2.0 * b)
+                } else {
+                    let disc = b * b - 3.0 * a * slope;
+                    (-b + disc.max(0.0).sqrt()) / (3.0 * a)
+                }
+            }
+        }
+    };
+    let next = if next.is_finite() { next } else { 0.1 * lambda };
+    next.clamp(0.1 * lambda, 0.5 * lambda)
 }
 
 #[cfg(test)]
