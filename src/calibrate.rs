@@ -304,6 +304,23 @@ fn previous_poses(
         .collect()
 }
 
+/// The residual diagnostics on the verification poses, else on the
+/// identification poses `used`.
+fn residual_diagnostics(
+    model: &KinematicModel,
+    p: &[f64],
+    used: &[Observation],
+    verif: &[Observation],
+) -> Diagnostics {
+    let (eval, what) = if verif.is_empty() {
+        (used, "identification")
+    } else {
+        (verif, "verification")
+    };
+    let prev = previous_poses(used, verif, eval);
+    diagnose(model, p, eval, &prev, what)
+}
+
 /// Calibrates `model` on the identification poses and verifies it on `verif`.
 pub fn calibrate(
     model: KinematicModel,
@@ -380,13 +397,7 @@ pub fn calibrate(
     ));
     warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
     let diagnostics = if opts.diagnostics {
-        let (eval, what) = if verif.is_empty() {
-            (&used[..], "identification")
-        } else {
-            (verif, "verification")
-        };
-        let prev = previous_poses(&used, verif, eval);
-        diagnose(&model, &p, eval, &prev, what)
+        residual_diagnostics(&model, &p, &used, verif)
     } else {
         Diagnostics::default()
     };
@@ -418,17 +429,12 @@ pub fn calibrate(
         converged: gn.termination.converged(),
         iterations: gn.iterations,
         correlations,
-        identification: ResidualReport {
-            poses: used.len(),
-            points: si.points,
-            rms_mm: si.rms_mm,
-            mean_mm: si.mean_mm,
-            max_mm: si.max_mm,
-            std_mm: si.std_mm,
-            p95_mm: si.p95_mm,
-            sigma_mm: sigma_fit * TCP_SCALE * 1e3,
-            before: stats_ident_before,
-        },
+        identification: ResidualReport::new(
+            used.len(),
+            &si,
+            sigma_fit * TCP_SCALE * 1e3,
+            stats_ident_before,
+        ),
         verification,
         base_frame: BaseFrame {
             xyz: robot.origin.coords.into(),

@@ -67,6 +67,24 @@ pub struct ResidualReport {
     pub before: ErrorStats,
 }
 
+impl ResidualReport {
+    /// The report of `poses` poses with statistics `s` after identification,
+    /// noise `sigma_mm` and the statistics `before` it.
+    pub fn new(poses: usize, s: &ErrorStats, sigma_mm: f64, before: ErrorStats) -> Self {
+        ResidualReport {
+            poses,
+            points: s.points,
+            rms_mm: s.rms_mm,
+            mean_mm: s.mean_mm,
+            max_mm: s.max_mm,
+            std_mm: s.std_mm,
+            p95_mm: s.p95_mm,
+            sigma_mm,
+            before,
+        }
+    }
+}
+
 /// Verification statistics before and after calibration.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct VerificationReport {

@@ -6,7 +6,7 @@ use crate::error::{Error, Result};
 use crate::model::chain::{BeamSlot, Chain, ChainJoint, Element, JointForm, ToolPoint};
 use crate::model::gear::{Gear, GearJoint};
 use crate::model::params::{Group, Param, ParamSet, Quantity, TCP_SCALE};
-use crate::model::polygon::{JointKind, LINE_TOLERANCE, Polygon};
+use crate::model::polygon::{JointKind, LINE_TOLERANCE, PolyJoint, Polygon};
 use crate::model::statics::{BeamStatic, MassPoint, Statics, Walk, walk};
 use crate::model::transform::{Axis, Elementary, Frame, signed_angle};
 use nalgebra::{Matrix3, Point3, Vector3};
@@ -86,6 +86,126 @@ struct Builder {
 }
 
 impl Builder {
+    /// The joint form of joint `i` (frame `f` on its axis at q = 0) and its
+    /// elements: (a) common normal to a skew next axis, (b) Hayati's
+    /// `Rx Ry` for a (near-)parallel next axis, (c) prismatic, or the last
+    /// joint's single variable.
+    fn joint_form(&mut self, i: usize, js: &[PolyJoint], f: &Frame, cos_par: f64) -> JointForm {
+        let n = js.len();
+        let kind = js[i].kind;
+        let z = f.axis(Axis::Z);
+        let o = f.origin;
+        let x = f.axis(Axis::X);
+        use Elementary::{Rot, Trans};
+        use Group::{Kinematic as K, Structural as S};
+        let (rx, rz, ry) = (Rot(Axis::X), Rot(Axis::Z), Rot(Axis::Y));
+        let (tx, tz) = (Trans(Axis::X), Trans(Axis::Z));
+        if i + 1 == n {
+            match kind {
+                JointKind::Revolute => {
+                    self.form(i, &[("theta", K, rz, 0.0, true)]);
+                    JointForm::LastRevolute
+                }
+                JointKind::Prismatic => {
+                    self.form(i, &[("d", K, tz, 0.0, true)]);
+                    JointForm::LastPrismatic
+                }
+            }
+        } else {
+            let pn = js[i + 1].point;
+            let zn = js[i + 1].direction;
+            let parallel = z.dot(&zn).abs() >= cos_par;
+            match (kind, parallel) {
+                (JointKind::Revolute, false) => {
+                    // (a): along the common normal to axis i+1.
+                    let nrm = z.cross(&zn).normalize();
+                    let (t, u) = closest_params(&o, &z, &pn, &zn);
+                    let foot_n = pn + zn * u;
+                    let theta = signed_angle(&x, &nrm, &z);
+                    let a = (foot_n - (o + z * t)).dot(&nrm);
+                    let alpha = signed_angle(&z, &zn, &nrm);
+                    let s = (pn - foot_n).dot(&zn);
+                    self.form(
+                        i,
+                        &[
+                            ("theta", K, rz, theta, true),
+                            ("d", K, tz, t, false),
+                            ("a", K, tx, a, false),
+                            ("alpha", K, rx, alpha, false),
+                            ("s", S, tz, s, false),
+                        ],
+                    );
+                    JointForm::A
+                }
+                (JointKind::Revolute, true) => {
+                    // (b): to the point of axis i+1 in the plane through o
+                    // perpendicular to z.
+                    let q = pn + zn * (-(pn - o).dot(&z) / zn.dot(&z));
+                    let (theta, a) = offset_angle(&x, &z, &(q - o));
+                    let (alpha, beta) = alpha_beta(&f, theta, &zn);
+                    self.form(
+                        i,
+                        &[
+                            ("theta", K, rz, theta, true),
+                            ("a", K, tx, a, false),
+                            ("alpha", K, rx, alpha, false),
+                            ("beta", K, ry, beta, false),
+                            ("s", S, tz, (pn - q).dot(&zn), false),
+                        ],
+                    );
+                    JointForm::B
+                }
+                (JointKind::Prismatic, _) => {
+                    // (c): Rz(θ) Tx(a) reach the line through the next
+                    // axis point parallel to this axis, Tz(d) the point
+                    // itself; Rx(α) Ry(β) turn z onto the next axis (any
+                    // unit vector is reachable: no parallel special case).
+                    let off = pn - o;
+                    let d = off.dot(&z);
+                    let (theta, a) = offset_angle(&x, &z, &(off - z * d));
+                    let (alpha, beta) = alpha_beta(&f, theta, &zn);
+                    self.form(
+                        i,
+                        &[
+                            ("theta", S, rz, theta, false),
+                            ("a", S, tx, a, false),
+                            ("d", K, tz, d, true),
+                            ("alpha", K, rx, alpha, false),
+                            ("beta", K, ry, beta, false),
+                            ("s", S, tz, 0.0, false),
+                        ],
+                    );
+                    JointForm::C
+                }
+            }
+        }
+    }
+
+    /// The measured points in the flange frame `f` (registration parameters).
+    fn tool_points(&mut self, polygon: &Polygon, f: &Frame) -> Vec<ToolPoint> {
+        let finv = f.inverse();
+        let mut tools = Vec::new();
+        for t in &polygon.tools {
+            let local = finv.transform_point(&t.point);
+            let mut idx = [0; 3];
+            for (a, ax) in ["x", "y", "z"].iter().enumerate() {
+                let i = self.param(
+                    format!("tool.{}.{ax}", t.name),
+                    Group::Kinematic,
+                    Quantity::Length,
+                    local[a],
+                );
+                self.params.params[i].registration = true;
+                idx[a] = i;
+            }
+            tools.push(ToolPoint {
+                name: t.name.clone(),
+                params: idx,
+            });
+        }
+        tools
+    }
+
     fn param(&mut self, name: String, group: Group, quantity: Quantity, nominal: f64) -> usize {
         self.params.push(Param {
             name,
@@ -187,92 +307,7 @@ impl KinematicModel {
         for i in 0..n {
             let start = b.elements.len();
             let kind = js[i].kind;
-            let z = f.axis(Axis::Z);
-            let o = f.origin;
-            let x = f.axis(Axis::X);
-            use Elementary::{Rot, Trans};
-            use Group::{Kinematic as K, Structural as S};
-            let (rx, rz, ry) = (Rot(Axis::X), Rot(Axis::Z), Rot(Axis::Y));
-            let (tx, tz) = (Trans(Axis::X), Trans(Axis::Z));
-            let form = if i + 1 == n {
-                match kind {
-                    JointKind::Revolute => {
-                        b.form(i, &[("theta", K, rz, 0.0, true)]);
-                        JointForm::LastRevolute
-                    }
-                    JointKind::Prismatic => {
-                        b.form(i, &[("d", K, tz, 0.0, true)]);
-                        JointForm::LastPrismatic
-                    }
-                }
-            } else {
-                let pn = js[i + 1].point;
-                let zn = js[i + 1].direction;
-                let parallel = z.dot(&zn).abs() >= cos_par;
-                match (kind, parallel) {
-                    (JointKind::Revolute, false) => {
-                        // (a): along the common normal to axis i+1.
-                        let nrm = z.cross(&zn).normalize();
-                        let (t, u) = closest_params(&o, &z, &pn, &zn);
-                        let foot_n = pn + zn * u;
-                        let theta = signed_angle(&x, &nrm, &z);
-                        let a = (foot_n - (o + z * t)).dot(&nrm);
-                        let alpha = signed_angle(&z, &zn, &nrm);
-                        let s = (pn - foot_n).dot(&zn);
-                        b.form(
-                            i,
-                            &[
-                                ("theta", K, rz, theta, true),
-                                ("d", K, tz, t, false),
-                                ("a", K, tx, a, false),
-                                ("alpha", K, rx, alpha, false),
-                                ("s", S, tz, s, false),
-                            ],
-                        );
-                        JointForm::A
-                    }
-                    (JointKind::Revolute, true) => {
-                        // (b): to the point of axis i+1 in the plane through o
-                        // perpendicular to z.
-                        let q = pn + zn * (-(pn - o).dot(&z) / zn.dot(&z));
-                        let (theta, a) = offset_angle(&x, &z, &(q - o));
-                        let (alpha, beta) = alpha_beta(&f, theta, &zn);
-                        b.form(
-                            i,
-                            &[
-                                ("theta", K, rz, theta, true),
-                                ("a", K, tx, a, false),
-                                ("alpha", K, rx, alpha, false),
-                                ("beta", K, ry, beta, false),
-                                ("s", S, tz, (pn - q).dot(&zn), false),
-                            ],
-                        );
-                        JointForm::B
-                    }
-                    (JointKind::Prismatic, _) => {
-                        // (c): Rz(θ) Tx(a) reach the line through the next
-                        // axis point parallel to this axis, Tz(d) the point
-                        // itself; Rx(α) Ry(β) turn z onto the next axis (any
-                        // unit vector is reachable: no parallel special case).
-                        let off = pn - o;
-                        let d = off.dot(&z);
-                        let (theta, a) = offset_angle(&x, &z, &(off - z * d));
-                        let (alpha, beta) = alpha_beta(&f, theta, &zn);
-                        b.form(
-                            i,
-                            &[
-                                ("theta", S, rz, theta, false),
-                                ("a", S, tx, a, false),
-                                ("d", K, tz, d, true),
-                                ("alpha", K, rx, alpha, false),
-                                ("beta", K, ry, beta, false),
-                                ("s", S, tz, 0.0, false),
-                            ],
-                        );
-                        JointForm::C
-                    }
-                }
-            };
+            let form = b.joint_form(i, js, &f, cos_par);
             joints.push(ChainJoint {
                 name: js[i].name.clone(),
                 kind,
@@ -285,27 +320,7 @@ impl KinematicModel {
                 f.apply(e.kind, v);
             }
         }
-        // Tool points in the flange frame.
-        let finv = f.inverse();
-        let mut tools = Vec::new();
-        for t in &polygon.tools {
-            let local = finv.transform_point(&t.point);
-            let mut idx = [0; 3];
-            for (a, ax) in ["x", "y", "z"].iter().enumerate() {
-                let i = b.param(
-                    format!("tool.{}.{ax}", t.name),
-                    Group::Kinematic,
-                    Quantity::Length,
-                    local[a],
-                );
-                b.params.params[i].registration = true;
-                idx[a] = i;
-            }
-            tools.push(ToolPoint {
-                name: t.name.clone(),
-                params: idx,
-            });
-        }
+        let tools = b.tool_points(&polygon, &f);
         let l = characteristic_length(&b.params);
         for p in &mut b.params.params {
             p.scale = match p.quantity {
