@@ -144,6 +144,80 @@ fn bad_scenarios_are_refused_before_work() {
             )],
             "identify.folds",
         ),
+        (
+            "negative survey error",
+            vec![("setup_error_mm = 0.01", "setup_error_mm = -5.0")],
+            "measurement.setup_error_mm",
+        ),
+        (
+            "NaN survey angle",
+            vec![("setup_error_arcsec = 1.0", "setup_error_arcsec = nan")],
+            "measurement.setup_error_arcsec",
+        ),
+        (
+            "negative link radius",
+            vec![("link_radius = 0.15", "link_radius = -1.0")],
+            "measurement.link_radius",
+        ),
+        (
+            "a true ratio of zero",
+            vec![(
+                "static_ratio = 1.5",
+                "static_ratio = 1.5\nwrong_ratio = { joint = \"a2\", relative = -1.0 }",
+            )],
+            "truth.wrong_ratio.relative",
+        ),
+        (
+            "a NaN wrong ratio",
+            vec![(
+                "static_ratio = 1.5",
+                "static_ratio = 1.5\nwrong_ratio = { joint = \"a2\", relative = nan }",
+            )],
+            "truth.wrong_ratio.relative",
+        ),
+        (
+            "static friction below kinetic",
+            vec![("static_ratio = 1.5", "static_ratio = 0.5")],
+            "truth.static_ratio",
+        ),
+        (
+            "NaN station position",
+            vec![("position = [4.5, -3.5, 1.6]", "position = [nan, -3.5, 1.6]")],
+            "measurement.stations[0].position",
+        ),
+        (
+            "infinite station yaw",
+            vec![("yaw_deg = 140.0", "yaw_deg = inf")],
+            "measurement.stations[0].yaw_deg",
+        ),
+        (
+            "NaN base",
+            vec![(
+                "base = { xyz = [0.0, 0.0, 0.0]",
+                "base = { xyz = [0.0, nan, 0.0]",
+            )],
+            "measurement.base.xyz",
+        ),
+        (
+            "coincident stations",
+            vec![("position = [4.5, 3.5, 1.6]", "position = [4.5, -3.5, 1.6]")],
+            "measurement.stations[1].position",
+        ),
+        (
+            "a floor above the robot",
+            vec![("floor_z = 0.0", "floor_z = 10.0")],
+            "poses.floor_z",
+        ),
+        (
+            "one identification pose",
+            vec![("identification = 200", "identification = 1")],
+            "poses.identification",
+        ),
+        (
+            "negative payload",
+            vec![("seed = 1991", "seed = 1991\npayload_kg = -1.0")],
+            "payload_kg",
+        ),
     ];
     for (what, edits, key) in cases {
         let sc = scenario(d, "six_axis", &edits);
@@ -283,31 +357,58 @@ fn outputs_and_interruption() {
         "{hist}"
     );
 
-    // Interrupted: killed while the robots run (200 of them: the small
-    // scenario's 2 finish within the 300 ms), nothing is written.
-    let out2 = tmp.path().join("killed");
+    // Interrupted after some robots have finished (a line on stderr per
+    // robot without a terminal): the previous set in `out` is untouched,
+    // nothing half-written, no temporary left beside it.
+    let before: Vec<(String, Vec<u8>)> = listing(&out);
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
         .args([
             "run",
             &sc,
-            "--quiet",
             "--robots",
             "200",
             "--out",
-            out2.to_str().unwrap(),
+            out.to_str().unwrap(),
         ])
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    let stderr = child.stderr.take().unwrap();
+    let mut done = 0;
+    for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
+        if line.unwrap().contains("done") {
+            done += 1;
+            if done == 3 {
+                break;
+            }
+        }
+    }
+    assert_eq!(done, 3, "the run ended before three robots were done");
     child.kill().unwrap();
     let _ = child.wait();
-    let left: Vec<String> = std::fs::read_dir(&out2)
-        .map(|r| {
-            r.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-                .collect()
+    assert_eq!(listing(&out), before, "the previous set changed");
+    let beside: Vec<String> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(beside.is_empty(), "temporaries left: {beside:?}");
+}
+
+/// Every file of `dir` (sorted) with its bytes.
+fn listing(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                std::fs::read(e.path()).unwrap(),
+            )
         })
-        .unwrap_or_default();
-    assert!(left.is_empty(), "{left:?}");
+        .collect();
+    v.sort();
+    v
 }
 
 fn row<'a>(s: &'a serde_json::Value, code: &str) -> &'a serde_json::Value {
@@ -413,4 +514,70 @@ fn scara_table_reproduces_the_paper() {
         1.0,
         0.2,
     );
+}
+
+/// A wrong robot path names the scenario, the key and the resolved path,
+/// once; the simulation and thread-count bounds hold before any work.
+#[test]
+fn paths_counts_and_threads_are_checked_first() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let text = std::fs::read_to_string(root().join("scenarios/six_axis.toml")).unwrap();
+    let bad = d.join("bad_robot.toml");
+    std::fs::write(&bad, text.replace("robots/six_axis.toml", "robots/x.toml")).unwrap();
+    let out = d.join("out");
+    let (ok, _, err) = bench(&["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let line = err.lines().find(|l| l.starts_with("error:")).unwrap_or("");
+    assert!(!ok, "{err}");
+    assert!(
+        line.contains("bad_robot.toml: key 'robot'")
+            && line.contains(&d.join("robots/x.toml").display().to_string()),
+        "{err}"
+    );
+    assert_eq!(line.matches("No such file").count(), 1, "{line}");
+    let sc = root().join("scenarios/six_axis.toml");
+    let csv = d.join("x.csv");
+    for (args, want) in [
+        (vec!["--poses", "18446744073709551615"], "--poses"),
+        (
+            vec!["--poses", "3", "--verif", "18446744073709551615"],
+            "--verif",
+        ),
+        (vec!["--poses", "0"], "--poses"),
+    ] {
+        let mut a = vec![
+            "simulate",
+            sc.to_str().unwrap(),
+            "--out",
+            csv.to_str().unwrap(),
+        ];
+        a.extend(args);
+        let (ok, _, err) = bench(&a);
+        assert!(
+            !ok && err.contains(want) && !err.contains("panicked"),
+            "{err}"
+        );
+        assert!(!csv.exists());
+    }
+    // More threads than cores: capped, with a warning, same results.
+    let small = small(d);
+    let (ok, _, err) = bench(&[
+        "run",
+        &small,
+        "--quiet",
+        "--robots",
+        "1",
+        "--threads",
+        "100000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.contains("capped at the"), "{err}");
+    // An output path taken by a file: an error before any work.
+    let file = d.join("taken");
+    std::fs::write(&file, "x").unwrap();
+    let (ok, _, err) = bench(&["run", &small, "--quiet", "--out", file.to_str().unwrap()]);
+    assert!(!ok && err.contains("not a directory"), "{err}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
 }

@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write;
+use std::io::IsTerminal;
 use std::time::Instant;
 
 /// Every file `bench run` writes into its output directory (the rest of
@@ -43,6 +44,8 @@ pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<
     let pool = thread_pool(threads)?;
     // The pose selection scans its candidates in parallel, on the same pool.
     let poses = pool.install(|| plan(sc))?;
+    // Without a terminal the bar is silent; a line per finished robot instead.
+    let log = !quiet && !std::io::stderr().is_terminal();
     let bar = if quiet {
         ProgressBar::hidden()
     } else {
@@ -62,6 +65,9 @@ pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<
             .map(|r| {
                 let out = run_robot(sc, &poses, r);
                 bar.inc(1);
+                if log {
+                    eprintln!("{}: robot {r} done", sc.name);
+                }
                 out
             })
             .collect()

@@ -232,6 +232,15 @@ fn check_stations(sc: &Scenario, campaign: &Campaign) -> Result<()> {
             }
         }
     }
+    if tried == 0 {
+        return Err(Error::description(
+            sc.file.display().to_string(),
+            format!(
+                "key 'poses.floor_z': none of 400 random configurations keeps the links above the floor at z = {} m (the robot stands at z = 0 of its frame)",
+                sc.poses.floor_z
+            ),
+        ));
+    }
     if let Some(s) = seen.iter().position(|&c| c == 0) {
         return Err(Error::description(
             sc.file.display().to_string(),

@@ -230,16 +230,6 @@ pub fn poses(file: &str, p: &PosesToml, id: &Identify, model: &KinematicModel) -
             .iter()
             .fold(GroupSet(0), |a, c| GroupSet(a.0 | c.0)),
     };
-    if id.folds < 2 || id.folds > identification {
-        return Err(bad(
-            file,
-            "identify.folds",
-            format!(
-                "{} folds, 2 to poses.identification = {identification} needed",
-                id.folds
-            ),
-        ));
-    }
     // Every code's parameters (with the registration) need as many residuals.
     let points = model.chain.tools.len().max(1);
     for (k, c) in id.codes.iter().enumerate() {
@@ -255,6 +245,16 @@ pub fn poses(file: &str, p: &PosesToml, id: &Identify, model: &KinematicModel) -
                 ),
             ));
         }
+    }
+    if id.folds < 2 || id.folds > identification {
+        return Err(bad(
+            file,
+            "identify.folds",
+            format!(
+                "{} folds, 2 to poses.identification = {identification} needed",
+                id.folds
+            ),
+        ));
     }
     Ok(Poses {
         identification,

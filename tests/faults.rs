@@ -1,0 +1,160 @@
+//! Faults injected part-way through writing outputs: a full disk (a small
+//! tmpfs; needs root, skipped saying so otherwise) leaves the previous output
+//! set intact and no temporary file; a directory where an output file was
+//! is replaced with the rest of the set.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// A tmpfs of `kb` KiB mounted at `dir`, unmounted on drop.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    fn mount(dir: &Path, kb: usize) -> Option<Tmpfs> {
+        std::fs::create_dir_all(dir).ok()?;
+        let ok = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kb}k"), "tmpfs"])
+            .arg(dir)
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then(|| Tmpfs(dir.to_path_buf()))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+fn names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_full_disk_leaves_the_previous_outputs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mnt = tmp.path().join("small");
+    let Some(_fs) = Tmpfs::mount(&mnt, 160) else {
+        eprintln!("SKIPPED: cannot mount a tmpfs here (needs root and mount rights)");
+        return;
+    };
+    let sc = root().join("scenarios/six_axis.toml");
+    let csv = mnt.join("sim.csv");
+    // A small data set fits; a large one does not.
+    let (ok, _, err) = common::bench(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--poses",
+        "20",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let previous = std::fs::read(&csv).unwrap();
+    let (ok, _, err) = common::bench(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--poses",
+        "1500",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(!ok, "a 1500-pose CSV (≈ 200 KiB) fitted into 160 KiB");
+    assert!(
+        err.contains("sim.csv") && !err.contains("panicked"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read(&csv).unwrap(),
+        previous,
+        "the previous CSV changed"
+    );
+    assert_eq!(names(&mnt), ["sim.csv"], "a temporary was left");
+    // A calibration's output set (≈ 90 KiB): the first fits, a second one
+    // into the same directory does not (the old set still occupies the disk
+    // while the new one is written beside it).
+    let robot = root().join("scenarios/robots/six_axis.toml");
+    let out = mnt.join("cal");
+    let cal = |out: &Path| {
+        common::bench(&[
+            "calibrate",
+            "--robot",
+            robot.to_str().unwrap(),
+            "--data",
+            csv.to_str().unwrap(),
+            "--groups",
+            "00001",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let (ok, _, err) = cal(&out);
+    assert!(ok, "{err}");
+    let before: Vec<(String, Vec<u8>)> = names(&out)
+        .into_iter()
+        .map(|n| (n.clone(), std::fs::read(out.join(&n)).unwrap()))
+        .collect();
+    let (ok, _, err) = cal(&out);
+    assert!(!ok, "two calibration sets fitted into 160 KiB");
+    assert!(
+        err.contains("No space") && !err.contains("panicked"),
+        "{err}"
+    );
+    let after: Vec<(String, Vec<u8>)> = names(&out)
+        .into_iter()
+        .map(|n| (n.clone(), std::fs::read(out.join(&n)).unwrap()))
+        .collect();
+    assert_eq!(after, before, "the previous set changed");
+    assert_eq!(names(&mnt), ["cal", "sim.csv"], "a temporary was left");
+}
+
+/// An output file's name taken by a directory in the previous set: the new
+/// set replaces the old one whole.
+#[test]
+fn a_directory_in_the_way_is_replaced_with_the_set() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = root().join("scenarios/six_axis.toml");
+    let csv = tmp.path().join("sim.csv");
+    let (ok, _, err) = common::bench(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--poses",
+        "30",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let out = tmp.path().join("cal");
+    std::fs::create_dir_all(out.join("report.md")).unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let robot = root().join("scenarios/robots/six_axis.toml");
+    let (ok, _, err) = common::bench(&[
+        "calibrate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--data",
+        csv.to_str().unwrap(),
+        "--groups",
+        "00001",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.join("report.md").is_file());
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
+    assert_eq!(names(tmp.path()), ["cal", "sim.csv"]);
+}
