@@ -582,3 +582,19 @@ fn calibrated_urdf_escapes_names() {
             .contains("R&D \"arm\" <1>")
     );
 }
+
+/// An error printed to a full stderr (`2>/dev/full`) still exits 1, not
+/// with a panic's 101.
+#[test]
+fn an_error_on_a_full_stderr_is_not_a_panic() {
+    let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") else {
+        eprintln!("SKIPPED: no /dev/full on this system");
+        return;
+    };
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["run", "no/such/scenario.toml"])
+        .stderr(full)
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(1));
+}

@@ -66,7 +66,8 @@ pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<
                 let out = run_robot(sc, &poses, r);
                 bar.inc(1);
                 if log {
-                    eprintln!("{}: robot {r} done", sc.name);
+                    use std::io::Write as _;
+                    let _ = writeln!(std::io::stderr().lock(), "{}: robot {r} done", sc.name);
                 }
                 out
             })

@@ -27,9 +27,19 @@ macro_rules! out {
             if e.kind() == std::io::ErrorKind::BrokenPipe {
                 std::process::exit(141);
             }
-            eprintln!("error: writing to stdout: {e}");
+            say!("error: writing to stdout: {e}");
             std::process::exit(1);
         }
+    }};
+}
+
+/// `eprintln!` that never panics: a message that cannot be written to
+/// stderr (a full disk, a closed pipe) is dropped, so the exit status stays
+/// the command's own.
+macro_rules! say {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr().lock(), $($t)*);
     }};
 }
 
@@ -90,7 +100,7 @@ fn threads(requested: Option<usize>) -> Result<usize> {
     match requested {
         Some(0) => bail!("--threads must be at least 1"),
         Some(t) if t > cores => {
-            eprintln!("warning: --threads {t}: capped at the {cores} cores of this machine");
+            say!("warning: --threads {t}: capped at the {cores} cores of this machine");
             Ok(cores)
         }
         Some(t) => Ok(t),
@@ -128,10 +138,10 @@ fn run_bench(a: &RunArgs) -> Result<()> {
     // Reported, not hidden: the first problems of every kind, with counts.
     let report = |what: &str, items: Vec<String>| {
         for m in items.iter().take(5) {
-            eprintln!("warning: {what}: {m}");
+            say!("warning: {what}: {m}");
         }
         if items.len() > 5 {
-            eprintln!("warning: … and {} more {what} problems", items.len() - 5);
+            say!("warning: … and {} more {what} problems", items.len() - 5);
         }
     };
     let tag = |rb: &calbench::bench::robot::RobotResult, v: &[String]| {
@@ -318,7 +328,7 @@ fn run_simulate(a: &SimulateArgs) -> Result<()> {
     check_writable(&a.out, false)?;
     let d = calbench::cell::dataset::simulate(&sc.cell, &sc.model, a.robot, a.poses, a.verif)?;
     for m in &d.dropped {
-        eprintln!("warning: {m}: not used as a measurement");
+        say!("warning: {m}: not used as a measurement");
     }
     let written = d.identification.len() + d.verification.len();
     if d.identification.is_empty() {
@@ -674,10 +684,10 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         r.selection.reason
     );
     for w in &r.warnings {
-        eprintln!("warning ({}): {}", w.kind, w.message);
+        say!("warning ({}): {}", w.kind, w.message);
     }
     if !r.converged {
-        eprintln!(
+        say!(
             "warning: the identification did not converge ({:?})",
             r.termination
         );
@@ -696,7 +706,7 @@ fn main() {
         Command::Simulate(a) => run_simulate(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        say!("error: {e:#}");
         std::process::exit(1);
     }
 }
