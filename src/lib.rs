@@ -14,6 +14,8 @@ pub mod plan;
 pub mod scenario;
 pub mod seeds;
 pub mod study;
+#[cfg(test)]
+pub(crate) mod test_support;
 pub mod truth;
 
 pub use error::{Error, Result};

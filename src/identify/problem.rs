@@ -297,9 +297,9 @@ impl crate::identify::gauss_newton::LeastSquares for CalibrationProblem<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::build::tests::{MIXED, RRP, SCARA, SIX_R};
     use crate::model::describe::parse_toml;
     use crate::model::transform::Frame;
+    use crate::test_support::{MIXED, RRP, SCARA, SIX_R};
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -378,8 +378,8 @@ mod tests {
     /// with a coupled screw axis; relative error ≤ 1e-6 per column.
     #[test]
     fn full_model_jacobian_matches_central_differences() {
-        use crate::model::build::tests::{scara_masses, six_r_masses};
         use crate::model::params::Group;
+        use crate::test_support::{scara_masses, six_r_masses};
         let mut rng = ChaCha8Rng::seed_from_u64(77);
         for text in [six_r_masses(), scara_masses()] {
             let mut model =

@@ -54,26 +54,7 @@ mod tests {
     /// What is written reads back to the same poses (to the digits written).
     #[test]
     fn round_trip_through_the_reader() {
-        let robot = parse_toml(
-            r#"
-name = "rr"
-[[joints]]
-name = "a"
-type = "revolute"
-point = [0, 0, 0]
-direction = [0, 0, 1]
-[[joints]]
-name = "b"
-type = "revolute"
-point = [1, 0, 0]
-direction = [0, 0, 1]
-[[tool]]
-name = "t"
-point = [2, 0, 0]
-"#,
-            "rr.toml",
-        )
-        .unwrap();
+        let robot = parse_toml(crate::test_support::RR, "rr.toml").unwrap();
         let o = |q: [f64; 2], x: Option<[f64; 3]>| Observation {
             q: q.to_vec(),
             points: vec![x.map(Point3::from)],

@@ -433,26 +433,7 @@ mod tests {
     }
 
     fn robot() -> Polygon {
-        parse_toml(
-            r#"
-name = "rp"
-[[joints]]
-name = "a"
-type = "revolute"
-point = [0, 0, 0]
-direction = [0, 0, 1]
-[[joints]]
-name = "b"
-type = "prismatic"
-point = [0, 0, 0.5]
-direction = [1, 0, 0]
-[[tool]]
-name = "tcp"
-point = [1, 0, 0.5]
-"#,
-            "rp.toml",
-        )
-        .unwrap()
+        parse_toml(&crate::test_support::rp(), "rp.toml").unwrap()
     }
 
     #[test]

@@ -456,7 +456,7 @@ mod tests {
 
     #[test]
     fn prepared_chain_matches_the_element_by_element_chain() {
-        use crate::model::build::tests::{MIXED, RRP, SCARA, SIX_R};
+        use crate::test_support::{MIXED, RRP, SCARA, SIX_R};
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for text in [SIX_R, MIXED, SCARA, RRP] {
             let mut m = KinematicModel::from_polygon(parse_toml(text, "t.toml").unwrap());

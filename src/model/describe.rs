@@ -449,22 +449,7 @@ pub fn load_robot(path: &Path, root: Option<&str>, tip: Option<&str>) -> Result<
 mod tests {
     use super::*;
 
-    const SMALL: &str = r#"
-name = "rr"
-[[joints]]
-name = "a"
-type = "revolute"
-point = [0, 0, 0]
-direction = [0, 0, 1]
-[[joints]]
-name = "b"
-type = "revolute"
-point = [0, 0, 0.5]
-direction = [0, 1, 0]
-[[tool]]
-name = "tcp"
-point = [1, 0, 0.5]
-"#;
+    use crate::test_support::RR as SMALL;
 
     #[test]
     fn parses_a_small_robot() {

@@ -233,9 +233,9 @@ impl KinematicModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::build::tests::{scara_masses, six_r_masses};
     use crate::model::describe::parse_toml;
     use crate::model::polygon::{PolyTool, Polygon};
+    use crate::test_support::{scara_masses, six_r_masses};
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
