@@ -10,6 +10,7 @@ use crate::identify::report::Report;
 use crate::identify::select::Selection;
 use crate::identify::stats::ErrorStats;
 use crate::io::calibration_yaml::calibration_yaml;
+use crate::io::table::Table;
 use crate::io::urdf_patch::patch_urdf;
 use crate::model::describe::to_toml_string;
 use crate::model::urdf::to_urdf_string;
@@ -276,23 +277,25 @@ fn selection_and_diagnostics(s: &mut String, r: &Report) {
             "## Outliers (|studentized residual| > {})\n",
             r.outlier_threshold
         );
-        let _ = writeln!(
-            s,
-            "| file | line | point | studentized | residual (mm) | removed |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        let mut t = Table::new(&[
+            "file",
+            "line",
+            "point",
+            "studentized",
+            "residual (mm)",
+            "removed",
+        ]);
         for o in &r.outliers {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {:.2} | {:.4} | {} |",
-                o.file,
-                o.line,
-                o.point,
-                o.studentized,
-                o.residual_mm,
-                if o.removed { "yes" } else { "no" }
-            );
+            t.row(vec![
+                o.file.to_string(),
+                o.line.to_string(),
+                o.point.to_string(),
+                format!("{:.2}", o.studentized),
+                format!("{:.4}", o.residual_mm),
+                if o.removed { "yes" } else { "no" }.to_string(),
+            ]);
         }
+        s.push_str(&t.markdown());
         let _ = writeln!(s);
     }
     let d = &r.diagnostics;
@@ -305,23 +308,25 @@ fn selection_and_diagnostics(s: &mut String, r: &Report) {
             crate::identify::diagnostics::PREVIOUS_MOVE_SHARE,
             d.previous_move.first().map_or(0.0, |m| m.residual_mm)
         );
-        let _ = writeln!(
-            s,
-            "| joint | lag | effect (mm) | noise (mm) | poses | flagged |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|");
+        let mut t = Table::new(&[
+            "joint",
+            "lag",
+            "effect (mm)",
+            "noise (mm)",
+            "poses",
+            "flagged",
+        ]);
         for m in &d.previous_move {
-            let _ = writeln!(
-                s,
-                "| {} | {:.3e} | {:.4} | {:.4} | {} | {} |",
-                m.joint,
-                m.lag,
-                m.effect_mm,
-                m.noise_mm,
-                m.poses,
-                if m.flagged { "**yes**" } else { "no" }
-            );
+            t.row(vec![
+                m.joint.to_string(),
+                format!("{:.3e}", m.lag),
+                format!("{:.4}", m.effect_mm),
+                format!("{:.4}", m.noise_mm),
+                m.poses.to_string(),
+                if m.flagged { "**yes**" } else { "no" }.to_string(),
+            ]);
         }
+        s.push_str(&t.markdown());
         let _ = writeln!(s, "\n![error against joint value](joint_trend.svg)\n");
     }
 }

@@ -379,22 +379,18 @@ fn csv_files(s: &Study) -> Vec<(String, String)> {
         ];
         noise.row([head, accuracy(&p.accuracy)].concat());
     }
-    let mut spread = Table::new(&[
-        "joint",
-        "campaigns_mm",
-        "parameters_mm",
-        "codes_mm",
-        "flagged",
-    ]);
-    for j in &s.spread.joints {
-        spread.row(vec![
-            j.joint.clone(),
-            format!("{:.6}", j.campaigns_mm),
-            format!("{:.6}", j.parameters_mm),
-            format!("{:.6}", j.codes_mm),
-            j.flagged.to_string(),
-        ]);
-    }
+    let spread = spread_table(
+        s,
+        &[
+            "joint",
+            "campaigns_mm",
+            "parameters_mm",
+            "codes_mm",
+            "flagged",
+        ],
+        6,
+        &|f| f.to_string(),
+    );
     vec![
         ("identifiability.csv".into(), ident.csv()),
         ("pose_sweep.csv".into(), pose.csv()),
@@ -569,21 +565,33 @@ fn md_spread(md: &mut String, s: &Study) {
         s.spread.codes.join(", "),
         s.spread.threshold_mm
     );
-    let mut t = Table::new(&[
-        "joint",
-        "zero offset across campaigns (mm)",
-        "all its parameters across campaigns (mm)",
-        "across codes (mm)",
-        "flagged",
-    ]);
+    let t = spread_table(
+        s,
+        &[
+            "joint",
+            "zero offset across campaigns (mm)",
+            "all its parameters across campaigns (mm)",
+            "across codes (mm)",
+            "flagged",
+        ],
+        3,
+        &|f| if f { "**yes**" } else { "no" }.to_string(),
+    );
+    md.push_str(&t.markdown());
+}
+
+/// The parameter-spread table (CSV and Markdown differ in their header,
+/// digits and flag).
+fn spread_table(s: &Study, header: &[&str], digits: usize, flag: &dyn Fn(bool) -> String) -> Table {
+    let mut t = Table::new(header);
     for j in &s.spread.joints {
         t.row(vec![
             j.joint.clone(),
-            format!("{:.3}", j.campaigns_mm),
-            format!("{:.3}", j.parameters_mm),
-            format!("{:.3}", j.codes_mm),
-            if j.flagged { "**yes**" } else { "no" }.to_string(),
+            format!("{:.digits$}", j.campaigns_mm),
+            format!("{:.digits$}", j.parameters_mm),
+            format!("{:.digits$}", j.codes_mm),
+            flag(j.flagged),
         ]);
     }
-    md.push_str(&t.markdown());
+    t
 }
