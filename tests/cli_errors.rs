@@ -598,3 +598,59 @@ fn an_error_on_a_full_stderr_is_not_a_panic() {
         .unwrap();
     assert_eq!(status.code(), Some(1));
 }
+
+/// URDFs as strict as TOML descriptions: inverted limits, a negative mass or
+/// inertia, a `<mimic>` on the chain and an undeclared link are errors
+/// naming the joint or link, not silently dropped.
+#[test]
+fn urdf_is_as_strict_as_toml() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let j2 = r#"<limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+</robot>"#;
+    let cases = [
+        (
+            "inverted limits",
+            URDF.replacen(r#"lower="-3" upper="3""#, r#"lower="3" upper="-3""#, 1),
+            "joint 'j1': <limit lower=\"3\" upper=\"-3\"> is inverted",
+        ),
+        (
+            "negative mass",
+            URDF.replace(
+                r#"<link name="l1"/>"#,
+                r#"<link name="l1"><inertial><mass value="-2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>"#,
+            ),
+            "link 'l1': <mass value=\"-2\">",
+        ),
+        (
+            "negative inertia",
+            URDF.replace(
+                r#"<link name="l1"/>"#,
+                r#"<link name="l1"><inertial><mass value="2"/><inertia ixx="-1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>"#,
+            ),
+            "link 'l1': inertia",
+        ),
+        (
+            "mimic on the chain",
+            URDF.replace(
+                j2,
+                r#"<limit lower="-3" upper="3" effort="1" velocity="1"/><mimic joint="j1" multiplier="1"/></joint>
+</robot>"#,
+            ),
+            "joint 'j2': <mimic joint=\"j1\">",
+        ),
+        (
+            "undeclared link",
+            URDF.replace(r#"<link name="l2"/>"#, ""),
+            "joint 'j2': child link 'l2' is not declared",
+        ),
+    ];
+    for (what, text, want) in cases {
+        let urdf = write(d, "bad.urdf", &text);
+        let out = d.join("d.toml");
+        let (ok, _, err) = common::bench(&["describe", "--robot", &urdf, "--out", out.to_str().unwrap()]);
+        assert!(!ok, "{what}: accepted");
+        assert!(err.contains("bad.urdf: ") && err.contains(want), "{what}: {err}");
+        assert!(!out.exists(), "{what}: output written");
+    }
+}

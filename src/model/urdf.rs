@@ -23,6 +23,7 @@ pub fn parse_urdf(
 ) -> Result<Polygon> {
     let err = |m: String| Error::description(file, m);
     let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("invalid URDF: {e}")))?;
+    check_urdf(&robot, file)?;
     let (root, tip, path) = chain_path(&robot, file, root, tip)?;
     let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
         .joints
@@ -33,6 +34,13 @@ pub fn parse_urdf(
     let mut joints = Vec::new();
     let mut chain_links = vec![root.clone()];
     for j in path {
+        // A coupling the polygon TOML states with `[[coupling]]`.
+        if let Some(m) = &j.mimic {
+            return Err(err(format!(
+                "joint '{}': <mimic joint=\"{}\"> cannot be modelled from a URDF; describe the robot in a polygon TOML with a [[coupling]] instead (bench describe writes one)",
+                j.name, m.joint
+            )));
+        }
         t = t.compose(&Frame::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0));
         let kind = match j.joint_type {
             urdf_rs::JointType::Fixed => continue,
@@ -46,6 +54,8 @@ pub fn parse_urdf(
             }
         };
         let axis = Vector3::from(j.axis.xyz.0);
+        // URDF's default <limit> is [0, 0]: equal bounds mean none given;
+        // inverted ones were refused by `check_urdf`.
         let limits = match j.joint_type {
             urdf_rs::JointType::Continuous => None,
             _ if j.limit.lower < j.limit.upper => Some([j.limit.lower, j.limit.upper]),
@@ -124,6 +134,53 @@ pub fn parse_urdf(
     };
     p.validate(file)?;
     Ok(p)
+}
+
+/// What a URDF must satisfy to be modelled, as strictly as the TOML
+/// description: every joint's links declared, limits not inverted, no
+/// masses
+/// and principal inertias ≥ 0 and finite.
+fn check_urdf(robot: &urdf_rs::Robot, file: &str) -> Result<()> {
+    let err = |m: String| Error::description(file, m);
+    let declared = |name: &str| robot.links.iter().any(|l| l.name == name);
+    for j in &robot.joints {
+        for (what, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !declared(link) {
+                return Err(err(format!(
+                    "joint '{}': {what} link '{link}' is not declared as a <link>",
+                    j.name
+                )));
+            }
+        }
+        let limited = matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
+        );
+        if limited && !(j.limit.lower <= j.limit.upper) {
+            return Err(err(format!(
+                "joint '{}': <limit lower=\"{}\" upper=\"{}\"> is inverted (lower must not exceed upper)",
+                j.name, j.limit.lower, j.limit.upper
+            )));
+        }
+    }
+    for l in &robot.links {
+        let m = l.inertial.mass.value;
+        let i = &l.inertial.inertia;
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(err(format!(
+                "link '{}': <mass value=\"{m}\"> must be a finite number ≥ 0",
+                l.name
+            )));
+        }
+        let diag = [i.ixx, i.iyy, i.izz];
+        if diag.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+            return Err(err(format!(
+                "link '{}': inertia ixx, iyy, izz = {diag:?} must be finite numbers ≥ 0",
+                l.name
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// The serial chain of a URDF from `root` (default: its unique root link) to
