@@ -256,6 +256,9 @@ impl KinematicModel {
     /// in errors.
     /// A beam compliance given for a translation that is not a beam is an error.
     pub fn new(polygon: Polygon, file: &str) -> Result<KinematicModel> {
+        // Checked on a copy: a polygon that was validated already is built
+        // as it is (validation normalises the axis directions).
+        polygon.clone().validate(file)?;
         let mut m = KinematicModel::kinematic(polygon);
         if let Some(e) = m.add_non_geometric() {
             return Err(Error::description(file, e));
@@ -265,6 +268,8 @@ impl KinematicModel {
 
     /// As [`KinematicModel::new`], but a beam compliance given for a
     /// translation that is not a beam is only noted in [`KinematicModel::notes`].
+    /// For a polygon that passed [`Polygon::validate`] (parsed descriptions
+    /// have); user data goes through [`KinematicModel::new`], which checks.
     pub fn from_polygon(polygon: Polygon) -> KinematicModel {
         let mut m = KinematicModel::kinematic(polygon);
         if let Some(e) = m.add_non_geometric() {
@@ -763,6 +768,13 @@ pub(crate) mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use crate::test_support::{MIXED, RRP, SCARA, SIX_R, scara_masses, six_r_masses};
+
+    /// An empty or invalid polygon is an error, not a panic.
+    #[test]
+    fn new_refuses_an_empty_polygon() {
+        let e = KinematicModel::new(Polygon::default(), "x.toml").unwrap_err();
+        assert!(e.to_string().starts_with("x.toml: "), "{e}");
+    }
 
     #[test]
     fn mass_fixtures_parse_and_have_beams() {
