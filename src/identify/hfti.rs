@@ -84,6 +84,28 @@ impl Hfti {
     }
 }
 
+/// `(AᵀA)⁻¹` of a full-rank `A` in its own column order, from the pivoted
+/// QR's `R11` (never forming `AᵀA`, whose condition number is the square of
+/// `A`'s): the one covariance routine of the crate. An error when `A` has a
+/// column dependent at tolerance `tau`.
+pub fn inverse_normal(a: MatRef<'_, f64>, tau: f64) -> Result<Mat<f64>> {
+    let n = a.ncols();
+    let h = hfti(a, &vec![0.0; a.nrows()], tau)?;
+    if h.rank < n {
+        return Err(Error::Numerics(format!(
+            "singular information matrix: rank {} of {n} columns",
+            h.rank
+        )));
+    }
+    let inv = h.inverse_normal_matrix();
+    // Row/column k of `inv` belongs to column perm[k] of A.
+    let mut at = vec![0; n];
+    for (k, &c) in h.perm.iter().enumerate() {
+        at[c] = k;
+    }
+    Ok(Mat::from_fn(n, n, |i, j| inv[(at[i], at[j])]))
+}
+
 /// Solves `A x ≈ b` by HFTI with absolute pseudo-rank tolerance `tau`.
 ///
 /// For tall matrices (`m ≥ 2n`) an unpivoted blocked QR `A = Q0 R0` comes
@@ -383,5 +405,25 @@ mod tests {
         let mut a = random(5, 3, 3);
         a[(2, 1)] = f64::NAN;
         assert!(hfti(a.as_ref(), &[1.0; 5], 1e-12).is_err());
+    }
+
+    /// `inverse_normal` is `(AᵀA)⁻¹` in A's column order (against an LU
+    /// inverse of a well-conditioned `AᵀA`), and a dependent column is an error.
+    #[test]
+    fn inverse_normal_matches_the_normal_equations() {
+        let a = random(40, 5, 11);
+        let inv = inverse_normal(a.as_ref(), 1e-12).unwrap();
+        let n = nalgebra::DMatrix::from_fn(40, 5, |i, j| a[(i, j)]);
+        let direct = (n.transpose() * &n).try_inverse().unwrap();
+        for i in 0..5 {
+            for j in 0..5 {
+                assert!((inv[(i, j)] - direct[(i, j)]).abs() < 1e-10 * direct[(i, i)].abs());
+            }
+        }
+        let mut d = a.clone();
+        for r in 0..40 {
+            d[(r, 3)] = 2.0 * d[(r, 1)];
+        }
+        assert!(inverse_normal(d.as_ref(), 1e-9).is_err());
     }
 }

@@ -6,9 +6,9 @@
 //! correlation matrix — at the nominal model, and at the parameters
 //! identified on sampled true robots.
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::identify::gauss_newton::LeastSquares;
-use crate::identify::hfti::hfti;
+use crate::identify::hfti::{hfti, inverse_normal};
 use crate::identify::observability::Observability;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
@@ -108,10 +108,9 @@ pub fn analyse(
     let ji = jacobian(model, p, obs, &identified);
     let svi = ji.clone().svd(false, false).singular_values;
     let ob = Observability::from_singular_values(svi.as_slice(), obs.len());
-    let normal = ji.transpose() * &ji;
-    let inv = normal.try_inverse().ok_or_else(|| {
-        Error::Numerics("singular information matrix of the identified parameters".into())
-    })?;
+    let jif = faer::Mat::from_fn(ji.nrows(), ji.ncols(), |a, b| ji[(a, b)]);
+    let invf = inverse_normal(jif.as_ref(), tolerance)?;
+    let inv = DMatrix::from_fn(invf.nrows(), invf.ncols(), |a, b| invf[(a, b)]);
     // Dependent combinations: each dependent column as the least-squares
     // combination of the identified ones, `J_d ≈ J_I c`, i.e. the direction
     // `e_d − Σ c_i e_i` (scale units) that changes nothing at the TCP.
