@@ -325,10 +325,7 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
         }))
     };
     // Robot frame = base_pre · base correction.
-    let mut robot = chain.base_pre;
-    for e in &chain.elements[..chain.base_elements] {
-        robot.apply(e.kind, p[e.param]);
-    }
+    let robot = model.robot_frame(p);
     // Joint frames J_i (frame right after the joint-variable element at q = 0),
     // robot frame; URDF then rotates (translates) the child link about (along) its z.
     let jframes = model.joint_frames_at_zero(p);
