@@ -88,9 +88,20 @@ pub fn lines(
             }};
         }
         if log_x {
+            // Every x value of the data is labelled (plotters' own key points
+            // on a log axis are only the powers and their multiples).
+            let mut keys: Vec<f64> = series
+                .iter()
+                .flat_map(|s| s.points.iter().map(|p| p.0))
+                .collect();
+            keys.sort_by(f64::total_cmp);
+            keys.dedup();
             draw!(
-                b.build_cartesian_2d((x0 * 0.9..x1 * 1.1).log_scale(), 0.0..y1)
-                    .map_err(err)?
+                b.build_cartesian_2d(
+                    (x0 * 0.9..x1 * 1.1).log_scale().with_key_points(keys),
+                    0.0..y1
+                )
+                .map_err(err)?
             );
         } else {
             draw!(b.build_cartesian_2d(x0..x1, 0.0..y1).map_err(err)?);
@@ -100,13 +111,64 @@ pub fn lines(
     Ok(out)
 }
 
+/// The order in which parameters are shown: registration of the base
+/// first, then joint by joint (its geometry, gear, compliance and beams in
+/// the model's order of kinds), the measured points last.
+pub fn grouped_order(names: &[String]) -> Vec<usize> {
+    const KINDS: [&str; 20] = [
+        "x", "y", "z", "rz", "ry", "rx", "theta", "d", "a", "alpha", "beta", "s", "ratio",
+        "coupling", "ecc_cos", "ecc_sin", "compliance", "backlash", "k_xy", "k_z",
+    ];
+    let key = |name: &str| {
+        let head = name.split('.').next().unwrap_or("");
+        let (group, joint) = match head {
+            "base" => (0, 0),
+            "tool" => (2, 0),
+            j => (1, j.strip_prefix('j').and_then(|n| n.parse().ok()).unwrap_or(0)),
+        };
+        let last = name.rsplit('.').next().unwrap_or("");
+        let kind = KINDS
+            .iter()
+            .position(|k| last == *k || (*k == "coupling" && last.starts_with(k)))
+            .unwrap_or(KINDS.len());
+        // A beam (`j2.s.k_xy`) after the joint's own parameters.
+        let beam = name.matches('.').count() > 1 && group == 1;
+        (group, joint, beam, kind, name.to_string())
+    };
+    let mut order: Vec<usize> = (0..names.len()).collect();
+    order.sort_by_key(|&i| key(&names[i]));
+    order
+}
+
+/// The colour of a correlation `v` in [−1, 1]: blue −1, white 0, red +1.
+fn corr_colour(v: f64) -> RGBColor {
+    let v = v.clamp(-1.0, 1.0);
+    let (r, g, b) = if v >= 0.0 {
+        (255.0, 255.0 * (1.0 - v), 255.0 * (1.0 - v))
+    } else {
+        (255.0 * (1.0 + v), 255.0 * (1.0 + v), 255.0)
+    };
+    RGBColor(r as u8, g as u8, b as u8)
+}
+
 /// A heat map of a symmetric matrix with entries in [−1, 1] (blue −1, white
-/// 0, red +1), labelled by `names`.
+/// 0, red +1) with its colour scale, the parameters `names` grouped by
+/// joint and kind ([`grouped_order`]).
 pub fn heat_map(title: &str, names: &[String], m: &[Vec<f64>]) -> Result<String> {
+    let order = grouped_order(names);
+    let names: Vec<String> = order.iter().map(|&i| names[i].clone()).collect();
+    let m: Vec<Vec<f64>> = order
+        .iter()
+        .map(|&i| order.iter().map(|&j| m[i][j]).collect())
+        .collect();
     let n = names.len().max(1);
     let cell = (720 / n).clamp(6, 24) as u32;
     let label = 110u32;
-    let size = (label + cell * n as u32 + 20, label + cell * n as u32 + 50);
+    let scale_w = 90u32;
+    let size = (
+        label + cell * n as u32 + 20 + scale_w,
+        label + cell * n as u32 + 50,
+    );
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
@@ -116,17 +178,11 @@ pub fn heat_map(title: &str, names: &[String], m: &[Vec<f64>]) -> Result<String>
         let font = ("sans-serif", (cell as f64 * 0.8).clamp(6.0, 12.0));
         for (i, row) in m.iter().enumerate() {
             for (j, &v) in row.iter().enumerate() {
-                let v = v.clamp(-1.0, 1.0);
-                let (r, g, b) = if v >= 0.0 {
-                    (255.0, 255.0 * (1.0 - v), 255.0 * (1.0 - v))
-                } else {
-                    (255.0 * (1.0 + v), 255.0 * (1.0 + v), 255.0)
-                };
                 let x = (label + j as u32 * cell) as i32;
                 let y = (label + i as u32 * cell) as i32;
                 root.draw(&Rectangle::new(
                     [(x, y), (x + cell as i32, y + cell as i32)],
-                    RGBColor(r as u8, g as u8, b as u8).filled(),
+                    corr_colour(v).filled(),
                 ))
                 .map_err(err)?;
             }
@@ -143,9 +199,40 @@ pub fn heat_map(title: &str, names: &[String], m: &[Vec<f64>]) -> Result<String>
             ))
             .map_err(err)?;
         }
+        colour_scale(&root, (label + cell * n as u32 + 30) as i32, label as i32)?;
         root.present().map_err(err)?;
     }
     Ok(out)
+}
+
+/// The colour scale of [`heat_map`]: a bar from +1 (top) to −1 at `(x, y)`,
+/// labelled −1, −0.5, 0, 0.5, +1.
+fn colour_scale<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    x: i32,
+    y: i32,
+) -> Result<()> {
+    let steps = 40;
+    let h = 6;
+    root.draw(&Text::new("r", (x, y - 18), ("sans-serif", 12)))
+        .map_err(err)?;
+    for k in 0..steps {
+        let v = 1.0 - 2.0 * (k as f64 + 0.5) / steps as f64;
+        let top = y + k * h;
+        root.draw(&Rectangle::new(
+            [(x, top), (x + 18, top + h)],
+            corr_colour(v).filled(),
+        ))
+        .map_err(err)?;
+    }
+    root.draw(&Rectangle::new([(x, y), (x + 18, y + steps * h)], BLACK))
+        .map_err(err)?;
+    for (v, label) in [(1.0, "+1"), (0.5, "0.5"), (0.0, "0"), (-0.5, "−0.5"), (-1.0, "−1")] {
+        let ty = y + ((1.0 - v) / 2.0 * (steps * h) as f64) as i32;
+        root.draw(&Text::new(label, (x + 24, ty - 6), ("sans-serif", 12)))
+            .map_err(err)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -172,6 +259,42 @@ mod tests {
             &[vec![1.0, -0.5], vec![-0.5, 1.0]],
         )
         .unwrap();
-        assert_eq!(h.matches("<rect").count(), 5, "{h}"); // background + 4 cells
+        // Background, 4 cells, 40 scale steps and the scale's frame.
+        assert_eq!(h.matches("<rect").count(), 46, "{h}");
+        assert!(h.contains("+1") && h.contains("−0.5"), "scale labels: {h}");
+    }
+
+    #[test]
+    fn parameters_are_grouped_by_joint_then_kind() {
+        let names: Vec<String> = [
+            "j2.compliance",
+            "tool.tcp.x",
+            "j10.theta",
+            "j2.theta",
+            "base.x",
+            "j2.s.k_xy",
+            "j2.coupling3",
+            "j1.d",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let sorted: Vec<&str> = grouped_order(&names)
+            .iter()
+            .map(|&i| names[i].as_str())
+            .collect();
+        assert_eq!(
+            sorted,
+            [
+                "base.x",
+                "j1.d",
+                "j2.theta",
+                "j2.coupling3",
+                "j2.compliance",
+                "j2.s.k_xy",
+                "j10.theta",
+                "tool.tcp.x"
+            ]
+        );
     }
 }
