@@ -56,6 +56,7 @@ pub fn lines(
                 let mut chart = $chart;
                 chart
                     .configure_mesh()
+                    .x_label_formatter(&|v| format!("{v}"))
                     .x_desc(x_desc)
                     .y_desc(y_desc)
                     .draw()
@@ -95,7 +96,9 @@ pub fn lines(
                 .flat_map(|s| s.points.iter().map(|p| p.0))
                 .collect();
             keys.sort_by(f64::total_cmp);
-            keys.dedup();
+            // Labels closer than 8 % (on the log axis) would overlap: the
+            // first of them stands for the others.
+            keys.dedup_by(|b, a| *b < *a * 1.08);
             draw!(
                 b.build_cartesian_2d(
                     (x0 * 0.9..x1 * 1.1).log_scale().with_key_points(keys),
