@@ -648,9 +648,13 @@ fn urdf_is_as_strict_as_toml() {
     for (what, text, want) in cases {
         let urdf = write(d, "bad.urdf", &text);
         let out = d.join("d.toml");
-        let (ok, _, err) = common::bench(&["describe", "--robot", &urdf, "--out", out.to_str().unwrap()]);
+        let (ok, _, err) =
+            common::bench(&["describe", "--robot", &urdf, "--out", out.to_str().unwrap()]);
         assert!(!ok, "{what}: accepted");
-        assert!(err.contains("bad.urdf: ") && err.contains(want), "{what}: {err}");
+        assert!(
+            err.contains("bad.urdf: ") && err.contains(want),
+            "{what}: {err}"
+        );
         assert!(!out.exists(), "{what}: output written");
     }
 }

@@ -325,6 +325,10 @@ fn point_columns(header: &[String], file: &str) -> Result<Vec<[usize; 3]>> {
     Ok(pcols)
 }
 
+/// Largest measured coordinate accepted (m): beyond it a value is a unit or
+/// column mistake, not a measurement.
+pub const MAX_COORDINATE: f64 = 1e4;
+
 /// A cell as quoted in an error: at most 80 characters.
 fn quoted(s: &str) -> String {
     match s.char_indices().nth(80) {
@@ -384,6 +388,21 @@ fn parse_row(
     let mut points = Vec::with_capacity(pcols.len());
     for (k, cs) in pcols.iter().enumerate() {
         let v = [number(cs[0])?, number(cs[1])?, number(cs[2])?];
+        for (c, x) in cs.iter().zip(v) {
+            if let Some(x) = x
+                && (x * units.length).abs() > MAX_COORDINATE
+            {
+                return Err(Error::data(
+                    file,
+                    line,
+                    format!(
+                        "column '{}': {:.3e} m from the measuring frame's origin, beyond any measuring range (at most {MAX_COORDINATE} m)",
+                        header[*c],
+                        (x * units.length).abs()
+                    ),
+                ));
+            }
+        }
         points.push(match v {
             [Some(x), Some(y), Some(z)] => Some(Point3::new(x, y, z) * units.length),
             [None, None, None] => None,
@@ -417,6 +436,20 @@ fn parse_row(
 mod tests {
     use super::*;
     use crate::model::describe::parse_toml;
+
+    /// A finite but absurd coordinate is an error naming the line.
+    #[test]
+    fn absurd_coordinates_name_the_line() {
+        let e = parse_csv(
+            "a,b,x,y,z\n0,1,2,1e308,3\n",
+            "d.csv",
+            &robot(),
+            Units::default(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("d.csv:2: column 'y': 1.000e308 m"), "{e}");
+    }
 
     /// A bad cell is quoted, cut at 80 characters: a 2 MB cell gives a
     /// short error line.

@@ -174,6 +174,27 @@ pub const DEFAULT_PARALLEL_THRESHOLD_DEG: f64 = 10.0;
 /// Axes closer than this (m) count as intersecting or coincident.
 pub const LINE_TOLERANCE: f64 = 1e-9;
 
+/// Why joint `i`'s name would be misread as another column of a
+/// measurement CSV (`x`, `y1`, `split`, or `q{k}` of another joint), if it
+/// would.
+fn column_clash(name: &str, i: usize) -> Option<String> {
+    let numbered = |p: &str| {
+        name.strip_prefix(p)
+            .is_some_and(|r| r.chars().all(|c| c.is_ascii_digit()))
+    };
+    if ["x", "y", "z"].iter().any(|a| numbered(a)) || name == "split" {
+        return Some("the name is that of a point column of the measurement CSV (x, y, z, x1, …, split): rename the joint".into());
+    }
+    if numbered("q") && name.len() > 1 && name != format!("q{}", i + 1) {
+        return Some(format!(
+            "the name is the CSV alias of another joint (joint {} is q{})",
+            i + 1,
+            i + 1
+        ));
+    }
+    None
+}
+
 impl Polygon {
     /// Checks modelability (DESIGN §2.1): non-zero directions (normalised here),
     /// no coincident consecutive rotary axes, no parallel consecutive prismatic
@@ -195,6 +216,11 @@ impl Polygon {
                 "parallel_threshold_deg must be in (0, 45), got {}",
                 self.parallel_threshold.to_degrees()
             )));
+        }
+        for (i, j) in self.joints.iter().enumerate() {
+            if let Some(m) = column_clash(&j.name, i) {
+                return Err(err(format!("joint '{}': {m}", j.name)));
+            }
         }
         for j in &mut self.joints {
             let n = j.direction.norm();
@@ -365,4 +391,19 @@ fn check_body(b: &Body, key: &str, file: &str) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    /// A joint named like a CSV point column or another joint's alias is
+    /// refused by the description, not misread by the data.
+    #[test]
+    fn joint_names_cannot_be_csv_columns() {
+        assert!(super::column_clash("x1", 0).is_some());
+        assert!(super::column_clash("split", 2).is_some());
+        assert!(super::column_clash("q2", 0).is_some());
+        assert!(super::column_clash("q1", 0).is_none());
+        assert!(super::column_clash("a1", 0).is_none());
+        assert!(super::column_clash("xray", 0).is_none());
+    }
 }

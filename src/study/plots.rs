@@ -119,15 +119,38 @@ pub fn lines(
 /// the model's order of kinds), the measured points last.
 pub fn grouped_order(names: &[String]) -> Vec<usize> {
     const KINDS: [&str; 20] = [
-        "x", "y", "z", "rz", "ry", "rx", "theta", "d", "a", "alpha", "beta", "s", "ratio",
-        "coupling", "ecc_cos", "ecc_sin", "compliance", "backlash", "k_xy", "k_z",
+        "x",
+        "y",
+        "z",
+        "rz",
+        "ry",
+        "rx",
+        "theta",
+        "d",
+        "a",
+        "alpha",
+        "beta",
+        "s",
+        "ratio",
+        "coupling",
+        "ecc_cos",
+        "ecc_sin",
+        "compliance",
+        "backlash",
+        "k_xy",
+        "k_z",
     ];
     let key = |name: &str| {
         let head = name.split('.').next().unwrap_or("");
         let (group, joint) = match head {
             "base" => (0, 0),
             "tool" => (2, 0),
-            j => (1, j.strip_prefix('j').and_then(|n| n.parse().ok()).unwrap_or(0)),
+            j => (
+                1,
+                j.strip_prefix('j')
+                    .and_then(|n| n.parse().ok())
+                    .unwrap_or(0),
+            ),
         };
         let last = name.rsplit('.').next().unwrap_or("");
         let kind = KINDS
@@ -230,7 +253,13 @@ fn colour_scale<DB: DrawingBackend>(
     }
     root.draw(&Rectangle::new([(x, y), (x + 18, y + steps * h)], BLACK))
         .map_err(err)?;
-    for (v, label) in [(1.0, "+1"), (0.5, "0.5"), (0.0, "0"), (-0.5, "−0.5"), (-1.0, "−1")] {
+    for (v, label) in [
+        (1.0, "+1"),
+        (0.5, "0.5"),
+        (0.0, "0"),
+        (-0.5, "−0.5"),
+        (-1.0, "−1"),
+    ] {
         let ty = y + ((1.0 - v) / 2.0 * (steps * h) as f64) as i32;
         root.draw(&Text::new(label, (x + 24, ty - 6), ("sans-serif", 12)))
             .map_err(err)?;
