@@ -258,6 +258,29 @@ impl Polygon {
                 )));
             }
         }
+        self.check_gears(file)?;
+        if let Some(b) = &self.payload {
+            check_body(b, "key 'payload'", file)?;
+        }
+        if !self.gravity.iter().all(|v| v.is_finite()) {
+            return Err(err("key 'gravity': must be finite".into()));
+        }
+        if !(self.beam_min_length.is_finite() && self.beam_min_length > 0.0) {
+            return Err(err("key 'beam_min_length': must be positive".into()));
+        }
+        self.check_gear_matrix(file)?;
+        let mut names = std::collections::HashSet::new();
+        for j in &self.joints {
+            if !names.insert(j.name.as_str()) {
+                return Err(err(format!("joint name '{}' appears twice", j.name)));
+            }
+        }
+        self.check_consecutive_axes(file)
+    }
+
+    /// Every joint's gear data and body.
+    fn check_gears(&self, file: &str) -> Result<()> {
+        let err = |m: String| Error::description(file, m);
         for j in &self.joints {
             let g = &j.gear;
             let key = |k: &str| format!("joint '{}': key '{k}'", j.name);
@@ -289,15 +312,12 @@ impl Polygon {
                 check_body(b, &key("body"), file)?;
             }
         }
-        if let Some(b) = &self.payload {
-            check_body(b, "key 'payload'", file)?;
-        }
-        if !self.gravity.iter().all(|v| v.is_finite()) {
-            return Err(err("key 'gravity': must be finite".into()));
-        }
-        if !(self.beam_min_length.is_finite() && self.beam_min_length > 0.0) {
-            return Err(err("key 'beam_min_length': must be positive".into()));
-        }
+        Ok(())
+    }
+
+    /// The gear matrix `C` (ratios and couplings) must be invertible.
+    fn check_gear_matrix(&self, file: &str) -> Result<()> {
+        let err = |m: String| Error::description(file, m);
         let n = self.joints.len();
         let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
         for (i, j) in self.joints.iter().enumerate() {
@@ -321,12 +341,13 @@ impl Polygon {
                 "key 'coupling': the gear matrix C (ratios and couplings) is not invertible (singular values {smin:e} … {smax:e})"
             )));
         }
-        let mut names = std::collections::HashSet::new();
-        for j in &self.joints {
-            if !names.insert(j.name.as_str()) {
-                return Err(err(format!("joint name '{}' appears twice", j.name)));
-            }
-        }
+        Ok(())
+    }
+
+    /// Consecutive axes must not be degenerate: parallel prismatic axes,
+    /// coinciding rotary axes.
+    fn check_consecutive_axes(&self, file: &str) -> Result<()> {
+        let err = |m: String| Error::description(file, m);
         for w in self.joints.windows(2) {
             let (a, b) = (&w[0], &w[1]);
             let cos = a.direction.dot(&b.direction).abs();
