@@ -142,7 +142,7 @@ impl Builder {
                     // perpendicular to z.
                     let q = pn + zn * (-(pn - o).dot(&z) / zn.dot(&z));
                     let (theta, a) = offset_angle(&x, &z, &(q - o));
-                    let (alpha, beta) = alpha_beta(&f, theta, &zn);
+                    let (alpha, beta) = alpha_beta(f, theta, &zn);
                     self.form(
                         i,
                         &[
@@ -163,7 +163,7 @@ impl Builder {
                     let off = pn - o;
                     let d = off.dot(&z);
                     let (theta, a) = offset_angle(&x, &z, &(off - z * d));
-                    let (alpha, beta) = alpha_beta(&f, theta, &zn);
+                    let (alpha, beta) = alpha_beta(f, theta, &zn);
                     self.form(
                         i,
                         &[
@@ -249,6 +249,9 @@ fn alpha_beta(f: &Frame, theta: f64, zn: &Vector3<f64>) -> (f64, f64) {
     let u = f.then(Elementary::Rot(Axis::Z), theta).rot.transpose() * zn;
     ((-u.y).atan2(u.z), u.x.clamp(-1.0, 1.0).asin())
 }
+
+/// A beam's name and its `k_xy` and `k_z` parameter indices.
+type BeamParams = (String, usize, Option<usize>);
 
 impl KinematicModel {
     /// Generates the model from a validated polygon model, with the
@@ -588,7 +591,7 @@ impl KinematicModel {
         w0: &Walk,
         masses: &[MassPoint],
         l_char: f64,
-    ) -> (Vec<BeamStatic>, Vec<(String, usize, Option<usize>)>) {
+    ) -> (Vec<BeamStatic>, Vec<BeamParams>) {
         let at = self.beam_slots(p0);
         let n = self.chain.dof();
         let ends = walk(self, p0, &vec![0.0; n]).beam_ends;
@@ -647,13 +650,12 @@ impl KinematicModel {
     }
 
     /// The message for a `[[beams]]` entry that names no beam of the robot.
-    fn unknown_beam(&self, found: &[(String, usize, Option<usize>)]) -> Option<String> {
+    fn unknown_beam(&self, found: &[BeamParams]) -> Option<String> {
         let poly = &self.polygon;
         let names: Vec<String> = found.iter().map(|f| f.0.clone()).collect();
         poly.beams
             .iter()
-            .filter(|b| !names.contains(&b.name))
-            .last()
+            .rfind(|b| !names.contains(&b.name))
             .map(|b| {
                 format!(
                     "key 'beams': '{}' is not a beam of this robot (a translation of a loaded link at least beam_min_length = {} m long); beams: {}",

@@ -156,7 +156,9 @@ fn check_urdf(robot: &urdf_rs::Robot, file: &str) -> Result<()> {
             j.joint_type,
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic
         );
-        if limited && !(j.limit.lower <= j.limit.upper) {
+        if limited
+            && (j.limit.lower > j.limit.upper || j.limit.lower.is_nan() || j.limit.upper.is_nan())
+        {
             return Err(err(format!(
                 "joint '{}': <limit lower=\"{}\" upper=\"{}\"> is inverted (lower must not exceed upper)",
                 j.name, j.limit.lower, j.limit.upper
