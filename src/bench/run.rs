@@ -174,6 +174,19 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
         final_code.code(),
         s.robots
     );
+    Ok(vec![
+        ("table.md".into(), table_markdown(sc, s)),
+        ("table.csv".into(), table::csv(s)),
+        ("summary.json".into(), json(s)?),
+        ("histogram.txt".into(), histogram::text(&title, &values, w)),
+        ("histogram.svg".into(), histogram::svg(&title, &values, w)?),
+        ("robots.csv".into(), robots_csv(sc, &run.robots)),
+        ("metadata.json".into(), json(&metadata(sc, run))?),
+    ])
+}
+
+/// `table.md`: the run, the table, the compensation line, the work done.
+fn table_markdown(sc: &Scenario, s: &Summary) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# {} — accuracy table\n", sc.name);
     let _ = writeln!(
@@ -209,13 +222,19 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
         "\n{} poses simulated, {} dropped (not measured by two stations, or not settled); wall time {:.1} s on {} threads.",
         s.simulated_poses, s.dropped_poses, s.wall_s, s.threads
     );
+    md
+}
+
+/// `robots.csv`: per robot, poses measured and dropped, the mean of every
+/// code and after compensation.
+fn robots_csv(sc: &Scenario, robots: &[RobotResult]) -> String {
     let mut robots_csv =
         String::from("robot,identification,verification,dropped,uncalibrated_mean_mm");
     for c in &sc.identify.codes {
         let _ = write!(robots_csv, ",mean_mm_{}", c.code());
     }
     robots_csv.push_str(",compensated_mean_mm\n");
-    for r in &run.robots {
+    for r in robots {
         let m = |v: &[f64]| {
             if v.is_empty() {
                 f64::NAN
@@ -237,7 +256,13 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
         }
         let _ = writeln!(robots_csv, ",{:.6}", m(&r.compensation.after_mm));
     }
-    let meta = Metadata {
+    robots_csv
+}
+
+/// `metadata.json`.
+fn metadata(sc: &Scenario, run: &Run) -> Metadata {
+    let s = &run.summary;
+    Metadata {
         scenario_file: sc.file.display().to_string(),
         seed: s.seed,
         robots: s.robots,
@@ -258,16 +283,7 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
         move_s: sc.cell.move_time,
         select: sc.identify.select.name().into(),
         significance: sc.identify.significance,
-    };
-    Ok(vec![
-        ("table.md".into(), md),
-        ("table.csv".into(), table::csv(s)),
-        ("summary.json".into(), json(s)?),
-        ("histogram.txt".into(), histogram::text(&title, &values, w)),
-        ("histogram.svg".into(), histogram::svg(&title, &values, w)?),
-        ("robots.csv".into(), robots_csv),
-        ("metadata.json".into(), json(&meta)?),
-    ])
+    }
 }
 
 /// A rayon pool of `threads` workers (the runs install their work on it, so

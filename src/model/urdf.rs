@@ -25,11 +25,6 @@ pub fn parse_urdf(
     let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("invalid URDF: {e}")))?;
     check_urdf(&robot, file)?;
     let (root, tip, path) = chain_path(&robot, file, root, tip)?;
-    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
-        .joints
-        .iter()
-        .map(|j| (j.child.link.as_str(), j))
-        .collect();
     let mut t = Frame::identity();
     let mut joints = Vec::new();
     let mut chain_links = vec![root.clone()];
@@ -72,8 +67,30 @@ pub fn parse_urdf(
         });
         chain_links.push(j.child.link.clone());
     }
-    // Mass data: every link carried by a chain joint (through fixed joints, or
-    // joints off the chain held at zero) adds to that joint's body.
+    add_link_masses(&robot, &root, &mut joints);
+    let mut p = Polygon {
+        name: robot.name.clone(),
+        joints,
+        tools: vec![PolyTool {
+            name: tip.clone(),
+            point: t.origin,
+        }],
+        links: chain_links,
+        ..Polygon::default()
+    };
+    p.validate(file)?;
+    Ok(p)
+}
+
+/// Mass data: every link carried by a chain joint (through fixed joints, or
+/// joints off the chain held at zero) adds to that joint's body (masses and
+/// centres of gravity at the zero position; inertias are not carried over).
+fn add_link_masses(robot: &urdf_rs::Robot, root: &str, joints: &mut [PolyJoint]) {
+    let parent_joint: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
     let chain_joint: HashMap<&str, usize> = joints
         .iter()
         .enumerate()
@@ -122,18 +139,6 @@ pub fn parse_urdf(
             });
         }
     }
-    let mut p = Polygon {
-        name: robot.name.clone(),
-        joints,
-        tools: vec![PolyTool {
-            name: tip.clone(),
-            point: t.origin,
-        }],
-        links: chain_links,
-        ..Polygon::default()
-    };
-    p.validate(file)?;
-    Ok(p)
 }
 
 /// What a URDF must satisfy to be modelled, as strictly as the TOML
