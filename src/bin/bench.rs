@@ -599,11 +599,29 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         }
         verif.extend(vd.rows.into_iter().map(|(_, o)| o));
     }
-    // Measured points: a description with one point stands for all of them.
-    if poly.tools.len() != data.points {
+    match_points(&mut poly, data.points, a)?;
+    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
+    let cal = calibrate(model, &ident, &verif, &opts)
+        .with_context(|| format!("calibrating on {}", a.data.display()))?;
+    let urdf = urdf_source(&a.robot)?;
+    let files = render(&cal, urdf.as_ref())?;
+    commit(&a.out, &files, &calbench::io::report::CALIBRATE_OUTPUTS)?;
+    print_calibration(&cal.report)?;
+    out!("wrote {}", a.out.display());
+    Ok(())
+}
+
+/// A description with one measured point stands for all the data's points;
+/// otherwise the counts must agree.
+fn match_points(
+    poly: &mut calbench::model::polygon::Polygon,
+    points: usize,
+    a: &CalibrateArgs,
+) -> Result<()> {
+    if poly.tools.len() != points {
         if poly.tools.len() == 1 {
             let t = poly.tools[0].clone();
-            poly.tools = (1..=data.points)
+            poly.tools = (1..=points)
                 .map(|k| PolyTool {
                     name: format!("point{k}"),
                     point: t.point,
@@ -615,32 +633,34 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
                 a.robot.robot.display(),
                 poly.tools.len(),
                 a.data.display(),
-                data.points
+                points
             );
         }
     }
-    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
-    let cal = calibrate(model, &ident, &verif, &opts)
-        .with_context(|| format!("calibrating on {}", a.data.display()))?;
-    let is_urdf = a
-        .robot
+    Ok(())
+}
+
+/// The user's URDF, when the description is one (`calibrated.urdf` patches it).
+fn urdf_source(r: &RobotArgs) -> Result<Option<calbench::io::report::UrdfSource>> {
+    let is_urdf = r
         .robot
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-    let urdf = if is_urdf {
+    Ok(if is_urdf {
         Some(calbench::io::report::UrdfSource {
-            text: std::fs::read_to_string(&a.robot.robot)
-                .with_context(|| format!("reading {}", a.robot.robot.display()))?,
-            file: a.robot.robot.display().to_string(),
-            root: a.robot.root.clone(),
-            tip: a.robot.tip.clone(),
+            text: std::fs::read_to_string(&r.robot)
+                .with_context(|| format!("reading {}", r.robot.display()))?,
+            file: r.robot.display().to_string(),
+            root: r.root.clone(),
+            tip: r.tip.clone(),
         })
     } else {
         None
-    };
-    let files = render(&cal, urdf.as_ref())?;
-    commit(&a.out, &files, &calbench::io::report::CALIBRATE_OUTPUTS)?;
-    let r = &cal.report;
+    })
+}
+
+/// The calibration's summary on stdout and its warnings on stderr.
+fn print_calibration(r: &calbench::identify::report::Report) -> Result<()> {
     let not_significant = r
         .parameters
         .iter()
@@ -692,7 +712,6 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
             r.termination
         );
     }
-    out!("wrote {}", a.out.display());
     Ok(())
 }
 

@@ -227,6 +227,67 @@ fn stats_row(s: &mut String, label: &str, e: &ErrorStats) {
     );
 }
 
+/// The identifiability section: rank, condition, unidentifiable and
+/// correlated parameters.
+fn identifiability_section(s: &mut String, r: &Report) {
+    let _ = writeln!(s, "## Identifiability\n");
+    let _ = writeln!(
+        s,
+        "Pseudo-rank {} (tolerance {:e} on |R_jj| of the scaled Jacobian); condition number of the scaled Jacobian of the identified parameters {:.1}.\n",
+        r.rank, r.rank_tolerance, r.condition_number
+    );
+    if r.unidentifiable.is_empty() {
+        let _ = writeln!(s, "All selected parameters are identifiable.\n");
+    } else {
+        let _ = writeln!(
+            s,
+            "Unidentifiable (kept at their start values): {}.\n",
+            r.unidentifiable
+                .iter()
+                .map(|n| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    if !r.correlations.is_empty() {
+        let _ = writeln!(s, "Strongly correlated pairs (|r| > 0.95):\n");
+        for c in &r.correlations {
+            let _ = writeln!(s, "- `{}` – `{}`: {:.4}", c.a, c.b, c.r);
+        }
+        let _ = writeln!(s);
+    }
+}
+
+/// The parameter table.
+fn parameters_section(s: &mut String, r: &Report) {
+    let _ = writeln!(s, "## Parameters (m, rad)\n");
+    let _ = writeln!(
+        s,
+        "| name | group | nominal | value | std | t | identified |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for p in &r.parameters {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {:.9} | {:.9} | {} | {} | {} |",
+            p.name,
+            p.group,
+            p.nominal,
+            p.value,
+            p.std
+                .map(|v| format!("{v:.3e}"))
+                .unwrap_or_else(|| "–".into()),
+            p.t.map(|v| format!("{v:.2}")).unwrap_or_else(|| "–".into()),
+            match (p.identified, p.dropped) {
+                (true, _) => "yes",
+                (false, Some("not_significant")) => "no (not significant)",
+                (false, Some(_)) => "no (numerical rank)",
+                (false, None) => "no",
+            }
+        );
+    }
+}
+
 /// The model selection, outlier and residual-diagnostics sections.
 fn selection_and_diagnostics(s: &mut String, r: &Report) {
     let sel = &r.selection;
@@ -369,32 +430,7 @@ pub fn markdown(r: &Report) -> String {
         "\n\"Before\" is the nominal model with only the base frame and the measured points fitted. Estimated measurement noise σ = {:.4} mm per coordinate.\n",
         id.sigma_mm
     );
-    let _ = writeln!(s, "## Identifiability\n");
-    let _ = writeln!(
-        s,
-        "Pseudo-rank {} (tolerance {:e} on |R_jj| of the scaled Jacobian); condition number of the scaled Jacobian of the identified parameters {:.1}.\n",
-        r.rank, r.rank_tolerance, r.condition_number
-    );
-    if r.unidentifiable.is_empty() {
-        let _ = writeln!(s, "All selected parameters are identifiable.\n");
-    } else {
-        let _ = writeln!(
-            s,
-            "Unidentifiable (kept at their start values): {}.\n",
-            r.unidentifiable
-                .iter()
-                .map(|n| format!("`{n}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    if !r.correlations.is_empty() {
-        let _ = writeln!(s, "Strongly correlated pairs (|r| > 0.95):\n");
-        for c in &r.correlations {
-            let _ = writeln!(s, "- `{}` – `{}`: {:.4}", c.a, c.b, c.r);
-        }
-        let _ = writeln!(s);
-    }
+    identifiability_section(&mut s, r);
     selection_and_diagnostics(&mut s, r);
     for w in &r.warnings {
         let _ = writeln!(s, "> warning ({}): {}\n", w.kind, w.message);
@@ -415,32 +451,7 @@ pub fn markdown(r: &Report) -> String {
             "The calibrated model is not purely kinematic: the gear, elasticity, eccentricity and backlash corrections cannot live in a URDF origin. They are in calibration.yaml (per joint) and calibrated.toml (every group); calibrated.urdf, when written (URDF input), holds the geometry only.\n"
         );
     }
-    let _ = writeln!(s, "## Parameters (m, rad)\n");
-    let _ = writeln!(
-        s,
-        "| name | group | nominal | value | std | t | identified |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
-    for p in &r.parameters {
-        let _ = writeln!(
-            s,
-            "| `{}` | {} | {:.9} | {:.9} | {} | {} | {} |",
-            p.name,
-            p.group,
-            p.nominal,
-            p.value,
-            p.std
-                .map(|v| format!("{v:.3e}"))
-                .unwrap_or_else(|| "–".into()),
-            p.t.map(|v| format!("{v:.2}")).unwrap_or_else(|| "–".into()),
-            match (p.identified, p.dropped) {
-                (true, _) => "yes",
-                (false, Some("not_significant")) => "no (not significant)",
-                (false, Some(_)) => "no (numerical rank)",
-                (false, None) => "no",
-            }
-        );
-    }
+    parameters_section(&mut s, r);
     let b = &r.base_frame;
     let _ = writeln!(
         s,
