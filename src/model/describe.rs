@@ -197,28 +197,33 @@ fn body_toml(b: &Body, link: bool) -> BodyToml {
     }
 }
 
+/// A joint of the description as a polygon joint (stiffness or compliance
+/// checked by [`RobotToml::check_stiffness`]).
+fn poly_joint(j: JointToml) -> PolyJoint {
+    PolyJoint {
+        name: j.name,
+        kind: j.kind,
+        point: Point3::from(j.point),
+        direction: Vector3::from(j.direction),
+        limits: j.limits,
+        gear: JointGear {
+            ratio: j.ratio.unwrap_or(1.0),
+            lead: j.lead,
+            compliance: match (j.stiffness, j.compliance) {
+                (Some(k), None) => 1.0 / k,
+                (None, Some(c)) => c,
+                _ => 0.0,
+            },
+            eccentricity: j.eccentricity.unwrap_or([0.0; 2]),
+            backlash: j.backlash.unwrap_or(0.0),
+        },
+        body: j.body.as_ref().map(body_of),
+    }
+}
+
 impl RobotToml {
-    /// Converts to a validated polygon model; `file` names the source in errors.
-    pub fn into_polygon(self, file: &str) -> Result<Polygon> {
-        let base = match &self.base {
-            Some(b) => {
-                if !b.xyz.iter().chain(&b.rpy).all(|v| v.is_finite()) {
-                    return Err(Error::description(
-                        file,
-                        "key 'base': values must be finite",
-                    ));
-                }
-                Frame::from_xyz_rpy(b.xyz, b.rpy)
-            }
-            None => Frame::identity(),
-        };
-        let mut links = Vec::new();
-        if let Some(r) = &self.root_link {
-            links.push(r.clone());
-            for j in &self.joints {
-                links.push(j.link.clone().unwrap_or_else(|| format!("{}_link", j.name)));
-            }
-        }
+    /// Either `stiffness` (positive, finite) or `compliance` per joint.
+    fn check_stiffness(&self, file: &str) -> Result<()> {
         for j in &self.joints {
             match (j.stiffness, j.compliance) {
                 (Some(_), Some(_)) => {
@@ -242,6 +247,31 @@ impl RobotToml {
                 _ => {}
             }
         }
+        Ok(())
+    }
+
+    /// Converts to a validated polygon model; `file` names the source in errors.
+    pub fn into_polygon(self, file: &str) -> Result<Polygon> {
+        let base = match &self.base {
+            Some(b) => {
+                if !b.xyz.iter().chain(&b.rpy).all(|v| v.is_finite()) {
+                    return Err(Error::description(
+                        file,
+                        "key 'base': values must be finite",
+                    ));
+                }
+                Frame::from_xyz_rpy(b.xyz, b.rpy)
+            }
+            None => Frame::identity(),
+        };
+        let mut links = Vec::new();
+        if let Some(r) = &self.root_link {
+            links.push(r.clone());
+            for j in &self.joints {
+                links.push(j.link.clone().unwrap_or_else(|| format!("{}_link", j.name)));
+            }
+        }
+        self.check_stiffness(file)?;
         let index = |name: &str, key: &str| {
             self.joints
                 .iter()
@@ -260,29 +290,7 @@ impl RobotToml {
         }
         let mut p = Polygon {
             name: self.name,
-            joints: self
-                .joints
-                .into_iter()
-                .map(|j| PolyJoint {
-                    name: j.name,
-                    kind: j.kind,
-                    point: Point3::from(j.point),
-                    direction: Vector3::from(j.direction),
-                    limits: j.limits,
-                    gear: JointGear {
-                        ratio: j.ratio.unwrap_or(1.0),
-                        lead: j.lead,
-                        compliance: match (j.stiffness, j.compliance) {
-                            (Some(k), None) => 1.0 / k,
-                            (None, Some(c)) => c,
-                            _ => 0.0,
-                        },
-                        eccentricity: j.eccentricity.unwrap_or([0.0; 2]),
-                        backlash: j.backlash.unwrap_or(0.0),
-                    },
-                    body: j.body.as_ref().map(body_of),
-                })
-                .collect(),
+            joints: self.joints.into_iter().map(poly_joint).collect(),
             tools: self
                 .tool
                 .into_iter()
