@@ -108,28 +108,7 @@ fn run(
         .map(|&i| pools.identification[i].clone())
         .collect();
     let sigma = measuring_sigma_um(sc, &nominal_obs);
-    let p_nom = sc.model.params.nominal();
-    let mut nominal = Vec::new();
-    let mut final_corr = (Vec::new(), Vec::new());
-    for &code in &sc.identify.codes {
-        let (ci, ids, corr) = analyse(
-            &sc.model,
-            &p_nom,
-            &nominal_obs,
-            code,
-            sc.identify.rank_tolerance,
-            sigma,
-        )?;
-        if code == sc.identify.compensation {
-            final_corr = (
-                ids.iter()
-                    .map(|&i| sc.model.params.params[i].name.clone())
-                    .collect(),
-                corr,
-            );
-        }
-        nominal.push(ci);
-    }
+    let (nominal, final_corr) = nominal_identifiability(sc, &nominal_obs, sigma)?;
     // 2. The robots' settled states, once.
     let states: Vec<RobotStates> = (0..robots as u64)
         .into_par_iter()
@@ -140,56 +119,12 @@ fn run(
         .map(|st| measure_robot(sc, st, &sc.cell.campaign(st.index), "study.noise.default"))
         .collect();
     // 3. Identifiability at the identified parameters of each robot.
-    let codes: Vec<CodeEntry> = sc
-        .identify
-        .codes
-        .iter()
-        .zip(nominal)
-        .map(|(&code, nominal)| {
-            let per: Vec<CodeIdentifiability> = measured
-                .par_iter()
-                .filter_map(|m| {
-                    let ident = subset(&m.pool, &chosen);
-                    let opts = sc.calibrate_options(code);
-                    let cal = calibrate(sc.model.clone(), &ident, &[], &opts).ok()?;
-                    analyse(
-                        &cal.model,
-                        &cal.p,
-                        &cal.ident,
-                        code,
-                        sc.identify.rank_tolerance,
-                        sigma,
-                    )
-                    .ok()
-                    .map(|a| a.0)
-                })
-                .collect();
-            CodeEntry {
-                at_robots: at_robots(code, &per),
-                nominal,
-            }
-        })
-        .collect();
+    let codes = robots_identifiability(sc, &measured, &chosen, nominal, sigma);
     // 4. Sweeps and 5. the spread diagnosis.
     let pose = pose_sweep(sc, &pools, &measured)?;
     let noise = noise_sweep(sc, &states, &chosen);
     let spread = diagnose(sc, &poses, 0)?;
-    let dopt: Vec<&PosePoint> = pose.iter().filter(|p| p.selection == "d-optimal").collect();
-    let best = dopt
-        .iter()
-        .map(|p| p.accuracy.mean_mm)
-        .fold(f64::INFINITY, f64::min);
-    let (target, from) = match target_mm {
-        Some(t) => (t, "--target-mm".to_string()),
-        None => (
-            1.1 * best,
-            "1.1 × the smallest mean error of the sweep".to_string(),
-        ),
-    };
-    let recommended = dopt
-        .iter()
-        .find(|p| p.accuracy.mean_mm <= target)
-        .map(|p| p.poses);
+    let (recommended, target, from) = recommend(&pose, target_mm);
     let s = Study {
         scenario: sc.name.clone(),
         seed: sc.cell.seed,
@@ -211,11 +146,104 @@ fn run(
     Ok((s, files))
 }
 
-fn render(
+/// The correlations of the final code's identified parameters (names,
+/// matrix).
+type Correlations = (Vec<String>, Vec<Vec<f64>>);
+
+/// Identifiability of every code at the nominal model on the selected poses.
+fn nominal_identifiability(
     sc: &Scenario,
-    s: &Study,
-    corr: &(Vec<String>, Vec<Vec<f64>>),
-) -> Result<Vec<(String, String)>> {
+    nominal_obs: &[Observation],
+    sigma: f64,
+) -> Result<(Vec<CodeIdentifiability>, Correlations)> {
+    let p_nom = sc.model.params.nominal();
+    let mut nominal = Vec::new();
+    let mut final_corr = (Vec::new(), Vec::new());
+    for &code in &sc.identify.codes {
+        let (ci, ids, corr) = analyse(
+            &sc.model,
+            &p_nom,
+            nominal_obs,
+            code,
+            sc.identify.rank_tolerance,
+            sigma,
+        )?;
+        if code == sc.identify.compensation {
+            final_corr = (
+                ids.iter()
+                    .map(|&i| sc.model.params.params[i].name.clone())
+                    .collect(),
+                corr,
+            );
+        }
+        nominal.push(ci);
+    }
+    Ok((nominal, final_corr))
+}
+
+/// Identifiability at the identified parameters of each robot, per code.
+fn robots_identifiability(
+    sc: &Scenario,
+    measured: &[Measured],
+    chosen: &[usize],
+    nominal: Vec<CodeIdentifiability>,
+    sigma: f64,
+) -> Vec<CodeEntry> {
+    sc.identify
+        .codes
+        .iter()
+        .zip(nominal)
+        .map(|(&code, nominal)| {
+            let per: Vec<CodeIdentifiability> = measured
+                .par_iter()
+                .filter_map(|m| {
+                    let ident = subset(&m.pool, chosen);
+                    let opts = sc.calibrate_options(code);
+                    let cal = calibrate(sc.model.clone(), &ident, &[], &opts).ok()?;
+                    analyse(
+                        &cal.model,
+                        &cal.p,
+                        &cal.ident,
+                        code,
+                        sc.identify.rank_tolerance,
+                        sigma,
+                    )
+                    .ok()
+                    .map(|a| a.0)
+                })
+                .collect();
+            CodeEntry {
+                at_robots: at_robots(code, &per),
+                nominal,
+            }
+        })
+        .collect()
+}
+
+/// The recommended pose count: the smallest D-optimal count whose mean error
+/// is within the target (`--target-mm`, else 1.1 × the sweep's best); with
+/// the target and where it came from.
+fn recommend(pose: &[PosePoint], target_mm: Option<f64>) -> (Option<usize>, f64, String) {
+    let dopt: Vec<&PosePoint> = pose.iter().filter(|p| p.selection == "d-optimal").collect();
+    let best = dopt
+        .iter()
+        .map(|p| p.accuracy.mean_mm)
+        .fold(f64::INFINITY, f64::min);
+    let (target, from) = match target_mm {
+        Some(t) => (t, "--target-mm".to_string()),
+        None => (
+            1.1 * best,
+            "1.1 × the smallest mean error of the sweep".to_string(),
+        ),
+    };
+    let recommended = dopt
+        .iter()
+        .find(|p| p.accuracy.mean_mm <= target)
+        .map(|p| p.poses);
+    (recommended, target, from)
+}
+
+fn render(sc: &Scenario, s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
     let json =
         serde_json::to_string_pretty(s).map_err(|e| Error::Numerics(format!("JSON: {e}")))? + "\n";
     let mut files = vec![
@@ -241,7 +269,7 @@ fn sweep_series(s: &Study, sel: &str, label: &str, f: &dyn Fn(&PosePoint) -> f64
 }
 
 /// The pose, O1 and noise sweeps and the correlation heat map.
-fn figures(s: &Study, corr: &(Vec<String>, Vec<Vec<f64>>)) -> Result<Vec<(String, String)>> {
+fn figures(s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
     let pose_svg = lines(
         &format!(
             "{}: verification error vs identification poses (code {})",
