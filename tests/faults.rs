@@ -158,3 +158,55 @@ fn a_directory_in_the_way_is_replaced_with_the_set() {
     );
     assert_eq!(names(tmp.path()), ["cal", "sim.csv"]);
 }
+
+/// Two calibrations into one directory at the same time: both finish, and
+/// the directory holds one of the two sets whole (the report's code in
+/// report.json and report.md agree), no temporary left.
+#[test]
+fn two_runs_into_one_directory_do_not_mix() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = root().join("scenarios/six_axis.toml");
+    let csv = tmp.path().join("sim.csv");
+    let (ok, _, err) = common::bench(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--poses",
+        "40",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let robot = root().join("scenarios/robots/six_axis.toml");
+    let out = tmp.path().join("cal");
+    for _ in 0..3 {
+        let spawn = |code: &str| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+                .args(["calibrate", "--robot", robot.to_str().unwrap(), "--data"])
+                .arg(&csv)
+                .args(["--groups", code, "--out"])
+                .arg(&out)
+                .output()
+                .unwrap()
+        };
+        let (a, b) = std::thread::scope(|s| {
+            let a = s.spawn(|| spawn("00001"));
+            let b = s.spawn(|| spawn("00101"));
+            (a.join().unwrap(), b.join().unwrap())
+        });
+        for o in [&a, &b] {
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        let r = common::report(&out);
+        let code = r["code"].as_str().unwrap().to_string();
+        let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(
+            md.contains(&format!("code `{code}`")),
+            "mixed set: json {code}"
+        );
+        assert_eq!(
+            names(tmp.path()),
+            ["cal", "sim.csv"],
+            "a temporary was left"
+        );
+    }
+}

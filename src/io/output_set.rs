@@ -131,10 +131,15 @@ pub fn commit(dir: &Path, files: &[(String, String)], owned: &[&str]) -> Result<
         return Err(e);
     }
     if !dir.exists() {
-        return std::fs::rename(&tmp, dir).map_err(|e| {
-            remove(&tmp);
-            io(dir, e)
-        });
+        match std::fs::rename(&tmp, dir) {
+            Ok(()) => return Ok(()),
+            // Another run created it meanwhile: replace its set below.
+            Err(_) if dir.is_dir() => {}
+            Err(e) => {
+                remove(&tmp);
+                return Err(io(dir, e));
+            }
+        }
     }
     // `old` receives the previous set: swapped in one step where the system
     // can, else moved aside and replaced (a moment without `dir`).
