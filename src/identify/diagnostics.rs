@@ -114,125 +114,160 @@ pub fn diagnose(
     } else {
         (res.iter().map(|v| v * v).sum::<f64>() / res.len() as f64).sqrt() * 1e3
     };
-    let mut previous_move = Vec::new();
-    for (j, name) in names.iter().enumerate() {
-        // ∂x/∂q_j at every pose: central differences of the prediction.
-        let h = 1e-6;
-        let shifted = |d: f64| {
-            let o: Vec<Observation> = eval
-                .iter()
-                .map(|o| {
-                    let mut o = o.clone();
-                    o.q[j] += d;
-                    o
-                })
-                .collect();
-            let mut r = Vec::new();
-            CalibrationProblem::new(model, &o).residuals_m(p, &mut r);
-            r
-        };
-        let (rp, rm) = (shifted(h), shifted(-h));
-        let (mut sgr, mut sgg, mut g2, mut n, mut poses) = (0.0, 0.0, 0.0, 0usize, 0usize);
-        let mut used = Vec::new();
-        for (i, o) in eval.iter().enumerate() {
-            let Some(prev) = &previous[i] else { continue };
-            let dq = o.q[j] - prev[j];
-            if dq.abs() < 1e-9 {
-                continue;
-            }
-            let s = dq.signum();
-            poses += 1;
-            let r0 = first_row[i];
-            for c in r0..r0 + 3 * o.measured() {
-                let g = s * (rp[c] - rm[c]) / (2.0 * h);
-                sgr += g * res[c];
-                sgg += g * g;
-                used.push((c, g));
-            }
-            for pt in 0..o.measured() {
-                let c = r0 + 3 * pt;
-                g2 += (0..3)
-                    .map(|a| ((rp[c + a] - rm[c + a]) / (2.0 * h)).powi(2))
-                    .sum::<f64>();
-                n += 1;
-            }
-        }
-        if poses < 3 || sgg <= 0.0 {
-            previous_move.push(PreviousMove {
-                joint: name.clone(),
-                lag: 0.0,
-                effect_mm: 0.0,
-                noise_mm: 0.0,
-                residual_mm,
-                poses,
-                flagged: false,
-            });
-            continue;
-        }
-        // A joint stopped b behind its move is at q − b s: the measured point is
-        // x(q) − b s g, so the residual (predicted − measured) is r ≈ b s g.
-        let b = sgr / sgg;
-        let rss: f64 = used.iter().map(|&(c, g)| (res[c] - b * g).powi(2)).sum();
-        let var = rss / (used.len().saturating_sub(1).max(1)) as f64;
-        let se = (var / sgg).sqrt();
-        let gr = (g2 / n as f64).sqrt();
-        let (effect, noise) = (b.abs() * gr * 1e3, se * gr * 1e3);
-        previous_move.push(PreviousMove {
-            joint: name.clone(),
-            lag: b,
-            effect_mm: effect,
-            noise_mm: noise,
-            residual_mm,
-            poses,
-            flagged: effect > (PREVIOUS_MOVE_FACTOR * noise).max(PREVIOUS_MOVE_SHARE * residual_mm),
-        });
-    }
-    let mut joint_trend = Vec::new();
-    for (j, name) in names.iter().enumerate() {
-        let (lo, hi) = eval
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, o| {
-                (a.0.min(o.q[j]), a.1.max(o.q[j]))
-            });
-        if !(lo.is_finite() && hi > lo) {
-            joint_trend.push(JointTrend {
-                joint: name.clone(),
-                bins: Vec::new(),
-            });
-            continue;
-        }
-        let w = (hi - lo) / TREND_BINS as f64;
-        let mut sum = [0.0; TREND_BINS];
-        let mut cnt = [0usize; TREND_BINS];
-        let mut k = 0;
-        for o in eval {
-            let b = (((o.q[j] - lo) / w) as usize).min(TREND_BINS - 1);
-            for _ in 0..o.measured() {
-                sum[b] += norms[k];
-                cnt[b] += 1;
-                k += 1;
-            }
-        }
-        joint_trend.push(JointTrend {
-            joint: name.clone(),
-            bins: (0..TREND_BINS)
-                .map(|b| TrendBin {
-                    from: lo + w * b as f64,
-                    to: lo + w * (b + 1) as f64,
-                    mean_mm: if cnt[b] > 0 {
-                        sum[b] / cnt[b] as f64 * 1e3
-                    } else {
-                        f64::NAN
-                    },
-                    n: cnt[b],
-                })
-                .collect(),
-        });
-    }
+    let ctx = Residuals {
+        res: &res,
+        first_row: &first_row,
+        residual_mm,
+    };
+    let previous_move = names
+        .iter()
+        .enumerate()
+        .map(|(j, name)| previous_move(model, p, eval, previous, &ctx, j, name))
+        .collect();
+    let joint_trend = names
+        .iter()
+        .enumerate()
+        .map(|(j, name)| joint_trend(eval, &norms, j, name))
+        .collect();
     Diagnostics {
         evaluated: evaluated.to_string(),
         previous_move,
         joint_trend,
+    }
+}
+
+/// The residuals of the evaluated poses: stacked (m), the row of every
+/// pose's first coordinate, and their RMS (mm).
+struct Residuals<'a> {
+    res: &'a [f64],
+    first_row: &'a [usize],
+    residual_mm: f64,
+}
+
+/// The previous-move regression of joint `j` (see the module documentation).
+fn previous_move(
+    model: &KinematicModel,
+    p: &[f64],
+    eval: &[Observation],
+    previous: &[Option<Vec<f64>>],
+    ctx: &Residuals<'_>,
+    j: usize,
+    name: &str,
+) -> PreviousMove {
+    // ∂x/∂q_j at every pose: central differences of the prediction.
+    let h = 1e-6;
+    let shifted = |d: f64| {
+        let o: Vec<Observation> = eval
+            .iter()
+            .map(|o| {
+                let mut o = o.clone();
+                o.q[j] += d;
+                o
+            })
+            .collect();
+        let mut r = Vec::new();
+        CalibrationProblem::new(model, &o).residuals_m(p, &mut r);
+        r
+    };
+    let (rp, rm) = (shifted(h), shifted(-h));
+    let (mut sgr, mut sgg, mut g2, mut n, mut poses) = (0.0, 0.0, 0.0, 0usize, 0usize);
+    let mut used = Vec::new();
+    for (i, o) in eval.iter().enumerate() {
+        let Some(prev) = &previous[i] else { continue };
+        let dq = o.q[j] - prev[j];
+        if dq.abs() < 1e-9 {
+            continue;
+        }
+        let s = dq.signum();
+        poses += 1;
+        let r0 = ctx.first_row[i];
+        for c in r0..r0 + 3 * o.measured() {
+            let g = s * (rp[c] - rm[c]) / (2.0 * h);
+            sgr += g * ctx.res[c];
+            sgg += g * g;
+            used.push((c, g));
+        }
+        for pt in 0..o.measured() {
+            let c = r0 + 3 * pt;
+            g2 += (0..3)
+                .map(|a| ((rp[c + a] - rm[c + a]) / (2.0 * h)).powi(2))
+                .sum::<f64>();
+            n += 1;
+        }
+    }
+    if poses < 3 || sgg <= 0.0 {
+        return PreviousMove {
+            joint: name.to_string(),
+            lag: 0.0,
+            effect_mm: 0.0,
+            noise_mm: 0.0,
+            residual_mm: ctx.residual_mm,
+            poses,
+            flagged: false,
+        };
+    }
+    // A joint stopped b behind its move is at q − b s: the measured point is
+    // x(q) − b s g, so the residual (predicted − measured) is r ≈ b s g.
+    let b = sgr / sgg;
+    let rss: f64 = used
+        .iter()
+        .map(|&(c, g)| (ctx.res[c] - b * g).powi(2))
+        .sum();
+    let var = rss / (used.len().saturating_sub(1).max(1)) as f64;
+    let se = (var / sgg).sqrt();
+    let gr = (g2 / n as f64).sqrt();
+    let (effect, noise) = (b.abs() * gr * 1e3, se * gr * 1e3);
+    PreviousMove {
+        joint: name.to_string(),
+        lag: b,
+        effect_mm: effect,
+        noise_mm: noise,
+        residual_mm: ctx.residual_mm,
+        poses,
+        flagged: effect > (PREVIOUS_MOVE_FACTOR * noise).max(PREVIOUS_MOVE_SHARE * ctx.residual_mm),
+    }
+}
+
+/// The mean error norm of the poses in each of [`TREND_BINS`] bins of joint
+/// `j`'s value.
+fn joint_trend(eval: &[Observation], norms: &[f64], j: usize, name: &str) -> JointTrend {
+    let (lo, hi) = eval
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, o| {
+            (a.0.min(o.q[j]), a.1.max(o.q[j]))
+        });
+    if !(lo.is_finite() && hi > lo) {
+        return JointTrend {
+            joint: name.to_string(),
+            bins: Vec::new(),
+        };
+    }
+    let w = (hi - lo) / TREND_BINS as f64;
+    let mut sum = [0.0; TREND_BINS];
+    let mut cnt = [0usize; TREND_BINS];
+    let mut k = 0;
+    for o in eval {
+        let b = (((o.q[j] - lo) / w) as usize).min(TREND_BINS - 1);
+        for _ in 0..o.measured() {
+            sum[b] += norms[k];
+            cnt[b] += 1;
+            k += 1;
+        }
+    }
+    JointTrend {
+        joint: name.to_string(),
+        bins: (0..TREND_BINS)
+            .map(|b| TrendBin {
+                from: lo + w * b as f64,
+                to: lo + w * (b + 1) as f64,
+                mean_mm: if cnt[b] > 0 {
+                    sum[b] / cnt[b] as f64 * 1e3
+                } else {
+                    f64::NAN
+                },
+                n: cnt[b],
+            })
+            .collect(),
     }
 }
 
