@@ -131,6 +131,72 @@ fn score(cands: &[Candidate], results: &[Vec<Option<(f64, f64)>>]) -> Vec<Candid
     scores
 }
 
+/// The (training, held-out) poses of every fold.
+fn fold_sets(ident: &[Observation], cv: &CvOptions) -> Vec<(Vec<Observation>, Vec<Observation>)> {
+    let fold = folds(ident.len(), cv.folds, cv.seed);
+    (0..cv.folds)
+        .map(|f| {
+            let (mut train, mut held) = (Vec::new(), Vec::new());
+            for (o, &fi) in ident.iter().zip(&fold) {
+                if fi == f {
+                    held.push(o.clone());
+                } else {
+                    train.push(o.clone());
+                }
+            }
+            (train, held)
+        })
+        .collect()
+}
+
+/// The lowest mean held-out RMS among the candidates fitted on every fold,
+/// then the one-standard-error rule toward fewer parameters (and a larger
+/// k): the chosen candidate's index and why.
+fn one_se_choice(scores: &[CandidateScore], folds: usize) -> Result<(usize, String)> {
+    let ok: Vec<usize> = (0..scores.len())
+        .filter(|&i| scores[i].failed_folds == 0 && scores[i].cv_rms_mm.is_finite())
+        .collect();
+    let Some(&best) = ok
+        .iter()
+        .min_by(|&&a, &&b| scores[a].cv_rms_mm.total_cmp(&scores[b].cv_rms_mm))
+    else {
+        return Err(Error::Identification(
+            "cross-validation: no candidate model could be fitted on every fold".into(),
+        ));
+    };
+    let limit = scores[best].cv_rms_mm + scores[best].cv_se_mm;
+    let chosen = ok
+        .iter()
+        .copied()
+        .filter(|&i| scores[i].cv_rms_mm <= limit)
+        .min_by(|&a, &b| {
+            scores[a]
+                .rank
+                .total_cmp(&scores[b].rank)
+                .then(scores[b].k.total_cmp(&scores[a].k))
+                .then(a.cmp(&b))
+        })
+        .unwrap_or(best);
+    let reason = if chosen == best {
+        format!(
+            "lowest {}-fold cross-validated prediction RMS ({:.4} ± {:.4} mm), and no simpler candidate within one standard error",
+            folds, scores[best].cv_rms_mm, scores[best].cv_se_mm
+        )
+    } else {
+        format!(
+            "one-standard-error rule: {:.4} mm ({:.1} parameters) is within one standard error of the lowest {}-fold cross-validated RMS {:.4} ± {:.4} mm ({}, {:.1} parameters)",
+            scores[chosen].cv_rms_mm,
+            scores[chosen].rank,
+            folds,
+            scores[best].cv_rms_mm,
+            scores[best].cv_se_mm,
+            scores[best].name,
+            scores[best].rank
+        )
+    };
+    Ok((chosen, reason))
+}
+
 /// Cross-validates every candidate (`groups × k_grid`) and picks one.
 /// Returns the chosen candidate and the selection record.
 pub fn cross_validate(
@@ -152,20 +218,7 @@ pub fn cross_validate(
             "cross-validation needs at least one candidate".into(),
         ));
     }
-    let fold = folds(ident.len(), cv.folds, cv.seed);
-    let sets: Vec<(Vec<Observation>, Vec<Observation>)> = (0..cv.folds)
-        .map(|f| {
-            let (mut train, mut held) = (Vec::new(), Vec::new());
-            for (o, &fi) in ident.iter().zip(&fold) {
-                if fi == f {
-                    held.push(o.clone());
-                } else {
-                    train.push(o.clone());
-                }
-            }
-            (train, held)
-        })
-        .collect();
+    let sets = fold_sets(ident, cv);
     // Per fold and code: register once, then walk the k grid upward, each
     // candidate going on from the previous one's fit (a larger k only drops
     // more), so that a k that drops nothing new costs no fit.
@@ -215,47 +268,7 @@ pub fn cross_validate(
         }
     }
     let scores = score(&cands, &results);
-    let ok: Vec<usize> = (0..scores.len())
-        .filter(|&i| scores[i].failed_folds == 0 && scores[i].cv_rms_mm.is_finite())
-        .collect();
-    let Some(&best) = ok
-        .iter()
-        .min_by(|&&a, &&b| scores[a].cv_rms_mm.total_cmp(&scores[b].cv_rms_mm))
-    else {
-        return Err(Error::Identification(
-            "cross-validation: no candidate model could be fitted on every fold".into(),
-        ));
-    };
-    let limit = scores[best].cv_rms_mm + scores[best].cv_se_mm;
-    let chosen = ok
-        .iter()
-        .copied()
-        .filter(|&i| scores[i].cv_rms_mm <= limit)
-        .min_by(|&a, &b| {
-            scores[a]
-                .rank
-                .total_cmp(&scores[b].rank)
-                .then(scores[b].k.total_cmp(&scores[a].k))
-                .then(a.cmp(&b))
-        })
-        .unwrap_or(best);
-    let reason = if chosen == best {
-        format!(
-            "lowest {}-fold cross-validated prediction RMS ({:.4} ± {:.4} mm), and no simpler candidate within one standard error",
-            cv.folds, scores[best].cv_rms_mm, scores[best].cv_se_mm
-        )
-    } else {
-        format!(
-            "one-standard-error rule: {:.4} mm ({:.1} parameters) is within one standard error of the lowest {}-fold cross-validated RMS {:.4} ± {:.4} mm ({}, {:.1} parameters)",
-            scores[chosen].cv_rms_mm,
-            scores[chosen].rank,
-            cv.folds,
-            scores[best].cv_rms_mm,
-            scores[best].cv_se_mm,
-            scores[best].name,
-            scores[best].rank
-        )
-    };
+    let (chosen, reason) = one_se_choice(&scores, cv.folds)?;
     Ok((
         cands[chosen],
         Selection {
