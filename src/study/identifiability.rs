@@ -78,6 +78,48 @@ fn jacobian(
     DMatrix::from_fn(jac.nrows(), jac.ncols(), |i, j| jac[(i, j)])
 }
 
+/// Dependent combinations: each dependent column `k` of `j` as the
+/// least-squares combination of the identified ones `ji`, `J_d ≈ J_I c`,
+/// i.e. the direction `e_d − Σ c_i e_i` (scale units) that changes nothing
+/// at the TCP, written with the components of at least a tenth of its norm.
+fn null_space(
+    model: &KinematicModel,
+    j: &DMatrix<f64>,
+    ji: &DMatrix<f64>,
+    inv: &DMatrix<f64>,
+    cols: &[usize],
+    identified: &[usize],
+    dependent: &[usize],
+) -> Vec<String> {
+    dependent
+        .iter()
+        .map(|&k| {
+            let jd = j.column(k);
+            let c = inv * (ji.transpose() * jd);
+            let mut comps: Vec<(f64, usize)> = std::iter::once((1.0, cols[k]))
+                .chain(identified.iter().enumerate().map(|(a, &pi)| (-c[a], pi)))
+                .collect();
+            let norm = comps.iter().map(|(v, _)| v * v).sum::<f64>().sqrt();
+            comps.retain(|(v, _)| v.abs() >= 0.1 * norm);
+            comps.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
+            let sign = comps.first().map_or(1.0, |c| c.0.signum());
+            comps
+                .iter()
+                .enumerate()
+                .map(|(n, (v, pi))| {
+                    let v = v * sign / norm;
+                    let name = &model.params.params[*pi].name;
+                    match (n, v < 0.0) {
+                        (0, _) => format!("{v:.2} {name}"),
+                        (_, true) => format!(" − {:.2} {name}", -v),
+                        (_, false) => format!(" + {v:.2} {name}"),
+                    }
+                })
+                .collect::<String>()
+        })
+        .collect()
+}
+
 /// Identifiability of `code` at parameters `p` of `model` on `obs`, with
 /// measuring noise `sigma_um` per coordinate (µm). Also returns the
 /// identified parameter indices and their correlation matrix.
@@ -111,37 +153,7 @@ pub fn analyse(
     let jif = faer::Mat::from_fn(ji.nrows(), ji.ncols(), |a, b| ji[(a, b)]);
     let invf = inverse_normal(jif.as_ref(), tolerance)?;
     let inv = DMatrix::from_fn(invf.nrows(), invf.ncols(), |a, b| invf[(a, b)]);
-    // Dependent combinations: each dependent column as the least-squares
-    // combination of the identified ones, `J_d ≈ J_I c`, i.e. the direction
-    // `e_d − Σ c_i e_i` (scale units) that changes nothing at the TCP.
-    let null_space = h
-        .dependent()
-        .iter()
-        .map(|&k| {
-            let jd = j.column(k);
-            let c = &inv * (ji.transpose() * jd);
-            let mut comps: Vec<(f64, usize)> = std::iter::once((1.0, cols[k]))
-                .chain(identified.iter().enumerate().map(|(a, &pi)| (-c[a], pi)))
-                .collect();
-            let norm = comps.iter().map(|(v, _)| v * v).sum::<f64>().sqrt();
-            comps.retain(|(v, _)| v.abs() >= 0.1 * norm);
-            comps.sort_by(|a, b| b.0.abs().total_cmp(&a.0.abs()));
-            let sign = comps.first().map_or(1.0, |c| c.0.signum());
-            comps
-                .iter()
-                .enumerate()
-                .map(|(n, (v, pi))| {
-                    let v = v * sign / norm;
-                    let name = &model.params.params[*pi].name;
-                    match (n, v < 0.0) {
-                        (0, _) => format!("{v:.2} {name}"),
-                        (_, true) => format!(" − {:.2} {name}", -v),
-                        (_, false) => format!(" + {v:.2} {name}"),
-                    }
-                })
-                .collect::<String>()
-        })
-        .collect();
+    let null_space = null_space(model, &j, &ji, &inv, &cols, &identified, &h.dependent());
     let predicted_std = identified
         .iter()
         .enumerate()
