@@ -157,9 +157,15 @@ pub fn grouped_order(names: &[String]) -> Vec<usize> {
             .iter()
             .position(|k| last == *k || (*k == "coupling" && last.starts_with(k)))
             .unwrap_or(KINDS.len());
-        // A beam (`j2.s.k_xy`) after the joint's own parameters.
+        // A beam (`j2.s.k_xy`) after the joint's own parameters; the
+        // measured points one by one (`tool.r1.x`, `.y`, `.z`, then `r2`).
         let beam = name.matches('.').count() > 1 && group == 1;
-        (group, joint, beam, kind, name.to_string())
+        let point = if group == 2 {
+            name.split('.').nth(1).unwrap_or("").to_string()
+        } else {
+            String::new()
+        };
+        (group, joint, point, beam, kind, name.to_string())
     };
     let mut order: Vec<usize> = (0..names.len()).collect();
     order.sort_by_key(|&i| key(&names[i]));
@@ -307,6 +313,8 @@ mod tests {
             "j2.s.k_xy",
             "j2.coupling3",
             "j1.d",
+            "tool.r2.x",
+            "tool.tcp.y",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -325,7 +333,9 @@ mod tests {
                 "j2.compliance",
                 "j2.s.k_xy",
                 "j10.theta",
-                "tool.tcp.x"
+                "tool.r2.x",
+                "tool.tcp.x",
+                "tool.tcp.y"
             ]
         );
     }
