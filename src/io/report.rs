@@ -288,6 +288,37 @@ fn parameters_section(s: &mut String, r: &Report) {
     }
 }
 
+/// The outlier table, when there are outliers.
+fn outliers_section(s: &mut String, r: &Report) {
+    if !r.outliers.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Outliers (|studentized residual| > {})\n",
+            r.outlier_threshold
+        );
+        let mut t = Table::new(&[
+            "file",
+            "line",
+            "point",
+            "studentized",
+            "residual (mm)",
+            "removed",
+        ]);
+        for o in &r.outliers {
+            t.row(vec![
+                o.file.to_string(),
+                o.line.to_string(),
+                o.point.to_string(),
+                format!("{:.2}", o.studentized),
+                format!("{:.4}", o.residual_mm),
+                if o.removed { "yes" } else { "no" }.to_string(),
+            ]);
+        }
+        s.push_str(&t.markdown());
+        let _ = writeln!(s);
+    }
+}
+
 /// The model selection, outlier and residual-diagnostics sections.
 fn selection_and_diagnostics(s: &mut String, r: &Report) {
     let sel = &r.selection;
@@ -332,33 +363,7 @@ fn selection_and_diagnostics(s: &mut String, r: &Report) {
             dropped.join(", ")
         );
     }
-    if !r.outliers.is_empty() {
-        let _ = writeln!(
-            s,
-            "## Outliers (|studentized residual| > {})\n",
-            r.outlier_threshold
-        );
-        let mut t = Table::new(&[
-            "file",
-            "line",
-            "point",
-            "studentized",
-            "residual (mm)",
-            "removed",
-        ]);
-        for o in &r.outliers {
-            t.row(vec![
-                o.file.to_string(),
-                o.line.to_string(),
-                o.point.to_string(),
-                format!("{:.2}", o.studentized),
-                format!("{:.4}", o.residual_mm),
-                if o.removed { "yes" } else { "no" }.to_string(),
-            ]);
-        }
-        s.push_str(&t.markdown());
-        let _ = writeln!(s);
-    }
+    outliers_section(s, r);
     let d = &r.diagnostics;
     if !d.previous_move.is_empty() {
         let _ = writeln!(

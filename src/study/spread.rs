@@ -179,6 +179,43 @@ fn effect(obs: &[Observation], a: &Calibration, cols: &[usize], pb_: &[f64]) -> 
     (e.norm_squared() / points as f64).sqrt() * 1e-3
 }
 
+/// The zero-offset column of every joint in the reference calibration and
+/// the parameters with only the zero offsets re-identified on each campaign.
+type Offsets = (Vec<Option<usize>>, Vec<Vec<f64>>);
+
+/// Every campaign's zero offsets, re-identified on the reference model
+/// `ref_cal` with all its other parameters kept.
+fn campaign_offsets(
+    sc: &Scenario,
+    ref_cal: &Calibration,
+    obs: &[Vec<Observation>],
+) -> Result<Offsets> {
+    use rayon::prelude::*;
+    let n = sc.model.chain.dof();
+    let offset_cols: Vec<Option<usize>> = (0..n)
+        .map(|j| {
+            let name = match sc.model.polygon.joints[j].kind {
+                crate::model::polygon::JointKind::Revolute => format!("j{}.theta", j + 1),
+                crate::model::polygon::JointKind::Prismatic => format!("j{}.d", j + 1),
+            };
+            ref_cal.model.params.index_of(&name)
+        })
+        .collect();
+    let free: Vec<usize> = offset_cols.iter().flatten().copied().collect();
+    let offsets: Vec<Vec<f64>> = obs
+        .par_iter()
+        .map(|o| {
+            let pb = CalibrationProblem::new(&ref_cal.model, o);
+            let opts = GnOptions {
+                rank_tolerance: sc.identify.rank_tolerance,
+                ..GnOptions::default()
+            };
+            crate::identify::gauss_newton::identify(&pb, &ref_cal.p, &free, &opts).map(|r| r.p)
+        })
+        .collect::<Result<_>>()?;
+    Ok((offset_cols, offsets))
+}
+
 /// Diagnoses robot `robot` of `sc` with its planned poses.
 pub fn diagnose(sc: &Scenario, poses: &PoseSets, robot: u64) -> Result<Spread> {
     use rayon::prelude::*;
@@ -213,27 +250,7 @@ pub fn diagnose(sc: &Scenario, poses: &PoseSets, robot: u64) -> Result<Spread> {
     let reference = &obs[2];
     // Zero offsets re-identified per campaign on the reference model.
     let ref_cal = &cals[2];
-    let offset_cols: Vec<Option<usize>> = (0..n)
-        .map(|j| {
-            let name = match sc.model.polygon.joints[j].kind {
-                crate::model::polygon::JointKind::Revolute => format!("j{}.theta", j + 1),
-                crate::model::polygon::JointKind::Prismatic => format!("j{}.d", j + 1),
-            };
-            ref_cal.model.params.index_of(&name)
-        })
-        .collect();
-    let free: Vec<usize> = offset_cols.iter().flatten().copied().collect();
-    let offsets: Vec<Vec<f64>> = obs
-        .par_iter()
-        .map(|o| {
-            let pb = CalibrationProblem::new(&ref_cal.model, o);
-            let opts = GnOptions {
-                rank_tolerance: sc.identify.rank_tolerance,
-                ..GnOptions::default()
-            };
-            crate::identify::gauss_newton::identify(&pb, &ref_cal.p, &free, &opts).map(|r| r.p)
-        })
-        .collect::<Result<_>>()?;
+    let (offset_cols, offsets) = campaign_offsets(sc, ref_cal, &obs)?;
     let joints: Vec<JointSpread> = (0..n)
         .map(|j| {
             let pair_max = |cs: &[Calibration]| {
