@@ -304,6 +304,57 @@ fn previous_poses(
         .collect()
 }
 
+/// A calibration's fit before its report.
+struct Fitted {
+    groups: GroupSet,
+    sig: Significance,
+    selection: Selection,
+    fit: Fit,
+    used: Vec<Observation>,
+    outliers: Vec<Outlier>,
+    timing: Timing,
+}
+
+/// The fit with its checks, timed: the data's scale, the model selection,
+/// the identification, the before-model miss and the size of the
+/// corrections, then the outlier analysis.
+fn fit_checked(
+    model: &KinematicModel,
+    ident: &[Observation],
+    opts: &CalibrateOptions,
+) -> Result<Fitted> {
+    // Data that make no physical sense stop here, with a hint.
+    plausibility::check_scale(model, ident)?;
+    let t_sel = Instant::now();
+    let (groups, sig, selection) = choose(model, ident, opts)?;
+    let selection_ms = if opts.select == Select::Cv {
+        t_sel.elapsed().as_secs_f64() * 1e3
+    } else {
+        0.0
+    };
+    let t0 = Instant::now();
+    let f = fit(model, ident, groups, &opts.gn, &sig)?;
+    let identify_ms = t0.elapsed().as_secs_f64() * 1e3;
+    plausibility::check_before(&f.model, ident, f.p_before())?;
+    plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)?;
+    let t1 = Instant::now();
+    let (f, used, outliers) = fit_with_outliers(f, model, ident, groups, &sig, opts)?;
+    let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;
+    Ok(Fitted {
+        groups,
+        sig,
+        selection,
+        fit: f,
+        used,
+        outliers,
+        timing: Timing {
+            identify_ms,
+            selection_ms,
+            outliers_ms,
+        },
+    })
+}
+
 /// The residual diagnostics on the verification poses, else on the
 /// identification poses `used`.
 fn residual_diagnostics(
@@ -329,23 +380,15 @@ pub fn calibrate(
     opts: &CalibrateOptions,
 ) -> Result<Calibration> {
     check_inputs(&model, ident, verif, opts.groups)?;
-    // Data that make no physical sense stop here, with a hint.
-    plausibility::check_scale(&model, ident)?;
-    let t_sel = Instant::now();
-    let (groups, sig, selection) = choose(&model, ident, opts)?;
-    let selection_ms = if opts.select == Select::Cv {
-        t_sel.elapsed().as_secs_f64() * 1e3
-    } else {
-        0.0
-    };
-    let t0 = Instant::now();
-    let f = fit(&model, ident, groups, &opts.gn, &sig)?;
-    let identify_ms = t0.elapsed().as_secs_f64() * 1e3;
-    plausibility::check_before(&f.model, ident, f.p_before())?;
-    plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)?;
-    let t1 = Instant::now();
-    let (f, used, outliers) = fit_with_outliers(f, &model, ident, groups, &sig, opts)?;
-    let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;
+    let Fitted {
+        groups,
+        sig,
+        selection,
+        fit: f,
+        used,
+        outliers,
+        timing,
+    } = fit_checked(&model, ident, opts)?;
     // The fit is consumed here: its model and results move into the report.
     let Fit {
         model,
@@ -440,11 +483,7 @@ pub fn calibrate(
             xyz: robot.origin.coords.into(),
             rpy: robot.rpy(),
         },
-        timing: Timing {
-            identify_ms,
-            selection_ms,
-            outliers_ms,
-        },
+        timing,
         warnings,
         sigma_hat_mm: sigma * TCP_SCALE * 1e3,
         sigma_estimated: sig.sigma.is_none(),
