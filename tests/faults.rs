@@ -41,6 +41,35 @@ fn names(dir: &Path) -> Vec<String> {
     v
 }
 
+/// `bench simulate` of the bundled six-axis scenario: `poses` poses into `csv`.
+fn simulate(poses: &str, csv: &Path) -> (bool, String, String) {
+    let sc = root().join("scenarios/six_axis.toml");
+    common::bench(&[
+        "simulate",
+        sc.to_str().unwrap(),
+        "--poses",
+        poses,
+        "--out",
+        csv.to_str().unwrap(),
+    ])
+}
+
+/// `bench calibrate` of the bundled six-axis robot on `csv` with `code`.
+fn calibrate(csv: &Path, code: &str, out: &Path) -> (bool, String, String) {
+    let robot = root().join("scenarios/robots/six_axis.toml");
+    common::bench(&[
+        "calibrate",
+        "--robot",
+        robot.to_str().unwrap(),
+        "--data",
+        csv.to_str().unwrap(),
+        "--groups",
+        code,
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 #[test]
 fn a_full_disk_leaves_the_previous_outputs() {
     let tmp = tempfile::tempdir().unwrap();
@@ -49,27 +78,12 @@ fn a_full_disk_leaves_the_previous_outputs() {
         eprintln!("SKIPPED: cannot mount a tmpfs here (needs root and mount rights)");
         return;
     };
-    let sc = root().join("scenarios/six_axis.toml");
     let csv = mnt.join("sim.csv");
     // A small data set fits; a large one does not.
-    let (ok, _, err) = common::bench(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "--poses",
-        "20",
-        "--out",
-        csv.to_str().unwrap(),
-    ]);
+    let (ok, _, err) = simulate("20", &csv);
     assert!(ok, "{err}");
     let previous = std::fs::read(&csv).unwrap();
-    let (ok, _, err) = common::bench(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "--poses",
-        "1500",
-        "--out",
-        csv.to_str().unwrap(),
-    ]);
+    let (ok, _, err) = simulate("1500", &csv);
     assert!(!ok, "a 1500-pose CSV (≈ 200 KiB) fitted into 160 KiB");
     assert!(
         err.contains("sim.csv") && !err.contains("panicked"),
@@ -84,21 +98,8 @@ fn a_full_disk_leaves_the_previous_outputs() {
     // A calibration's output set (≈ 90 KiB): the first fits, a second one
     // into the same directory does not (the old set still occupies the disk
     // while the new one is written beside it).
-    let robot = root().join("scenarios/robots/six_axis.toml");
     let out = mnt.join("cal");
-    let cal = |out: &Path| {
-        common::bench(&[
-            "calibrate",
-            "--robot",
-            robot.to_str().unwrap(),
-            "--data",
-            csv.to_str().unwrap(),
-            "--groups",
-            "00001",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-    };
+    let cal = |out: &Path| calibrate(&csv, "00001", out);
     let (ok, _, err) = cal(&out);
     assert!(ok, "{err}");
     let before: Vec<(String, Vec<u8>)> = names(&out)
@@ -124,32 +125,13 @@ fn a_full_disk_leaves_the_previous_outputs() {
 #[test]
 fn a_directory_in_the_way_is_replaced_with_the_set() {
     let tmp = tempfile::tempdir().unwrap();
-    let sc = root().join("scenarios/six_axis.toml");
     let csv = tmp.path().join("sim.csv");
-    let (ok, _, err) = common::bench(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "--poses",
-        "30",
-        "--out",
-        csv.to_str().unwrap(),
-    ]);
+    let (ok, _, err) = simulate("30", &csv);
     assert!(ok, "{err}");
     let out = tmp.path().join("cal");
     std::fs::create_dir_all(out.join("report.md")).unwrap();
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
-    let robot = root().join("scenarios/robots/six_axis.toml");
-    let (ok, _, err) = common::bench(&[
-        "calibrate",
-        "--robot",
-        robot.to_str().unwrap(),
-        "--data",
-        csv.to_str().unwrap(),
-        "--groups",
-        "00001",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (ok, _, err) = calibrate(&csv, "00001", &out);
     assert!(ok, "{err}");
     assert!(out.join("report.md").is_file());
     assert_eq!(
@@ -165,36 +147,18 @@ fn a_directory_in_the_way_is_replaced_with_the_set() {
 #[test]
 fn two_runs_into_one_directory_do_not_mix() {
     let tmp = tempfile::tempdir().unwrap();
-    let sc = root().join("scenarios/six_axis.toml");
     let csv = tmp.path().join("sim.csv");
-    let (ok, _, err) = common::bench(&[
-        "simulate",
-        sc.to_str().unwrap(),
-        "--poses",
-        "40",
-        "--out",
-        csv.to_str().unwrap(),
-    ]);
+    let (ok, _, err) = simulate("40", &csv);
     assert!(ok, "{err}");
-    let robot = root().join("scenarios/robots/six_axis.toml");
     let out = tmp.path().join("cal");
     for _ in 0..3 {
-        let spawn = |code: &str| {
-            std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-                .args(["calibrate", "--robot", robot.to_str().unwrap(), "--data"])
-                .arg(&csv)
-                .args(["--groups", code, "--out"])
-                .arg(&out)
-                .output()
-                .unwrap()
-        };
         let (a, b) = std::thread::scope(|s| {
-            let a = s.spawn(|| spawn("00001"));
-            let b = s.spawn(|| spawn("00101"));
+            let a = s.spawn(|| calibrate(&csv, "00001", &out));
+            let b = s.spawn(|| calibrate(&csv, "00101", &out));
             (a.join().unwrap(), b.join().unwrap())
         });
-        for o in [&a, &b] {
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for (ok, _, err) in [&a, &b] {
+            assert!(ok, "{err}");
         }
         let r = common::report(&out);
         let code = r["code"].as_str().unwrap().to_string();
