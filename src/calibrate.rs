@@ -356,13 +356,17 @@ fn fit_checked(
 }
 
 /// The residual diagnostics on the verification poses, else on the
-/// identification poses `used`.
+/// identification poses `used`; empty unless `wanted`.
 fn residual_diagnostics(
+    wanted: bool,
     model: &KinematicModel,
     p: &[f64],
     used: &[Observation],
     verif: &[Observation],
 ) -> Diagnostics {
+    if !wanted {
+        return Diagnostics::default();
+    }
     let (eval, what) = if verif.is_empty() {
         (used, "identification")
     } else {
@@ -409,25 +413,11 @@ pub fn calibrate(
     let (std, correlations) = covariance(&model, &gn, sigma, opts.correlation_threshold);
     let condition_number = condition(&gn)?;
 
-    let mut warnings: Vec<Warning> = form_warnings(&model, &p)
-        .into_iter()
-        .map(|m| Warning::new("model_form", m, json!({})))
-        .collect();
     let backlash_excluded = backlash_exclusions(&model, &pi, groups);
     let purely_kinematic = purely_kinematic(&model, &p);
-    let stats_ident_before = ErrorStats::from_norms_m(&pi.norms(&p_before), used.len());
-    let si = ErrorStats::from_norms_m(&pi.norms(&p), used.len());
-    let verif_norms = pv.norms(&p);
-    let verification = if verif.is_empty() {
-        None
-    } else {
-        Some(VerificationReport {
-            before: ErrorStats::from_norms_m(&pv.norms(&p_before), verif.len()),
-            after: ErrorStats::from_norms_m(&verif_norms, verif.len()),
-        })
-    };
-    let name = |i: usize| model.params.params[i].name.clone();
+    let (verification, verif_norms) = verification_report(&pv, &p_before, &p, verif.len());
     let parameters = parameter_reports(&model, &p, &std, &gn, &not_significant);
+    let mut warnings = model_form_warnings(&model, &p);
     warnings.extend(plausibility_warnings(
         &model,
         &p,
@@ -439,13 +429,8 @@ pub fn calibrate(
         &verif_norms,
     ));
     warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
-    let diagnostics = if opts.diagnostics {
-        residual_diagnostics(&model, &p, &used, verif)
-    } else {
-        Diagnostics::default()
-    };
+    let diagnostics = residual_diagnostics(opts.diagnostics, &model, &p, &used, verif);
     warnings.extend(previous_move_warning(&diagnostics));
-    let robot = model.robot_frame(&p);
     let report = Report {
         version: env!("CARGO_PKG_VERSION").to_string(),
         robot: model.polygon.name.clone(),
@@ -457,32 +442,21 @@ pub fn calibrate(
             .collect(),
         parameters,
         rank: gn.rank,
-        unidentifiable: gn.unidentifiable.iter().map(|&i| name(i)).collect(),
+        unidentifiable: gn
+            .unidentifiable
+            .iter()
+            .map(|&i| model.params.params[i].name.clone())
+            .collect(),
         condition_number,
         rank_tolerance: opts.gn.rank_tolerance,
-        rank_spectrum: gn
-            .rank_spectrum
-            .iter()
-            .map(|&(i, d)| RankEntry {
-                name: name(i),
-                r_diag: d,
-            })
-            .collect(),
+        rank_spectrum: rank_spectrum(&model, &gn),
         termination: gn.termination,
         converged: gn.termination.converged(),
         iterations: gn.iterations,
         correlations,
-        identification: ResidualReport::new(
-            used.len(),
-            &si,
-            sigma_fit * TCP_SCALE * 1e3,
-            stats_ident_before,
-        ),
+        identification: identification_report(&pi, &p_before, &p, sigma_fit),
         verification,
-        base_frame: BaseFrame {
-            xyz: robot.origin.coords.into(),
-            rpy: robot.rpy(),
-        },
+        base_frame: BaseFrame::of(&model.robot_frame(&p)),
         timing,
         warnings,
         sigma_hat_mm: sigma * TCP_SCALE * 1e3,
@@ -505,6 +479,59 @@ pub fn calibrate(
         ident: ident.to_vec(),
         verif: verif.to_vec(),
     })
+}
+
+/// The verification errors before and after (`None` without verification
+/// poses) and the after-norms they come from (m).
+fn verification_report(
+    pv: &CalibrationProblem,
+    p_before: &[f64],
+    p: &[f64],
+    n: usize,
+) -> (Option<VerificationReport>, Vec<f64>) {
+    let norms = pv.norms(p);
+    if n == 0 {
+        return (None, norms);
+    }
+    let report = VerificationReport {
+        before: ErrorStats::from_norms_m(&pv.norms(p_before), n),
+        after: ErrorStats::from_norms_m(&norms, n),
+    };
+    (Some(report), norms)
+}
+
+/// The residuals on the identification poses of `pi` before and after, with
+/// the estimated measuring error `sigma_fit` (µm per coordinate).
+fn identification_report(
+    pi: &CalibrationProblem,
+    p_before: &[f64],
+    p: &[f64],
+    sigma_fit: f64,
+) -> ResidualReport {
+    let n = pi.obs.len();
+    let before = ErrorStats::from_norms_m(&pi.norms(p_before), n);
+    let after = ErrorStats::from_norms_m(&pi.norms(p), n);
+    ResidualReport::new(n, &after, sigma_fit * TCP_SCALE * 1e3, before)
+}
+
+/// The model-form warnings of `p` (axis moves and link lengths out of
+/// proportion, DESIGN §2.1 forms (a)/(b)), as report warnings.
+fn model_form_warnings(model: &KinematicModel, p: &[f64]) -> Vec<Warning> {
+    form_warnings(model, p)
+        .into_iter()
+        .map(|m| Warning::new("model_form", m, json!({})))
+        .collect()
+}
+
+/// The R diagonal of the rank analysis by parameter name, in pivot order.
+fn rank_spectrum(model: &KinematicModel, gn: &GnResult) -> Vec<RankEntry> {
+    gn.rank_spectrum
+        .iter()
+        .map(|&(i, d)| RankEntry {
+            name: model.params.params[i].name.clone(),
+            r_diag: d,
+        })
+        .collect()
 }
 
 /// Standard deviations (SI) of the identified parameters, `σ √diag((J_sᵀJ_s)⁻¹)`

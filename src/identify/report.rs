@@ -114,6 +114,16 @@ pub struct BaseFrame {
     pub rpy: [f64; 3],
 }
 
+impl BaseFrame {
+    /// The translation and roll-pitch-yaw of `frame`.
+    pub fn of(frame: &crate::model::transform::Frame) -> Self {
+        Self {
+            xyz: frame.origin.coords.into(),
+            rpy: frame.rpy(),
+        }
+    }
+}
+
 /// One entry of the rank analysis.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RankEntry {
