@@ -42,6 +42,15 @@ pub enum Error {
         /// The underlying error.
         error: std::io::Error,
     },
+    /// The stored results of a run (shards, their manifests, the progress of
+    /// an interrupted run) do not fit together or cannot be read.
+    #[error("{file}: {message}")]
+    Run {
+        /// The directory or file.
+        file: String,
+        /// What does not fit.
+        message: String,
+    },
     /// The simulated robot diverged or did not settle.
     #[error("simulation: {0}")]
     Simulation(String),
@@ -92,10 +101,23 @@ impl Error {
                 file: format!("{what}: {file}"),
                 error,
             },
+            Error::Run { file, message } => Error::Run {
+                file,
+                message: format!("{what}: {message}"),
+            },
             Error::Simulation(m) => Error::Simulation(format!("{what}: {m}")),
             Error::Numerics(m) => Error::Numerics(format!("{what}: {m}")),
         }
     }
+
+    /// A run-results error on `file`.
+    pub fn run(file: impl std::fmt::Display, message: impl Into<String>) -> Self {
+        Error::Run {
+            file: file.to_string(),
+            message: message.into(),
+        }
+    }
+
     /// An I/O error on `file`.
     pub fn io(file: impl Into<String>, error: std::io::Error) -> Self {
         Error::Io {

@@ -3,6 +3,10 @@
 //! verification, off-line compensation, tables and histograms.
 
 pub mod histogram;
+pub mod merge;
+pub mod progress;
+pub mod raw;
 pub mod robot;
 pub mod run;
+pub mod shard;
 pub mod table;

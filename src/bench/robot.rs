@@ -14,11 +14,13 @@ use crate::model::params::GroupSet;
 use crate::plan::sets::PoseSets;
 use crate::scenario::Scenario;
 use nalgebra::Point3;
+use serde::{Deserialize, Serialize};
 
 /// The result of one code on one robot.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CodeResult {
     /// The code.
+    #[serde(with = "code_string")]
     pub code: GroupSet,
     /// Prediction error norms at every measured verification point (mm).
     pub norms_mm: Vec<f64>,
@@ -33,7 +35,7 @@ pub struct CodeResult {
 }
 
 /// Off-line compensation of the verification targets on one robot.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct CompensationResult {
     /// Positioning error of the first point without compensation (mm).
     pub before_mm: Vec<f64>,
@@ -45,8 +47,10 @@ pub struct CompensationResult {
     pub failed: Vec<String>,
 }
 
-/// One robot's results.
-#[derive(Debug, Clone, PartialEq)]
+/// One robot's results: everything the tables, histograms, compensation
+/// line and `robots.csv` are computed from (the raw rows of a shard; JSON
+/// numbers round-trip exactly).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotResult {
     /// Monte-Carlo index.
     pub index: u64,
@@ -65,6 +69,21 @@ pub struct RobotResult {
     pub compensation: CompensationResult,
     /// Simulated poses (moves + settles).
     pub simulated_poses: usize,
+}
+
+/// A code as its bit string (`"00101"`) in JSON.
+mod code_string {
+    use crate::model::params::GroupSet;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(g: &GroupSet, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&g.code())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<GroupSet, D::Error> {
+        let s = String::deserialize(d)?;
+        GroupSet::parse(&s).map_err(serde::de::Error::custom)
+    }
 }
 
 fn norms_mm(cal: &Calibration, p: &[f64]) -> Vec<f64> {

@@ -3,6 +3,8 @@
 //! output is bit-identical for any thread count), summarise and render.
 
 use crate::bench::histogram;
+use crate::bench::progress::Progress;
+use crate::bench::raw::Planning;
 use crate::bench::robot::{RobotResult, run_robot};
 use crate::bench::table::{self, Summary};
 use crate::error::{Error, Result};
@@ -33,39 +35,96 @@ pub struct Run {
     pub summary: Summary,
     /// Per-robot results, in robot order.
     pub robots: Vec<RobotResult>,
-    /// The planned poses.
-    pub poses: PoseSets,
+    /// What the pose planning found.
+    pub planning: Planning,
+    /// The shards it was merged from (`None`: one process).
+    pub shards: Option<ShardsMeta>,
+}
+
+/// The shard bookkeeping of a merged run (`metadata.json` `shards`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ShardsMeta {
+    /// Number of shards.
+    pub count: usize,
+    /// Where the shards took their index from (`--shard`, `slurm`, `kubernetes`).
+    pub sources: Vec<String>,
+    /// The shard directories merged, in shard order.
+    pub dirs: Vec<String>,
+    /// Wall time of every shard (s), in shard order.
+    pub wall_s: Vec<f64>,
+    /// Threads of every shard.
+    pub threads: Vec<usize>,
+}
+
+/// How `run_robots` runs.
+pub struct RunOptions<'a> {
+    /// Worker threads.
+    pub threads: usize,
+    /// No progress bar or per-robot lines.
+    pub quiet: bool,
+    /// Where finished robots and the plan are kept for `--resume`.
+    pub progress: Option<&'a Progress>,
+    /// The plan of an interrupted run, if it got that far.
+    pub plan: Option<PoseSets>,
 }
 
 /// Runs `robots` Monte-Carlo robots of `sc` on `threads` threads; a progress
 /// bar on stderr unless `quiet` (it stays silent when stderr is not a terminal).
 pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<Run> {
     let t0 = Instant::now();
-    let pool = thread_pool(threads)?;
-    // The pose selection scans its candidates in parallel, on the same pool.
-    let poses = pool.install(|| plan(sc))?;
-    // Without a terminal the bar is silent; a line per finished robot instead.
-    let log = !quiet && !std::io::stderr().is_terminal();
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(Some(robots as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template(
-                "{msg} [{bar:30}] {pos}/{len} robots, {elapsed} (eta {eta})",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b.set_message(sc.name.clone());
-        b
+    let all: Vec<u64> = (0..robots as u64).collect();
+    let opts = RunOptions {
+        threads,
+        quiet,
+        progress: None,
+        plan: None,
     };
+    let (done, poses) = run_robots(sc, &all, &opts)?;
+    let wall = t0.elapsed().as_secs_f64();
+    Ok(Run {
+        summary: table::summarise(sc, &done, wall, threads),
+        robots: done,
+        planning: Planning::of(&poses),
+        shards: None,
+    })
+}
+
+/// Plans the poses (unless `opts.plan` has them) and runs the Monte-Carlo
+/// robots `which` of `sc` — the work units of a run or of its shard — in
+/// parallel; the results come back in the order of `which`, whatever the
+/// thread count. Every finished robot is kept in `opts.progress`.
+pub fn run_robots(
+    sc: &Scenario,
+    which: &[u64],
+    opts: &RunOptions,
+) -> Result<(Vec<RobotResult>, PoseSets)> {
+    let pool = thread_pool(opts.threads)?;
+    let poses = match &opts.plan {
+        Some(p) => p.clone(),
+        // The pose selection scans its candidates in parallel, on the same pool.
+        None => {
+            let p = pool.install(|| plan(sc))?;
+            if let Some(pr) = opts.progress {
+                pr.save_plan(&p)?;
+            }
+            p
+        }
+    };
+    // Without a terminal the bar is silent; a line per finished robot instead.
+    let log = !opts.quiet && !std::io::stderr().is_terminal();
+    let bar = progress_bar(sc, which.len(), opts.quiet);
     let results: Vec<Result<RobotResult>> = pool.install(|| {
-        (0..robots as u64)
-            .into_par_iter()
-            .map(|r| {
-                let out = run_robot(sc, &poses, r);
+        which
+            .par_iter()
+            .map(|&r| {
+                let out = run_robot(sc, &poses, r)
+                    .map_err(|e| e.context(&format!("robot {r}")))
+                    .and_then(|res| match opts.progress {
+                        Some(p) => p.save(&res).map(|_| res),
+                        None => Ok(res),
+                    });
                 bar.inc(1);
-                if log {
+                if log && out.is_ok() {
                     use std::io::Write as _;
                     let _ = writeln!(std::io::stderr().lock(), "{}: robot {r} done", sc.name);
                 }
@@ -74,17 +133,21 @@ pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<
             .collect()
     });
     bar.finish_and_clear();
-    let mut done = Vec::with_capacity(robots);
-    for (r, res) in results.into_iter().enumerate() {
-        done.push(res.map_err(|e| e.context(&format!("robot {r}")))?);
+    let done = results.into_iter().collect::<Result<Vec<_>>>()?;
+    Ok((done, poses))
+}
+
+fn progress_bar(sc: &Scenario, robots: usize, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
     }
-    let wall = t0.elapsed().as_secs_f64();
-    let summary = table::summarise(sc, &done, wall, threads);
-    Ok(Run {
-        summary,
-        robots: done,
-        poses,
-    })
+    let b = ProgressBar::with_draw_target(Some(robots as u64), ProgressDrawTarget::stderr());
+    b.set_style(
+        ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} robots, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b.set_message(sc.name.clone());
+    b
 }
 
 /// Run metadata (`metadata.json`).
@@ -125,9 +188,16 @@ pub struct Metadata {
     pub select: String,
     /// Significance factor `k` (`identify.significance`).
     pub significance: f64,
+    /// SHA-256 of the scenario and its nominal robot.
+    pub scenario_hash: String,
+    /// The shards a merged run came from (absent for one process).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shards: Option<ShardsMeta>,
 }
 
-fn git_commit() -> String {
+/// The git commit of the source tree calbench was built from, `-dirty` if
+/// its sources differ from it, `unknown` without git.
+pub fn git_commit() -> String {
     let dir = env!("CARGO_MANIFEST_DIR");
     let out = |args: &[&str]| {
         std::process::Command::new("git")
@@ -273,16 +343,18 @@ fn metadata(sc: &Scenario, run: &Run) -> Metadata {
         simulated_poses: s.simulated_poses,
         dropped_poses: s.dropped_poses,
         candidates: [
-            run.poses.identification_candidates,
-            run.poses.verification_candidates,
+            run.planning.identification_candidates,
+            run.planning.verification_candidates,
         ],
-        selected_parameters: run.poses.selected_parameters,
-        o1_selected: run.poses.o1,
-        o1_random: run.poses.o1_random,
+        selected_parameters: run.planning.selected_parameters,
+        o1_selected: run.planning.o1,
+        o1_random: run.planning.o1_random,
         dt_s: sc.cell.settings.dt,
         move_s: sc.cell.move_time,
         select: sc.identify.select.name().into(),
         significance: sc.identify.significance,
+        scenario_hash: sc.content_hash.clone(),
+        shards: run.shards.clone(),
     }
 }
 

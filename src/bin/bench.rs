@@ -69,6 +69,9 @@ enum Command {
     Describe(DescribeArgs),
     /// Simulate a true robot measured by theodolites: writes a `calibrate` CSV.
     Simulate(SimulateArgs),
+    /// Merge the shards of a run (`bench run --shard I/N`) into the outputs
+    /// of the single-process run.
+    Merge(MergeArgs),
 }
 
 #[derive(clap::Args)]
@@ -91,6 +94,30 @@ struct RunArgs {
     /// significance or cv.
     #[arg(long)]
     select: Option<String>,
+    /// Run only shard I of N (0-based): robots r with r mod N = I; writes
+    /// the raw rows and a manifest for `bench merge` instead of tables.
+    /// Without it a Slurm array task (SLURM_ARRAY_TASK_ID/_MIN/_COUNT) or a
+    /// Kubernetes Indexed Job (JOB_COMPLETION_INDEX, with --shards) is a
+    /// shard.
+    #[arg(long)]
+    shard: Option<String>,
+    /// The number of shards of a Kubernetes Indexed Job (its completions).
+    #[arg(long)]
+    shards: Option<usize>,
+    /// Resume an interrupted run (or shard) into the same --out: the robots
+    /// it finished are read back from <out>.partial, not recomputed.
+    #[arg(long)]
+    resume: bool,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Shard directories (each written by `bench run --shard`).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Output directory (default: results/<scenario name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 /// Worker threads: `--threads` capped at the machine's cores (more only
@@ -119,22 +146,124 @@ fn robots(requested: Option<usize>, default: usize) -> Result<usize> {
 }
 
 fn run_bench(a: &RunArgs) -> Result<()> {
+    use calbench::bench::progress::{Progress, remaining};
+    use calbench::bench::raw::{Identity, Manifest, Planning, write_shard};
     use calbench::bench::run;
+    use calbench::bench::shard::Shard;
     let mut sc = calbench::scenario::load(&a.scenario)?;
     if let Some(s) = &a.select {
         sc.set_select(Select::parse(s)?);
     }
     let robots = robots(a.robots, sc.identify.robots)?;
     let threads = threads(a.threads)?;
+    let shard = match &a.shard {
+        Some(s) => Some(Shard::parse(s)?),
+        None => Shard::from_env(|k| std::env::var(k).ok(), a.shards)?,
+    };
+    if a.shards.is_some() && shard.as_ref().is_none_or(|s| s.source != "kubernetes") {
+        bail!("--shards is the count of a Kubernetes Indexed Job: it needs JOB_COMPLETION_INDEX (use --shard I/N otherwise)");
+    }
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     check_writable(&out, true)?;
-    let r = run::run(&sc, robots, threads, a.quiet)
-        .with_context(|| format!("running {}", a.scenario.display()))?;
+    let t0 = std::time::Instant::now();
+    let identity = Identity::of(&sc, robots);
+    let (progress, resumed, discarded) = Progress::open(&out, &identity, shard.as_ref(), a.resume)?;
+    if discarded > 0 {
+        say!(
+            "note: discarded the {discarded} finished robots of an interrupted run in {} (--resume keeps them)",
+            calbench::bench::progress::dir_for(&out).display()
+        );
+    }
+    let owned: Vec<u64> = match &shard {
+        Some(s) => s.robots(robots),
+        None => (0..robots as u64).collect(),
+    };
+    let (todo, note) = remaining(&owned, &resumed.robots);
+    if let Some(n) = note {
+        say!("{}: {n}", sc.name);
+    }
+    let opts = run::RunOptions {
+        threads,
+        quiet: a.quiet,
+        progress: Some(&progress),
+        plan: resumed.plan,
+    };
+    let (new, poses) = match run::run_robots(&sc, &todo, &opts) {
+        Ok(v) => v,
+        Err(e) => {
+            // Finished robots stay for --resume; an empty progress goes.
+            progress.abandon();
+            return Err(anyhow::Error::from(e).context(format!("running {}", a.scenario.display())));
+        }
+    };
+    let mut done = resumed.robots;
+    done.extend(new);
+    done.sort_by_key(|r| r.index);
+    let wall = t0.elapsed().as_secs_f64();
+    let planning = Planning::of(&poses);
+    if let Some(s) = shard {
+        let manifest = Manifest {
+            identity,
+            scenario_file: a.scenario.display().to_string(),
+            scenario_path: std::fs::canonicalize(&a.scenario)
+                .unwrap_or_else(|_| a.scenario.clone())
+                .display()
+                .to_string(),
+            git_commit: run::git_commit(),
+            shard_robots: owned,
+            shard: Some(s.clone()),
+            planning,
+            threads,
+            wall_s: wall,
+        };
+        write_shard(&out, &manifest, &done)?;
+        progress.finish()?;
+        out!(
+            "{}: shard {}/{} ({}): robots {} in {:.1} s on {threads} threads",
+            sc.name,
+            s.index,
+            s.count,
+            s.source,
+            calbench::bench::raw::ranges(&manifest.shard_robots),
+            wall
+        );
+        out!("wrote {}", out.display());
+        return Ok(());
+    }
+    let r = run::Run {
+        summary: calbench::bench::table::summarise(&sc, &done, wall, threads),
+        robots: done,
+        planning,
+        shards: None,
+    };
     let files = run::render(&sc, &r)?;
     commit(&out, &files, &run::OUTPUTS)?;
+    progress.finish()?;
+    report_run(&r, &out);
+    Ok(())
+}
+
+fn run_merge(a: &MergeArgs) -> Result<()> {
+    use calbench::bench::{merge, run};
+    let shards = merge::read(&a.dirs)?;
+    let sc = merge::scenario(&shards.manifests[0].1)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    check_writable(&out, true)?;
+    let r = merge::merge(&sc, shards);
+    let files = run::render(&sc, &r)?;
+    commit(&out, &files, &run::OUTPUTS)?;
+    report_run(&r, &out);
+    Ok(())
+}
+
+/// The problems of a run on stderr, its table on stdout.
+fn report_run(r: &calbench::bench::run::Run, out: &std::path::Path) {
     // Reported, not hidden: the first problems of every kind, with counts.
     let report = |what: &str, items: Vec<String>| {
         for m in items.iter().take(5) {
@@ -209,7 +338,6 @@ fn run_bench(a: &RunArgs) -> Result<()> {
         c.predicted_mean_mm
     );
     out!("wrote {}", out.display());
-    Ok(())
 }
 
 #[derive(clap::Args)]
@@ -723,6 +851,7 @@ fn main() {
         Command::Calibrate(a) => run_calibrate(a),
         Command::Describe(a) => run_describe(a),
         Command::Simulate(a) => run_simulate(a),
+        Command::Merge(a) => run_merge(a),
     };
     if let Err(e) = result {
         say!("error: {e:#}");

@@ -20,7 +20,7 @@ use crate::seeds;
 use nalgebra::Point3;
 
 /// The planned poses (motor encoder values).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PoseSets {
     /// Identification poses, in the order they are visited.
     pub identification: Vec<Vec<f64>>,

@@ -38,6 +38,8 @@ pub struct CellScenario {
     pub cell: CellSpec,
     /// The nominal calibration model (what the controller knows).
     pub model: KinematicModel,
+    /// SHA-256 of what the results depend on (see [`content_hash`]).
+    pub content_hash: String,
 }
 
 /// A validated bench scenario.
@@ -55,6 +57,8 @@ pub struct Scenario {
     pub poses: Poses,
     /// `[identify]` and `[monte_carlo]`.
     pub identify: Identify,
+    /// SHA-256 of what the results depend on (see [`content_hash`]).
+    pub content_hash: String,
 }
 
 impl Scenario {
@@ -158,6 +162,7 @@ fn read(path: &Path) -> Result<(ScenarioToml, CellScenario)> {
     let sc = CellScenario {
         name,
         file: path.to_path_buf(),
+        content_hash: content_hash(&text, &cell.nominal),
         cell,
         model,
     };
@@ -203,7 +208,21 @@ pub fn load(path: &Path) -> Result<Scenario> {
         model: sc.model,
         poses,
         identify,
+        content_hash: sc.content_hash,
     })
+}
+
+/// SHA-256 (hex) of the scenario text and of the nominal robot it resolves
+/// to, written as polygon TOML (so a robot file referenced by path, a URDF or
+/// a `payload_kg` override count, and the file's own path does not): shards
+/// and merges of one scenario must agree on it.
+pub fn content_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(text.as_bytes());
+    h.update([0u8]);
+    h.update(crate::model::describe::to_toml_string(nominal, "").as_bytes());
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 #[cfg(test)]
