@@ -27,7 +27,9 @@ pub struct Shards {
 /// duplicated robots and the shards they belong to.
 pub fn read(dirs: &[PathBuf]) -> Result<Shards> {
     if dirs.is_empty() {
-        return Err(Error::Option("bench merge: give the shard directories".into()));
+        return Err(Error::Option(
+            "bench merge: give the shard directories".into(),
+        ));
     }
     let mut manifests = Vec::new();
     let mut by_robot: BTreeMap<u64, Vec<(usize, RobotResult)>> = BTreeMap::new();

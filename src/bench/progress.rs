@@ -110,21 +110,21 @@ impl Progress {
         let mut robots = Vec::new();
         for path in finished_files(&self.dir)? {
             let text = std::fs::read_to_string(&path).map_err(|e| io(&path, e))?;
-            let r: RobotResult = serde_json::from_str(&text).map_err(|e| {
-                Error::run(path.display(), format!("cannot resume from it: {e}"))
-            })?;
+            let r: RobotResult = serde_json::from_str(&text)
+                .map_err(|e| Error::run(path.display(), format!("cannot resume from it: {e}")))?;
             robots.push(r);
         }
         robots.sort_by_key(|r| r.index);
         let ppath = self.dir.join("plan.json");
-        let plan = if ppath.exists() {
-            let text = std::fs::read_to_string(&ppath).map_err(|e| io(&ppath, e))?;
-            Some(serde_json::from_str(&text).map_err(|e| {
-                Error::run(ppath.display(), format!("cannot resume from it: {e}"))
-            })?)
-        } else {
-            None
-        };
+        let plan =
+            if ppath.exists() {
+                let text = std::fs::read_to_string(&ppath).map_err(|e| io(&ppath, e))?;
+                Some(serde_json::from_str(&text).map_err(|e| {
+                    Error::run(ppath.display(), format!("cannot resume from it: {e}"))
+                })?)
+            } else {
+                None
+            };
         Ok(Resumed { robots, plan })
     }
 
@@ -175,10 +175,18 @@ fn finished_files(dir: &Path) -> Result<Vec<PathBuf>> {
 /// many were resumed.
 pub fn remaining(owned: &[u64], done: &[RobotResult]) -> (Vec<u64>, Option<String>) {
     let have: std::collections::BTreeSet<u64> = done.iter().map(|r| r.index).collect();
-    let todo: Vec<u64> = owned.iter().copied().filter(|r| !have.contains(r)).collect();
+    let todo: Vec<u64> = owned
+        .iter()
+        .copied()
+        .filter(|r| !have.contains(r))
+        .collect();
     let note = (!have.is_empty()).then(|| {
         let v: Vec<u64> = have.iter().copied().collect();
-        format!("resuming: robots {} already finished, {} to run", ranges(&v), todo.len())
+        format!(
+            "resuming: robots {} already finished, {} to run",
+            ranges(&v),
+            todo.len()
+        )
     });
     (todo, note)
 }

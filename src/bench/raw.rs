@@ -155,7 +155,8 @@ pub fn line(r: &RobotResult) -> Result<String> {
 /// manifest's robot list).
 pub fn read_shard(dir: &Path) -> Result<(Manifest, Vec<RobotResult>)> {
     let mpath = dir.join(MANIFEST);
-    let text = std::fs::read_to_string(&mpath).map_err(|e| Error::io(mpath.display().to_string(), e))?;
+    let text =
+        std::fs::read_to_string(&mpath).map_err(|e| Error::io(mpath.display().to_string(), e))?;
     let manifest: Manifest = serde_json::from_str(&text).map_err(|e| {
         Error::run(
             mpath.display(),
@@ -163,7 +164,8 @@ pub fn read_shard(dir: &Path) -> Result<(Manifest, Vec<RobotResult>)> {
         )
     })?;
     let rpath = dir.join(ROBOTS);
-    let text = std::fs::read_to_string(&rpath).map_err(|e| Error::io(rpath.display().to_string(), e))?;
+    let text =
+        std::fs::read_to_string(&rpath).map_err(|e| Error::io(rpath.display().to_string(), e))?;
     let mut robots = Vec::new();
     for (k, l) in text.lines().enumerate() {
         let r: RobotResult = serde_json::from_str(l).map_err(|e| Error::Data {

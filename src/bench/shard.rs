@@ -28,7 +28,11 @@ fn option(msg: String) -> Error {
 impl Shard {
     /// Parses `--shard I/N` (0-based `I < N`).
     pub fn parse(s: &str) -> Result<Shard> {
-        let bad = || option(format!("--shard '{s}': expected I/N with 0 ≤ I < N, e.g. 0/4"));
+        let bad = || {
+            option(format!(
+                "--shard '{s}': expected I/N with 0 ≤ I < N, e.g. 0/4"
+            ))
+        };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = i.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;
@@ -70,10 +74,12 @@ impl Shard {
         };
         if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
             let missing = |k: &str| option(format!("SLURM_ARRAY_TASK_ID is set but {k} is not"));
-            let min = num("SLURM_ARRAY_TASK_MIN")?.ok_or_else(|| missing("SLURM_ARRAY_TASK_MIN"))?;
+            let min =
+                num("SLURM_ARRAY_TASK_MIN")?.ok_or_else(|| missing("SLURM_ARRAY_TASK_MIN"))?;
             let count =
                 num("SLURM_ARRAY_TASK_COUNT")?.ok_or_else(|| missing("SLURM_ARRAY_TASK_COUNT"))?;
-            if let (Some(max), Some(step)) = (num("SLURM_ARRAY_TASK_MAX")?, num("SLURM_ARRAY_TASK_STEP")?)
+            if let (Some(max), Some(step)) =
+                (num("SLURM_ARRAY_TASK_MAX")?, num("SLURM_ARRAY_TASK_STEP")?)
                 && (step != 1 || max + 1 != min + count)
             {
                 return Err(option(format!(
@@ -82,7 +88,9 @@ impl Shard {
                 )));
             }
             let index = id.checked_sub(min).ok_or_else(|| {
-                option(format!("SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"))
+                option(format!(
+                    "SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"
+                ))
             })?;
             return Self::new(index, count, "slurm").map(Some);
         }
@@ -167,7 +175,12 @@ mod tests {
         );
         assert!(stepped.unwrap_err().to_string().contains("not consecutive"));
         let partial = Shard::from_env(env(&[("SLURM_ARRAY_TASK_ID", "2")]), None);
-        assert!(partial.unwrap_err().to_string().contains("SLURM_ARRAY_TASK_MIN"));
+        assert!(
+            partial
+                .unwrap_err()
+                .to_string()
+                .contains("SLURM_ARRAY_TASK_MIN")
+        );
     }
 
     #[test]

@@ -161,7 +161,9 @@ fn run_bench(a: &RunArgs) -> Result<()> {
         None => Shard::from_env(|k| std::env::var(k).ok(), a.shards)?,
     };
     if a.shards.is_some() && shard.as_ref().is_none_or(|s| s.source != "kubernetes") {
-        bail!("--shards is the count of a Kubernetes Indexed Job: it needs JOB_COMPLETION_INDEX (use --shard I/N otherwise)");
+        bail!(
+            "--shards is the count of a Kubernetes Indexed Job: it needs JOB_COMPLETION_INDEX (use --shard I/N otherwise)"
+        );
     }
     let out = a
         .out
