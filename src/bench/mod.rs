@@ -2,6 +2,7 @@
 //! planning, one task per true robot, identification of every code,
 //! verification, off-line compensation, tables and histograms.
 
+pub mod check;
 pub mod histogram;
 pub mod merge;
 pub mod progress;
@@ -10,3 +11,4 @@ pub mod robot;
 pub mod run;
 pub mod shard;
 pub mod table;
+pub mod uncertainty;

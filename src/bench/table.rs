@@ -5,9 +5,11 @@
 //! its keys are documented in the README and stable.
 
 use crate::bench::robot::RobotResult;
+use crate::bench::uncertainty::{self, Uncertainty};
 use crate::identify::stats::ErrorStats;
 use crate::model::params::GroupSet;
 use crate::scenario::Scenario;
+use crate::seeds;
 use serde::Serialize;
 use std::fmt::Write;
 
@@ -46,6 +48,9 @@ pub struct Row {
     pub rank_min: usize,
     /// Largest pseudo-rank.
     pub rank_max: usize,
+    /// Monte-Carlo uncertainty of `mean_mm` and `p95_mm` over the robots.
+    #[serde(flatten)]
+    pub uncertainty: Uncertainty,
 }
 
 /// Off-line compensation (DESIGN §6) with one code.
@@ -69,6 +74,10 @@ pub struct CompensationSummary {
     pub targets: usize,
     /// Targets that failed (no inverse, or the simulation did not settle).
     pub failed: usize,
+    /// Monte-Carlo uncertainty of `after_mean_mm` (and of the 95th
+    /// percentile after compensation) over the robots.
+    #[serde(flatten)]
+    pub uncertainty: Uncertainty,
 }
 
 /// The uncalibrated robot (base frame and points fitted: code `00000`).
@@ -170,6 +179,10 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
                 unconverged_robots: ok.iter().filter(|c| !c.converged).count(),
                 rank_min: ok.iter().map(|c| c.rank).min().unwrap_or(0),
                 rank_max: ok.iter().map(|c| c.rank).max().unwrap_or(0),
+                uncertainty: {
+                    let per: Vec<&[f64]> = ok.iter().map(|c| c.norms_mm.as_slice()).collect();
+                    uncertainty::of(&per, &mut seeds::rng(sc.cell.seed, i as u64, "bootstrap"))
+                },
             }
         })
         .collect();
@@ -210,6 +223,16 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
             relative_to_prediction: a.mean_mm / pm - 1.0,
             targets: after.len(),
             failed: robots.iter().map(|r| r.compensation.failed.len()).sum(),
+            uncertainty: {
+                let per: Vec<&[f64]> = robots
+                    .iter()
+                    .map(|r| r.compensation.after_mm.as_slice())
+                    .collect();
+                uncertainty::of(
+                    &per,
+                    &mut seeds::rng(sc.cell.seed, 0, "bootstrap compensation"),
+                )
+            },
         },
         dropped_poses: robots.iter().map(|r| r.dropped.len()).sum(),
         simulated_poses: robots.iter().map(|r| r.simulated_poses).sum(),

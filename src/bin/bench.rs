@@ -72,6 +72,77 @@ enum Command {
     /// Merge the shards of a run (`bench run --shard I/N`) into the outputs
     /// of the single-process run.
     Merge(MergeArgs),
+    /// Compare a run's summary.json with a baseline: exit 0 if no cell moved
+    /// beyond its allowance, 1 if one did (a Markdown diff table on stdout).
+    Check(CheckArgs),
+}
+
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// The run: its output directory or its summary.json.
+    run: PathBuf,
+    /// The baseline summary.json (e.g. results/six_axis/summary.json).
+    #[arg(long)]
+    baseline: PathBuf,
+    /// Practical tolerance of cells in mm, for a different seed or robot
+    /// count.
+    #[arg(long, default_value_t = 0.005)]
+    tol_mm: f64,
+    /// Practical tolerance relative to the baseline value, for a different
+    /// seed or robot count.
+    #[arg(long, default_value_t = 0.01)]
+    tol_rel: f64,
+    /// The outcome as JSON instead of Markdown.
+    #[arg(long)]
+    json: bool,
+    /// Rewrite the baseline with the run's summary (after printing the diff).
+    #[arg(long)]
+    update: bool,
+}
+
+fn read_summary(p: &std::path::Path) -> Result<(PathBuf, serde_json::Value)> {
+    let file = if p.is_dir() {
+        p.join("summary.json")
+    } else {
+        p.to_path_buf()
+    };
+    let text = std::fs::read_to_string(&file).with_context(|| format!("{}", file.display()))?;
+    let v = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", file.display()))?;
+    Ok((file, v))
+}
+
+/// `bench check`: `Ok(true)` when no cell regressed.
+fn run_check(a: &CheckArgs) -> Result<bool> {
+    use calbench::bench::check::{Tolerance, check, markdown};
+    for (k, v) in [("--tol-mm", a.tol_mm), ("--tol-rel", a.tol_rel)] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{k} must be a finite value ≥ 0, got {v}");
+        }
+    }
+    let (rfile, run) = read_summary(&a.run)?;
+    let (bfile, base) = read_summary(&a.baseline)?;
+    let o = check(
+        &run,
+        &base,
+        Tolerance {
+            mm: a.tol_mm,
+            rel: a.tol_rel,
+        },
+    )
+    .with_context(|| format!("{} against {}", rfile.display(), bfile.display()))?;
+    if a.json {
+        out!("{}", calbench::bench::run::json(&o)?.trim_end());
+    } else {
+        out!("{}", markdown(&o).trim_end());
+    }
+    if a.update {
+        let text =
+            std::fs::read_to_string(&rfile).with_context(|| format!("{}", rfile.display()))?;
+        write_file(&bfile, &text)?;
+        say!("updated {}", bfile.display());
+        return Ok(true);
+    }
+    Ok(o.regressions == 0)
 }
 
 #[derive(clap::Args)]
@@ -854,6 +925,11 @@ fn main() {
         Command::Describe(a) => run_describe(a),
         Command::Simulate(a) => run_simulate(a),
         Command::Merge(a) => run_merge(a),
+        Command::Check(a) => match run_check(a) {
+            Ok(true) => Ok(()),
+            Ok(false) => std::process::exit(1),
+            Err(e) => Err(e),
+        },
     };
     if let Err(e) = result {
         say!("error: {e:#}");

@@ -1,0 +1,240 @@
+//! `bench check`: a run's `summary.json` against a baseline, cell by cell —
+//! per row the mean, standard deviation, 95th percentile, fraction below
+//! 1 mm and ratio to the uncalibrated mean, and the compensation's mean
+//! after — for regression tests of accuracy tables.
+//!
+//! - Same seed and robot count (the same Monte-Carlo sample): every cell must
+//!   be equal within 1e-9 relative; any other change is a regression.
+//! - Otherwise a cell regresses only if it moved by more than
+//!   `max(practical tolerance, 3 × √(SE_run² + SE_baseline²))`, the practical
+//!   tolerance being the larger of `tol_mm` (cells in mm) and `tol_rel` ×
+//!   the baseline value; the standard errors come from the summaries (the
+//!   mean's cluster SE, the bootstrap intervals as `SE = width / 3.92`).
+
+use crate::error::{Error, Result};
+use serde::Serialize;
+use serde_json::Value;
+use std::fmt::Write as _;
+
+/// Relative equality of the same sample.
+pub const SAME_SAMPLE_REL: f64 = 1e-9;
+
+/// The practical tolerance of a different sample.
+#[derive(Debug, Clone, Copy)]
+pub struct Tolerance {
+    /// Absolute, for cells in mm.
+    pub mm: f64,
+    /// Relative to the baseline value, for every cell.
+    pub rel: f64,
+}
+
+/// One compared cell.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cell {
+    /// Row (`00101`, or `compensation`).
+    pub row: String,
+    /// Key (`mean_mm`, …).
+    pub cell: String,
+    /// Baseline value (`None`: the cell is missing there).
+    pub baseline: Option<f64>,
+    /// Run value (`None`: the cell is missing there).
+    pub run: Option<f64>,
+    /// How far it may move.
+    pub allowed: f64,
+    /// The combined standard error the allowance used (`None`: same sample,
+    /// or no standard error in one of the summaries).
+    pub combined_se: Option<f64>,
+    /// Whether it moved by more than allowed.
+    pub regression: bool,
+}
+
+/// The outcome of a check.
+#[derive(Debug, Clone, Serialize)]
+pub struct Outcome {
+    /// Same seed and robot count: compared within 1e-9 relative.
+    pub same_sample: bool,
+    /// Every compared cell.
+    pub cells: Vec<Cell>,
+    /// Cells that regressed.
+    pub regressions: usize,
+    /// Remarks (missing standard errors, different scenario names).
+    pub notes: Vec<String>,
+}
+
+fn num(v: &Value, k: &str) -> Option<f64> {
+    v.get(k).and_then(Value::as_f64)
+}
+
+/// SE of a cell from its summary row.
+fn se(row: &Value, cell: &str) -> Option<f64> {
+    let width = |k: &str| {
+        let a = row.get(k)?.as_array()?;
+        Some((a.get(1)?.as_f64()? - a.first()?.as_f64()?) / 3.92)
+    };
+    match cell {
+        "mean_mm" | "after_mean_mm" => num(row, "mean_se_mm"),
+        "p95_mm" => width("p95_ci95_mm"),
+        "std_mm" => width("std_ci95_mm"),
+        "frac_below_1mm" => width("frac_below_1mm_ci95"),
+        // The uncalibrated mean's own scatter is left out.
+        "ratio_to_uncalibrated" => {
+            Some(num(row, "mean_se_mm")? * num(row, cell)? / num(row, "mean_mm")?)
+        }
+        _ => None,
+    }
+}
+
+const ROW_CELLS: [&str; 5] = [
+    "mean_mm",
+    "std_mm",
+    "p95_mm",
+    "frac_below_1mm",
+    "ratio_to_uncalibrated",
+];
+
+/// Compares a run's summary with a baseline's.
+pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
+    let bad = |what: &str| {
+        Error::Option(format!(
+            "bench check: the {what} is not a calbench summary.json"
+        ))
+    };
+    let rows = |v: &Value, what: &str| -> Result<Vec<Value>> {
+        v.get("rows")
+            .and_then(Value::as_array)
+            .cloned()
+            .ok_or_else(|| bad(what))
+    };
+    let (rr, br) = (rows(run, "run")?, rows(base, "baseline")?);
+    let same_sample =
+        run.get("seed") == base.get("seed") && run.get("robots") == base.get("robots");
+    let mut notes = Vec::new();
+    if run.get("scenario") != base.get("scenario") {
+        notes.push(format!(
+            "scenario {} against a baseline of {}",
+            run.get("scenario").unwrap_or(&Value::Null),
+            base.get("scenario").unwrap_or(&Value::Null)
+        ));
+    }
+    let code = |r: &Value| {
+        r.get("code")
+            .and_then(Value::as_str)
+            .unwrap_or("?")
+            .to_string()
+    };
+    let mut pairs: Vec<(String, Option<&Value>, Option<&Value>, Vec<&str>)> = Vec::new();
+    for b in &br {
+        let c = code(b);
+        pairs.push((
+            c.clone(),
+            Some(b),
+            rr.iter().find(|r| code(r) == c),
+            ROW_CELLS.to_vec(),
+        ));
+    }
+    for r in &rr {
+        if !br.iter().any(|b| code(b) == code(r)) {
+            pairs.push((code(r), None, Some(r), ROW_CELLS.to_vec()));
+        }
+    }
+    pairs.push((
+        "compensation".into(),
+        base.get("compensation"),
+        run.get("compensation"),
+        vec!["after_mean_mm"],
+    ));
+    let mut cells = Vec::new();
+    for (row, b, r, keys) in pairs {
+        for k in keys {
+            cells.push(compare(&row, k, b, r, same_sample, tol, &mut notes));
+        }
+    }
+    let regressions = cells.iter().filter(|c| c.regression).count();
+    Ok(Outcome {
+        same_sample,
+        cells,
+        regressions,
+        notes,
+    })
+}
+
+fn compare(
+    row: &str,
+    k: &str,
+    b: Option<&Value>,
+    r: Option<&Value>,
+    same_sample: bool,
+    tol: Tolerance,
+    notes: &mut Vec<String>,
+) -> Cell {
+    let bv = b.and_then(|b| num(b, k));
+    let rv = r.and_then(|r| num(r, k));
+    let mut cell = Cell {
+        row: row.into(),
+        cell: k.into(),
+        baseline: bv,
+        run: rv,
+        allowed: 0.0,
+        combined_se: None,
+        regression: true,
+    };
+    let (Some(x), Some(y)) = (bv, rv) else {
+        return cell;
+    };
+    if same_sample {
+        cell.allowed = SAME_SAMPLE_REL * x.abs().max(y.abs());
+    } else {
+        let practical = if k.ends_with("_mm") { tol.mm } else { 0.0 }.max(tol.rel * x.abs());
+        let ses = b.and_then(|b| se(b, k)).zip(r.and_then(|r| se(r, k)));
+        cell.combined_se = ses.map(|(p, q)| (p * p + q * q).sqrt());
+        if cell.combined_se.is_none() {
+            notes.push(format!(
+                "{row} {k}: no standard error in both summaries, practical tolerance only"
+            ));
+        }
+        cell.allowed = practical.max(3.0 * cell.combined_se.unwrap_or(0.0));
+    }
+    cell.regression = (y - x).abs() > cell.allowed;
+    cell
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or("—".into(), |v| format!("{v:.6}"))
+}
+
+/// The outcome as Markdown: a line, then the table of every compared cell
+/// (the regressions marked).
+pub fn markdown(o: &Outcome) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{} of {} cells moved beyond their allowance ({}).\n",
+        o.regressions,
+        o.cells.len(),
+        if o.same_sample {
+            "same seed and robots: equal within 1e-9 relative"
+        } else {
+            "another sample: max(practical tolerance, 3 combined standard errors)"
+        }
+    );
+    let _ = writeln!(t, "| row | cell | baseline | run | change | allowed | |");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|");
+    for c in &o.cells {
+        let change = c.baseline.zip(c.run).map(|(b, r)| r - b);
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {} | {} | {:.3e} | {} |",
+            c.row,
+            c.cell,
+            fmt(c.baseline),
+            fmt(c.run),
+            change.map_or("—".into(), |d| format!("{d:+.3e}")),
+            c.allowed,
+            if c.regression { "**moved**" } else { "ok" }
+        );
+    }
+    for n in &o.notes {
+        let _ = writeln!(t, "\nnote: {n}");
+    }
+    t
+}
