@@ -473,7 +473,17 @@ fn six_axis_table_reproduces_the_paper() {
         c["after_mean_mm"].as_f64().unwrap() / c["predicted_mean_mm"].as_f64().unwrap(),
         1.0,
         0.2,
-    );
+    ); // The same seed and robots as the committed table: every cell equal
+    // within 1e-9 relative (`bench check`), so any change to the numbers is
+    // seen here, not only one that leaves the paper's bands.
+    let base = root().join("results/six_axis/summary.json");
+    let (ok, table, err) = bench(&[
+        "check",
+        out.to_str().unwrap(),
+        "--baseline",
+        base.to_str().unwrap(),
+    ]);
+    assert!(ok, "results/six_axis moved:\n{table}{err}");
 }
 
 /// The default Monte-Carlo run of the SCARA scenario (20 robots, ~3 s).
@@ -513,7 +523,17 @@ fn scara_table_reproduces_the_paper() {
         c["after_mean_mm"].as_f64().unwrap() / c["predicted_mean_mm"].as_f64().unwrap(),
         1.0,
         0.2,
-    );
+    ); // The same seed and robots as the committed table: every cell equal
+    // within 1e-9 relative (`bench check`), so any change to the numbers is
+    // seen here, not only one that leaves the paper's bands.
+    let base = root().join("results/scara/summary.json");
+    let (ok, table, err) = bench(&[
+        "check",
+        out.to_str().unwrap(),
+        "--baseline",
+        base.to_str().unwrap(),
+    ]);
+    assert!(ok, "results/scara moved:\n{table}{err}");
 }
 
 /// A wrong robot path names the scenario, the key and the resolved path,

@@ -237,3 +237,48 @@ fn an_interrupted_run_resumes_without_redoing_finished_robots() {
         "the progress is removed once the outputs are in place"
     );
 }
+
+#[test]
+fn check_flags_a_moved_cell_and_update_rewrites_the_baseline() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("run");
+    run(&[
+        "run",
+        &scara(),
+        "--robots",
+        "3",
+        "--quiet",
+        "--out",
+        s(&out),
+    ]);
+    let base = tmp.path().join("baseline.json");
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let m = v["rows"][2]["mean_mm"].as_f64().unwrap();
+    v["rows"][2]["mean_mm"] = serde_json::json!(m * (1.0 + 1e-6));
+    std::fs::write(&base, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let (ok, table, _) = bench(&["check", s(&out), "--baseline", s(&base)]);
+    assert!(
+        !ok,
+        "a cell moved by 1e-6 of the same sample passed:\n{table}"
+    );
+    let moved: Vec<&str> = table.lines().filter(|l| l.contains("**moved**")).collect();
+    assert_eq!(moved.len(), 1, "{table}");
+    assert!(moved[0].starts_with("| 00011 | mean_mm |"), "{table}");
+    let (ok, json, _) = bench(&["check", s(&out), "--baseline", s(&base), "--json"]);
+    assert!(!ok);
+    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(j["regressions"], 1);
+    let (ok, _, err) = bench(&["check", s(&out), "--baseline", s(&base), "--update"]);
+    assert!(ok, "{err}");
+    assert_eq!(std::fs::read_to_string(&base).unwrap(), text);
+    let (ok, _, err) = bench(&["check", s(&out), "--baseline", s(&base)]);
+    assert!(ok, "{err}");
+    let (ok, _, err) = bench(&[
+        "check",
+        s(&out),
+        "--baseline",
+        s(&tmp.path().join("none.json")),
+    ]);
+    assert!(!ok && err.contains("none.json"), "{err}");
+}

@@ -238,3 +238,80 @@ pub fn markdown(o: &Outcome) -> String {
     }
     t
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn summary(seed: u64, robots: u64, mean: f64, se: f64) -> Value {
+        json!({
+            "scenario": "s", "seed": seed, "robots": robots,
+            "rows": [{
+                "code": "00001", "mean_mm": mean, "std_mm": 0.2, "p95_mm": 0.9,
+                "frac_below_1mm": 0.97, "ratio_to_uncalibrated": mean / 4.0,
+                "mean_se_mm": se, "p95_ci95_mm": [0.8, 1.0],
+                "std_ci95_mm": [0.18, 0.22], "frac_below_1mm_ci95": [0.95, 0.99]
+            }],
+            "compensation": {"after_mean_mm": mean, "mean_se_mm": se}
+        })
+    }
+
+    const TOL: Tolerance = Tolerance {
+        mm: 0.005,
+        rel: 0.01,
+    };
+
+    #[test]
+    fn the_same_sample_must_be_equal_to_1e_9() {
+        let b = summary(1, 20, 0.4, 0.02);
+        let o = check(&b, &b, TOL).unwrap();
+        assert!(o.same_sample && o.regressions == 0, "{o:?}");
+        let moved = summary(1, 20, 0.4 * (1.0 + 1e-7), 0.02);
+        let o = check(&moved, &b, TOL).unwrap();
+        // mean, ratio and compensation moved; nothing else did.
+        assert_eq!(o.regressions, 3, "{}", markdown(&o));
+        assert!(markdown(&o).contains("| 00001 | mean_mm |"));
+    }
+
+    #[test]
+    fn another_sample_may_move_by_three_standard_errors() {
+        let b = summary(1, 20, 0.4, 0.02);
+        // 3 √2 · 0.02 = 0.085 mm allowed.
+        let near = summary(2, 8, 0.48, 0.02);
+        assert_eq!(check(&near, &b, TOL).unwrap().regressions, 0);
+        let far = summary(2, 8, 0.50, 0.02);
+        let o = check(&far, &b, TOL).unwrap();
+        assert!(!o.same_sample);
+        let moved: Vec<&str> = o
+            .cells
+            .iter()
+            .filter(|c| c.regression)
+            .map(|c| c.cell.as_str())
+            .collect();
+        assert_eq!(moved, ["mean_mm", "ratio_to_uncalibrated", "after_mean_mm"]);
+        // Without standard errors only the practical tolerance is left.
+        let mut bare = summary(2, 8, 0.404, 0.0);
+        bare["rows"][0]
+            .as_object_mut()
+            .unwrap()
+            .remove("mean_se_mm");
+        let o = check(&bare, &b, TOL).unwrap();
+        assert!(
+            o.notes
+                .iter()
+                .any(|n| n.contains("practical tolerance only"))
+        );
+        assert!(!o.cells[0].regression, "0.004 mm is within 0.005 mm");
+    }
+
+    #[test]
+    fn a_missing_row_is_a_regression_and_garbage_an_error() {
+        let b = summary(1, 20, 0.4, 0.02);
+        let mut r = b.clone();
+        r["rows"][0]["code"] = json!("00011");
+        let o = check(&r, &b, TOL).unwrap();
+        assert_eq!(o.regressions, 10, "{}", markdown(&o));
+        assert!(check(&json!({"x": 1}), &b, TOL).is_err());
+    }
+}
