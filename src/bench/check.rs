@@ -92,6 +92,9 @@ const ROW_CELLS: [&str; 5] = [
     "ratio_to_uncalibrated",
 ];
 
+/// A row to compare: its name, the baseline's and the run's, the cells.
+type Pair<'a> = (String, Option<&'a Value>, Option<&'a Value>, Vec<&'static str>);
+
 /// Compares a run's summary with a baseline's.
 pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
     let bad = |what: &str| {
@@ -122,7 +125,7 @@ pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
             .unwrap_or("?")
             .to_string()
     };
-    let mut pairs: Vec<(String, Option<&Value>, Option<&Value>, Vec<&str>)> = Vec::new();
+    let mut pairs: Vec<Pair> = Vec::new();
     for b in &br {
         let c = code(b);
         pairs.push((

@@ -2,8 +2,10 @@
 //! planning, one task per true robot, identification of every code,
 //! verification, off-line compensation, tables and histograms.
 
+pub mod campaign;
 pub mod check;
 pub mod histogram;
+pub mod jobs;
 pub mod merge;
 pub mod progress;
 pub mod raw;

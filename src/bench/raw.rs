@@ -133,17 +133,26 @@ pub struct Manifest {
     pub wall_s: f64,
 }
 
-/// Writes a shard's manifest and raw rows into `out` (all or nothing).
-pub fn write_shard(out: &Path, manifest: &Manifest, robots: &[RobotResult]) -> Result<()> {
+/// Writes a shard's manifest and raw rows, and the `extra` files (a
+/// campaign cell's scenario), into `out` (all or nothing).
+pub fn write_shard(
+    out: &Path,
+    manifest: &Manifest,
+    robots: &[RobotResult],
+    extra: &[(String, String)],
+) -> Result<()> {
     let mut lines = String::new();
     for r in robots {
         let _ = writeln!(lines, "{}", line(r)?);
     }
-    let files = vec![
+    let mut files = vec![
         (MANIFEST.to_string(), crate::bench::run::json(manifest)?),
         (ROBOTS.to_string(), lines),
     ];
-    commit(out, &files, &SHARD_OUTPUTS)
+    files.extend(extra.iter().cloned());
+    let mut owned: Vec<&str> = SHARD_OUTPUTS.to_vec();
+    owned.extend(extra.iter().map(|(n, _)| n.as_str()));
+    commit(out, &files, &owned)
 }
 
 /// One robot as one JSON line.

@@ -91,19 +91,31 @@ pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<
 
 /// Plans the poses (unless `opts.plan` has them) and runs the Monte-Carlo
 /// robots `which` of `sc` — the work units of a run or of its shard — in
-/// parallel; the results come back in the order of `which`, whatever the
-/// thread count. Every finished robot is kept in `opts.progress`.
+/// parallel on a pool of `opts.threads`; the results come back in the order
+/// of `which`, whatever the thread count. Every finished robot is kept in
+/// `opts.progress`.
 pub fn run_robots(
     sc: &Scenario,
     which: &[u64],
     opts: &RunOptions,
 ) -> Result<(Vec<RobotResult>, PoseSets)> {
-    let pool = thread_pool(opts.threads)?;
+    thread_pool(opts.threads)?.install(|| run_units(sc, which, opts, true))
+}
+
+/// [`run_robots`] on the current rayon pool (a campaign runs the units of
+/// all its scenarios on one pool); a progress bar only if `bar`, else a
+/// line per finished robot unless `opts.quiet`.
+pub fn run_units(
+    sc: &Scenario,
+    which: &[u64],
+    opts: &RunOptions,
+    bar: bool,
+) -> Result<(Vec<RobotResult>, PoseSets)> {
     let poses = match &opts.plan {
         Some(p) => p.clone(),
         // The pose selection scans its candidates in parallel, on the same pool.
         None => {
-            let p = pool.install(|| plan(sc))?;
+            let p = plan(sc)?;
             if let Some(pr) = opts.progress {
                 pr.save_plan(&p)?;
             }
@@ -111,27 +123,25 @@ pub fn run_robots(
         }
     };
     // Without a terminal the bar is silent; a line per finished robot instead.
-    let log = !opts.quiet && !std::io::stderr().is_terminal();
-    let bar = progress_bar(sc, which.len(), opts.quiet);
-    let results: Vec<Result<RobotResult>> = pool.install(|| {
-        which
-            .par_iter()
-            .map(|&r| {
-                let out = run_robot(sc, &poses, r)
-                    .map_err(|e| e.context(&format!("robot {r}")))
-                    .and_then(|res| match opts.progress {
-                        Some(p) => p.save(&res).map(|_| res),
-                        None => Ok(res),
-                    });
-                bar.inc(1);
-                if log && out.is_ok() {
-                    use std::io::Write as _;
-                    let _ = writeln!(std::io::stderr().lock(), "{}: robot {r} done", sc.name);
-                }
-                out
-            })
-            .collect()
-    });
+    let log = !opts.quiet && (!bar || !std::io::stderr().is_terminal());
+    let bar = progress_bar(sc, which.len(), opts.quiet || !bar);
+    let results: Vec<Result<RobotResult>> = which
+        .par_iter()
+        .map(|&r| {
+            let out = run_robot(sc, &poses, r)
+                .map_err(|e| e.context(&format!("robot {r}")))
+                .and_then(|res| match opts.progress {
+                    Some(p) => p.save(&res).map(|_| res),
+                    None => Ok(res),
+                });
+            bar.inc(1);
+            if log && out.is_ok() {
+                use std::io::Write as _;
+                let _ = writeln!(std::io::stderr().lock(), "{}: robot {r} done", sc.name);
+            }
+            out
+        })
+        .collect();
     bar.finish_and_clear();
     let done = results.into_iter().collect::<Result<Vec<_>>>()?;
     Ok((done, poses))

@@ -147,15 +147,19 @@ fn run_check(a: &CheckArgs) -> Result<bool> {
 
 #[derive(clap::Args)]
 struct RunArgs {
-    /// Scenario file (TOML).
-    scenario: PathBuf,
+    /// Scenario files (TOML), or campaign files (a base scenario and a grid
+    /// of overrides); all their robots run on one pool.
+    #[arg(required = true)]
+    scenarios: Vec<PathBuf>,
     /// Monte-Carlo robots (default: the scenario's `monte_carlo.robots`).
     #[arg(long)]
     robots: Option<usize>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
-    /// Output directory (default: results/<scenario name>).
+    /// Output directory (default: results/<scenario name>); with several
+    /// scenarios or a campaign, the directory that holds one per scenario
+    /// (results/<campaign name> for a campaign).
     #[arg(long)]
     out: Option<PathBuf>,
     /// No progress bar.
@@ -216,16 +220,97 @@ fn robots(requested: Option<usize>, default: usize) -> Result<usize> {
     Ok(r)
 }
 
-fn run_bench(a: &RunArgs) -> Result<()> {
-    use calbench::bench::progress::{Progress, remaining};
-    use calbench::bench::raw::{Identity, Manifest, Planning, write_shard};
-    use calbench::bench::run;
-    use calbench::bench::shard::Shard;
-    let mut sc = calbench::scenario::load(&a.scenario)?;
-    if let Some(s) = &a.select {
-        sc.set_select(Select::parse(s)?);
+/// A campaign of a `bench run`, with the cells it expanded to (their jobs
+/// are `jobs[first..first + cells.len()]`).
+struct CampaignRun {
+    campaign: calbench::scenario::campaign::Campaign,
+    cells: Vec<calbench::scenario::campaign::Cell>,
+    out: PathBuf,
+    first: usize,
+}
+
+/// The jobs of `bench run`'s arguments: every scenario, and every cell of
+/// every campaign, each with its output directory.
+fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<CampaignRun>)> {
+    use calbench::bench::jobs::Job;
+    use calbench::scenario::campaign;
+    let several = a.scenarios.len() > 1;
+    let mut jobs: Vec<Job> = Vec::new();
+    let mut campaigns = Vec::new();
+    let select = a.select.as_deref().map(Select::parse).transpose()?;
+    let finish = |mut sc: calbench::scenario::Scenario,
+                  out: PathBuf,
+                  given: &std::path::Path,
+                  extra|
+     -> Result<Job> {
+        if let Some(s) = select {
+            sc.set_select(s);
+        }
+        let robots = robots(a.robots, sc.identify.robots)?;
+        Ok(Job {
+            sc,
+            robots,
+            out,
+            given: given.to_path_buf(),
+            extra,
+        })
+    };
+    for path in &a.scenarios {
+        let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+        if campaign::is_campaign(&text) {
+            let c = campaign::load(path)?;
+            let out = match (&a.out, several) {
+                (Some(o), false) => o.clone(),
+                (Some(o), true) => o.join(&c.name),
+                (None, _) => PathBuf::from("results").join(&c.name),
+            };
+            let cells = c.expand(&out)?;
+            let first = jobs.len();
+            for cell in &cells {
+                let dir = out.join(&cell.name);
+                let file = dir.join("scenario.toml");
+                let sc = calbench::scenario::load_text(&file, &cell.text)
+                    .with_context(|| format!("campaign {} cell {}", path.display(), cell.name))?;
+                jobs.push(finish(
+                    sc,
+                    dir,
+                    &file,
+                    vec![("scenario.toml".into(), cell.text.clone())],
+                )?);
+            }
+            campaigns.push(CampaignRun {
+                campaign: c,
+                cells,
+                out,
+                first,
+            });
+        } else {
+            let sc = calbench::scenario::load(path)?;
+            let out = match (&a.out, several) {
+                (Some(o), false) => o.clone(),
+                (Some(o), true) => o.join(&sc.name),
+                (None, _) => PathBuf::from("results").join(&sc.name),
+            };
+            jobs.push(finish(sc, out, path, Vec::new())?);
+        }
     }
-    let robots = robots(a.robots, sc.identify.robots)?;
+    let mut seen = std::collections::BTreeSet::new();
+    for j in &jobs {
+        if !seen.insert(j.out.clone()) {
+            bail!(
+                "two scenarios would write into {} (scenario name '{}'): give them different names",
+                j.out.display(),
+                j.sc.name
+            );
+        }
+        check_writable(&j.out, true)?;
+    }
+    Ok((jobs, campaigns))
+}
+
+fn run_bench(a: &RunArgs) -> Result<()> {
+    use calbench::bench::jobs::{Done, Options, execute};
+    use calbench::bench::shard::Shard;
     let threads = threads(a.threads)?;
     let shard = match &a.shard {
         Some(s) => Some(Shard::parse(s)?),
@@ -236,86 +321,72 @@ fn run_bench(a: &RunArgs) -> Result<()> {
             "--shards is the count of a Kubernetes Indexed Job: it needs JOB_COMPLETION_INDEX (use --shard I/N otherwise)"
         );
     }
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
-    check_writable(&out, true)?;
-    let t0 = std::time::Instant::now();
-    let identity = Identity::of(&sc, robots);
-    let (progress, resumed, discarded) = Progress::open(&out, &identity, shard.as_ref(), a.resume)?;
-    if discarded > 0 {
-        say!(
-            "note: discarded the {discarded} finished robots of an interrupted run in {} (--resume keeps them)",
-            calbench::bench::progress::dir_for(&out).display()
-        );
-    }
-    let owned: Vec<u64> = match &shard {
-        Some(s) => s.robots(robots),
-        None => (0..robots as u64).collect(),
-    };
-    let (todo, note) = remaining(&owned, &resumed.robots);
-    if let Some(n) = note {
-        say!("{}: {n}", sc.name);
-    }
-    let opts = run::RunOptions {
+    let (jobs, campaigns) = run_jobs(a)?;
+    let opts = Options {
         threads,
         quiet: a.quiet,
-        progress: Some(&progress),
-        plan: resumed.plan,
+        shard: shard.as_ref(),
+        resume: a.resume,
     };
-    let (new, poses) = match run::run_robots(&sc, &todo, &opts) {
-        Ok(v) => v,
-        Err(e) => {
-            // Finished robots stay for --resume; an empty progress goes.
-            progress.abandon();
-            return Err(anyhow::Error::from(e).context(format!("running {}", a.scenario.display())));
+    let done = execute(&jobs, &opts, &|m| say!("{m}"))?;
+    let several = jobs.len() > 1;
+    for (job, d) in jobs.iter().zip(&done) {
+        match d {
+            Done::Shard(m) => out!(
+                "{}: shard {}/{} ({}): robots {} in {:.1} s on {threads} threads; wrote {}",
+                job.sc.name,
+                m.shard.as_ref().map_or(0, |s| s.index),
+                m.shard.as_ref().map_or(1, |s| s.count),
+                m.shard.as_ref().map_or("", |s| s.source.as_str()),
+                calbench::bench::raw::ranges(&m.shard_robots),
+                m.wall_s,
+                job.out.display()
+            ),
+            Done::Run(r) if several => {
+                report_problems(r);
+                let s = &r.summary;
+                let f = s.rows.iter().find(|x| x.code == s.compensation.code);
+                out!(
+                    "{}: {} robots, final {} mean {:.3} mm (± {:.3}), compensated {:.3} mm; wrote {}",
+                    s.scenario,
+                    s.robots,
+                    s.compensation.code,
+                    f.map_or(f64::NAN, |x| x.mean_mm),
+                    f.and_then(|x| x.uncertainty.mean_se_mm).unwrap_or(f64::NAN),
+                    s.compensation.after_mean_mm,
+                    job.out.display()
+                );
+            }
+            Done::Run(r) => report_run(r, &job.out),
         }
-    };
-    let mut done = resumed.robots;
-    done.extend(new);
-    done.sort_by_key(|r| r.index);
-    let wall = t0.elapsed().as_secs_f64();
-    let planning = Planning::of(&poses);
-    if let Some(s) = shard {
-        let manifest = Manifest {
-            identity,
-            scenario_file: a.scenario.display().to_string(),
-            scenario_path: std::fs::canonicalize(&a.scenario)
-                .unwrap_or_else(|_| a.scenario.clone())
-                .display()
-                .to_string(),
-            git_commit: run::git_commit(),
-            shard_robots: owned,
-            shard: Some(s.clone()),
-            planning,
-            threads,
-            wall_s: wall,
-        };
-        write_shard(&out, &manifest, &done)?;
-        progress.finish()?;
-        out!(
-            "{}: shard {}/{} ({}): robots {} in {:.1} s on {threads} threads",
-            sc.name,
-            s.index,
-            s.count,
-            s.source,
-            calbench::bench::raw::ranges(&manifest.shard_robots),
-            wall
-        );
-        out!("wrote {}", out.display());
+    }
+    if shard.is_some() {
+        if !campaigns.is_empty() {
+            say!(
+                "note: a shard writes no campaign table: merge every cell's shards with bench merge"
+            );
+        }
         return Ok(());
     }
-    let r = run::Run {
-        summary: calbench::bench::table::summarise(&sc, &done, wall, threads),
-        robots: done,
-        planning,
-        shards: None,
-    };
-    let files = run::render(&sc, &r)?;
-    commit(&out, &files, &run::OUTPUTS)?;
-    progress.finish()?;
-    report_run(&r, &out);
+    for c in campaigns {
+        let cells: Vec<_> = c
+            .cells
+            .into_iter()
+            .zip(&done[c.first..])
+            .filter_map(|(cell, d)| match d {
+                Done::Run(r) => Some((cell, r.summary.clone())),
+                Done::Shard(_) => None,
+            })
+            .collect();
+        let files = calbench::bench::campaign::render(&c.campaign, &cells)?;
+        commit(&c.out, &files, &calbench::bench::campaign::OUTPUTS)?;
+        out!(
+            "campaign {}: {} cells; wrote {}",
+            c.campaign.name,
+            cells.len(),
+            c.out.join("campaign.md").display()
+        );
+    }
     Ok(())
 }
 
@@ -337,6 +408,12 @@ fn run_merge(a: &MergeArgs) -> Result<()> {
 
 /// The problems of a run on stderr, its table on stdout.
 fn report_run(r: &calbench::bench::run::Run, out: &std::path::Path) {
+    report_problems(r);
+    report_table(r, out);
+}
+
+/// The first problems of every kind of a run, with counts, on stderr.
+fn report_problems(r: &calbench::bench::run::Run) {
     // Reported, not hidden: the first problems of every kind, with counts.
     let report = |what: &str, items: Vec<String>| {
         for m in items.iter().take(5) {
@@ -383,6 +460,10 @@ fn report_run(r: &calbench::bench::run::Run, out: &std::path::Path) {
             })
             .collect(),
     );
+}
+
+/// The table of a run on stdout.
+fn report_table(r: &calbench::bench::run::Run, out: &std::path::Path) {
     let s = &r.summary;
     out!(
         "{}: {} robots × ({} + {} poses), {} simulated, {} dropped, {:.1} s on {} threads",

@@ -7,6 +7,7 @@
 //! file and the key.
 
 pub mod bench;
+pub mod campaign;
 pub mod check;
 pub mod schema;
 pub mod world;
@@ -94,7 +95,9 @@ impl Scenario {
 /// directory; a missing file names the scenario, the key and the resolved
 /// path.
 fn nominal_robot(path: &Path, file: &str, robot: &Path) -> Result<Polygon> {
-    let resolved = path.parent().unwrap_or(Path::new(".")).join(robot);
+    // Lexically, so a campaign cell's path resolves before its directory
+    // exists.
+    let resolved = campaign::normalise(&path.parent().unwrap_or(Path::new(".")).join(robot));
     load_robot(&resolved, None, None).map_err(|e| match e {
         Error::Io { error, .. } => bad(
             file,
@@ -130,6 +133,14 @@ fn scenario_name(path: &Path, file: &str, t: &ScenarioToml) -> Result<String> {
 fn read(path: &Path) -> Result<(ScenarioToml, CellScenario)> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
+    read_text(path, &text)
+}
+
+/// Validates the scenario `text`, as if read from `path` (the robot path
+/// resolves against its directory).
+fn read_text(path: &Path, text: &str) -> Result<(ScenarioToml, CellScenario)> {
+    let text = text.to_string();
+    let file = path.display().to_string();
     let t: ScenarioToml = toml::from_str(&text).map_err(|e| toml_error(&text, &file, &e))?;
     let name = scenario_name(path, &file, &t)?;
     let mut nominal = nominal_robot(path, &file, &t.robot)?;
@@ -200,6 +211,17 @@ fn bench_parts(sc: &CellScenario, t: &ScenarioToml) -> Result<(Poses, Identify)>
 /// here, before any work starts.
 pub fn load(path: &Path) -> Result<Scenario> {
     let (t, sc) = read(path)?;
+    bench_scenario(t, sc)
+}
+
+/// Validates the bench scenario `text` as if it were the file `path` (a
+/// campaign's cell before its file is written beside its results).
+pub fn load_text(path: &Path, text: &str) -> Result<Scenario> {
+    let (t, sc) = read_text(path, text)?;
+    bench_scenario(t, sc)
+}
+
+fn bench_scenario(t: ScenarioToml, sc: CellScenario) -> Result<Scenario> {
     let (poses, identify) = bench_parts(&sc, &t)?;
     Ok(Scenario {
         name: sc.name,

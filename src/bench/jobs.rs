@@ -1,0 +1,190 @@
+//! Several scenarios in one process (`bench run A.toml B.toml …`, or the
+//! cells of a campaign): every scenario plans its poses and runs its robots
+//! as tasks of one rayon pool, so the work units (scenario, robot) of all
+//! scenarios share the cores and one scenario's planning overlaps another's
+//! robots. Each scenario's outputs are exactly what its own `bench run`
+//! writes (its tables are computed from its robots in robot order); each
+//! keeps its own progress for `--resume`, and with a shard each writes its
+//! own raw rows and manifest.
+
+use crate::bench::progress::{Progress, Resumed, remaining};
+use crate::bench::raw::{Identity, Manifest, Planning, write_shard};
+use crate::bench::robot::RobotResult;
+use crate::bench::run::{self, Run, RunOptions, thread_pool};
+use crate::bench::shard::Shard;
+use crate::bench::table;
+use crate::error::Result;
+use crate::io::output_set::commit;
+use crate::plan::sets::PoseSets;
+use crate::scenario::Scenario;
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// One scenario to run.
+pub struct Job {
+    /// The scenario.
+    pub sc: Scenario,
+    /// Monte-Carlo robots.
+    pub robots: usize,
+    /// Output directory.
+    pub out: PathBuf,
+    /// The scenario file as the command line named it (for the manifest).
+    pub given: PathBuf,
+    /// Files written with the outputs (a campaign cell's `scenario.toml`).
+    pub extra: Vec<(String, String)>,
+}
+
+/// How the jobs run.
+pub struct Options<'a> {
+    /// Worker threads of the one pool.
+    pub threads: usize,
+    /// No progress bar or per-robot lines.
+    pub quiet: bool,
+    /// Run only this shard of every job's robots.
+    pub shard: Option<&'a Shard>,
+    /// Resume interrupted jobs from their progress.
+    pub resume: bool,
+}
+
+/// What a job produced.
+pub enum Done {
+    /// A whole run, its outputs in place.
+    Run(Box<Run>),
+    /// A shard, its raw rows and manifest in place.
+    Shard(Box<Manifest>),
+}
+
+struct Prepared<'a> {
+    job: &'a Job,
+    identity: Identity,
+    progress: Progress,
+    owned: Vec<u64>,
+    todo: Vec<u64>,
+    done: Vec<RobotResult>,
+    plan: Option<PoseSets>,
+}
+
+/// Runs `jobs` on one pool and writes each one's outputs (or shard) into
+/// its directory; `note` receives the lines worth telling the user
+/// (resumed robots, discarded progress).
+pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Result<Vec<Done>> {
+    let mut prepared = Vec::with_capacity(jobs.len());
+    for job in jobs {
+        let identity = Identity::of(&job.sc, job.robots);
+        let (progress, Resumed { robots, plan }, discarded) =
+            Progress::open(&job.out, &identity, o.shard, o.resume)?;
+        if discarded > 0 {
+            note(format!(
+                "{}: discarded the {discarded} finished robots of an interrupted run in {} (--resume keeps them)",
+                job.sc.name,
+                crate::bench::progress::dir_for(&job.out).display()
+            ));
+        }
+        let owned: Vec<u64> = match o.shard {
+            Some(s) => s.robots(job.robots),
+            None => (0..job.robots as u64).collect(),
+        };
+        let (todo, resumed) = remaining(&owned, &robots);
+        if let Some(n) = resumed {
+            note(format!("{}: {n}", job.sc.name));
+        }
+        prepared.push(Prepared {
+            job,
+            identity,
+            progress,
+            owned,
+            todo,
+            done: robots,
+            plan,
+        });
+    }
+    let pool = thread_pool(o.threads)?;
+    let single = jobs.len() == 1;
+    let results: Vec<Result<(Vec<RobotResult>, PoseSets, f64)>> = pool.install(|| {
+        prepared
+            .par_iter_mut()
+            .map(|p| {
+                let t0 = Instant::now();
+                let opts = RunOptions {
+                    threads: o.threads,
+                    quiet: o.quiet,
+                    progress: Some(&p.progress),
+                    plan: p.plan.take(),
+                };
+                run::run_units(&p.job.sc, &p.todo, &opts, single)
+                    .map(|(r, poses)| (r, poses, t0.elapsed().as_secs_f64()))
+                    .map_err(|e| e.context(&format!("running {}", p.job.given.display())))
+            })
+            .collect()
+    });
+    let mut first_error = None;
+    let mut finished = Vec::new();
+    for (p, r) in prepared.into_iter().zip(results) {
+        match r {
+            Ok(v) => finished.push((p, v)),
+            Err(e) => {
+                // Finished robots stay for --resume; an empty progress goes.
+                p.progress.abandon();
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    // The other jobs' robots are kept too: `--resume` does not redo them.
+    if let Some(e) = first_error {
+        return Err(e);
+    }
+    let mut out = Vec::with_capacity(finished.len());
+    for (p, (new, poses, wall)) in finished {
+        out.push(write(p, new, &poses, wall, o)?);
+    }
+    Ok(out)
+}
+
+/// Writes one finished job's outputs (or shard) and removes its progress.
+fn write(
+    p: Prepared,
+    new: Vec<RobotResult>,
+    poses: &PoseSets,
+    wall: f64,
+    o: &Options,
+) -> Result<Done> {
+    let job = p.job;
+    let mut done = p.done;
+    done.extend(new);
+    done.sort_by_key(|r| r.index);
+    let planning = Planning::of(poses);
+    let result = if let Some(s) = o.shard {
+        let manifest = Manifest {
+            identity: p.identity,
+            scenario_file: job.given.display().to_string(),
+            scenario_path: std::path::absolute(&job.sc.file)
+                .unwrap_or_else(|_| job.sc.file.clone())
+                .display()
+                .to_string(),
+            git_commit: run::git_commit(),
+            shard: Some(s.clone()),
+            shard_robots: p.owned,
+            planning,
+            threads: o.threads,
+            wall_s: wall,
+        };
+        write_shard(&job.out, &manifest, &done, &job.extra)?;
+        Done::Shard(Box::new(manifest))
+    } else {
+        let r = Run {
+            summary: table::summarise(&job.sc, &done, wall, o.threads),
+            robots: done,
+            planning,
+            shards: None,
+        };
+        let mut files = run::render(&job.sc, &r)?;
+        files.extend(job.extra.iter().cloned());
+        let mut owned: Vec<&str> = run::OUTPUTS.to_vec();
+        owned.extend(job.extra.iter().map(|(n, _)| n.as_str()));
+        commit(&job.out, &files, &owned)?;
+        Done::Run(Box::new(r))
+    };
+    p.progress.finish()?;
+    Ok(result)
+}
