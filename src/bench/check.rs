@@ -93,7 +93,12 @@ const ROW_CELLS: [&str; 5] = [
 ];
 
 /// A row to compare: its name, the baseline's and the run's, the cells.
-type Pair<'a> = (String, Option<&'a Value>, Option<&'a Value>, Vec<&'static str>);
+type Pair<'a> = (
+    String,
+    Option<&'a Value>,
+    Option<&'a Value>,
+    Vec<&'static str>,
+);
 
 /// Compares a run's summary with a baseline's.
 pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
