@@ -79,7 +79,7 @@ fn table(c: &Campaign, cells: &[(Cell, Summary)]) -> Table {
 pub fn render(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<Vec<(String, String)>> {
     let t = table(c, cells);
     let mut md = format!(
-        "# Campaign {} — {} cells\n\n`bench run {}`: base scenario `{}`, grid {}. Per cell the final code's mean verification error over every robot's points, its standard error over the robots (± SE) and bootstrap 95 % interval; the cells' own tables are in their directories, with the scenario that reproduces each alone (`scenario.toml`).\n\n",
+        "# Campaign {} — {} cells\n\n`bench run {}`: base scenario `{}`, grid {}. Per cell the final code's mean verification error over every robot's points, its standard error over the robots (± SE) and bootstrap 95 % interval; the cells' own tables are in their directories, with the scenario that reproduces each alone (`scenario.toml`). Cells with the same seed share their true robots (common random numbers), so the difference between two such cells is known far better than either cell's SE suggests.\n\n",
         c.name,
         cells.len(),
         c.file.display(),
