@@ -484,6 +484,23 @@ fn six_axis_table_reproduces_the_paper() {
         base.to_str().unwrap(),
     ]);
     assert!(ok, "results/six_axis moved:\n{table}{err}");
+    // Another Monte-Carlo sample (seed 77, the same poses): every cell
+    // within max(tolerance, 3 combined standard errors) of the committed one.
+    let sc77 = scenario(tmp.path(), "six_axis", &[("seed = 1991\n", "seed = 77\n")]);
+    let out77 = tmp.path().join("out77");
+    let (ok, _, err) = bench(&["run", &sc77, "--quiet", "--out", out77.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (ok, table, err) = bench(&[
+        "check",
+        out77.to_str().unwrap(),
+        "--baseline",
+        base.to_str().unwrap(),
+    ]);
+    eprintln!("seed 77 against results/six_axis:\n{table}");
+    assert!(
+        ok,
+        "seed 77 moved beyond the Monte-Carlo noise:\n{table}{err}"
+    );
 }
 
 /// The default Monte-Carlo run of the SCARA scenario (20 robots, ~3 s).
@@ -534,6 +551,23 @@ fn scara_table_reproduces_the_paper() {
         base.to_str().unwrap(),
     ]);
     assert!(ok, "results/scara moved:\n{table}{err}");
+    // Another Monte-Carlo sample (seed 77, the same poses): every cell
+    // within max(tolerance, 3 combined standard errors) of the committed one.
+    let sc77 = scenario(tmp.path(), "scara", &[("seed = 1991\n", "seed = 77\n")]);
+    let out77 = tmp.path().join("out77");
+    let (ok, _, err) = bench(&["run", &sc77, "--quiet", "--out", out77.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (ok, table, err) = bench(&[
+        "check",
+        out77.to_str().unwrap(),
+        "--baseline",
+        base.to_str().unwrap(),
+    ]);
+    eprintln!("seed 77 against results/scara:\n{table}");
+    assert!(
+        ok,
+        "seed 77 moved beyond the Monte-Carlo noise:\n{table}{err}"
+    );
 }
 
 /// A wrong robot path names the scenario, the key and the resolved path,

@@ -53,59 +53,111 @@ fn assert_same_outputs(a: &Path, b: &Path) {
     assert_eq!(md(a), md(b), "table.md differs");
 }
 
+fn bundled(name: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("scenarios/{name}.toml"))
+        .display()
+        .to_string()
+}
+
+/// The bundled scenario `name` with one line edited, its robot path made
+/// absolute, written into `dir`.
+fn edited(dir: &Path, name: &str, from: &str, to: &str) -> String {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(root.join(format!("scenarios/{name}.toml")))
+        .unwrap()
+        .replace(
+            &format!("robot = \"robots/{name}.toml\""),
+            &format!(
+                "robot = \"{}\"",
+                root.join(format!("scenarios/robots/{name}.toml")).display()
+            ),
+        );
+    assert!(text.contains(from), "{from}");
+    let p = dir.join(format!("{name}_{}.toml", to.len()));
+    std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
+    p.display().to_string()
+}
+
+/// Shards 0/4 … 3/4 of `sc` (8 robots) in `dir`, the shard of index 1 on
+/// one thread, the others on two.
+fn shards(sc: &str, dir: &Path) -> Vec<PathBuf> {
+    (0..4)
+        .map(|i| {
+            let d = dir.join(format!("shard{i}"));
+            let threads = if i == 1 { "1" } else { "2" };
+            let shard = format!("{i}/4");
+            let out = run(&[
+                "run",
+                sc,
+                "--robots",
+                "8",
+                "--quiet",
+                "--threads",
+                threads,
+                "--shard",
+                &shard,
+                "--out",
+                s(&d),
+            ]);
+            assert!(out.contains(&format!("shard {i}/4")), "{out}");
+            let mut names: Vec<String> = std::fs::read_dir(&d)
+                .unwrap()
+                .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .collect();
+            names.sort();
+            assert_eq!(
+                names,
+                ["manifest.json", "robots.jsonl"],
+                "a shard writes its raw rows and manifest only"
+            );
+            d
+        })
+        .collect()
+}
+
 #[test]
 fn shards_merge_to_the_single_process_run() {
+    for name in ["scara", "six_axis"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let sc = bundled(name);
+        let full = tmp.path().join("full");
+        run(&["run", &sc, "--robots", "8", "--quiet", "--out", s(&full)]);
+        let dirs = shards(&sc, tmp.path());
+        let merged = tmp.path().join("merged");
+        let mut args = vec!["merge"];
+        // Given in any order.
+        for d in dirs.iter().rev() {
+            args.push(s(d));
+        }
+        args.extend(["--out", s(&merged)]);
+        run(&args);
+        assert_same_outputs(&full, &merged);
+        let meta: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(merged.join("metadata.json")).unwrap())
+                .unwrap();
+        assert_eq!(meta["shards"]["count"], 4, "{name}");
+        assert_eq!(meta["shards"]["sources"][0], "--shard");
+    }
+}
+
+#[test]
+fn a_slurm_array_task_is_the_shard_of_its_index() {
     let tmp = tempfile::tempdir().unwrap();
     let sc = scara();
-    let full = tmp.path().join("full");
-    run(&["run", &sc, "--robots", "7", "--quiet", "--out", s(&full)]);
-    // Three shards by flag, on one and two threads.
-    let mut dirs = Vec::new();
-    for i in 0..3 {
-        let d = tmp.path().join(format!("shard{i}"));
-        let threads = if i == 1 { "1" } else { "2" };
-        let shard = format!("{i}/3");
-        let out = run(&[
-            "run",
-            &sc,
-            "--robots",
-            "7",
-            "--quiet",
-            "--threads",
-            threads,
-            "--shard",
-            &shard,
-            "--out",
-            s(&d),
-        ]);
-        assert!(out.contains(&format!("shard {i}/3")), "{out}");
-        let names: Vec<String> = std::fs::read_dir(&d)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        assert_eq!(
-            names.len(),
-            2,
-            "a shard writes its raw rows and manifest only: {names:?}"
-        );
-        dirs.push(d);
-    }
-    let merged = tmp.path().join("merged");
-    let mut args = vec!["merge"];
-    // Given in any order.
-    for d in dirs.iter().rev() {
-        args.push(s(d));
-    }
-    args.extend(["--out", s(&merged)]);
-    run(&args);
-    assert_same_outputs(&full, &merged);
-    let meta: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(merged.join("metadata.json")).unwrap())
-            .unwrap();
-    assert_eq!(meta["shards"]["count"], 3);
-    assert_eq!(meta["shards"]["sources"][0], "--shard");
-
-    // A Slurm array task (not 0-based) is the same shard as its flag.
+    let by_flag = tmp.path().join("flag");
+    run(&[
+        "run",
+        &sc,
+        "--robots",
+        "7",
+        "--quiet",
+        "--shard",
+        "1/3",
+        "--out",
+        s(&by_flag),
+    ]);
+    // A Slurm array need not start at 0: task 11 of 10-12 is shard 1 of 3.
     let slurm = tmp.path().join("slurm");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
         .args(["run", &sc, "--robots", "7", "--quiet", "--out", s(&slurm)])
@@ -123,21 +175,51 @@ fn shards_merge_to_the_single_process_run() {
     );
     assert_eq!(
         std::fs::read(slurm.join("robots.jsonl")).unwrap(),
-        std::fs::read(dirs[1].join("robots.jsonl")).unwrap()
+        std::fs::read(by_flag.join("robots.jsonl")).unwrap()
     );
     let m = std::fs::read_to_string(slurm.join("manifest.json")).unwrap();
     assert!(m.contains("\"source\": \"slurm\""), "{m}");
+    assert!(m.contains("\"shard_robots\": [\n    1,\n    4\n  ]"), "{m}");
+}
 
-    // Not one whole run: each a one-line error naming robots and shards.
+#[test]
+fn shards_that_are_not_one_whole_run_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = scara();
+    let dirs = shards(&sc, tmp.path());
+    // Shard 3 of another version of the scenario, and of another seed.
+    let other = |what: &str, from: &str, to: &str| {
+        let f = edited(tmp.path(), "scara", from, to);
+        let d = tmp.path().join(what);
+        run(&[
+            "run",
+            &f,
+            "--robots",
+            "8",
+            "--quiet",
+            "--shard",
+            "3/4",
+            "--out",
+            s(&d),
+        ]);
+        d
+    };
+    let version = other("version", "sigma_arcsec = 0.5", "sigma_arcsec = 0.6");
+    let seed = other("seed", "seed = 1991", "seed = 5");
     let cases: Vec<(Vec<&Path>, &str)> = vec![
         (
-            vec![&dirs[0], &dirs[1]],
-            "robots 2, 5 are missing (shards 2 of 3)",
+            vec![&dirs[0], &dirs[1], &dirs[2]],
+            "robots 3, 7 are missing (shards 3 of 4)",
         ),
         (
-            vec![&dirs[0], &dirs[1], &dirs[2], &dirs[1]],
-            "robots 1, 4 are there more than once",
+            vec![&dirs[0], &dirs[1], &dirs[2], &dirs[3], &dirs[1]],
+            "robots 1, 5 are there more than once",
         ),
+        (
+            vec![&dirs[0], &dirs[1], &dirs[2], &version],
+            "scenario_hash",
+        ),
+        (vec![&dirs[0], &dirs[1], &dirs[2], &seed], "seed: 1991 ≠ 5"),
     ];
     let bad = tmp.path().join("bad");
     for (ds, want) in cases {
@@ -147,23 +229,12 @@ fn shards_merge_to_the_single_process_run() {
         let (ok, _, err) = bench(&args);
         assert!(!ok && err.contains(want), "{args:?}: {err}");
         assert_eq!(err.lines().count(), 1, "{err}");
-        assert!(!bad.exists());
+        assert!(!bad.exists(), "merge wrote outputs: {err}");
     }
-    // A shard of another run (another robot count; another seed likewise).
-    let other = tmp.path().join("other");
-    run(&[
-        "run",
-        &sc,
-        "--robots",
-        "8",
-        "--quiet",
-        "--shard",
-        "2/3",
-        "--out",
-        s(&other),
-    ]);
-    let (ok, _, err) = bench(&["merge", s(&dirs[0]), s(&dirs[1]), s(&other)]);
-    assert!(!ok && err.contains("robots: 7 ≠ 8"), "{err}");
+    for (d, what) in [(&version, "version"), (&seed, "seed")] {
+        let (_, _, err) = bench(&["merge", s(&dirs[0]), s(&dirs[1]), s(&dirs[2]), s(d)]);
+        assert!(err.contains(&format!("{}", d.display())), "{what}: {err}");
+    }
 }
 
 #[test]
@@ -202,17 +273,20 @@ fn an_interrupted_run_resumes_without_redoing_finished_robots() {
     let _ = child.wait();
     assert!(!out.exists(), "an interrupted run wrote outputs");
     let partial = tmp.path().join("out.partial");
-    let kept = std::fs::read_dir(&partial)
+    let finished: Vec<u64> = std::fs::read_dir(&partial)
         .unwrap()
-        .filter(|e| {
-            e.as_ref()
-                .unwrap()
-                .file_name()
-                .to_string_lossy()
-                .starts_with("robot-")
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().to_string_lossy().into_owned();
+            n.strip_prefix("robot-")?
+                .strip_suffix(".json")?
+                .parse()
+                .ok()
         })
-        .count();
-    assert!(kept >= 2, "{kept} robots kept");
+        .collect();
+    assert!(
+        finished.len() >= 2 && finished.len() < 6,
+        "{finished:?} kept"
+    );
     // Another robot count is another run: refused, naming what differs.
     let (ok, _, err) = bench(&[
         "run",
@@ -228,9 +302,19 @@ fn an_interrupted_run_resumes_without_redoing_finished_robots() {
     let (ok, _, err) = bench(&["run", &sc, "--robots", "6", "--resume", "--out", s(&out)]);
     assert!(ok, "{err}");
     assert!(err.contains("already finished"), "{err}");
-    // Only the robots that were not finished ran again.
-    let reran = err.lines().filter(|l| l.contains("done")).count();
-    assert_eq!(reran, 6 - kept, "{err}");
+    // Exactly the robots that were not finished ran again.
+    let mut reran: Vec<u64> = err
+        .lines()
+        .filter_map(|l| {
+            l.strip_prefix("scara: robot ")?
+                .strip_suffix(" done")?
+                .parse()
+                .ok()
+        })
+        .collect();
+    reran.sort_unstable();
+    let unfinished: Vec<u64> = (0..6).filter(|r| !finished.contains(r)).collect();
+    assert_eq!(reran, unfinished, "{err}");
     assert_same_outputs(&full, &out);
     assert!(
         !partial.exists(),
@@ -269,6 +353,26 @@ fn check_flags_a_moved_cell_and_update_rewrites_the_baseline() {
     assert!(!ok);
     let j: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(j["regressions"], 1);
+    // A baseline whose final mean is 20 % lower: that cell is named.
+    let lower = tmp.path().join("lower.json");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let code = v["compensation"]["code"].as_str().unwrap().to_string();
+    let rows = v["rows"].as_array_mut().unwrap();
+    let row = rows
+        .iter_mut()
+        .find(|r| r["code"] == code.as_str())
+        .unwrap();
+    let m = row["mean_mm"].as_f64().unwrap();
+    row["mean_mm"] = serde_json::json!(0.8 * m);
+    std::fs::write(&lower, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let (ok, table, _) = bench(&["check", s(&out), "--baseline", s(&lower)]);
+    assert!(!ok);
+    let moved: Vec<&str> = table.lines().filter(|l| l.contains("**moved**")).collect();
+    assert_eq!(moved.len(), 1, "{table}");
+    assert!(
+        moved[0].starts_with(&format!("| {code} | mean_mm |")),
+        "{table}"
+    );
     let (ok, _, err) = bench(&["check", s(&out), "--baseline", s(&base), "--update"]);
     assert!(ok, "{err}");
     assert_eq!(std::fs::read_to_string(&base).unwrap(), text);

@@ -76,10 +76,10 @@ fn se(row: &Value, cell: &str) -> Option<f64> {
         "p95_mm" => width("p95_ci95_mm"),
         "std_mm" => width("std_ci95_mm"),
         "frac_below_1mm" => width("frac_below_1mm_ci95"),
-        // The uncalibrated mean's own scatter is left out.
-        "ratio_to_uncalibrated" => {
-            Some(num(row, "mean_se_mm")? * num(row, cell)? / num(row, "mean_mm")?)
-        }
+        // The bootstrap of the ratio itself; else the mean's SE alone (the
+        // uncalibrated mean's scatter left out).
+        "ratio_to_uncalibrated" => width("ratio_ci95")
+            .or_else(|| Some(num(row, "mean_se_mm")? * num(row, cell)? / num(row, "mean_mm")?)),
         _ => None,
     }
 }
@@ -225,18 +225,22 @@ pub fn markdown(o: &Outcome) -> String {
             "another sample: max(practical tolerance, 3 combined standard errors)"
         }
     );
-    let _ = writeln!(t, "| row | cell | baseline | run | change | allowed | |");
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        t,
+        "| row | cell | baseline | run | change | combined SE | allowed | |"
+    );
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
     for c in &o.cells {
         let change = c.baseline.zip(c.run).map(|(b, r)| r - b);
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {:.3e} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
             c.row,
             c.cell,
             fmt(c.baseline),
             fmt(c.run),
             change.map_or("—".into(), |d| format!("{d:+.3e}")),
+            c.combined_se.map_or("—".into(), |v| format!("{v:.3e}")),
             c.allowed,
             if c.regression { "**moved**" } else { "ok" }
         );

@@ -181,7 +181,14 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
                 rank_max: ok.iter().map(|c| c.rank).max().unwrap_or(0),
                 uncertainty: {
                     let per: Vec<&[f64]> = ok.iter().map(|c| c.norms_mm.as_slice()).collect();
-                    uncertainty::of(&per, &mut seeds::rng(sc.cell.seed, i as u64, "bootstrap"))
+                    // The uncalibrated errors of the same robots.
+                    let unc: Vec<&[f64]> = robots
+                        .iter()
+                        .filter(|r| r.rows[i].error.is_none())
+                        .map(|r| r.uncalibrated_mm.as_slice())
+                        .collect();
+                    let mut rng = seeds::rng(sc.cell.seed, i as u64, "bootstrap");
+                    uncertainty::of(&per, Some(&unc), &mut rng)
                 },
             }
         })
@@ -230,6 +237,7 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
                     .collect();
                 uncertainty::of(
                     &per,
+                    None,
                     &mut seeds::rng(sc.cell.seed, 0, "bootstrap compensation"),
                 )
             },

@@ -34,6 +34,11 @@ pub struct Uncertainty {
     pub std_ci95_mm: Option<[f64; 2]>,
     /// Bootstrap 95 % interval of the fraction of values below 1 mm.
     pub frac_below_1mm_ci95: Option<[f64; 2]>,
+    /// Bootstrap 95 % interval of the ratio of the pooled mean to the pooled
+    /// mean of the same robots' reference values (the uncalibrated errors),
+    /// both taken from each resample: the scatter of both is in it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ratio_ci95: Option<[f64; 2]>,
 }
 
 /// The standard error of the pooled mean of `robots` (each robot's values).
@@ -69,8 +74,13 @@ fn p95(v: &mut [f64]) -> f64 {
 }
 
 /// The standard error and the bootstrap intervals of the pooled mean and
-/// 95th percentile of `robots`, resampled with `rng`.
-pub fn of(robots: &[&[f64]], rng: &mut impl rand::Rng) -> Uncertainty {
+/// 95th percentile of `robots`, resampled with `rng`; with `reference` (one
+/// entry per robot), also of the ratio of the pooled means.
+pub fn of(
+    robots: &[&[f64]],
+    reference: Option<&[&[f64]]>,
+    rng: &mut impl rand::Rng,
+) -> Uncertainty {
     let n = robots.len();
     if n < 2 || robots.iter().all(|v| v.is_empty()) {
         return Uncertainty {
@@ -79,8 +89,12 @@ pub fn of(robots: &[&[f64]], rng: &mut impl rand::Rng) -> Uncertainty {
             p95_ci95_mm: None,
             std_ci95_mm: None,
             frac_below_1mm_ci95: None,
+            ratio_ci95: None,
         };
     }
+    let refs: Option<Vec<(f64, usize)>> =
+        reference.map(|r| r.iter().map(|v| (v.iter().sum(), v.len())).collect());
+    let mut ratios = Vec::new();
     // Per robot: Σx, Σx², count below 1 mm.
     let sums: Vec<[f64; 3]> = robots
         .iter()
@@ -98,10 +112,15 @@ pub fn of(robots: &[&[f64]], rng: &mut impl rand::Rng) -> Uncertainty {
     for _ in 0..RESAMPLES {
         pool.clear();
         let mut s = [0.0; 3];
+        let mut r = (0.0, 0usize);
         for _ in 0..n {
             let k = rng.random_range(0..n);
             for (a, b) in s.iter_mut().zip(sums[k]) {
                 *a += b;
+            }
+            if let Some(refs) = &refs {
+                r.0 += refs[k].0;
+                r.1 += refs[k].1;
             }
             pool.extend_from_slice(robots[k]);
         }
@@ -115,6 +134,9 @@ pub fn of(robots: &[&[f64]], rng: &mut impl rand::Rng) -> Uncertainty {
             stds.push(((s[1] - m * mean * mean).max(0.0) / (m - 1.0)).sqrt());
         }
         fracs.push(s[2] / m);
+        if r.1 > 0 {
+            ratios.push(mean / (r.0 / r.1 as f64));
+        }
         p95s.push(p95(&mut pool));
     }
     let interval = |v: &mut Vec<f64>| {
@@ -127,6 +149,7 @@ pub fn of(robots: &[&[f64]], rng: &mut impl rand::Rng) -> Uncertainty {
         p95_ci95_mm: interval(&mut p95s),
         std_ci95_mm: interval(&mut stds),
         frac_below_1mm_ci95: interval(&mut fracs),
+        ratio_ci95: refs.and(interval(&mut ratios)),
     }
 }
 
@@ -170,7 +193,7 @@ mod tests {
                 })
                 .collect();
             let refs: Vec<&[f64]> = robots.iter().map(|v| v.as_slice()).collect();
-            let u = of(&refs, &mut g);
+            let u = of(&refs, None, &mut g);
             let [lo, hi] = u.mean_ci95_mm.unwrap();
             if lo <= 1.0 && 1.0 <= hi {
                 covered += 1;

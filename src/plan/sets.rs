@@ -65,7 +65,7 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
         visible: &visible,
         loaded: sc.poses.select_for.contains(Group::Backlash),
     };
-    let mut rng = seeds::rng(sc.cell.seed, 0, "plan.identification");
+    let mut rng = seeds::rng(sc.poses.seed, 0, "plan.identification");
     let pool = candidates(model, &p, &rules, sc.poses.candidates, &mut rng);
     if pool.len() < sc.poses.identification {
         return Err(Error::description(
@@ -82,7 +82,7 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
         loaded: false,
         ..rules
     };
-    let mut rng_v = seeds::rng(sc.cell.seed, 0, "plan.verification");
+    let mut rng_v = seeds::rng(sc.poses.seed, 0, "plan.verification");
     let vpool = candidates(model, &p, &rules_v, sc.poses.candidates, &mut rng_v);
     if vpool.len() < sc.poses.verification {
         return Err(Error::description(
@@ -210,7 +210,7 @@ fn check_stations(sc: &Scenario, campaign: &Campaign) -> Result<()> {
     let model = &sc.model;
     let p = model.params.nominal();
     let radius = sc.cell.measurement.link_radius;
-    let mut rng = seeds::rng(sc.cell.seed, 0, "plan.stations");
+    let mut rng = seeds::rng(sc.poses.seed, 0, "plan.stations");
     let mut seen = vec![0usize; campaign.system.stations.len()];
     let mut tried = 0;
     for _ in 0..400 {

@@ -52,6 +52,9 @@ pub struct Poses {
     pub floor_z: f64,
     /// The groups whose parameters the pose selection optimises.
     pub select_for: GroupSet,
+    /// Seed of the planning (candidates, selection, station checks): the
+    /// experiment's design, apart from the Monte-Carlo sample.
+    pub seed: u64,
 }
 
 /// The validated `[identify]` and `[monte_carlo]`.
@@ -176,7 +179,13 @@ pub fn identify(file: &str, i: &IdentifyToml, m: &MonteCarloToml) -> Result<Iden
 /// `[poses]`, against the identification settings and the model: enough
 /// identification poses for the largest code's parameters, folds within the
 /// poses, counts within their bounds.
-pub fn poses(file: &str, p: &PosesToml, id: &Identify, model: &KinematicModel) -> Result<Poses> {
+pub fn poses(
+    file: &str,
+    p: &PosesToml,
+    id: &Identify,
+    model: &KinematicModel,
+    seed: u64,
+) -> Result<Poses> {
     let identification = count(
         file,
         "poses.identification",
@@ -257,6 +266,7 @@ pub fn poses(file: &str, p: &PosesToml, id: &Identify, model: &KinematicModel) -
         ));
     }
     Ok(Poses {
+        seed: p.seed.unwrap_or(seed),
         identification,
         verification,
         selection,

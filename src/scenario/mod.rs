@@ -203,7 +203,7 @@ fn bench_parts(sc: &CellScenario, t: &ScenarioToml) -> Result<(Poses, Identify)>
     let i = t.identify.as_ref().ok_or_else(|| missing("identify"))?;
     let p = t.poses.as_ref().ok_or_else(|| missing("poses"))?;
     let id = bench::identify(&file, i, &t.monte_carlo)?;
-    let poses = bench::poses(&file, p, &id, &sc.model)?;
+    let poses = bench::poses(&file, p, &id, &sc.model, sc.cell.seed)?;
     Ok((poses, id))
 }
 

@@ -104,6 +104,7 @@ pub struct PosesToml {
     pub(crate) candidates: Option<usize>,
     pub(crate) floor_z: Option<f64>,
     pub(crate) select_for: Option<String>,
+    pub(crate) seed: Option<u64>,
 }
 
 /// `[identify]`: the table rows of a bench run.
