@@ -102,23 +102,14 @@ fn a_campaign_expands_into_cells_that_reproduce_alone() {
             "cell,measurement.sigma_arcsec,poses.identification,code,mean_mm,mean_se_mm"
         )
     );
-    assert!(
-        lines[1].starts_with("c0_sigma_arcsec-0.5_identification-40,0.5,40,"),
-        "{csv}"
-    );
-    assert!(
-        lines[2].starts_with("c1_sigma_arcsec-4.0_identification-40,4.0,40,"),
-        "{csv}"
-    );
+    assert!(lines[1].starts_with("c0_sigma_arcsec-0.5,0.5,40,"), "{csv}");
+    assert!(lines[2].starts_with("c1_sigma_arcsec-4.0,4.0,40,"), "{csv}");
     let md = std::fs::read_to_string(out.join("campaign.md")).unwrap();
-    assert!(
-        md.contains("| c1_sigma_arcsec-4.0_identification-40 | 4.0 | 40 |"),
-        "{md}"
-    );
+    assert!(md.contains("| c1_sigma_arcsec-4.0 | 4.0 | 40 |"), "{md}");
     let svg = std::fs::read_to_string(out.join("campaign.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("measurement.sigma_arcsec"));
     // Each cell is a bench run of its own scenario.toml.
-    let cell = out.join("c1_sigma_arcsec-4.0_identification-40");
+    let cell = out.join("c1_sigma_arcsec-4.0");
     let text = std::fs::read_to_string(cell.join("scenario.toml")).unwrap();
     assert!(
         text.contains("sigma_arcsec = 4.0") && text.contains("identification = 40"),
@@ -136,7 +127,7 @@ fn a_campaign_expands_into_cells_that_reproduce_alone() {
     ]);
     same(&cell, &alone);
     // The noise enters the measurements: the two cells differ.
-    let t0 = std::fs::read(out.join("c0_sigma_arcsec-0.5_identification-40/table.csv")).unwrap();
+    let t0 = std::fs::read(out.join("c0_sigma_arcsec-0.5/table.csv")).unwrap();
     assert_ne!(t0, std::fs::read(cell.join("table.csv")).unwrap());
 }
 

@@ -114,9 +114,12 @@ fn svg(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<String> {
     let m = cells.len() / nx.max(1);
     let series: Vec<(String, Vec<Point>)> = (0..m)
         .map(|k| {
+            // Keys with one value are the same for every line: not named.
             let name = cells[k].0.values[1..]
                 .iter()
-                .map(|(key, v)| format!("{} = {}", key, value(v)))
+                .zip(&c.grid[1..])
+                .filter(|(_, (_, vals))| vals.len() > 1)
+                .map(|((key, v), _)| format!("{} = {}", key, value(v)))
                 .collect::<Vec<_>>()
                 .join(", ");
             let pts = (0..nx)
@@ -196,9 +199,10 @@ fn svg(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<String> {
                 }))
                 .map_err(|e| err(e.to_string()))?;
         }
-        if m > 1 {
+        if series.iter().any(|(n, _)| !n.is_empty()) {
             chart
                 .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .draw()

@@ -40,7 +40,8 @@ pub struct Campaign {
 /// One cell of a campaign.
 #[derive(Debug, Clone)]
 pub struct Cell {
-    /// Name: `c<k>_<key>-<value>_…` (the last segment of each key).
+    /// Name: `c<k>_<key>-<value>_…` (the last segment of each key that
+    /// takes more than one value).
     pub name: String,
     /// The grid values of this cell, as `(key, value)`.
     pub values: Vec<(String, toml::Value)>,
@@ -286,7 +287,13 @@ impl Campaign {
                 .map(|((key, vals), &i)| (key.clone(), vals[i].clone()))
                 .collect();
             let mut name = format!("c{k:0width$}");
-            for (key, v) in &values {
+            // Keys with one value are the same for every cell: not named.
+            let named = values
+                .iter()
+                .zip(&self.grid)
+                .filter(|(_, (_, vals))| vals.len() > 1)
+                .map(|(kv, _)| kv);
+            for (key, v) in named {
                 let last = key.rsplit('.').next().unwrap_or(key);
                 name.push_str(&format!(
                     "_{}-{}",
