@@ -31,7 +31,7 @@ fn same(a: &Path, b: &Path) {
     }
 }
 
-/// The SCARA scenario under another name and seed, robot path absolute.
+/// The SCARA scenario with another seed (same name), robot path absolute.
 fn other_scara(dir: &Path) -> PathBuf {
     let text = std::fs::read_to_string(root().join("scenarios/scara.toml"))
         .unwrap()
@@ -42,9 +42,8 @@ fn other_scara(dir: &Path) -> PathBuf {
                 root().join("scenarios/robots/scara.toml").display()
             ),
         )
-        .replacen("name = \"scara\"", "name = \"scara_b\"", 1)
         .replacen("seed = 1991", "seed = 5", 1);
-    assert!(text.contains("scara_b") && text.contains("seed = 5"));
+    assert!(text.contains("seed = 5"));
     let p = dir.join("scara_b.toml");
     std::fs::write(&p, text).unwrap();
     p
@@ -53,8 +52,8 @@ fn other_scara(dir: &Path) -> PathBuf {
 #[test]
 fn several_scenarios_write_what_each_writes_alone() {
     let tmp = tempfile::tempdir().unwrap();
-    let a = root().join("scenarios/scara.toml");
-    let b = other_scara(tmp.path());
+    let a = root().join("scenarios/six_axis.toml");
+    let b = root().join("scenarios/scara.toml");
     let both = tmp.path().join("both");
     run(&[
         "run",
@@ -66,13 +65,14 @@ fn several_scenarios_write_what_each_writes_alone() {
         "--out",
         s(&both),
     ]);
-    for (sc, name) in [(&a, "scara"), (&b, "scara_b")] {
+    for (sc, name) in [(&a, "six_axis"), (&b, "scara")] {
         let alone = tmp.path().join(format!("alone_{name}"));
         run(&["run", s(sc), "--robots", "3", "--quiet", "--out", s(&alone)]);
         same(&both.join(name), &alone);
     }
     // Two scenarios of one name would write into one directory.
-    let (ok, _, err) = bench(&["run", s(&a), s(&a), "--out", s(&tmp.path().join("x"))]);
+    let c = other_scara(tmp.path());
+    let (ok, _, err) = bench(&["run", s(&b), s(&c), "--out", s(&tmp.path().join("x"))]);
     assert!(
         !ok && err.contains("two scenarios would write into"),
         "{err}"
