@@ -361,31 +361,17 @@ fn outputs_and_interruption() {
     // robot without a terminal): the previous set in `out` is untouched,
     // nothing half-written, no temporary left beside it.
     let before: Vec<(String, Vec<u8>)> = listing(&out);
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args([
+    common::kill_after_robots(
+        &[
             "run",
             &sc,
             "--robots",
             "200",
             "--out",
             out.to_str().unwrap(),
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let mut done = 0;
-    for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
-        if line.unwrap().contains("done") {
-            done += 1;
-            if done == 3 {
-                break;
-            }
-        }
-    }
-    assert_eq!(done, 3, "the run ended before three robots were done");
-    child.kill().unwrap();
-    let _ = child.wait();
+        ],
+        3,
+    );
     assert_eq!(listing(&out), before, "the previous set changed");
     let beside: Vec<String> = std::fs::read_dir(tmp.path())
         .unwrap()
@@ -393,6 +379,36 @@ fn outputs_and_interruption() {
         .filter(|n| n.starts_with('.'))
         .collect();
     assert!(beside.is_empty(), "temporaries left: {beside:?}");
+}
+
+/// `bench check` of the run in `out` against the committed
+/// `results/<name>/summary.json`: the same seed and robots give every cell
+/// equal within 1e-9 relative, so any change to the numbers is seen here,
+/// not only one that leaves the paper's bands; another Monte-Carlo sample
+/// (seed 77, the same poses) stays within max(tolerance, 3 combined
+/// standard errors) of it.
+fn check_against_committed(tmp: &Path, name: &str, out: &Path) {
+    let base = root().join(format!("results/{name}/summary.json"));
+    let check = |run: &Path| {
+        bench(&[
+            "check",
+            run.to_str().unwrap(),
+            "--baseline",
+            base.to_str().unwrap(),
+        ])
+    };
+    let (ok, table, err) = check(out);
+    assert!(ok, "results/{name} moved:\n{table}{err}");
+    let sc77 = scenario(tmp, name, &[("seed = 1991\n", "seed = 77\n")]);
+    let out77 = tmp.join("out77");
+    let (ok, _, err) = bench(&["run", &sc77, "--quiet", "--out", out77.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let (ok, table, err) = check(&out77);
+    eprintln!("seed 77 against results/{name}:\n{table}");
+    assert!(
+        ok,
+        "seed 77 moved beyond the Monte-Carlo noise:\n{table}{err}"
+    );
 }
 
 /// Every file of `dir` (sorted) with its bytes.
@@ -473,34 +489,8 @@ fn six_axis_table_reproduces_the_paper() {
         c["after_mean_mm"].as_f64().unwrap() / c["predicted_mean_mm"].as_f64().unwrap(),
         1.0,
         0.2,
-    ); // The same seed and robots as the committed table: every cell equal
-    // within 1e-9 relative (`bench check`), so any change to the numbers is
-    // seen here, not only one that leaves the paper's bands.
-    let base = root().join("results/six_axis/summary.json");
-    let (ok, table, err) = bench(&[
-        "check",
-        out.to_str().unwrap(),
-        "--baseline",
-        base.to_str().unwrap(),
-    ]);
-    assert!(ok, "results/six_axis moved:\n{table}{err}");
-    // Another Monte-Carlo sample (seed 77, the same poses): every cell
-    // within max(tolerance, 3 combined standard errors) of the committed one.
-    let sc77 = scenario(tmp.path(), "six_axis", &[("seed = 1991\n", "seed = 77\n")]);
-    let out77 = tmp.path().join("out77");
-    let (ok, _, err) = bench(&["run", &sc77, "--quiet", "--out", out77.to_str().unwrap()]);
-    assert!(ok, "{err}");
-    let (ok, table, err) = bench(&[
-        "check",
-        out77.to_str().unwrap(),
-        "--baseline",
-        base.to_str().unwrap(),
-    ]);
-    eprintln!("seed 77 against results/six_axis:\n{table}");
-    assert!(
-        ok,
-        "seed 77 moved beyond the Monte-Carlo noise:\n{table}{err}"
     );
+    check_against_committed(tmp.path(), "six_axis", &out);
 }
 
 /// The default Monte-Carlo run of the SCARA scenario (20 robots, ~3 s).
@@ -540,34 +530,8 @@ fn scara_table_reproduces_the_paper() {
         c["after_mean_mm"].as_f64().unwrap() / c["predicted_mean_mm"].as_f64().unwrap(),
         1.0,
         0.2,
-    ); // The same seed and robots as the committed table: every cell equal
-    // within 1e-9 relative (`bench check`), so any change to the numbers is
-    // seen here, not only one that leaves the paper's bands.
-    let base = root().join("results/scara/summary.json");
-    let (ok, table, err) = bench(&[
-        "check",
-        out.to_str().unwrap(),
-        "--baseline",
-        base.to_str().unwrap(),
-    ]);
-    assert!(ok, "results/scara moved:\n{table}{err}");
-    // Another Monte-Carlo sample (seed 77, the same poses): every cell
-    // within max(tolerance, 3 combined standard errors) of the committed one.
-    let sc77 = scenario(tmp.path(), "scara", &[("seed = 1991\n", "seed = 77\n")]);
-    let out77 = tmp.path().join("out77");
-    let (ok, _, err) = bench(&["run", &sc77, "--quiet", "--out", out77.to_str().unwrap()]);
-    assert!(ok, "{err}");
-    let (ok, table, err) = bench(&[
-        "check",
-        out77.to_str().unwrap(),
-        "--baseline",
-        base.to_str().unwrap(),
-    ]);
-    eprintln!("seed 77 against results/scara:\n{table}");
-    assert!(
-        ok,
-        "seed 77 moved beyond the Monte-Carlo noise:\n{table}{err}"
     );
+    check_against_committed(tmp.path(), "scara", &out);
 }
 
 /// A wrong robot path names the scenario, the key and the resolved path,

@@ -5,30 +5,11 @@
 //! before any work.
 
 mod common;
-use common::bench;
+use common::{assert_same_outputs as same, bench, run_ok as run, s};
 use std::path::{Path, PathBuf};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn run(args: &[&str]) -> String {
-    let (ok, out, err) = bench(args);
-    assert!(ok, "bench {args:?}: {err}");
-    out
-}
-
-fn same(a: &Path, b: &Path) {
-    for f in ["table.csv", "robots.csv", "histogram.txt", "histogram.svg"] {
-        assert!(
-            std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap(),
-            "{f} differs between {a:?} and {b:?}"
-        );
-    }
 }
 
 /// The SCARA scenario with another seed (same name), robot path absolute.

@@ -5,7 +5,7 @@
 //! are refused naming the robots and shards.
 
 mod common;
-use common::bench;
+use common::{assert_same_outputs, bench, kill_after_robots, run_ok as run, s};
 use std::path::{Path, PathBuf};
 
 fn scara() -> String {
@@ -13,44 +13,6 @@ fn scara() -> String {
         .join("scenarios/scara.toml")
         .display()
         .to_string()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn run(args: &[&str]) -> String {
-    let (ok, out, err) = bench(args);
-    assert!(ok, "bench {args:?}: {err}");
-    out
-}
-
-/// `summary.json` without the wall time and the thread count.
-fn summary_rows(dir: &Path) -> String {
-    std::fs::read_to_string(dir.join("summary.json"))
-        .unwrap()
-        .lines()
-        .filter(|l| !l.contains("\"wall_s\"") && !l.contains("\"threads\""))
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-/// The outputs that must be identical to the byte.
-fn assert_same_outputs(a: &Path, b: &Path) {
-    for f in ["table.csv", "robots.csv", "histogram.txt", "histogram.svg"] {
-        let x = std::fs::read(a.join(f)).unwrap();
-        let y = std::fs::read(b.join(f)).unwrap();
-        assert!(x == y, "{f} differs between {a:?} and {b:?}");
-    }
-    assert_eq!(summary_rows(a), summary_rows(b), "summary.json rows differ");
-    // table.md: all but its last line (wall time and threads).
-    let md = |d: &Path| {
-        let t = std::fs::read_to_string(d.join("table.md")).unwrap();
-        let mut l: Vec<String> = t.lines().map(String::from).collect();
-        l.retain(|x| !x.contains("wall time"));
-        l
-    };
-    assert_eq!(md(a), md(b), "table.md differs");
 }
 
 fn bundled(name: &str) -> String {
@@ -244,8 +206,8 @@ fn an_interrupted_run_resumes_without_redoing_finished_robots() {
     let full = tmp.path().join("full");
     run(&["run", &sc, "--robots", "6", "--quiet", "--out", s(&full)]);
     let out = tmp.path().join("out");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args([
+    kill_after_robots(
+        &[
             "run",
             &sc,
             "--robots",
@@ -254,23 +216,9 @@ fn an_interrupted_run_resumes_without_redoing_finished_robots() {
             "1",
             "--out",
             s(&out),
-        ])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let stderr = child.stderr.take().unwrap();
-    let mut done = 0;
-    for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
-        if line.unwrap().contains("done") {
-            done += 1;
-            if done == 2 {
-                break;
-            }
-        }
-    }
-    assert_eq!(done, 2, "the run ended before two robots were done");
-    child.kill().unwrap();
-    let _ = child.wait();
+        ],
+        2,
+    );
     assert!(!out.exists(), "an interrupted run wrote outputs");
     let partial = tmp.path().join("out.partial");
     let finished: Vec<u64> = std::fs::read_dir(&partial)

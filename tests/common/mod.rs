@@ -92,3 +92,68 @@ pub fn truth_in_gauge(
 ) -> Vec<f64> {
     truth_in_gauge_tol(model, p, identified, exact, 1e-9)
 }
+
+/// A path as a `&str` argument.
+pub fn s(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Runs `bench` and requires success; returns its stdout.
+pub fn run_ok(args: &[&str]) -> String {
+    let (ok, out, err) = bench(args);
+    assert!(ok, "bench {args:?}: {err}");
+    out
+}
+
+/// Starts `bench args` (stderr piped: a line per finished robot without a
+/// terminal), kills it once `n` robots are done, and waits for it.
+pub fn kill_after_robots(args: &[&str], n: usize) {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = child.stderr.take().unwrap();
+    let mut done = 0;
+    for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)) {
+        if line.unwrap().contains("done") {
+            done += 1;
+            if done == n {
+                break;
+            }
+        }
+    }
+    assert_eq!(done, n, "the run ended before {n} robots were done");
+    child.kill().unwrap();
+    let _ = child.wait();
+}
+
+/// `summary.json` of `dir` without the wall time and the thread count.
+pub fn summary_rows(dir: &std::path::Path) -> String {
+    std::fs::read_to_string(dir.join("summary.json"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.contains("\"wall_s\"") && !l.contains("\"threads\""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The outputs of two runs are the same to the byte (wall time and threads
+/// aside): `table.csv`, `robots.csv`, the histograms, the `summary.json`
+/// rows and `table.md` but its wall-time line.
+pub fn assert_same_outputs(a: &std::path::Path, b: &std::path::Path) {
+    for f in ["table.csv", "robots.csv", "histogram.txt", "histogram.svg"] {
+        let x = std::fs::read(a.join(f)).unwrap();
+        let y = std::fs::read(b.join(f)).unwrap();
+        assert!(x == y, "{f} differs between {a:?} and {b:?}");
+    }
+    assert_eq!(summary_rows(a), summary_rows(b), "summary.json rows differ");
+    let md = |d: &std::path::Path| {
+        let t = std::fs::read_to_string(d.join("table.md")).unwrap();
+        t.lines()
+            .filter(|x| !x.contains("wall time"))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(md(a), md(b), "table.md differs");
+}
