@@ -394,15 +394,8 @@ pub fn calibrate(
         timing,
     } = fit_checked(&model, ident, opts)?;
     // The fit is consumed here: its model and results move into the report.
-    let Fit {
-        model,
-        before,
-        supported,
-        ..
-    } = f;
-    let gn = supported.gn;
-    let not_significant = supported.not_significant;
-    let p_before = before.p;
+    let (model, p_before) = (f.model, f.before.p);
+    let (gn, not_significant) = (f.supported.gn, f.supported.not_significant);
     let p = gn.p.clone();
     let pi = CalibrationProblem::new(&model, &used);
     let pv = CalibrationProblem::new(&model, verif);

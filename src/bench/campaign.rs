@@ -101,18 +101,12 @@ pub fn render(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<Vec<(String, St
     ])
 }
 
-/// A plotted cell: x index, mean and its 95 % interval (mm).
-type Point = (usize, f64, [f64; 2]);
-
-/// The final mean against the first grid key, one line per combination of
-/// the other keys, with the bootstrap 95 % intervals as bars.
-fn svg(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<String> {
-    let (key0, xs) = &c.grid[0];
-    let nx = xs.len();
-    // Series: cells sharing the values of keys 1.. (cells are in grid
-    // order, the first key slowest, so series k holds cells k, k + m, …).
-    let m = cells.len() / nx.max(1);
-    let series: Vec<(String, Vec<Point>)> = (0..m)
+/// The plotted lines: cells sharing the values of keys 1.. (cells are in
+/// grid order, the first key slowest, so line `k` holds cells k, k + m, …),
+/// named by the keys that take more than one value.
+fn series(c: &Campaign, cells: &[(Cell, Summary)], m: usize) -> Vec<(String, Vec<Point>)> {
+    let nx = c.grid[0].1.len();
+    (0..m)
         .map(|k| {
             // Keys with one value are the same for every line: not named.
             let name = cells[k].0.values[1..]
@@ -132,7 +126,19 @@ fn svg(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<String> {
                 .collect();
             (name, pts)
         })
-        .collect();
+        .collect()
+}
+
+/// A plotted cell: x index, mean and its 95 % interval (mm).
+type Point = (usize, f64, [f64; 2]);
+
+/// The final mean against the first grid key, one line per combination of
+/// the other keys, with the bootstrap 95 % intervals as bars.
+fn svg(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<String> {
+    let (key0, xs) = &c.grid[0];
+    let nx = xs.len();
+    let m = cells.len() / nx.max(1);
+    let series = series(c, cells, m);
     let top = series
         .iter()
         .flat_map(|(_, p)| p.iter().map(|q| q.2[1]))

@@ -143,6 +143,45 @@ fn frac_below(mm: &[f64], t: f64) -> f64 {
     }
 }
 
+/// The row of code `i` of the scenario, over the robots whose
+/// identification of it succeeded; `uncalibrated_mm` is the pooled
+/// uncalibrated mean (the ratio's denominator).
+fn code_row(sc: &Scenario, robots: &[RobotResult], i: usize, uncalibrated_mm: f64) -> Row {
+    let code = sc.identify.codes[i];
+    let per: Vec<_> = robots.iter().map(|r| &r.rows[i]).collect();
+    let ok: Vec<_> = per.iter().filter(|c| c.error.is_none()).collect();
+    let pooled: Vec<f64> = ok.iter().flat_map(|c| c.norms_mm.iter().copied()).collect();
+    let s = stats(&pooled);
+    let means: Vec<f64> = ok.iter().map(|c| mean(&c.norms_mm)).collect();
+    let norms: Vec<&[f64]> = ok.iter().map(|c| c.norms_mm.as_slice()).collect();
+    // The uncalibrated errors of the same robots.
+    let unc: Vec<&[f64]> = robots
+        .iter()
+        .filter(|r| r.rows[i].error.is_none())
+        .map(|r| r.uncalibrated_mm.as_slice())
+        .collect();
+    let mut rng = seeds::rng(sc.cell.seed, i as u64, "bootstrap");
+    Row {
+        code: code.code(),
+        groups: groups(code),
+        mean_mm: s.mean_mm,
+        std_mm: s.std_mm,
+        max_mm: s.max_mm,
+        p95_mm: s.p95_mm,
+        frac_below_0_5mm: frac_below(&pooled, 0.5),
+        frac_below_1mm: frac_below(&pooled, 1.0),
+        ratio_to_uncalibrated: s.mean_mm / uncalibrated_mm,
+        robot_mean_mm_min: means.iter().copied().fold(f64::INFINITY, f64::min),
+        robot_mean_mm_max: means.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        points: pooled.len(),
+        failed_robots: per.len() - ok.len(),
+        unconverged_robots: ok.iter().filter(|c| !c.converged).count(),
+        rank_min: ok.iter().map(|c| c.rank).min().unwrap_or(0),
+        rank_max: ok.iter().map(|c| c.rank).max().unwrap_or(0),
+        uncertainty: uncertainty::of(&norms, Some(&unc), &mut rng),
+    }
+}
+
 /// Builds the summary from the robots' results (in robot order, so the
 /// pooled sums do not depend on the thread count).
 pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: usize) -> Summary {
@@ -151,47 +190,8 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
         .flat_map(|r| r.uncalibrated_mm.iter().copied())
         .collect();
     let us = stats(&unc);
-    let rows = sc
-        .identify
-        .codes
-        .iter()
-        .enumerate()
-        .map(|(i, &code)| {
-            let per: Vec<_> = robots.iter().map(|r| &r.rows[i]).collect();
-            let ok: Vec<_> = per.iter().filter(|c| c.error.is_none()).collect();
-            let pooled: Vec<f64> = ok.iter().flat_map(|c| c.norms_mm.iter().copied()).collect();
-            let s = stats(&pooled);
-            let means: Vec<f64> = ok.iter().map(|c| mean(&c.norms_mm)).collect();
-            Row {
-                code: code.code(),
-                groups: groups(code),
-                mean_mm: s.mean_mm,
-                std_mm: s.std_mm,
-                max_mm: s.max_mm,
-                p95_mm: s.p95_mm,
-                frac_below_0_5mm: frac_below(&pooled, 0.5),
-                frac_below_1mm: frac_below(&pooled, 1.0),
-                ratio_to_uncalibrated: s.mean_mm / us.mean_mm,
-                robot_mean_mm_min: means.iter().copied().fold(f64::INFINITY, f64::min),
-                robot_mean_mm_max: means.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                points: pooled.len(),
-                failed_robots: per.len() - ok.len(),
-                unconverged_robots: ok.iter().filter(|c| !c.converged).count(),
-                rank_min: ok.iter().map(|c| c.rank).min().unwrap_or(0),
-                rank_max: ok.iter().map(|c| c.rank).max().unwrap_or(0),
-                uncertainty: {
-                    let per: Vec<&[f64]> = ok.iter().map(|c| c.norms_mm.as_slice()).collect();
-                    // The uncalibrated errors of the same robots.
-                    let unc: Vec<&[f64]> = robots
-                        .iter()
-                        .filter(|r| r.rows[i].error.is_none())
-                        .map(|r| r.uncalibrated_mm.as_slice())
-                        .collect();
-                    let mut rng = seeds::rng(sc.cell.seed, i as u64, "bootstrap");
-                    uncertainty::of(&per, Some(&unc), &mut rng)
-                },
-            }
-        })
+    let rows = (0..sc.identify.codes.len())
+        .map(|i| code_row(sc, robots, i, us.mean_mm))
         .collect();
     let before: Vec<f64> = robots
         .iter()
