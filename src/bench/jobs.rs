@@ -107,7 +107,6 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
             .map(|p| {
                 let t0 = Instant::now();
                 let opts = RunOptions {
-                    threads: o.threads,
                     quiet: o.quiet,
                     progress: Some(&p.progress),
                     plan: p.plan.take(),

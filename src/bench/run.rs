@@ -15,7 +15,6 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::fmt::Write;
 use std::io::IsTerminal;
-use std::time::Instant;
 
 /// Every file `bench run` writes into its output directory (the rest of
 /// the directory, e.g. `study/`, is carried over untouched).
@@ -56,10 +55,8 @@ pub struct ShardsMeta {
     pub threads: Vec<usize>,
 }
 
-/// How `run_robots` runs.
+/// How `run_units` runs.
 pub struct RunOptions<'a> {
-    /// Worker threads.
-    pub threads: usize,
     /// No progress bar or per-robot lines.
     pub quiet: bool,
     /// Where finished robots and the plan are kept for `--resume`.
@@ -68,43 +65,13 @@ pub struct RunOptions<'a> {
     pub plan: Option<PoseSets>,
 }
 
-/// Runs `robots` Monte-Carlo robots of `sc` on `threads` threads; a progress
-/// bar on stderr unless `quiet` (it stays silent when stderr is not a terminal).
-pub fn run(sc: &Scenario, robots: usize, threads: usize, quiet: bool) -> Result<Run> {
-    let t0 = Instant::now();
-    let all: Vec<u64> = (0..robots as u64).collect();
-    let opts = RunOptions {
-        threads,
-        quiet,
-        progress: None,
-        plan: None,
-    };
-    let (done, poses) = run_robots(sc, &all, &opts)?;
-    let wall = t0.elapsed().as_secs_f64();
-    Ok(Run {
-        summary: table::summarise(sc, &done, wall, threads),
-        robots: done,
-        planning: Planning::of(&poses),
-        shards: None,
-    })
-}
-
 /// Plans the poses (unless `opts.plan` has them) and runs the Monte-Carlo
 /// robots `which` of `sc` — the work units of a run or of its shard — in
-/// parallel on a pool of `opts.threads`; the results come back in the order
-/// of `which`, whatever the thread count. Every finished robot is kept in
-/// `opts.progress`.
-pub fn run_robots(
-    sc: &Scenario,
-    which: &[u64],
-    opts: &RunOptions,
-) -> Result<(Vec<RobotResult>, PoseSets)> {
-    thread_pool(opts.threads)?.install(|| run_units(sc, which, opts, true))
-}
-
-/// [`run_robots`] on the current rayon pool (a campaign runs the units of
-/// all its scenarios on one pool); a progress bar only if `bar`, else a
-/// line per finished robot unless `opts.quiet`.
+/// parallel on the current rayon pool (`bench::jobs` runs the units of all
+/// its scenarios on one pool); the results come back in the order of
+/// `which`, whatever the thread count. Every finished robot is kept in
+/// `opts.progress`. A progress bar only if `bar`, else a line per finished
+/// robot unless `opts.quiet`.
 pub fn run_units(
     sc: &Scenario,
     which: &[u64],
