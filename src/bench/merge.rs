@@ -53,15 +53,14 @@ pub fn read(dirs: &[PathBuf]) -> Result<Shards> {
                 ),
             ));
         }
-        let count = |m: &Manifest| m.shard.as_ref().map_or(1, |s| s.count);
-        if count(m) != count(m0) {
+        if m.shard_count() != m0.shard_count() {
             return Err(Error::run(
                 d.display(),
                 format!(
-                    "is shard of {} but {} is of {}",
-                    count(m),
+                    "is a shard of {} but {} is of {}",
+                    m.shard_count(),
                     d0.display(),
-                    count(m0)
+                    m0.shard_count()
                 ),
             ));
         }
@@ -80,7 +79,7 @@ fn check_coverage(
     by_robot: &BTreeMap<u64, Vec<(usize, RobotResult)>>,
     robots: usize,
 ) -> Result<()> {
-    let count = manifests[0].1.shard.as_ref().map_or(1, |s| s.count);
+    let count = manifests[0].1.shard_count();
     let missing: Vec<u64> = (0..robots as u64)
         .filter(|r| !by_robot.contains_key(r))
         .collect();

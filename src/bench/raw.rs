@@ -133,6 +133,13 @@ pub struct Manifest {
     pub wall_s: f64,
 }
 
+impl Manifest {
+    /// The number of shards of the run (1 for a whole run).
+    pub fn shard_count(&self) -> usize {
+        self.shard.as_ref().map_or(1, |s| s.count)
+    }
+}
+
 /// Writes a shard's manifest and raw rows, and the `extra` files (a
 /// campaign cell's scenario), into `out` (all or nothing).
 pub fn write_shard(

@@ -238,6 +238,12 @@ fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<Campaig
     let mut jobs: Vec<Job> = Vec::new();
     let mut campaigns = Vec::new();
     let select = a.select.as_deref().map(Select::parse).transpose()?;
+    // `--out` itself for one scenario or campaign, else a directory in it.
+    let out_dir = |name: &str| match (&a.out, several) {
+        (Some(o), false) => o.clone(),
+        (Some(o), true) => o.join(name),
+        (None, _) => PathBuf::from("results").join(name),
+    };
     let finish = |mut sc: calbench::scenario::Scenario,
                   out: PathBuf,
                   given: &std::path::Path,
@@ -259,11 +265,7 @@ fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<Campaig
         let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
         if campaign::is_campaign(&text) {
             let c = campaign::load(path)?;
-            let out = match (&a.out, several) {
-                (Some(o), false) => o.clone(),
-                (Some(o), true) => o.join(&c.name),
-                (None, _) => PathBuf::from("results").join(&c.name),
-            };
+            let out = out_dir(&c.name);
             let cells = c.expand(&out)?;
             let first = jobs.len();
             for cell in &cells {
@@ -286,11 +288,7 @@ fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<Campaig
             });
         } else {
             let sc = calbench::scenario::load(path)?;
-            let out = match (&a.out, several) {
-                (Some(o), false) => o.clone(),
-                (Some(o), true) => o.join(&sc.name),
-                (None, _) => PathBuf::from("results").join(&sc.name),
-            };
+            let out = out_dir(&sc.name);
             jobs.push(finish(sc, out, path, Vec::new())?);
         }
     }
