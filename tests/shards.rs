@@ -121,7 +121,7 @@ fn a_slurm_array_task_is_the_shard_of_its_index() {
     ]);
     // A Slurm array need not start at 0: task 11 of 10-12 is shard 1 of 3.
     let slurm = tmp.path().join("slurm");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+    let out = common::command()
         .args(["run", &sc, "--robots", "7", "--quiet", "--out", s(&slurm)])
         .env("SLURM_ARRAY_TASK_ID", "11")
         .env("SLURM_ARRAY_TASK_MIN", "10")

@@ -11,6 +11,7 @@ fn a_slurm_array_and_its_merge_job_equal_one_process() {
     let status = std::process::Command::new("bash")
         .arg(&script)
         .arg(env!("CARGO_BIN_EXE_bench"))
+        .env("CALBENCH_PLAN_CACHE", "off")
         .status()
         .expect("run tests/slurm/run.sh");
     assert!(status.success(), "{} failed ({status})", script.display());

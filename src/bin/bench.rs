@@ -183,6 +183,11 @@ struct RunArgs {
     /// it finished are read back from <out>.partial, not recomputed.
     #[arg(long)]
     resume: bool,
+    /// Select the poses again instead of reading the plan cache
+    /// (`$CALBENCH_PLAN_CACHE`, else `$XDG_CACHE_HOME/calbench/plans` or
+    /// `~/.cache/calbench/plans`; `CALBENCH_PLAN_CACHE=off` disables it).
+    #[arg(long)]
+    no_plan_cache: bool,
 }
 
 #[derive(clap::Args)]
@@ -306,9 +311,19 @@ fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<Campaig
     Ok((jobs, campaigns))
 }
 
+/// Turns the plan cache on (from the environment) unless `off`.
+fn plan_cache(off: bool) {
+    calbench::plan::cache::enable(if off {
+        None
+    } else {
+        calbench::plan::cache::dir_from_env(|k| std::env::var(k).ok())
+    });
+}
+
 fn run_bench(a: &RunArgs) -> Result<()> {
     use calbench::bench::jobs::{Done, Options, execute};
     use calbench::bench::shard::Shard;
+    plan_cache(a.no_plan_cache);
     let threads = threads(a.threads)?;
     let shard = match &a.shard {
         Some(s) => Some(Shard::parse(s)?),
@@ -509,6 +524,11 @@ struct StudyArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Select the poses again instead of reading the plan cache
+    /// (`$CALBENCH_PLAN_CACHE`, else `$XDG_CACHE_HOME/calbench/plans` or
+    /// `~/.cache/calbench/plans`; `CALBENCH_PLAN_CACHE=off` disables it).
+    #[arg(long)]
+    no_plan_cache: bool,
 }
 
 fn run_study(a: &StudyArgs) -> Result<()> {
@@ -519,6 +539,7 @@ fn run_study(a: &StudyArgs) -> Result<()> {
         bail!("--target-mm must be a positive number of millimetres");
     }
     let threads = threads(a.threads)?;
+    plan_cache(a.no_plan_cache);
     let sc = calbench::scenario::load(&a.scenario)?;
     let out = a
         .out

@@ -1,6 +1,7 @@
 //! Pose planning (DESIGN §3): candidate configurations, D-optimal selection,
-//! and the pose sets of a scenario.
+//! the pose sets of a scenario, and the cache of selections.
 
+pub mod cache;
 pub mod candidates;
 pub mod select;
 pub mod sets;

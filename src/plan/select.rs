@@ -534,15 +534,15 @@ mod tests {
         let mut swaps = 0;
         loop {
             let mut improved = false;
-            for slot in 0..n {
-                let out = chosen[slot];
+            for slot in chosen.iter_mut() {
+                let out = *slot;
                 let without = &info - gram(out);
                 let (c, ld) = argmax(&without, &used);
                 if ld > log_det(&info) + 1e-9 {
                     info = without + gram(c);
                     used[out] = false;
                     used[c] = true;
-                    chosen[slot] = c;
+                    *slot = c;
                     improved = true;
                     swaps += 1;
                 }

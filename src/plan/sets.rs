@@ -110,7 +110,8 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
     })
 }
 
-/// `count` identification poses from the pool (indices into it).
+/// `count` identification poses from the pool (indices into it); a
+/// D-optimal selection goes through the plan cache ([`crate::plan::cache`]).
 pub fn select(
     sc: &Scenario,
     pools: &Pools,
@@ -120,7 +121,9 @@ pub fn select(
     let p = sc.model.params.nominal();
     match selection {
         Selection::DOptimal => {
-            select_d_optimal(&sc.model, &p, &pools.identification, &pools.cols, count)
+            crate::plan::cache::selection(sc, selection, count, pools.identification.len(), || {
+                select_d_optimal(&sc.model, &p, &pools.identification, &pools.cols, count)
+            })
         }
         Selection::Random => {
             if count > pools.identification.len() {

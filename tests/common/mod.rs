@@ -24,12 +24,17 @@ pub fn dataset(name: &str) -> Option<PathBuf> {
     }
 }
 
+/// The `bench` binary as a command, with the plan cache off (every test
+/// plans its poses itself unless it sets `CALBENCH_PLAN_CACHE`).
+pub fn command() -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_bench"));
+    c.env("CALBENCH_PLAN_CACHE", "off");
+    c
+}
+
 /// Runs the `bench` binary; returns (exit success, stdout, stderr).
 pub fn bench(args: &[&str]) -> (bool, String, String) {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
-        .args(args)
-        .output()
-        .expect("run bench");
+    let out = command().args(args).output().expect("run bench");
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -108,7 +113,7 @@ pub fn run_ok(args: &[&str]) -> String {
 /// Starts `bench args` (stderr piped: a line per finished robot without a
 /// terminal), kills it once `n` robots are done, and waits for it.
 pub fn kill_after_robots(args: &[&str], n: usize) {
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+    let mut child = command()
         .args(args)
         .stderr(std::process::Stdio::piped())
         .spawn()
