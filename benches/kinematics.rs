@@ -230,6 +230,38 @@ fn simulated_pose(c: &mut Criterion) {
         &targets,
         0.1,
     );
+    // Like for like with the MuJoCo peer of issue 14: an elastic 6R (joint
+    // springs 5e6, 2e6, 2e6, 1e5, 1e5, 1e5 N·m/rad; no friction, no backlash,
+    // rigid links), time stepping at dt = 5 ms, a 1 s move, settled below
+    // 1e-10 rad/s (5 consecutive steps).
+    let mut peer = time_stepped();
+    peer.tolerances.backlash = 0.0;
+    peer.tolerances.friction.clear();
+    peer.tolerances.link_ei.clear();
+    peer.settings.dt = 5e-3;
+    peer.settings.settle_speed = 1e-10;
+    let mut truth = sample(
+        &peer.nominal,
+        &peer.tolerances,
+        &peer.settings,
+        peer.seed,
+        0,
+    );
+    for (j, k) in truth
+        .spec
+        .joints
+        .iter_mut()
+        .zip([5e6, 2e6, 2e6, 1e5, 1e5, 1e5])
+    {
+        j.stiffness = k;
+    }
+    settled_pose(
+        &mut group,
+        "sim_pose_elastic_6r_like_mujoco_peer",
+        truth,
+        &targets,
+        1.0,
+    );
     // The bench scenario's truth and settings (stick-slip joint 2, backlash,
     // compliant links; dt = 10 ms, 0.2 s move, static equilibrium right after
     // the move).

@@ -332,9 +332,10 @@ fn fit_checked(
     } else {
         0.0
     };
-    let t0 = Instant::now();
     let f = fit(model, ident, groups, &opts.gn, &sig)?;
-    let identify_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let registration_ms = f.registration_ms;
+    let rank_analysis_ms = f.supported.rank_analysis_ms;
+    let iterations_ms = f.identification_ms - rank_analysis_ms;
     plausibility::check_before(&f.model, ident, f.p_before())?;
     plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)?;
     let t1 = Instant::now();
@@ -348,7 +349,11 @@ fn fit_checked(
         used,
         outliers,
         timing: Timing {
-            identify_ms,
+            identify_ms: registration_ms + rank_analysis_ms + iterations_ms,
+            registration_ms,
+            rank_analysis_ms,
+            iterations_ms,
+            statistics_ms: 0.0,
             selection_ms,
             outliers_ms,
         },
@@ -391,8 +396,9 @@ pub fn calibrate(
         fit: f,
         used,
         outliers,
-        timing,
+        mut timing,
     } = fit_checked(&model, ident, opts)?;
+    let t_stats = Instant::now();
     // The fit is consumed here: its model and results move into the report.
     let (model, p_before) = (f.model, f.before.p);
     let (gn, not_significant) = (f.supported.gn, f.supported.not_significant);
@@ -424,6 +430,7 @@ pub fn calibrate(
     warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
     let diagnostics = residual_diagnostics(opts.diagnostics, &model, &p, &used, verif);
     warnings.extend(previous_move_warning(&diagnostics));
+    timing.statistics_ms = t_stats.elapsed().as_secs_f64() * 1e3;
     let report = Report {
         version: env!("CARGO_PKG_VERSION").to_string(),
         robot: model.polygon.name.clone(),

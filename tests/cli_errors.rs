@@ -229,7 +229,18 @@ fn good_input_writes_every_output() {
     for key in ["name", "group", "nominal", "value", "std", "identified"] {
         assert!(p.get(key).is_some(), "parameter entry has '{key}'");
     }
-    assert!(r["timing"]["identify_ms"].as_f64().unwrap() > 0.0);
+    let t = &r["timing"];
+    let ms = |k: &str| t[k].as_f64().unwrap_or_else(|| panic!("timing.{k}"));
+    assert!(ms("identify_ms") > 0.0);
+    // The split adds up to identify_ms, every part measured.
+    let parts = ["registration_ms", "rank_analysis_ms", "iterations_ms"];
+    assert!(parts.iter().all(|k| ms(k) > 0.0), "{t}");
+    let sum: f64 = parts.iter().map(|k| ms(k)).sum();
+    assert!(
+        (sum - ms("identify_ms")).abs() <= 1e-9 * ms("identify_ms"),
+        "{t}"
+    );
+    assert!(ms("statistics_ms") > 0.0, "{t}");
 }
 
 /// Bad mass, gear and beam data: a clear error naming the key.

@@ -23,6 +23,11 @@ pub struct Fit {
     pub supported: SupportedFit,
     /// The selected (free) parameters.
     pub free: Vec<usize>,
+    /// Wall time of the registration ([`register_before`]), ms.
+    pub registration_ms: f64,
+    /// Wall time of the identification (rank analysis, iterations,
+    /// significance refits), ms.
+    pub identification_ms: f64,
 }
 
 impl Fit {
@@ -59,7 +64,9 @@ pub fn fit(
     gn: &GnOptions,
     sig: &Significance,
 ) -> Result<Fit> {
+    let t0 = std::time::Instant::now();
     let (model, before) = register_before(model, ident, gn)?;
+    let t1 = std::time::Instant::now();
     let free = model.params.selected(groups);
     let pi = CalibrationProblem::new(&model, ident);
     let supported = fit_supported(&pi, &before.p, &free, &model.params.params, gn, sig)?;
@@ -68,5 +75,7 @@ pub fn fit(
         before,
         supported,
         free,
+        registration_ms: (t1 - t0).as_secs_f64() * 1e3,
+        identification_ms: t1.elapsed().as_secs_f64() * 1e3,
     })
 }

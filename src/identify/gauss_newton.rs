@@ -112,6 +112,9 @@ pub struct GnResult {
     pub final_residuals: Vec<f64>,
     /// `|R_jj|` of the rank analysis, in pivot order, with the parameter index.
     pub rank_spectrum: Vec<(usize, f64)>,
+    /// Wall time of the first Jacobian and the rank analysis (its HFTI), ms;
+    /// the rest of the call is the iterations.
+    pub rank_analysis_ms: f64,
 }
 
 impl GnResult {
@@ -148,6 +151,7 @@ pub fn identify(
     free: &[usize],
     opts: &GnOptions,
 ) -> Result<GnResult> {
+    let t0 = std::time::Instant::now();
     let rows = problem.rows();
     check_start(rows, p0, free)?;
     let scales = problem.scales();
@@ -163,6 +167,7 @@ pub fn identify(
     let mut evaluations = 1;
     let neg: Vec<f64> = res.iter().map(|v| -v).collect();
     let mut qr = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
+    let rank_analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
     let rank = qr.rank;
     let rank_spectrum: Vec<(usize, f64)> = qr
         .perm
@@ -265,6 +270,7 @@ pub fn identify(
         final_cols: cols,
         final_residuals: res,
         rank_spectrum,
+        rank_analysis_ms,
     })
 }
 

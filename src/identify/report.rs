@@ -97,8 +97,19 @@ pub struct VerificationReport {
 /// Timing of the run.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Timing {
-    /// Registration plus identification, milliseconds.
+    /// Registration plus identification, milliseconds (the sum of the next
+    /// three).
     pub identify_ms: f64,
+    /// Registration: Kabsch start and the Gauss–Newton fit of the base frame
+    /// and the measured points (the before model), ms.
+    pub registration_ms: f64,
+    /// The identification's rank analysis: first Jacobian and HFTI, ms.
+    pub rank_analysis_ms: f64,
+    /// The identification's iterations and significance refits, ms.
+    pub iterations_ms: f64,
+    /// After the fit: covariance, SVD condition number, verification and
+    /// identification statistics, warnings and residual diagnostics, ms.
+    pub statistics_ms: f64,
     /// Model selection by cross-validation (ms; 0 unless `cv`).
     pub selection_ms: f64,
     /// Outlier analysis and refits (ms).

@@ -126,6 +126,8 @@ pub struct SupportedFit {
     pub free: Vec<usize>,
     /// Fits done (1 + dropped).
     pub fits: usize,
+    /// The first fit's rank analysis (first Jacobian and HFTI), ms.
+    pub rank_analysis_ms: f64,
 }
 
 /// `σ̂ = ‖r‖ / √(m − rank)` of a fit, in scale units.
@@ -158,6 +160,7 @@ pub fn fit_supported(
 ) -> Result<SupportedFit> {
     let gn = identify(problem, p0, free, gn_opts)?;
     let start = SupportedFit {
+        rank_analysis_ms: gn.rank_analysis_ms,
         sigma: sig.sigma.unwrap_or_else(|| sigma_hat(&gn)),
         gn,
         sigma_estimated: sig.sigma.is_none(),
