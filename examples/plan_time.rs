@@ -2,7 +2,9 @@
 //! D-optimal selection), the fixed cost of every run, study, campaign cell
 //! and shard: `cargo run --release --example plan_time -- SCENARIO [RUNS]`.
 //! Prints each run's wall time (pools, selection, total) and the medians,
-//! and checks that every run planned the same poses.
+//! and checks that every run planned the same poses. With
+//! `CALBENCH_PLAN_CACHE=DIR` the selection goes through the plan cache there
+//! (the first run fills it, the others read it).
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -12,6 +14,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Err("RUNS must be at least 1".into());
     }
     let sc = calbench::scenario::load(std::path::Path::new(&path))?;
+    if std::env::var_os("CALBENCH_PLAN_CACHE").is_some() {
+        calbench::plan::cache::enable(calbench::plan::cache::dir_from_env(|k| {
+            std::env::var(k).ok()
+        }));
+    }
     let mut times: [Vec<f64>; 3] = Default::default();
     let mut first = None;
     for k in 0..runs {
