@@ -305,15 +305,27 @@ fn simulated_pose(c: &mut Criterion) {
     group.finish();
 }
 
-/// One Monte-Carlo robot of the default six_axis bench run: truth, 300
-/// simulated and measured poses, the 8 codes identified, 100 compensated
-/// targets simulated (the poses planned once, outside the loop).
+/// The planning of the default six_axis run, and one Monte-Carlo robot of
+/// it: truth, 300 simulated and measured poses, the 8 codes identified, 100
+/// compensated targets simulated (the poses planned once, outside the loop).
 fn monte_carlo_robot(c: &mut Criterion) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/six_axis.toml");
     let sc = calbench::scenario::load(&path).expect("scenario");
     let poses = calbench::plan::sets::plan(&sc).expect("plan");
     let mut group = c.benchmark_group("bench");
     group.sample_size(10);
+    // The planning of the default run (both pools, the D-optimal selection
+    // of 200 poses, O1), the plan cache off (the library's default).
+    group.bench_function("plan_six_axis", |b| {
+        b.iter(|| {
+            black_box(
+                calbench::plan::sets::plan(&sc)
+                    .expect("plan")
+                    .identification
+                    .len(),
+            )
+        })
+    });
     group.bench_function("monte_carlo_robot_six_axis", |b| {
         b.iter(|| {
             black_box(

@@ -13,7 +13,7 @@ use nalgebra::Point3;
 use rand::{Rng, RngExt};
 
 /// Whether point `k` at a position is measured with the given link obstacles.
-pub type Visibility<'a> = &'a dyn Fn(usize, &Point3<f64>, &[Capsule]) -> bool;
+pub type Visibility<'a> = &'a (dyn Fn(usize, &Point3<f64>, &[Capsule]) -> bool + Sync);
 
 /// What a candidate must satisfy.
 pub struct CandidateRules<'a> {
@@ -126,7 +126,10 @@ fn never_loaded(model: &KinematicModel, p: &[f64], i: usize) -> bool {
 
 /// Draws up to `tries` random configurations and keeps those that satisfy
 /// `rules`; the observations carry the motor values and mark which points
-/// would be measured (`Some(predicted position)`).
+/// would be measured (`Some(predicted position)`). The configurations are
+/// drawn first, in order (the draws do not depend on the checks), then
+/// checked in parallel; the kept ones stay in draw order, so the pool does
+/// not depend on the thread count.
 pub fn candidates(
     model: &KinematicModel,
     p: &[f64],
@@ -134,50 +137,66 @@ pub fn candidates(
     tries: usize,
     rng: &mut impl Rng,
 ) -> Vec<Observation> {
-    let mut out = Vec::new();
+    use rayon::prelude::*;
     let n = model.chain.dof();
     let exempt: Vec<bool> = (0..n)
         .map(|i| !model.statics.masses.is_empty() && never_loaded(model, p, i))
         .collect();
-    for _ in 0..tries {
-        let q = random_configuration(model.chain.joints.iter().map(|j| j.limits), rng);
-        let Some(h) = model.nominal_motor_values(&q) else {
-            continue;
-        };
-        let caps = link_capsules(model, p, &h, rules.link_radius);
-        if collides(&caps, rules.floor_z) {
-            continue;
-        }
-        if rules.loaded && !model.statics.masses.is_empty() {
-            let loads = model.loads(&h);
-            let ok = (0..n).all(|i| {
-                let t = model.statics.typical_load[i];
-                // Joints that never carry a load (vertical axes) are not required to.
-                exempt[i] || loads.joint[i].abs() >= model.statics.backlash_threshold * t
-            });
-            if !ok {
-                continue;
-            }
-        }
-        let mut pf = PoseFrames::default();
-        model.chain.frames_into(p, &q, &mut pf);
-        let points: Vec<Option<Point3<f64>>> = (0..model.chain.tools.len())
-            .map(|k| {
-                let x = model.chain.tool_position(&pf, p, k);
-                // The point's own link does not hide it.
-                (rules.visible)(k, &x, &caps[..caps.len().saturating_sub(1)]).then_some(x)
-            })
-            .collect();
-        if points.iter().all(|x| x.is_none()) {
-            continue;
-        }
-        out.push(Observation {
-            q: h,
-            points,
-            line: 0,
-        });
+    let drawn: Vec<Vec<f64>> = (0..tries)
+        .map(|_| random_configuration(model.chain.joints.iter().map(|j| j.limits), rng))
+        .collect();
+    drawn
+        .par_iter()
+        .map(|q| candidate(model, p, rules, &exempt, q))
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// Configuration `q` as a candidate, if it satisfies `rules` (`exempt`:
+/// the joints that never carry a load).
+fn candidate(
+    model: &KinematicModel,
+    p: &[f64],
+    rules: &CandidateRules<'_>,
+    exempt: &[bool],
+    q: &[f64],
+) -> Option<Observation> {
+    let n = model.chain.dof();
+    let h = model.nominal_motor_values(q)?;
+    let caps = link_capsules(model, p, &h, rules.link_radius);
+    if collides(&caps, rules.floor_z) {
+        return None;
     }
-    out
+    if rules.loaded && !model.statics.masses.is_empty() {
+        let loads = model.loads(&h);
+        let ok = (0..n).all(|i| {
+            let t = model.statics.typical_load[i];
+            // Joints that never carry a load (vertical axes) are not required to.
+            exempt[i] || loads.joint[i].abs() >= model.statics.backlash_threshold * t
+        });
+        if !ok {
+            return None;
+        }
+    }
+    let mut pf = PoseFrames::default();
+    model.chain.frames_into(p, q, &mut pf);
+    let points: Vec<Option<Point3<f64>>> = (0..model.chain.tools.len())
+        .map(|k| {
+            let x = model.chain.tool_position(&pf, p, k);
+            // The point's own link does not hide it.
+            (rules.visible)(k, &x, &caps[..caps.len().saturating_sub(1)]).then_some(x)
+        })
+        .collect();
+    if points.iter().all(|x| x.is_none()) {
+        return None;
+    }
+    Some(Observation {
+        q: h,
+        points,
+        line: 0,
+    })
 }
 
 #[cfg(test)]
@@ -234,6 +253,20 @@ mod tests {
                     l.joint[i].abs() >= m.statics.backlash_threshold * m.statics.typical_load[i]
                 );
             }
+        }
+        // The same pool, in the same order, on one thread as on four.
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(3);
+            pool.install(|| candidates(&m, &p, &rules, 400, &mut rng))
+        };
+        let (one, four) = (on(1), on(4));
+        assert_eq!(one.len(), c.len());
+        for (a, b) in one.iter().zip(&four).chain(one.iter().zip(&c)) {
+            assert_eq!((&a.q, &a.points), (&b.q, &b.points));
         }
     }
 }

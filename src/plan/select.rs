@@ -19,8 +19,9 @@ fn blocks(
     candidates: &[Observation],
     cols: &[usize],
 ) -> Vec<DMatrix<f64>> {
+    use rayon::prelude::*;
     candidates
-        .iter()
+        .par_iter()
         .map(|c| {
             let one = std::slice::from_ref(c);
             let pb = CalibrationProblem::new(model, one);
@@ -283,10 +284,11 @@ impl Stacked {
 }
 
 /// `ln det(S)` of the symmetric `r × r` matrix `s` (row-major, lower
-/// triangle read) by Cholesky, as `2 ln Π L_jj` (one logarithm); −∞ if it
-/// is not positive definite.
+/// triangle read) by Cholesky, as `2 ln Π L_jj` (one logarithm; the product
+/// is folded into a sum of logarithms only if it grows past 1e150); −∞ if
+/// it is not positive definite.
 fn log_det_small(s: &mut [f64], r: usize) -> f64 {
-    let mut prod = 1.0;
+    let (mut prod, mut logs) = (1.0f64, 0.0f64);
     for j in 0..r {
         let mut d = s[j * r + j];
         for k in 0..j {
@@ -298,6 +300,10 @@ fn log_det_small(s: &mut [f64], r: usize) -> f64 {
         let l = d.sqrt();
         s[j * r + j] = l;
         prod *= l;
+        if prod > 1e150 {
+            logs += prod.ln();
+            prod = 1.0;
+        }
         for i in j + 1..r {
             let mut v = s[i * r + j];
             for k in 0..j {
@@ -306,7 +312,7 @@ fn log_det_small(s: &mut [f64], r: usize) -> f64 {
             s[i * r + j] = v / l;
         }
     }
-    2.0 * prod.ln()
+    2.0 * (logs + prod.ln())
 }
 
 /// The better of two (candidate, gain) pairs: the larger gain, ties to the
@@ -553,5 +559,24 @@ mod tests {
         }
         assert!(swaps > 0, "the exchange must be exercised");
         assert_eq!(fast, chosen, "{swaps} swaps in the reference");
+    }
+
+    /// `log_det_small` against nalgebra's Cholesky, also where the product
+    /// of the pivots would overflow, and −∞ for an indefinite matrix.
+    #[test]
+    fn small_log_determinants() {
+        for (r, scale) in [(3, 1.0), (6, 1e80), (12, 1e60)] {
+            let a = DMatrix::from_fn(r, r, |i, j| ((i * 7 + j * 3) % 5) as f64 - 2.0);
+            let spd = (&a * a.transpose() + DMatrix::identity(r, r)) * scale;
+            let mut flat: Vec<f64> = (0..r * r).map(|k| spd[(k / r, k % r)]).collect();
+            let got = log_det_small(&mut flat, r);
+            let want = log_det(&spd);
+            assert!(
+                got.is_finite() && (got - want).abs() <= 1e-12 * want.abs().max(1.0),
+                "r {r}: {got} vs {want}"
+            );
+        }
+        let mut indefinite = vec![1.0, 2.0, 2.0, 1.0];
+        assert_eq!(log_det_small(&mut indefinite, 2), f64::NEG_INFINITY);
     }
 }
