@@ -453,23 +453,33 @@ mod tests {
             .collect()
     }
 
-    /// The selected poses observe the parameters better (O1 and det) than
-    /// random sets of the same size drawn from the same candidates.
-    #[test]
-    fn d_optimal_beats_random() {
+    /// The kinematic six-axis model, its nominal parameters, `n` random
+    /// candidates and the kinematic parameters identifiable on them (rank
+    /// analysis over all candidates).
+    fn kinematic_candidates(
+        n: usize,
+        seed: u64,
+    ) -> (KinematicModel, Vec<f64>, Vec<Observation>, Vec<usize>) {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("scenarios/robots/six_axis_kinematic.toml");
         let model = KinematicModel::new(load_robot(&path, None, None).unwrap(), "k").unwrap();
         let p = model.params.nominal();
-        let cand = obs(&model, 300, 1);
-        // Identifiable kinematic parameters (rank analysis over all candidates).
+        let cand = obs(&model, n, seed);
         let all = model.params.selected(GroupSet::KINEMATIC);
         let pb = CalibrationProblem::new(&model, &cand);
         let mut jac = faer::Mat::zeros(0, 0);
         let mut res = Vec::new();
         pb.jacobian(&p, &all, &mut jac, &mut res);
         let h = crate::identify::hfti::hfti(jac.as_ref(), &res, 1e-3).unwrap();
-        let cols: Vec<usize> = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
+        let cols = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
+        (model, p, cand, cols)
+    }
+
+    /// The selected poses observe the parameters better (O1 and det) than
+    /// random sets of the same size drawn from the same candidates.
+    #[test]
+    fn d_optimal_beats_random() {
+        let (model, p, cand, cols) = kinematic_candidates(300, 1);
         let n = 30;
         let sel = select_d_optimal(&model, &p, &cand, &cols, n).unwrap();
         assert_eq!(sel.len(), n);
@@ -501,18 +511,7 @@ mod tests {
     /// six-axis model.
     #[test]
     fn rank_updates_choose_what_direct_determinants_choose() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios/robots/six_axis_kinematic.toml");
-        let model = KinematicModel::new(load_robot(&path, None, None).unwrap(), "k").unwrap();
-        let p = model.params.nominal();
-        let cand = obs(&model, 120, 3);
-        let all = model.params.selected(GroupSet::KINEMATIC);
-        let pb = CalibrationProblem::new(&model, &cand);
-        let mut jac = faer::Mat::zeros(0, 0);
-        let mut res = Vec::new();
-        pb.jacobian(&p, &all, &mut jac, &mut res);
-        let h = crate::identify::hfti::hfti(jac.as_ref(), &res, 1e-3).unwrap();
-        let cols: Vec<usize> = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
+        let (model, p, cand, cols) = kinematic_candidates(120, 3);
         let n = 25;
         let fast = select_d_optimal(&model, &p, &cand, &cols, n).unwrap();
         // The reference: every gain from a fresh Cholesky of the trial matrix.
