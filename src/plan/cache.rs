@@ -79,24 +79,19 @@ fn binary() -> Option<String> {
 
 /// The key of a selection of `count` poses of `sc`.
 fn key(sc: &Scenario, selection: Selection, count: usize, bin: &str) -> String {
-    use sha2::{Digest, Sha256};
-    let mut h = Sha256::new();
-    for part in [
-        FORMAT,
-        env!("CARGO_PKG_VERSION"),
-        bin,
-        &sc.content_hash,
-        &format!("{selection:?}"),
-        &count.to_string(),
-    ] {
-        h.update(part.as_bytes());
-        h.update([0u8]);
-    }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    crate::scenario::sha256_hex(&[
+        FORMAT.as_bytes(),
+        env!("CARGO_PKG_VERSION").as_bytes(),
+        bin.as_bytes(),
+        sc.content_hash.as_bytes(),
+        format!("{selection:?}").as_bytes(),
+        count.to_string().as_bytes(),
+    ])
 }
 
 /// The selection of `count` of `pool` candidates from the cache, or
-/// computed by `compute` and stored. A cache that cannot be read or
+/// computed by `compute` and stored (`sets::select` sends the D-optimal
+/// selections here; a random one is the first candidates, nothing to keep). A cache that cannot be read or
 /// written is reported on stderr and bypassed: the cache never changes a
 /// result, only whether it is recomputed.
 pub fn selection(
@@ -106,10 +101,6 @@ pub fn selection(
     pool: usize,
     compute: impl FnOnce() -> Result<Vec<usize>>,
 ) -> Result<Vec<usize>> {
-    // Random selections are the first candidates: nothing to cache.
-    if selection == Selection::Random {
-        return compute();
-    }
     let (Some(dir), Some(bin)) = (dir(), binary()) else {
         return compute();
     };

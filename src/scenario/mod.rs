@@ -239,11 +239,20 @@ fn bench_scenario(t: ScenarioToml, sc: CellScenario) -> Result<Scenario> {
 /// a `payload_kg` override count, and the file's own path does not): shards
 /// and merges of one scenario must agree on it.
 pub fn content_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> String {
+    let robot = crate::model::describe::to_toml_string(nominal, "");
+    sha256_hex(&[text.as_bytes(), robot.as_bytes()])
+}
+
+/// SHA-256 (lower-case hex) of `parts` joined by zero bytes.
+pub fn sha256_hex(parts: &[&[u8]]) -> String {
     use sha2::{Digest, Sha256};
     let mut h = Sha256::new();
-    h.update(text.as_bytes());
-    h.update([0u8]);
-    h.update(crate::model::describe::to_toml_string(nominal, "").as_bytes());
+    for (k, part) in parts.iter().enumerate() {
+        if k > 0 {
+            h.update([0u8]);
+        }
+        h.update(part);
+    }
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
