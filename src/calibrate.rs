@@ -580,7 +580,7 @@ fn backlash_exclusions(
         .enumerate()
         .map(|(j, jt)| BacklashExclusion {
             joint: jt.name.clone(),
-            poses: pi.loads.iter().filter(|l| l.sign[j] == 0.0).count(),
+            poses: pi.loads().iter().filter(|l| l.sign[j] == 0.0).count(),
         })
         .collect()
 }

@@ -1,6 +1,7 @@
 //! HFTI: least squares with pseudo-rank determination by Householder QR with
 //! column pivoting (Lawson & Hanson, *Solving Least Squares Problems*, 1974,
-//! ch. 14, algorithm HFTI), written on faer's pivoted-QR and Householder kernels.
+//! ch. 14, algorithm HFTI), on Householder reflections written for the
+//! identification's tall, narrow matrices (faer holds the matrices).
 //!
 //! For `A x ≈ b` (`m × n`): `A P = Q R` with pivoting by largest remaining
 //! column norm; the pseudo-rank `k` is the number of leading `|R_ii| > τ`. If
@@ -13,10 +14,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{Error, Result};
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::householder;
-use faer::linalg::qr::{col_pivoting, no_pivoting};
-use faer::{Conj, Mat, MatRef, Par};
+use faer::{Mat, MatRef};
 
 /// The result of an HFTI solve.
 #[derive(Debug, Clone)]
@@ -108,11 +106,11 @@ pub fn inverse_normal(a: MatRef<'_, f64>, tau: f64) -> Result<Mat<f64>> {
 
 /// Solves `A x ≈ b` by HFTI with absolute pseudo-rank tolerance `tau`.
 ///
-/// For tall matrices (`m ≥ 2n`) an unpivoted blocked QR `A = Q0 R0` comes
-/// first and the pivoted factorisation runs on the `n × n` `R0` with
-/// `Q0ᵀ b`: column norms and their downdates are invariant under `Q0`, so the
-/// pivot order, `R` and the solution are those of the pivoted QR of `A`
-/// itself (tested), at a fraction of the cost.
+/// For tall matrices (`m ≥ 2n`) an unpivoted Householder QR `A = Q0 R0`
+/// ([`householder_qr`]) comes first and the pivoted factorisation runs on
+/// the `n × n` `R0` with `Q0ᵀ b`: column norms and their downdates are
+/// invariant under `Q0`, so the pivot order, `R` and the solution are those
+/// of the pivoted QR of `A` itself (tested), at a fraction of the cost.
 ///
 /// Errors: mismatched sizes, non-finite input. Rank deficiency is not an
 /// error: it is reported in [`Hfti::rank`].
@@ -120,33 +118,21 @@ pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
     let (m, n) = (a.nrows(), a.ncols());
     if b.len() == m && n > 0 && m >= 2 * n {
         check_finite(a, b)?;
-        let bs = no_pivoting::factor::recommended_block_size::<f64>(m, n).max(1);
-        let par = Par::Seq;
-        let req = StackReq::any_of(&[
-            no_pivoting::factor::qr_in_place_scratch::<f64>(m, n, bs, par, Default::default()),
-            householder::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<
-                f64,
-            >(m, bs, 1),
-        ]);
-        let mut buf = MemBuffer::new(req);
-        let stack = MemStack::new(&mut buf);
-        let mut qr = a.to_owned();
-        let mut h = Mat::<f64>::zeros(bs, n);
-        no_pivoting::factor::qr_in_place(qr.as_mut(), h.as_mut(), par, stack, Default::default());
-        let mut c = Mat::<f64>::from_fn(m, 1, |i, _| b[i]);
-        householder::apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
-            qr.as_ref(),
-            h.as_ref(),
-            Conj::No,
-            c.as_mut(),
-            par,
-            stack,
+        let (r0, c0, tail) = simd(
+            #[inline(always)]
+            || {
+                let mut w = column_major(a);
+                let taus = householder_qr(&mut w, m, n);
+                let mut c = b.to_vec();
+                apply_transpose(&w, m, &taus, &mut c);
+                let r0 = Mat::<f64>::from_fn(n, n, |i, j| if i <= j { w[j * m + i] } else { 0.0 });
+                let tail = norm2(&c[n..]);
+                c.truncate(n);
+                (r0, c, tail)
+            },
         );
-        let r0 = Mat::<f64>::from_fn(n, n, |i, j| if i <= j { qr[(i, j)] } else { 0.0 });
-        let c0: Vec<f64> = (0..n).map(|i| c[(i, 0)]).collect();
-        let tail: f64 = (n..m).map(|i| c[(i, 0)] * c[(i, 0)]).sum();
         let mut s = hfti_direct(r0.as_ref(), &c0, tau)?;
-        s.residual_norm = (s.residual_norm * s.residual_norm + tail).sqrt();
+        s.residual_norm = s.residual_norm.hypot(tail);
         return Ok(s);
     }
     hfti_direct(a, b, tau)
@@ -185,109 +171,289 @@ pub fn hfti_direct(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
         });
     }
     check_finite(a, b)?;
-    let size = m.min(n);
-    let bs = no_pivoting::factor::recommended_block_size::<f64>(m, n).max(1);
-    let par = Par::Seq;
-    let req = StackReq::any_of(&[
-        col_pivoting::factor::qr_in_place_scratch::<usize, f64>(m, n, bs, par, Default::default()),
-        householder::apply_block_householder_sequence_transpose_on_the_left_in_place_scratch::<f64>(
-            m, bs, 1,
-        ),
-        no_pivoting::factor::qr_in_place_scratch::<f64>(n, size, bs, par, Default::default()),
-        householder::apply_block_householder_sequence_on_the_left_in_place_scratch::<f64>(n, bs, 1),
-    ]);
-    let mut buf = MemBuffer::new(req);
-    let stack = MemStack::new(&mut buf);
+    Ok(simd(
+        #[inline(always)]
+        || hfti_kernel(a, b, tau),
+    ))
+}
 
-    let mut qr = a.to_owned();
-    let mut h = Mat::<f64>::zeros(bs, size);
-    let mut perm = vec![0usize; n];
-    let mut perm_inv = vec![0usize; n];
-    col_pivoting::factor::qr_in_place(
-        qr.as_mut(),
-        h.as_mut(),
-        &mut perm,
-        &mut perm_inv,
-        par,
-        stack,
-        Default::default(),
-    );
+/// [`hfti_direct`] on checked input.
+#[inline(always)]
+fn hfti_kernel(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Hfti {
+    let (m, n) = (a.nrows(), a.ncols());
+    let size = m.min(n);
+    let mut w = column_major(a);
+    let mut perm: Vec<usize> = (0..n).collect();
+    let taus = pivoted_qr(&mut w, m, n, &mut perm);
+    let qr = |i: usize, j: usize| w[j * m + i];
     // c = Qᵀ b
-    let mut c = Mat::<f64>::zeros(m, 1);
-    for i in 0..m {
-        c[(i, 0)] = b[i];
-    }
-    householder::apply_block_householder_sequence_transpose_on_the_left_in_place_with_conj(
-        qr.as_ref(),
-        h.as_ref(),
-        Conj::No,
-        c.as_mut(),
-        par,
-        stack,
-    );
-    let r_diag: Vec<f64> = (0..size).map(|i| qr[(i, i)].abs()).collect();
+    let mut c = b.to_vec();
+    apply_transpose(&w, m, &taus, &mut c);
+    let r_diag: Vec<f64> = (0..size).map(|i| qr(i, i).abs()).collect();
     let rank = r_diag.iter().take_while(|d| **d > tau).count();
-    let residual_norm = (rank..m).map(|i| c[(i, 0)] * c[(i, 0)]).sum::<f64>().sqrt();
+    let residual_norm = norm2(&c[rank..]);
     let mut y = vec![0.0; n];
     if rank == n {
         for i in (0..n).rev() {
-            let mut s = c[(i, 0)];
+            let mut s = c[i];
             for j in i + 1..n {
-                s -= qr[(i, j)] * y[j];
+                s -= qr(i, j) * y[j];
             }
-            y[i] = s / qr[(i, i)];
+            y[i] = s / qr(i, i);
         }
     } else if rank > 0 {
         // T = [R11 R12]ᵀ (n × k) = Z [L; 0]  ⇒  [R11 R12] = [Lᵀ 0] Zᵀ.
-        let mut t = Mat::<f64>::zeros(n, rank);
+        let mut t = vec![0.0; n * rank];
         for i in 0..rank {
             for j in i..n {
-                t[(j, i)] = qr[(i, j)];
+                t[i * n + j] = qr(i, j);
             }
         }
-        let bs2 = no_pivoting::factor::recommended_block_size::<f64>(n, rank).max(1);
-        let mut h2 = Mat::<f64>::zeros(bs2, rank);
-        no_pivoting::factor::qr_in_place(t.as_mut(), h2.as_mut(), par, stack, Default::default());
-        // Solve Lᵀ w = c1 (Lᵀ lower triangular; L = upper part of t).
-        let mut w = Mat::<f64>::zeros(n, 1);
+        let tz = householder_qr(&mut t, n, rank);
+        // Solve Lᵀ y = c1 (Lᵀ lower triangular; L = upper part of t), then
+        // y ← Z y.
         for i in 0..rank {
-            let mut s = c[(i, 0)];
+            let mut s = c[i];
             for j in 0..i {
-                s -= t[(j, i)] * w[(j, 0)];
+                s -= t[i * n + j] * y[j];
             }
-            w[(i, 0)] = s / t[(i, i)];
+            y[i] = s / t[i * n + i];
         }
-        householder::apply_block_householder_sequence_on_the_left_in_place_with_conj(
-            t.as_ref(),
-            h2.as_ref(),
-            Conj::No,
-            w.as_mut(),
-            par,
-            stack,
-        );
-        for (j, yj) in y.iter_mut().enumerate() {
-            *yj = w[(j, 0)];
+        for j in (0..rank).rev() {
+            if tz[j] != 0.0 {
+                reflect(&mut y[j..], &t[j * n + j + 1..(j + 1) * n], tz[j]);
+            }
         }
     }
     let mut x = vec![0.0; n];
     for j in 0..n {
         x[perm[j]] = y[j];
     }
-    let mut r11 = Mat::<f64>::zeros(rank, rank);
-    for i in 0..rank {
-        for j in i..rank {
-            r11[(i, j)] = qr[(i, j)];
-        }
-    }
-    Ok(Hfti {
-        c1: (0..rank).map(|i| c[(i, 0)]).collect(),
+    let r11 = Mat::<f64>::from_fn(rank, rank, |i, j| if i <= j { qr(i, j) } else { 0.0 });
+    Hfti {
+        c1: c[..rank].to_vec(),
         rank,
         perm,
         r_diag,
         x,
         residual_norm,
         r11,
-    })
+    }
+}
+
+/// Runs `f` compiled for the widest vector instructions this CPU has
+/// (pulp's runtime dispatch). The arithmetic and its order are those of the
+/// scalar code — the eight partial sums of [`dot`] are independent lanes,
+/// and nothing is fused — so the results do not depend on the CPU.
+fn simd<R>(f: impl FnOnce() -> R) -> R {
+    struct Op<F>(F);
+    impl<R, F: FnOnce() -> R> pulp::WithSimd for Op<F> {
+        type Output = R;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _: S) -> R {
+            (self.0)()
+        }
+    }
+    pulp::Arch::new().dispatch(Op(f))
+}
+
+/// `A` copied into a column-major vector (`A[(i, j)]` at `j m + i`).
+#[inline(always)]
+fn column_major(a: MatRef<'_, f64>) -> Vec<f64> {
+    let m = a.nrows();
+    let mut w = vec![0.0; m * a.ncols()];
+    for (j, col) in w.chunks_exact_mut(m.max(1)).enumerate() {
+        for (i, v) in col.iter_mut().enumerate() {
+            *v = a[(i, j)];
+        }
+    }
+    w
+}
+
+/// Unpivoted Householder QR in place of the column-major `m × n` `w`: `R`
+/// in and above the diagonal, the reflectors' tails `v_{j+1..m}` below it;
+/// returns the `τ_j` (reflector `j`: `H_j = I − τ_j v vᵀ` on rows `j..m`,
+/// `v_j = 1`), `min(m, n)` of them.
+///
+/// Left-looking in blocks of `NB` columns: each block receives the
+/// reflectors of the columns before it while it stays in the L1 cache,
+/// then is factored in place. Every column sees the same reflectors in the
+/// same order as in the textbook right-looking loop (Golub & Van Loan,
+/// alg. 5.2.1), so the result is the same to the bit; only the memory
+/// traffic differs. Written for the identification's shapes (a few hundred
+/// rows, a few dozen columns), where faer's blocked QR spends most of its
+/// time in the scaled norm of every column tail (`results/PERFORMANCE.md`,
+/// issue 14).
+#[inline(always)]
+fn householder_qr(w: &mut [f64], m: usize, n: usize) -> Vec<f64> {
+    const NB: usize = 4;
+    let steps = m.min(n);
+    let mut taus = vec![0.0; steps];
+    let mut k0 = 0;
+    while k0 < n {
+        let k1 = (k0 + NB).min(n);
+        let (done, block) = w.split_at_mut(k0 * m);
+        let block = &mut block[..(k1 - k0) * m];
+        for (j, &t) in taus.iter().enumerate().take(k0) {
+            if t != 0.0 {
+                let v = &done[j * m + j + 1..(j + 1) * m];
+                for col in block.chunks_exact_mut(m) {
+                    reflect(&mut col[j..], v, t);
+                }
+            }
+        }
+        for k in k0..k1.min(steps) {
+            let (left, right) = block.split_at_mut((k - k0 + 1) * m);
+            let x = &mut left[(k - k0) * m + k..];
+            let t = make_reflector(x);
+            taus[k] = t;
+            if t != 0.0 {
+                let v = &x[1..];
+                for col in right.chunks_exact_mut(m) {
+                    reflect(&mut col[k..], v, t);
+                }
+            }
+        }
+        k0 = k1;
+    }
+    taus
+}
+
+/// Householder QR with column pivoting (Businger & Golub 1965; LAPACK
+/// `dlaqp2`) in place of the column-major `m × n` `w`, layout as
+/// [`householder_qr`]: at step `j` the remaining column of largest partial
+/// norm (the first of equal ones) is swapped to position `j` (`perm`
+/// follows), the partial norms are downdated, and recomputed where the
+/// downdate has cancelled (`1 − (r_jk/ν_k)² · (ν_k/ν_k⁰)² ≤ √ε`).
+#[inline(always)]
+fn pivoted_qr(w: &mut [f64], m: usize, n: usize, perm: &mut [usize]) -> Vec<f64> {
+    let steps = m.min(n);
+    if steps == 0 {
+        return Vec::new();
+    }
+    let mut taus = vec![0.0; steps];
+    let mut vn1: Vec<f64> = w.chunks_exact(m).map(norm2).collect();
+    let mut vn2 = vn1.clone();
+    let tol = f64::EPSILON.sqrt();
+    for j in 0..steps {
+        let mut p = j;
+        for k in j + 1..n {
+            if vn1[k] > vn1[p] {
+                p = k;
+            }
+        }
+        if p != j {
+            let (lo, hi) = w.split_at_mut(p * m);
+            lo[j * m..(j + 1) * m].swap_with_slice(&mut hi[..m]);
+            perm.swap(j, p);
+            vn1[p] = vn1[j];
+            vn2[p] = vn2[j];
+        }
+        let (left, right) = w.split_at_mut((j + 1) * m);
+        let x = &mut left[j * m + j..];
+        let t = make_reflector(x);
+        taus[j] = t;
+        let v = &x[1..];
+        for (k, col) in right.chunks_exact_mut(m).enumerate() {
+            let k = j + 1 + k;
+            if t != 0.0 {
+                reflect(&mut col[j..], v, t);
+            }
+            if vn1[k] != 0.0 {
+                let r = col[j].abs() / vn1[k];
+                let temp = (1.0 - r * r).max(0.0);
+                let ratio = vn1[k] / vn2[k];
+                if temp * ratio * ratio <= tol {
+                    vn1[k] = norm2(&col[j + 1..]);
+                    vn2[k] = vn1[k];
+                } else {
+                    vn1[k] *= temp.sqrt();
+                }
+            }
+        }
+    }
+    taus
+}
+
+/// `c ← Qᵀ c = H_{k−1} ⋯ H_0 c` for the reflectors of [`householder_qr`] or
+/// [`pivoted_qr`] in the column-major `w` with `m` rows.
+#[inline(always)]
+fn apply_transpose(w: &[f64], m: usize, taus: &[f64], c: &mut [f64]) {
+    for (j, &t) in taus.iter().enumerate() {
+        if t != 0.0 {
+            reflect(&mut c[j..], &w[j * m + j + 1..(j + 1) * m], t);
+        }
+    }
+}
+
+/// Turns `x` into `(β, v_tail)` with `(I − τ v vᵀ) x = β e₁`,
+/// `v = (1, v_tail)`, `β = −sign(x₁) ‖x‖` (LAPACK `dlarfg`), and returns `τ`
+/// (0, `x` untouched, when `x` is already a multiple of `e₁`).
+#[inline(always)]
+fn make_reflector(x: &mut [f64]) -> f64 {
+    let alpha = x[0];
+    let sigma = norm2(&x[1..]);
+    if sigma == 0.0 {
+        return 0.0;
+    }
+    let norm = alpha.hypot(sigma);
+    let beta = -norm.copysign(alpha);
+    let inv = 1.0 / (alpha - beta);
+    for v in x[1..].iter_mut() {
+        *v *= inv;
+    }
+    x[0] = beta;
+    (beta - alpha) / beta
+}
+
+/// `y ← (I − τ v vᵀ) y` with `v = (1, v_tail)`.
+#[inline(always)]
+fn reflect(y: &mut [f64], v_tail: &[f64], tau: f64) {
+    let s = tau * (y[0] + dot(v_tail, &y[1..]));
+    y[0] -= s;
+    axpy(&mut y[1..], -s, v_tail);
+}
+
+/// `‖x‖₂`, rescaled by `max |xᵢ|` when the plain sum of squares would
+/// over- or underflow.
+#[inline(always)]
+fn norm2(x: &[f64]) -> f64 {
+    let s = dot(x, x);
+    if s.is_finite() && s > f64::MIN_POSITIVE / f64::EPSILON {
+        return s.sqrt();
+    }
+    let big = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    if big == 0.0 {
+        return 0.0;
+    }
+    let t: f64 = x.iter().map(|v| (v / big) * (v / big)).sum();
+    big * t.sqrt()
+}
+
+/// `x · y` with eight partial sums (so the compiler vectorises it).
+#[inline(always)]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 8];
+    let (xc, yc) = (x.chunks_exact(8), y.chunks_exact(8));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a, b) in xc.zip(yc) {
+        for l in 0..8 {
+            acc[l] += a[l] * b[l];
+        }
+    }
+    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+    for (a, b) in xr.iter().zip(yr) {
+        s += a * b;
+    }
+    s
+}
+
+/// `y += a x`.
+#[inline(always)]
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    for (u, v) in y.iter_mut().zip(x) {
+        *u += a * v;
+    }
 }
 
 #[cfg(test)]
@@ -299,6 +465,92 @@ mod tests {
     fn random(m: usize, n: usize, seed: u64) -> Mat<f64> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         Mat::from_fn(m, n, |_, _| rng.random_range(-1.0..1.0))
+    }
+
+    /// `Q` (m × m) of reflectors in the layout of `householder_qr`.
+    fn q_of(w: &[f64], m: usize, taus: &[f64]) -> Mat<f64> {
+        let mut q = Mat::<f64>::identity(m, m);
+        for c in 0..m {
+            let mut col: Vec<f64> = (0..m).map(|i| q[(i, c)]).collect();
+            for j in (0..taus.len()).rev() {
+                if taus[j] != 0.0 {
+                    reflect(&mut col[j..], &w[j * m + j + 1..(j + 1) * m], taus[j]);
+                }
+            }
+            for i in 0..m {
+                q[(i, c)] = col[i];
+            }
+        }
+        q
+    }
+
+    #[test]
+    fn householder_qr_factors_and_matches_the_right_looking_loop_to_the_bit() {
+        for (m, n) in [(37, 9), (12, 12), (5, 8), (1, 3)] {
+            let a = random(m, n, (m * n) as u64);
+            let mut w = column_major(a.as_ref());
+            let taus = householder_qr(&mut w, m, n);
+            // A = Q R.
+            let q = q_of(&w, m, &taus);
+            let r = Mat::<f64>::from_fn(m, n, |i, j| if i <= j { w[j * m + i] } else { 0.0 });
+            let err = (&q * &r - &a).norm_max();
+            assert!(err < 1e-14, "{m}×{n}: ‖QR − A‖ = {err:e}");
+            // The textbook right-looking loop gives the same bits.
+            let mut v = column_major(a.as_ref());
+            for j in 0..m.min(n) {
+                let (left, right) = v.split_at_mut((j + 1) * m);
+                let x = &mut left[j * m + j..];
+                let t = make_reflector(x);
+                assert_eq!(t.to_bits(), taus[j].to_bits());
+                for col in right.chunks_exact_mut(m) {
+                    if t != 0.0 {
+                        reflect(&mut col[j..], &x[1..], t);
+                    }
+                }
+            }
+            assert!(v.iter().zip(&w).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+
+    #[test]
+    fn pivoted_qr_factors_with_non_increasing_diagonal() {
+        let (m, n) = (40, 10);
+        let mut a = random(m, n, 11);
+        for i in 0..m {
+            // A dependent column and a tiny one: the pivots put them last.
+            a[(i, 2)] = a[(i, 7)] + 2.0 * a[(i, 0)];
+            a[(i, 5)] *= 1e-9;
+        }
+        let mut w = column_major(a.as_ref());
+        let mut perm: Vec<usize> = (0..n).collect();
+        let taus = pivoted_qr(&mut w, m, n, &mut perm);
+        let q = q_of(&w, m, &taus);
+        let r = Mat::<f64>::from_fn(m, n, |i, j| if i <= j { w[j * m + i] } else { 0.0 });
+        let ap = Mat::<f64>::from_fn(m, n, |i, j| a[(i, perm[j])]);
+        assert!((&q * &r - &ap).norm_max() < 1e-13);
+        let d: Vec<f64> = (0..n).map(|j| w[j * m + j].abs()).collect();
+        assert!(d.windows(2).all(|p| p[1] <= p[0] * (1.0 + 1e-12)), "{d:?}");
+        assert!(d[n - 1] < 1e-12, "{d:?}");
+        assert!(perm[n - 2] == 5 || perm[n - 1] == 5, "{perm:?}");
+    }
+
+    #[test]
+    fn extreme_scales_neither_overflow_nor_underflow() {
+        let a = random(30, 4, 3);
+        let b: Vec<f64> = (0..30).map(|i| (i as f64).cos()).collect();
+        let h = hfti(a.as_ref(), &b, 1e-9).unwrap();
+        for s in [1e-200, 1e200] {
+            let a_s = Mat::<f64>::from_fn(30, 4, |i, j| a[(i, j)] * s);
+            let hs = hfti(a_s.as_ref(), &b, 1e-9 * s).unwrap();
+            assert_eq!(hs.rank, 4);
+            assert_eq!(hs.perm, h.perm);
+            for (x, y) in hs.x.iter().zip(&h.x) {
+                assert!(
+                    (x * s - y).abs() < 1e-12 * y.abs().max(1.0),
+                    "{s:e}: {x} {y}"
+                );
+            }
+        }
     }
 
     #[test]

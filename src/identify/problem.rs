@@ -9,6 +9,7 @@ use crate::model::statics::PoseLoads;
 use crate::model::transform::Elementary;
 use faer::Mat;
 use nalgebra::{Point3, Vector3};
+use std::sync::OnceLock;
 
 /// One measured pose: joint values (SI) and the measured points (`None` where a
 /// point was not measured), in the measuring frame (m).
@@ -46,22 +47,24 @@ pub fn error_norms(model: &KinematicModel, p: &[f64], obs: &[Observation]) -> Ve
 }
 
 /// The identification problem: a model, its observations, and the static
-/// loads of every pose (computed once, from the nominal model).
+/// loads of every pose (computed once, from the nominal model, the first
+/// time a prediction depends on them).
 pub struct CalibrationProblem<'a> {
     /// The calibration model.
     pub model: &'a KinematicModel,
     /// The measured poses (joint columns are motor encoder values `h`).
     pub obs: &'a [Observation],
-    /// Static loads per pose.
-    pub loads: Vec<PoseLoads>,
+    loads: OnceLock<Vec<PoseLoads>>,
+    /// The loads of a pose where no load term is active: zero joint loads
+    /// and backlash signs, no beams.
+    no_loads: PoseLoads,
     var_elements: Vec<usize>,
 }
 
 impl<'a> CalibrationProblem<'a> {
-    /// Sets up the problem: loads of every pose.
+    /// Sets up the problem (the loads are computed on first use).
     pub fn new(model: &'a KinematicModel, obs: &'a [Observation]) -> Self {
-        let nominal = model.params.nominal();
-        let loads = obs.iter().map(|o| model.loads_at(&nominal, &o.q)).collect();
+        let n = model.chain.dof();
         let var_elements = (0..model.chain.dof())
             .map(|j| {
                 model
@@ -75,9 +78,48 @@ impl<'a> CalibrationProblem<'a> {
         CalibrationProblem {
             model,
             obs,
-            loads,
+            loads: OnceLock::new(),
+            no_loads: PoseLoads {
+                joint: vec![0.0; n],
+                sign: vec![0.0; n],
+                beams: Vec::new(),
+            },
             var_elements,
         }
+    }
+
+    /// Static loads per pose, from the nominal model (computed on the first
+    /// call).
+    pub fn loads(&self) -> &[PoseLoads] {
+        self.loads.get_or_init(|| {
+            let nominal = self.model.params.nominal();
+            self.obs
+                .iter()
+                .map(|o| self.model.loads_at(&nominal, &o.q))
+                .collect()
+        })
+    }
+
+    /// The loads a prediction at `p` with free columns `cols` depends on:
+    /// `None` when every joint compliance, backlash and beam compliance is
+    /// zero and fixed, so that every load term is `0 · load` (the loads of
+    /// a pose are then zero: the same prediction, without the
+    /// statics of every pose).
+    fn active_loads(&self, p: &[f64], cols: &[usize]) -> Option<&[PoseLoads]> {
+        let used = |i: usize| p[i] != 0.0 || cols.contains(&i);
+        let active = self.model.beams_active(p, cols)
+            || self
+                .model
+                .gear
+                .joints
+                .iter()
+                .any(|g| used(g.compliance) || used(g.backlash));
+        active.then(|| self.loads())
+    }
+
+    /// The loads of pose `k`: `loads[k]`, or zero loads.
+    fn pose_loads<'s>(&'s self, loads: Option<&'s [PoseLoads]>, k: usize) -> &'s PoseLoads {
+        loads.map_or(&self.no_loads, |l| &l[k])
     }
 
     /// Error norms `‖T(p, h) − M‖` of every measured point (m).
@@ -103,7 +145,9 @@ impl<'a> CalibrationProblem<'a> {
             .collect();
         let mut q = vec![0.0; model.chain.dof()];
         let mut bv = Vec::new();
-        for (o, l) in self.obs.iter().zip(&self.loads) {
+        let loads = self.active_loads(p, &[]);
+        for (k, o) in self.obs.iter().enumerate() {
+            let l = self.pose_loads(loads, k);
             model
                 .gear
                 .joint_values(p, &o.q, &l.joint, &l.sign, &mut q, None);
@@ -191,7 +235,9 @@ impl<'a> CalibrationProblem<'a> {
         let mut dq: Vec<Vec<(usize, f64)>> = Vec::new();
         let mut bv = Vec::new();
         let mut row = 0;
-        for (o, l) in self.obs.iter().zip(&self.loads) {
+        let loads = self.active_loads(p, cols);
+        for (k, o) in self.obs.iter().enumerate() {
+            let l = self.pose_loads(loads, k);
             model.gear.joint_values(
                 p,
                 &o.q,

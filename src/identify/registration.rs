@@ -50,9 +50,10 @@ pub fn register(model: &mut KinematicModel, p: &mut [f64], obs: &[Observation]) 
     // Flange frames in the robot frame (base_pre = identity).
     let mut c = chain.clone();
     c.base_pre = Frame::identity();
+    let prep = c.prepare(p, false);
     let flanges: Vec<Frame> = obs
         .iter()
-        .map(|o| c.flange(p, &model.nominal_joint_values(&o.q)))
+        .map(|o| prep.flange(&model.nominal_joint_values(&o.q), &[]))
         .collect();
     let ntool = chain.tools.len();
     let mut base = Frame::identity();
