@@ -286,7 +286,7 @@ fn column_major(a: MatRef<'_, f64>) -> Vec<f64> {
 /// issue 14).
 #[inline(always)]
 fn householder_qr(w: &mut [f64], m: usize, n: usize) -> Vec<f64> {
-    const NB: usize = 4;
+    const NB: usize = 4; // the width of `reflect4`
     let steps = m.min(n);
     let mut taus = vec![0.0; steps];
     let mut k0 = 0;
@@ -297,8 +297,15 @@ fn householder_qr(w: &mut [f64], m: usize, n: usize) -> Vec<f64> {
         for (j, &t) in taus.iter().enumerate().take(k0) {
             if t != 0.0 {
                 let v = &done[j * m + j + 1..(j + 1) * m];
-                for col in block.chunks_exact_mut(m) {
-                    reflect(&mut col[j..], v, t);
+                if block.len() == 4 * m {
+                    let (a, rest) = block.split_at_mut(m);
+                    let (b, rest) = rest.split_at_mut(m);
+                    let (c, d) = rest.split_at_mut(m);
+                    reflect4([&mut a[j..], &mut b[j..], &mut c[j..], &mut d[j..]], v, t);
+                } else {
+                    for col in block.chunks_exact_mut(m) {
+                        reflect(&mut col[j..], v, t);
+                    }
                 }
             }
         }
@@ -412,6 +419,33 @@ fn reflect(y: &mut [f64], v_tail: &[f64], tau: f64) {
     let s = tau * (y[0] + dot(v_tail, &y[1..]));
     y[0] -= s;
     axpy(&mut y[1..], -s, v_tail);
+}
+
+/// [`reflect`] on four vectors at once: the four dot products share the
+/// loads of `v` and run as independent chains (the same sums, in the same
+/// order, as four calls of [`reflect`]).
+#[inline(always)]
+fn reflect4(y: [&mut [f64]; 4], v_tail: &[f64], tau: f64) {
+    let mut acc = [[0.0; 8]; 4];
+    let full = v_tail.len() / 8 * 8;
+    for k in (0..full).step_by(8) {
+        let v = &v_tail[k..k + 8];
+        for (a, yc) in acc.iter_mut().zip(&y) {
+            let yy = &yc[1 + k..9 + k];
+            for l in 0..8 {
+                a[l] += v[l] * yy[l];
+            }
+        }
+    }
+    for (a, yc) in acc.iter().zip(y) {
+        let mut s = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
+        for (x, z) in v_tail[full..].iter().zip(&yc[1 + full..]) {
+            s += x * z;
+        }
+        let s = tau * (yc[0] + s);
+        yc[0] -= s;
+        axpy(&mut yc[1..], -s, v_tail);
+    }
 }
 
 /// `‖x‖₂`, rescaled by `max |xᵢ|` when the plain sum of squares would
