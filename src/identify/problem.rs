@@ -418,6 +418,76 @@ mod tests {
         }
     }
 
+    /// The loads are computed only when a load term is active, and skipping
+    /// them changes nothing: on models with masses, every compliance and
+    /// backlash zero, the kinematic Jacobian and the
+    /// residuals are the same bits as the columns and residuals of a
+    /// Jacobian that has a compliance free (which uses the loads).
+    #[test]
+    fn loads_are_computed_only_when_a_load_term_is_active() {
+        use crate::model::params::{Group, GroupSet};
+        use crate::test_support::{scara_masses, six_r_masses};
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for text in [six_r_masses(), scara_masses()] {
+            let model =
+                KinematicModel::new(parse_toml(&text, "t.toml").unwrap(), "t.toml").unwrap();
+            // No load term: compliances and backlash zero (their nominal
+            // values may not be).
+            let mut p = model.params.nominal();
+            for (v, q) in p.iter_mut().zip(&model.params.params) {
+                if matches!(
+                    q.group,
+                    Group::JointElasticity | Group::Backlash | Group::LinkElasticity
+                ) {
+                    *v = 0.0;
+                }
+            }
+            let obs: Vec<Observation> = (0..6)
+                .map(|_| Observation {
+                    q: (0..model.chain.dof())
+                        .map(|_| rng.random_range(-2.5..2.5))
+                        .collect(),
+                    points: vec![Some(Point3::new(1.0, 0.5, 0.2)); model.chain.tools.len()],
+                    line: 0,
+                })
+                .collect();
+            let kin = model.params.selected(GroupSet::KINEMATIC);
+            let pb = CalibrationProblem::new(&model, &obs);
+            let (mut jk, mut rk) = (Mat::zeros(0, 0), Vec::new());
+            pb.scaled_jacobian(&p, &kin, &mut jk, &mut rk);
+            let mut rm = Vec::new();
+            pb.residuals_m(&p, &mut rm);
+            assert!(
+                pb.loads.get().is_none(),
+                "loads computed for a kinematic fit"
+            );
+            let compliance = (0..model.params.len())
+                .find(|&i| model.params.params[i].group == Group::JointElasticity)
+                .unwrap();
+            let mut with: Vec<usize> = kin.clone();
+            with.push(compliance);
+            let (mut jw, mut rw) = (Mat::zeros(0, 0), Vec::new());
+            pb.scaled_jacobian(&p, &with, &mut jw, &mut rw);
+            assert!(pb.loads.get().is_some());
+            assert!(pb.loads().iter().any(|l| l.joint.iter().any(|t| *t != 0.0)));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&rk), bits(&rw));
+            for c in 0..kin.len() {
+                assert_eq!(bits(jk.col_as_slice(c)), bits(jw.col_as_slice(c)));
+            }
+            // Non-zero compliances make the loads matter even when fixed.
+            let mut pc = p.clone();
+            for (v, q) in pc.iter_mut().zip(&model.params.params) {
+                if q.group == Group::JointElasticity {
+                    *v = 1e-6;
+                }
+            }
+            let mut rc = Vec::new();
+            CalibrationProblem::new(&model, &obs).residuals_m(&pc, &mut rc);
+            assert!(rc.iter().zip(&rm).any(|(a, b)| a != b));
+        }
+    }
+
     /// Every group (kinematic, transmission and coupling, eccentricity, joint
     /// elasticity, backlash, link elasticity) against central differences with
     /// a step of 10 scale units, on a 6R arm with a coupled wrist and a SCARA
