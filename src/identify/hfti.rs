@@ -326,10 +326,17 @@ fn householder_qr(w: &mut [f64], m: usize, n: usize) -> Vec<f64> {
     taus
 }
 
+/// Relative difference below which two partial column norms count as equal
+/// in [`pivoted_qr`]'s choice of pivot (well above the rounding of the
+/// downdated norms, ~1e-15…1e-13; far below any difference that matters for
+/// revealing the rank).
+const TIE: f64 = 1e-10;
+
 /// Householder QR with column pivoting (Businger & Golub 1965; LAPACK
 /// `dlaqp2`) in place of the column-major `m × n` `w`, layout as
 /// [`householder_qr`]: at step `j` the remaining column of largest partial
-/// norm (the first of equal ones) is swapped to position `j` (`perm`
+/// norm (of those equal to it within [`TIE`], the first in the original
+/// order) is swapped to position `j` (`perm`
 /// follows), the partial norms are downdated, and recomputed where the
 /// downdate has cancelled (`1 − (r_jk/ν_k)² · (ν_k/ν_k⁰)² ≤ √ε`).
 #[inline(always)]
@@ -346,6 +353,16 @@ fn pivoted_qr(w: &mut [f64], m: usize, n: usize, perm: &mut [usize]) -> Vec<f64>
         let mut p = j;
         for k in j + 1..n {
             if vn1[k] > vn1[p] {
+                p = k;
+            }
+        }
+        // Among columns whose partial norms tie to rounding (exactly
+        // dependent parameters: a joint offset and the base rotation about
+        // the same axis), the first in the caller's order is taken, so which
+        // of them is identified does not depend on rounding.
+        let tie = vn1[p] * (1.0 - TIE);
+        for k in j..n {
+            if vn1[k] >= tie && perm[k] < perm[p] {
                 p = k;
             }
         }
@@ -566,6 +583,25 @@ mod tests {
         assert!(d.windows(2).all(|p| p[1] <= p[0] * (1.0 + 1e-12)), "{d:?}");
         assert!(d[n - 1] < 1e-12, "{d:?}");
         assert!(perm[n - 2] == 5 || perm[n - 1] == 5, "{perm:?}");
+    }
+
+    /// Of two exactly dependent columns whose norms differ only by rounding,
+    /// the first is identified and the second reported dependent, whichever
+    /// of them rounding makes larger (tall and direct paths).
+    #[test]
+    fn rounding_ties_keep_the_first_of_dependent_columns() {
+        for bump in [1.0 + 1e-14, 1.0 - 1e-14] {
+            for m in [12, 40] {
+                let mut a = random(m, 6, 21);
+                for i in 0..m {
+                    a[(i, 4)] = a[(i, 1)] * bump;
+                }
+                let b: Vec<f64> = (0..m).map(|i| (i as f64 * 0.7).sin()).collect();
+                let h = hfti(a.as_ref(), &b, 1e-9).unwrap();
+                assert_eq!(h.rank, 5);
+                assert_eq!(h.dependent(), vec![4], "bump {bump}, {m} rows");
+            }
+        }
     }
 
     #[test]
