@@ -418,6 +418,20 @@ mod tests {
         }
     }
 
+    /// `n` poses with random joint values in ±2.5 and every point measured
+    /// (at a fixed place: the Jacobian tests do not need a real measurement).
+    fn random_poses(model: &KinematicModel, rng: &mut ChaCha8Rng, n: usize) -> Vec<Observation> {
+        (0..n)
+            .map(|_| Observation {
+                q: (0..model.chain.dof())
+                    .map(|_| rng.random_range(-2.5..2.5))
+                    .collect(),
+                points: vec![Some(Point3::new(1.0, 0.5, 0.2)); model.chain.tools.len()],
+                line: 0,
+            })
+            .collect()
+    }
+
     /// The loads are computed only when a load term is active, and skipping
     /// them changes nothing: on models with masses, every compliance and
     /// backlash zero, the kinematic Jacobian and the
@@ -442,15 +456,7 @@ mod tests {
                     *v = 0.0;
                 }
             }
-            let obs: Vec<Observation> = (0..6)
-                .map(|_| Observation {
-                    q: (0..model.chain.dof())
-                        .map(|_| rng.random_range(-2.5..2.5))
-                        .collect(),
-                    points: vec![Some(Point3::new(1.0, 0.5, 0.2)); model.chain.tools.len()],
-                    line: 0,
-                })
-                .collect();
+            let obs = random_poses(&model, &mut rng, 6);
             let kin = model.params.selected(GroupSet::KINEMATIC);
             let pb = CalibrationProblem::new(&model, &obs);
             let (mut jk, mut rk) = (Mat::zeros(0, 0), Vec::new());
@@ -512,15 +518,7 @@ mod tests {
                     }
                 };
             }
-            let obs: Vec<Observation> = (0..8)
-                .map(|_| Observation {
-                    q: (0..model.chain.dof())
-                        .map(|_| rng.random_range(-2.5..2.5))
-                        .collect(),
-                    points: vec![Some(Point3::new(1.0, 0.5, 0.2)); model.chain.tools.len()],
-                    line: 0,
-                })
-                .collect();
+            let obs = random_poses(&model, &mut rng, 8);
             let pb = CalibrationProblem::new(&model, &obs);
             let all: Vec<usize> = (0..model.params.len()).collect();
             let mut jac = Mat::zeros(0, 0);
