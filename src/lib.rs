@@ -5,6 +5,7 @@ pub mod bench;
 pub mod calibrate;
 pub mod cell;
 pub mod compensate;
+pub(crate) mod dot;
 pub mod error;
 pub mod identify;
 pub mod io;

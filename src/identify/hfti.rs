@@ -13,6 +13,7 @@
 // Triangular solves read best with explicit indices.
 #![allow(clippy::needless_range_loop)]
 
+use crate::dot::{dot, lanes_plus_tail};
 use crate::error::{Error, Result};
 use faer::{Mat, MatRef};
 
@@ -243,7 +244,7 @@ fn hfti_kernel(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Hfti {
 
 /// Runs `f` compiled for the widest vector instructions this CPU has
 /// (pulp's runtime dispatch). The arithmetic and its order are those of the
-/// scalar code — the eight partial sums of [`dot`] are independent lanes,
+/// scalar code — the eight partial sums of `dot` are independent lanes,
 /// and nothing is fused — so the results do not depend on the CPU.
 fn simd<R>(f: impl FnOnce() -> R) -> R {
     struct Op<F>(F);
@@ -455,11 +456,7 @@ fn reflect4(y: [&mut [f64]; 4], v_tail: &[f64], tau: f64) {
         }
     }
     for (a, yc) in acc.iter().zip(y) {
-        let mut s = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
-        for (x, z) in v_tail[full..].iter().zip(&yc[1 + full..]) {
-            s += x * z;
-        }
-        let s = tau * (yc[0] + s);
+        let s = tau * (yc[0] + lanes_plus_tail(a, &v_tail[full..], &yc[1 + full..]));
         yc[0] -= s;
         axpy(&mut yc[1..], -s, v_tail);
     }
@@ -479,24 +476,6 @@ fn norm2(x: &[f64]) -> f64 {
     }
     let t: f64 = x.iter().map(|v| (v / big) * (v / big)).sum();
     big * t.sqrt()
-}
-
-/// `x · y` with eight partial sums (so the compiler vectorises it).
-#[inline(always)]
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let mut acc = [0.0; 8];
-    let (xc, yc) = (x.chunks_exact(8), y.chunks_exact(8));
-    let (xr, yr) = (xc.remainder(), yc.remainder());
-    for (a, b) in xc.zip(yc) {
-        for l in 0..8 {
-            acc[l] += a[l] * b[l];
-        }
-    }
-    let mut s = ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
-    for (a, b) in xr.iter().zip(yr) {
-        s += a * b;
-    }
-    s
 }
 
 /// `y += a x`.

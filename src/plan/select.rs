@@ -6,6 +6,7 @@
 //! `det(I + J_p M⁻¹ J_pᵀ)` (matrix determinant lemma), so candidates are
 //! compared without refactorising `M`.
 
+use crate::dot::dot;
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::LeastSquares;
 use crate::identify::problem::{CalibrationProblem, Observation};
@@ -323,24 +324,6 @@ fn better(a: (usize, f64), b: (usize, f64)) -> (usize, f64) {
     } else {
         a
     }
-}
-
-/// `Σ a_i b_i` in eight independent partial sums (no dependency chain, so
-/// the compiler vectorises it), added in a fixed order.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0f64; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut tail = 0.0;
-    for (x, y) in ra.iter().zip(rb) {
-        tail += x * y;
-    }
-    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
 }
 
 /// `ln det` of a symmetric positive definite matrix.
