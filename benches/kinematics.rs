@@ -124,6 +124,7 @@ fn non_geometric(c: &mut Criterion) {
                 .collect(),
             points: vec![Some(nalgebra::Point3::new(1.0, 0.0, 1.0)); model.chain.tools.len()],
             line: 0,
+            approach: Vec::new(),
         })
         .collect();
     let pb = CalibrationProblem::new(&model, &obs);

@@ -2,8 +2,9 @@
 //! analysis, identification, verification and the report.
 
 use crate::error::{Error, Result};
+use crate::identify::approach::{self, ApproachMode, ApproachSelection};
 use crate::identify::diagnostics::{Diagnostics, diagnose};
-use crate::identify::fit::{Fit, fit};
+use crate::identify::fit::{Fit, fit_free};
 use crate::identify::gauss_newton::{GnOptions, GnResult};
 use crate::identify::outliers::{Outlier, OutlierMode, flag, studentized, without};
 use crate::identify::plausibility;
@@ -81,6 +82,9 @@ pub struct CalibrateOptions {
     pub source: String,
     /// Whether to compute the residual diagnostics.
     pub diagnostics: bool,
+    /// Which joints get an approach-direction (lost-motion) term, unless the
+    /// approach group is in `groups` (then every joint).
+    pub approach: ApproachMode,
 }
 
 impl Default for CalibrateOptions {
@@ -99,6 +103,7 @@ impl Default for CalibrateOptions {
             outlier_threshold: 4.0,
             source: "data".into(),
             diagnostics: true,
+            approach: ApproachMode::Auto,
         }
     }
 }
@@ -235,7 +240,7 @@ fn fit_with_outliers(
     first: Fit,
     model: &KinematicModel,
     ident: &[Observation],
-    groups: GroupSet,
+    free: &[usize],
     sig: &Significance,
     opts: &CalibrateOptions,
 ) -> Result<(Fit, Vec<Observation>, Vec<Outlier>)> {
@@ -271,7 +276,7 @@ fn fit_with_outliers(
                 f.free.len()
             )));
         }
-        f = fit(model, &current, groups, &opts.gn, sig)?;
+        f = fit_free(model, &current, free, &opts.gn, sig)?;
     }
     Ok((f, current, outliers))
 }
@@ -309,6 +314,7 @@ struct Fitted {
     groups: GroupSet,
     sig: Significance,
     selection: Selection,
+    approach: ApproachSelection,
     fit: Fit,
     used: Vec<Observation>,
     outliers: Vec<Outlier>,
@@ -332,19 +338,21 @@ fn fit_checked(
     } else {
         0.0
     };
-    let f = fit(model, ident, groups, &opts.gn, &sig)?;
+    let (free, approach) = free_parameters(model, ident, groups, &sig, opts)?;
+    let f = fit_free(model, ident, &free, &opts.gn, &sig)?;
     let registration_ms = f.registration_ms;
     let rank_analysis_ms = f.supported.rank_analysis_ms;
     let iterations_ms = f.identification_ms - rank_analysis_ms;
     plausibility::check_before(&f.model, ident, f.p_before())?;
     plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)?;
     let t1 = Instant::now();
-    let (f, used, outliers) = fit_with_outliers(f, model, ident, groups, &sig, opts)?;
+    let (f, used, outliers) = fit_with_outliers(f, model, ident, &free, &sig, opts)?;
     let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;
     Ok(Fitted {
         groups,
         sig,
         selection,
+        approach,
         fit: f,
         used,
         outliers,
@@ -358,6 +366,71 @@ fn fit_checked(
             outliers_ms,
         },
     })
+}
+
+/// The free parameters of the final fit: those of `groups` plus the
+/// approach-direction terms that `opts.approach` chooses
+/// ([`crate::identify::approach`]; every joint's when the approach group is
+/// in `groups`).
+fn free_parameters(
+    model: &KinematicModel,
+    ident: &[Observation],
+    groups: GroupSet,
+    sig: &Significance,
+    opts: &CalibrateOptions,
+) -> Result<(Vec<usize>, ApproachSelection)> {
+    let mut free = model.params.selected(groups);
+    let name = |j: usize| model.chain.joints[j].name.clone();
+    let dof = model.chain.dof();
+    let (joints, mut sel) = if groups.contains(Group::Approach) {
+        let sel = ApproachSelection {
+            mode: "group".into(),
+            chosen: (0..dof).map(name).collect(),
+            reason: "the approach group is in the code: every joint".into(),
+            ..Default::default()
+        };
+        (Vec::new(), sel)
+    } else {
+        match &opts.approach {
+            ApproachMode::Auto => approach::select(model, ident, &free, &opts.gn, sig)?,
+            ApproachMode::Off => (
+                Vec::new(),
+                ApproachSelection {
+                    mode: "off".into(),
+                    reason: "--approach off".into(),
+                    ..Default::default()
+                },
+            ),
+            ApproachMode::Joints(v) => (
+                v.clone(),
+                ApproachSelection {
+                    mode: "joints".into(),
+                    chosen: v.iter().map(|&j| name(j)).collect(),
+                    reason: "the joints given with --approach".into(),
+                    ..Default::default()
+                },
+            ),
+        }
+    };
+    if sel.tests.is_empty() {
+        sel.tests = approach::sign_counts(dof, ident)
+            .into_iter()
+            .enumerate()
+            .map(|(j, (up, down))| approach::ApproachTest {
+                joint: name(j),
+                up,
+                down,
+                candidate: up >= approach::MIN_POSES_PER_SIGN
+                    && down >= approach::MIN_POSES_PER_SIGN,
+                h: None,
+                std: None,
+                t: None,
+                chosen_at: None,
+            })
+            .collect();
+    }
+    free.extend(joints.iter().map(|&j| approach::parameter(model, j)));
+    Ok((free, sel))
 }
 
 /// The residual diagnostics on the verification poses, else on the
@@ -393,6 +466,7 @@ pub fn calibrate(
         groups,
         sig,
         selection,
+        approach,
         fit: f,
         used,
         outliers,
@@ -463,6 +537,7 @@ pub fn calibrate(
         sigma_estimated: sig.sigma.is_none(),
         significance: sig.k,
         selection,
+        approach,
         outliers,
         outlier_threshold: opts.outlier_threshold,
         diagnostics,

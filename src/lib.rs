@@ -14,6 +14,7 @@ pub mod model;
 pub mod plan;
 pub mod scenario;
 pub mod seeds;
+pub mod student_t;
 pub mod study;
 #[cfg(test)]
 pub(crate) mod test_support;

@@ -25,16 +25,23 @@ fn write_csv(dir: &Path, joints: &str, out: &Path) {
     std::fs::write(out, text).unwrap();
 }
 
-fn run(dir: &Path, joints: &str, tmp: &Path) -> serde_json::Value {
+fn run(dir: &Path, joints: &str, tmp: &Path, extra: &[&str]) -> serde_json::Value {
     let urdf = dir.join("irb120.urdf");
-    run_with(dir, joints, tmp, urdf.to_str().unwrap(), "kinematic")
+    run_with(dir, joints, tmp, urdf.to_str().unwrap(), "kinematic", extra)
 }
 
-fn run_with(dir: &Path, joints: &str, tmp: &Path, robot: &str, groups: &str) -> serde_json::Value {
+fn run_with(
+    dir: &Path,
+    joints: &str,
+    tmp: &Path,
+    robot: &str,
+    groups: &str,
+    extra: &[&str],
+) -> serde_json::Value {
     let csv = tmp.join(format!("{joints}.csv"));
     write_csv(dir, joints, &csv);
-    let out = tmp.join(format!("out_{joints}_{groups}"));
-    let (ok, stdout, stderr) = common::bench(&[
+    let out = tmp.join(format!("out_{joints}_{groups}{}", extra.join("")));
+    let mut args = vec![
         "calibrate",
         "--robot",
         robot,
@@ -48,7 +55,9 @@ fn run_with(dir: &Path, joints: &str, tmp: &Path, robot: &str, groups: &str) -> 
         "deg",
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let (ok, stdout, stderr) = common::bench(&args);
     assert!(ok, "{stderr}");
     eprint!("{stdout}");
     for f in [
@@ -70,8 +79,15 @@ fn irb120_geometric_calibration_matches_the_reference() {
         return;
     };
     let tmp = tempfile::tempdir().unwrap();
-    let r = run(&dir, "commanded_joints.txt", tmp.path());
-    assert_eq!(r["rank"], 33, "the 33 identifiable parameters");
+    let r = run(&dir, "commanded_joints.txt", tmp.path(), &[]);
+    // The 33 identifiable kinematic parameters, plus the approach-direction
+    // terms the training poses support.
+    let approach = r["approach"]["chosen"].as_array().unwrap().len();
+    assert_eq!(
+        r["rank"],
+        33 + approach,
+        "the 33 identifiable parameters and {approach} approach term(s)"
+    );
     assert_eq!(r["converged"], true);
     let v = &r["verification"];
     let after = v["after"]["rms_mm"].as_f64().unwrap();
@@ -83,12 +99,50 @@ fn irb120_geometric_calibration_matches_the_reference() {
     assert!((before - 0.864).abs() < 0.0015, "before {before}");
     assert!(after <= 0.2905, "geometric verification RMS {after} mm");
 
+    // Without approach terms the commanded joints give the same figure.
+    let off = run(
+        &dir,
+        "commanded_joints.txt",
+        tmp.path(),
+        &["--approach", "off"],
+    );
+    assert_eq!(off["rank"], 33);
+    let after_off = off["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    assert!(
+        after_off <= 0.2905,
+        "geometric verification RMS {after_off} mm"
+    );
+
     // Read-back joints: limited to about 0.6 mm by the read-back lag.
-    let m = run(&dir, "measured_joints.txt", tmp.path());
+    let m = run(
+        &dir,
+        "measured_joints.txt",
+        tmp.path(),
+        &["--approach", "off"],
+    );
     let after_m = m["verification"]["after"]["rms_mm"].as_f64().unwrap();
     assert!(
         after_m > 1.8 * after,
         "read-back joints are worse: {after_m} mm"
+    );
+    // The approach-direction terms absorb part of the lag: joint 1 gets one,
+    // the verification improves and its previous-move effect is no longer
+    // flagged.
+    let a = run(&dir, "measured_joints.txt", tmp.path(), &[]);
+    let after_a = a["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    let chosen: Vec<&str> = a["approach"]["chosen"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert!(chosen.contains(&"joint1"), "{chosen:?}");
+    assert!(
+        after_a < 0.95 * after_m,
+        "read-back with approach terms {after_a} mm vs {after_m}"
+    );
+    eprintln!(
+        "irb120: commanded {after:.4} mm ({approach} approach term(s)), off {after_off:.4} mm; read-back {after_m:.4} mm, with approach terms {chosen:?} {after_a:.4} mm"
     );
     // Residual diagnostics (previous-move effect): the read-back joints, read
     // before the arm has settled, lag their moves; the commanded ones do not.
@@ -144,6 +198,7 @@ fn irb120_joint_elasticity_reaches_the_reference() {
         tmp.path(),
         robot.to_str().unwrap(),
         "kinematic,joint_elasticity",
+        &[],
     );
     assert_eq!(r["code"], "00101");
     assert_eq!(
@@ -175,6 +230,7 @@ fn irb120_joint_elasticity_reaches_the_reference() {
         tmp.path(),
         cal.to_str().unwrap(),
         "00000",
+        &[],
     );
     let before = again["verification"]["before"]["rms_mm"].as_f64().unwrap();
     assert!(

@@ -68,6 +68,7 @@ fn measure(
                 })
                 .collect(),
             line: 0,
+            approach: Vec::new(),
         })
         .collect()
 }

@@ -85,6 +85,7 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
                 q: o.q.clone(),
                 points: vec![Some(Point3::new(t[0], t[1], t[2]))],
                 line: o.line,
+                approach: Vec::new(),
             }
         })
         .collect();
@@ -129,6 +130,7 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
             q: q.clone(),
             points: vec![Some(true_point(&json["true"], q))],
             line: 0,
+            approach: Vec::new(),
         })
         .collect();
     let truth = common::truth_in_gauge(&cal.model, &cal.p, &cal.gn.identified, &exact);

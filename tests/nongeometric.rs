@@ -105,6 +105,7 @@ fn measure(
             q: h.clone(),
             points: vec![Some(Point3::origin()); k],
             line: 0,
+            approach: Vec::new(),
         })
         .collect();
     let mut x = Vec::new();

@@ -65,6 +65,32 @@ fn rms(r: &serde_json::Value) -> (f64, f64) {
     )
 }
 
+/// The joints that got an approach-direction term.
+fn approach_terms(r: &serde_json::Value) -> Vec<String> {
+    r["approach"]["chosen"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect()
+}
+
+/// RMS (mm) of the after-calibration norms of one point in one set of
+/// `residuals.csv`.
+fn point_rms(out: &Path, set: &str, point: &str) -> f64 {
+    let mut rdr = csv::Reader::from_path(out.join("residuals.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let (cs, cp, ca) = (col("set"), col("point"), col("after_mm"));
+    let v: Vec<f64> = rdr
+        .records()
+        .map(|r| r.unwrap())
+        .filter(|r| &r[cs] == set && &r[cp] == point)
+        .map(|r| r[ca].parse().unwrap())
+        .collect();
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
 fn not_significant(r: &serde_json::Value) -> Vec<String> {
     r["parameters"]
         .as_array()
@@ -84,12 +110,23 @@ fn tiago_kinematic_calibration() {
     let valid = dir.join("qualisys_2021-11-26_static_postures.csv");
     let tmp = tempfile::tempdir().unwrap();
 
-    // All four markers: 4R·7 + 2P + 3 + 3·3 extra points = 42 identifiable,
-    // every one significant with four markers' residuals.
+    // All four markers: 4R·7 + 2P + 3 + 3·3 extra points = 42 identifiable
+    // kinematic parameters, every one significant with four markers'
+    // residuals, plus the approach-direction terms the training file
+    // supports (arm_6 first, as the previous-move diagnostic says).
     let r = calibrate(&dir, &train, &valid, &tmp.path().join("all"), &[]);
-    assert_eq!(r["rank"], 42);
+    let chosen4 = approach_terms(&r);
+    assert_eq!(chosen4[0], "arm_6_joint", "{chosen4:?}");
+    assert_eq!(r["rank"], 42 + chosen4.len());
     let (tr4, va4) = rms(&r);
-    assert!(va4 < 4.3, "four markers: validation {va4} mm");
+    // Regression bounds on today's 3.485 mm (4.201 without approach terms)
+    // and marker 1's 2.698 mm within it.
+    assert!(va4 <= 3.49, "four markers: validation {va4} mm");
+    let va4_m1 = point_rms(&tmp.path().join("all"), "verif", "1");
+    assert!(
+        va4_m1 <= 2.75,
+        "four markers: marker-1 validation {va4_m1} mm"
+    );
     // The validation poses outside the training range are named.
     let kinds: Vec<&str> = r["warnings"]
         .as_array()
@@ -102,31 +139,54 @@ fn tiago_kinematic_calibration() {
         "{kinds:?}"
     );
 
-    // Marker 1 alone, as in the published figures: base registration only
-    // reproduces them (3.37 / 4.87 mm), which checks URDF import and registration.
-    let (t1, v1) = (tmp.path().join("t1.csv"), tmp.path().join("v1.csv"));
-    one_marker(&train, 1, &t1);
-    one_marker(&valid, 1, &v1);
-    let r = calibrate(&dir, &t1, &v1, &tmp.path().join("m1"), &[]);
+    // Marker 1 alone, as in the published figures (`--points 1`): base
+    // registration only reproduces them (3.37 / 4.87 mm), which checks URDF
+    // import and registration.
+    let r = calibrate(
+        &dir,
+        &train,
+        &valid,
+        &tmp.path().join("m1"),
+        &["--points", "1"],
+    );
     let before_t = r["identification"]["before"]["rms_mm"].as_f64().unwrap();
     let before_v = r["verification"]["before"]["rms_mm"].as_f64().unwrap();
     assert!((before_t - 3.37).abs() < 0.01, "{before_t}");
     assert!((before_v - 4.87).abs() < 0.01, "{before_v}");
-    // Default (statistically supported rank): the two wrist twists whose
-    // predicted standard deviations exceed twice the plausible 1° are dropped;
+    // Defaults (k = 1, approach terms by the t test on the training file):
     // FIGAROH (31 parameters): 1.64 / 3.07 mm.
-    assert_eq!(not_significant(&r), ["j6.alpha", "j7.alpha"]);
-    assert_eq!(r["rank"], 31);
+    let chosen1 = approach_terms(&r);
+    assert!(chosen1.contains(&"arm_6_joint".to_string()), "{chosen1:?}");
     let (tr, va) = rms(&r);
-    assert!(tr <= 1.70, "training RMS {tr} mm");
-    assert!(va <= 3.07, "validation RMS {va} mm");
+    assert!(tr <= 1.0, "training RMS {tr} mm");
+    assert!(va <= 2.6, "validation RMS {va} mm");
+    // `--points 1` is the file cut to marker 1.
+    let (t1, v1) = (tmp.path().join("t1.csv"), tmp.path().join("v1.csv"));
+    one_marker(&train, 1, &t1);
+    one_marker(&valid, 1, &v1);
+    let rc1 = calibrate(&dir, &t1, &v1, &tmp.path().join("m1cut"), &[]);
+    assert_eq!(rms(&rc1), rms(&r));
+    // The previous default (k = 1/2, no approach terms): 1.643 / 3.063 mm,
+    // the two wrist twists whose predicted standard deviations exceed twice
+    // the plausible 1° dropped.
+    let ro = calibrate(
+        &dir,
+        &t1,
+        &v1,
+        &tmp.path().join("m1old"),
+        &["--approach", "off", "--significance", "0.5"],
+    );
+    assert_eq!(not_significant(&ro), ["j6.alpha", "j7.alpha"]);
+    assert_eq!(ro["rank"], 31);
+    let (tro, vao) = rms(&ro);
+    assert!(tro <= 1.70 && vao <= 3.07, "old default {tro} / {vao} mm");
     // The numerical rank alone keeps all 33 and extrapolates (4.17 mm).
     let r0 = calibrate(
         &dir,
         &t1,
         &v1,
         &tmp.path().join("m1r"),
-        &["--select", "rank"],
+        &["--select", "rank", "--approach", "off"],
     );
     assert_eq!(r0["rank"], 33);
     let (_, va0) = rms(&r0);
@@ -147,9 +207,10 @@ fn tiago_kinematic_calibration() {
     assert_eq!(rc["selection"]["candidates"].as_array().unwrap().len(), 18);
     assert!(tmp.path().join("cv/selection.csv").is_file());
     assert!(tmp.path().join("cv/selection.svg").is_file());
-    assert!(vac < 3.9, "cv validation {vac} mm");
+    // Regression bound on today's 2.995 mm (3.806 without approach terms).
+    assert!(vac <= 3.0, "cv validation {vac} mm");
     eprintln!(
-        "tiago: 4 markers train {tr4:.3} / valid {va4:.3} mm; marker 1 train {tr:.3} / valid {va:.3} mm (rank only {va0:.3}); 4 markers cv {} train {trc:.3} / valid {vac:.3} mm",
+        "tiago: 4 markers train {tr4:.3} / valid {va4:.3} mm (marker 1 {va4_m1:.3}, approach {chosen4:?}); marker 1 train {tr:.3} / valid {va:.3} mm (approach {chosen1:?}; old default {vao:.3}, rank only {va0:.3}); 4 markers cv {} train {trc:.3} / valid {vac:.3} mm",
         rc["selection"]["chosen"]
     );
 }

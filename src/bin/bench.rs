@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result, bail};
 use calbench::calibrate::{CalibrateOptions, Select, calibrate};
+use calbench::identify::approach::ApproachMode;
 use calbench::identify::gauss_newton::GnOptions;
 use calbench::identify::outliers::OutlierMode;
 use calbench::identify::significance::{Plausible, Significance};
@@ -763,6 +764,16 @@ struct CalibrateArgs {
     /// --groups, which may itself be such a list with --select cv).
     #[arg(long)]
     cv_groups: Option<String>,
+    /// Approach-direction (lost-motion) terms `q += h·d`, `d` the sign of the
+    /// joint's last move (from the rows' order, or `dir_<joint>` columns):
+    /// auto (joints chosen by a t test on the identification data), off,
+    /// all, or joint names joined by commas.
+    #[arg(long, default_value = "auto")]
+    approach: String,
+    /// Measured points to use, 1-based, comma-separated (e.g. `1,3`);
+    /// default: every point of the file.
+    #[arg(long)]
+    points: Option<String>,
     /// Gross errors: report, reject or off.
     #[arg(long, default_value = "report")]
     outliers: String,
@@ -872,11 +883,21 @@ fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
 }
 
 fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
-    let opts = calibrate_options(a)?;
+    let mut opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
     let mut poly = a.robot.load()?;
-    let data = read_csv(&a.data, &poly, units)?;
+    let names: Vec<String> = poly.joints.iter().map(|j| j.name.clone()).collect();
+    opts.approach = ApproachMode::parse(&a.approach, &names).map_err(anyhow::Error::msg)?;
+    let mut data = read_csv(&a.data, &poly, units)?;
+    let keep = a
+        .points
+        .as_deref()
+        .map(|s| point_selection(s, data.points, &a.data.display().to_string()))
+        .transpose()?;
+    if let Some(k) = &keep {
+        data.keep_points(k);
+    }
     let ident = data.of(Split::Ident);
     let mut verif = data.of(Split::Verif);
     if !a.allow_outside_limits {
@@ -884,7 +905,18 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         check_limits(&all, &poly, &a.data.display().to_string())?;
     }
     if let Some(v) = &a.verify {
-        let vd = read_csv(v, &poly, units)?;
+        let mut vd = read_csv(v, &poly, units)?;
+        if let Some(k) = &keep {
+            if let Some(&bad) = k.iter().find(|&&i| i >= vd.points) {
+                bail!(
+                    "--points: {} has {} measured points per pose, no point {}",
+                    v.display(),
+                    vd.points,
+                    bad + 1
+                );
+            }
+            vd.keep_points(k);
+        }
         if !a.allow_outside_limits {
             let all: Vec<_> = vd.rows.iter().map(|r| r.1.clone()).collect();
             check_limits(&all, &poly, &v.display().to_string())?;
@@ -910,6 +942,26 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     print_calibration(&cal.report)?;
     out!("wrote {}", a.out.display());
     Ok(())
+}
+
+/// `--points 1,3`: the 0-based indices of the chosen points, each within
+/// the file's `count`.
+fn point_selection(s: &str, count: usize, file: &str) -> Result<Vec<usize>> {
+    let mut v = Vec::new();
+    for t in s.split(',').map(str::trim) {
+        let k: usize =
+            t.parse().ok().filter(|&k| k >= 1).with_context(|| {
+                format!("--points '{s}': '{t}' is not a point number (1, 2, …)")
+            })?;
+        if k > count {
+            bail!("--points '{s}': {file} has {count} measured points per pose, no point {k}");
+        }
+        if v.contains(&(k - 1)) {
+            bail!("--points '{s}': point {k} is given twice");
+        }
+        v.push(k - 1);
+    }
+    Ok(v)
 }
 
 /// A description with one measured point stands for all the data's points;
@@ -1003,6 +1055,27 @@ fn print_calibration(r: &calbench::identify::report::Report) -> Result<()> {
         r.selection.method,
         r.selection.chosen,
         r.selection.reason
+    );
+    let a = &r.approach;
+    let terms: Vec<String> = a
+        .chosen
+        .iter()
+        .map(|j| {
+            let t = a.tests.iter().find(|t| &t.joint == j);
+            match t.and_then(|t| t.t) {
+                Some(t) => format!("{j} (t = {t:.1})"),
+                None => j.clone(),
+            }
+        })
+        .collect();
+    out!(
+        "approach ({}): {}",
+        a.mode,
+        if terms.is_empty() {
+            "no joint".to_string()
+        } else {
+            terms.join(", ")
+        }
     );
     for w in &r.warnings {
         say!("warning ({}): {}", w.kind, w.message);

@@ -81,6 +81,10 @@ pub struct TruePose {
     pub links: Vec<Point3<f64>>,
     /// True measured points (robot frame).
     pub tools: Vec<Point3<f64>>,
+    /// Per joint, the sign of its last commanded move before this state
+    /// (0 before the first move): what the controller knows of the
+    /// approach direction (the model's approach-direction terms).
+    pub approach: Vec<f64>,
 }
 
 /// One true robot in its measuring cell.
@@ -92,6 +96,8 @@ pub struct Cell<'a> {
     campaign: Campaign,
     noise: ChaCha8Rng,
     simulated: usize,
+    /// The last commanded motor values and every joint's last move sign.
+    last: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl<'a> Cell<'a> {
@@ -118,6 +124,7 @@ impl<'a> Cell<'a> {
             campaign: spec.campaign(index),
             noise: seeds::rng(spec.seed, index, purpose),
             simulated: 0,
+            last: None,
         })
     }
 
@@ -135,11 +142,17 @@ impl<'a> Cell<'a> {
     /// `duration` seconds and lets the robot settle; the settled true state.
     pub fn settle(&mut self, h: &[f64], duration: f64) -> Result<TruePose> {
         self.simulated += 1;
+        let approach = match &self.last {
+            Some((prev, dir)) => crate::model::approach::move_signs(prev, h, dir),
+            None => vec![0.0; h.len()],
+        };
+        self.last = Some((h.to_vec(), approach.clone()));
         let s = self.sim.move_and_settle(h, duration)?;
         Ok(TruePose {
             h: h.to_vec(),
             links: self.sim.link_points(),
             tools: s.tools,
+            approach,
         })
     }
 
@@ -153,6 +166,7 @@ impl<'a> Cell<'a> {
             q: pose.h.clone(),
             points,
             line,
+            approach: pose.approach.clone(),
         })
     }
 

@@ -303,6 +303,7 @@ mod tests {
                 q: q.clone(),
                 points: vec![Some(Point3::new(x.x + e(), x.y + e(), x.z + e()))],
                 line: i + 2,
+                approach: Vec::new(),
             });
             prev = q;
         }

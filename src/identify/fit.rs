@@ -64,10 +64,22 @@ pub fn fit(
     gn: &GnOptions,
     sig: &Significance,
 ) -> Result<Fit> {
+    fit_free(model, ident, &model.params.selected(groups), gn, sig)
+}
+
+/// Registers `model` on `ident` and identifies the parameters `free` (which
+/// include the registration parameters) on it.
+pub fn fit_free(
+    model: &KinematicModel,
+    ident: &[Observation],
+    free: &[usize],
+    gn: &GnOptions,
+    sig: &Significance,
+) -> Result<Fit> {
     let t0 = std::time::Instant::now();
     let (model, before) = register_before(model, ident, gn)?;
     let t1 = std::time::Instant::now();
-    let free = model.params.selected(groups);
+    let free = free.to_vec();
     let pi = CalibrationProblem::new(&model, ident);
     let supported = fit_supported(&pi, &before.p, &free, &model.params.params, gn, sig)?;
     Ok(Fit {

@@ -1,6 +1,7 @@
 //! Identification (DESIGN §3): HFTI, line-search Gauss–Newton, registration,
 //! and the identification report.
 
+pub mod approach;
 pub mod diagnostics;
 pub mod fit;
 pub mod gauss_newton;

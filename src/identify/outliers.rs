@@ -266,6 +266,7 @@ mod tests {
                 q: vec![],
                 points: vec![Some(Point3::origin())],
                 line: i + 2,
+                approach: Vec::new(),
             })
             .collect();
         let t3: Vec<f64> = t.iter().flat_map(|&v| [v, 0.0, 0.0]).collect();

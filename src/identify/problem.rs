@@ -21,6 +21,9 @@ pub struct Observation {
     pub points: Vec<Option<Point3<f64>>>,
     /// Line of the pose in its source file (for messages), 0 if none.
     pub line: usize,
+    /// Per joint, the sign of its last move before this pose (−1, 0 where
+    /// unknown, +1), for the approach-direction terms; empty: all unknown.
+    pub approach: Vec<f64>,
 }
 
 impl Observation {
@@ -150,7 +153,7 @@ impl<'a> CalibrationProblem<'a> {
             let l = self.pose_loads(loads, k);
             model
                 .gear
-                .joint_values(p, &o.q, &l.joint, &l.sign, &mut q, None);
+                .joint_values(p, &o.q, &l.joint, &l.sign, &o.approach, &mut q, None);
             if beams_on {
                 self.model.beam_values(p, l, &mut bv);
             }
@@ -217,6 +220,7 @@ impl<'a> CalibrationProblem<'a> {
             colmap[g.ratio].is_some()
                 || colmap[g.compliance].is_some()
                 || colmap[g.backlash].is_some()
+                || colmap[g.approach].is_some()
                 || g.couplings.iter().any(|c| colmap[c.1].is_some())
                 || g.eccentricity
                     .is_some_and(|e| e.iter().any(|&k| colmap[k].is_some()))
@@ -243,6 +247,7 @@ impl<'a> CalibrationProblem<'a> {
                 &o.q,
                 &l.joint,
                 &l.sign,
+                &o.approach,
                 &mut q,
                 gear_cols.then_some(&mut dq),
             );
@@ -378,6 +383,7 @@ mod tests {
                         })
                         .collect(),
                     line: 0,
+                    approach: Vec::new(),
                 })
                 .collect();
             let all: Vec<usize> = (0..model.params.len()).collect();
@@ -419,17 +425,24 @@ mod tests {
     }
 
     /// `n` poses with random joint values in ±2.5 and every point measured
-    /// (at a fixed place: the Jacobian tests do not need a real measurement).
+    /// (at a fixed place: the Jacobian tests do not need a real measurement),
+    /// visited in order (approach directions from the sequence).
     fn random_poses(model: &KinematicModel, rng: &mut ChaCha8Rng, n: usize) -> Vec<Observation> {
-        (0..n)
+        let mut obs: Vec<Observation> = (0..n)
             .map(|_| Observation {
                 q: (0..model.chain.dof())
                     .map(|_| rng.random_range(-2.5..2.5))
                     .collect(),
                 points: vec![Some(Point3::new(1.0, 0.5, 0.2)); model.chain.tools.len()],
                 line: 0,
+                approach: Vec::new(),
             })
-            .collect()
+            .collect();
+        let dirs = crate::model::approach::sequence_signs(obs.iter().map(|o| o.q.as_slice()));
+        for (o, d) in obs.iter_mut().zip(dirs) {
+            o.approach = d;
+        }
+        obs
     }
 
     /// The loads are computed only when a load term is active, and skipping
@@ -495,7 +508,8 @@ mod tests {
     }
 
     /// Every group (kinematic, transmission and coupling, eccentricity, joint
-    /// elasticity, backlash, link elasticity) against central differences with
+    /// elasticity, backlash, link elasticity, approach direction) against
+    /// central differences with
     /// a step of 10 scale units, on a 6R arm with a coupled wrist and a SCARA
     /// with a coupled screw axis; relative error ≤ 1e-6 per column.
     #[test]
@@ -508,9 +522,13 @@ mod tests {
                 KinematicModel::new(parse_toml(&text, "t.toml").unwrap(), "t.toml").unwrap();
             model.chain.base_pre = Frame::from_xyz_rpy([2.6, 0.4, -0.2], [0.05, -0.1, 0.61]);
             let mut p = model.params.nominal();
+            // The approach terms draw from their own stream, so the other
+            // parameters keep the values this test had before them.
+            let mut rng_approach = ChaCha8Rng::seed_from_u64(78);
             for (v, q) in p.iter_mut().zip(&model.params.params) {
                 *v += match q.group {
                     Group::Kinematic | Group::Structural => rng.random_range(-0.02..0.02),
+                    Group::Approach => q.scale * rng_approach.random_range(200.0..1000.0),
                     _ => {
                         q.scale
                             * rng.random_range(200.0..1000.0)
@@ -567,6 +585,7 @@ mod tests {
                 Group::JointElasticity,
                 Group::Backlash,
                 Group::LinkElasticity,
+                Group::Approach,
             ] {
                 assert!(seen.contains(&g), "{g:?} has a checked, non-zero column");
             }

@@ -194,6 +194,8 @@ pub struct Report {
     pub significance: f64,
     /// How the model was chosen.
     pub selection: Selection,
+    /// Which joints got an approach-direction (lost-motion) term, and why.
+    pub approach: crate::identify::approach::ApproachSelection,
     /// Flagged measured points (studentized residual above the threshold).
     pub outliers: Vec<Outlier>,
     /// Studentized-residual threshold of the outlier analysis.

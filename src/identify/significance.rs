@@ -12,7 +12,8 @@
 //!
 //! Which size of error must stand out of that noise? The one the parameter
 //! can plausibly have: `δ_j`, the description's tolerance (default 1° for an
-//! angle, 10 mm for a length; for a non-geometric parameter, a 10 mm TCP
+//! angle, 10 mm for a length, also for an approach-direction offset, which
+//! is a joint offset; for another non-geometric parameter, a 10 mm TCP
 //! effect), in scale units. An error of that size moves the residual vector,
 //! beyond what the earlier columns explain, by `|R_jj| δ_j`. The rule keeps the
 //! column iff
@@ -28,13 +29,17 @@
 //! exactly when `R δ > σ`. Here `δ` is the plausible *bound* (the same as the
 //! large-correction warning), and real robots' uncorrected errors can exceed
 //! it (TIAGo's identified `j6.theta` is −2.2°), while dropping a real
-//! parameter biases every prediction. The default is [`DEFAULT_K`] = 1/2
-//! (predicted standard deviation at most `2 δ`). It was chosen with the
-//! TIAGo validation figures in view (`results/real/tiago.md`: `k = 1` also
-//! drops `j6.theta`, `j7.theta` and validates at 3.80 mm, `k = 1/2` drops
-//! `j6.alpha`, `j7.alpha` and validates at 3.06 mm); kr150 and the ABB
-//! IRB 120 keep every parameter for any `k ≤ 4`. `--select cv` is the
-//! data-only check of the choice.
+//! parameter biases every prediction. The default of `bench calibrate` is
+//! [`DEFAULT_K`] = 1, that break-even, chosen from the derivation and not
+//! from any validation file. (Before the approach-direction terms the
+//! default was 1/2, chosen with the TIAGo validation figures in view:
+//! `k = 1` dropped `j6.theta`, `j7.theta` there and validated at 3.80 mm,
+//! `k = 1/2` at 3.06 mm. With the lost motion of the wrist modelled, the
+//! weak wrist angles that `k = 1/2` keeps extrapolate badly instead:
+//! `results/real/tiago.md`.) kr150 and the ABB IRB 120 keep every
+//! parameter for any `k ≤ 4`. The bench's scenarios keep `k = 1/2`
+//! ([`SCENARIO_DEFAULT_K`]), with which their tables were committed.
+//! `--select cv` is the data-only check of the choice.
 //! `σ̂² = ‖r‖² / (m − rank)` from the fit (or a known noise), iterated with
 //! the rank to a fixed point: the weakest unsupported column is dropped, the
 //! rest refitted, until every kept column passes. Registration parameters
@@ -72,8 +77,12 @@ impl Plausible {
     /// scale unit moves the TCP by [`TCP_SCALE`], a TCP effect of `length`).
     pub fn units(&self, p: &Param) -> f64 {
         match (p.group, p.quantity) {
-            (Group::Kinematic | Group::Structural, Quantity::Angle) => self.angle / p.scale,
-            (Group::Kinematic | Group::Structural, Quantity::Length) => self.length / p.scale,
+            (Group::Kinematic | Group::Structural | Group::Approach, Quantity::Angle) => {
+                self.angle / p.scale
+            }
+            (Group::Kinematic | Group::Structural | Group::Approach, Quantity::Length) => {
+                self.length / p.scale
+            }
             _ => self.length / TCP_SCALE,
         }
     }
@@ -85,9 +94,15 @@ impl Plausible {
     }
 }
 
-/// Default significance factor (module docs: predicted standard deviation
-/// at most twice the plausible correction).
-pub const DEFAULT_K: f64 = 0.5;
+/// Default significance factor of `bench calibrate` (module docs: the
+/// break-even of keeping a parameter whose prior standard deviation is its
+/// plausible size; predicted standard deviation at most that size).
+pub const DEFAULT_K: f64 = 1.0;
+
+/// Default significance factor of a scenario's identifications
+/// (`identify.significance`): 1/2, the value the committed bench tables and
+/// their test bands were made with.
+pub const SCENARIO_DEFAULT_K: f64 = 0.5;
 
 /// The significance rule's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -212,6 +212,7 @@ mod tests {
             q: q.to_vec(),
             points: vec![Some(Point3::origin())],
             line,
+            approach: Vec::new(),
         }
     }
 

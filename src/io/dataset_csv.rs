@@ -59,6 +59,7 @@ mod tests {
             q: q.to_vec(),
             points: vec![x.map(Point3::from)],
             line: 0,
+            approach: Vec::new(),
         };
         let ident = [o([0.1, -0.2], Some([1.5, 0.25, -0.125]))];
         let verif = [o([0.3, 0.4], None), o([0.0, 0.5], Some([2.0, 0.0, 0.0]))];

@@ -2,13 +2,17 @@
 //!
 //! Header row; joint columns named as the robot's joints or `q1..qn`; point
 //! columns `x,y,z` (one point) or `x1,y1,z1,…,xk,yk,zk`; an optional `split`
-//! column (`ident`/`verif`); other columns are ignored. An empty point cell
+//! column (`ident`/`verif`); optional `dir_<joint>` columns (−1, 0, 1: the
+//! sign of the joint's last move before the pose, for the approach-direction
+//! terms; where absent, the sign comes from the rows' order, the order in
+//! which the poses were visited); other columns are ignored. An empty point cell
 //! means that point was not measured at that pose (all three of its cells
 //! empty). Joint values are in the angle unit (revolute) or length unit
 //! (prismatic); points in the length unit.
 
 use crate::error::{Error, Result};
 use crate::identify::problem::Observation;
+use crate::model::approach::sequence_signs;
 use crate::model::polygon::{JointKind, Polygon};
 use nalgebra::Point3;
 use std::path::Path;
@@ -73,6 +77,14 @@ pub struct Measurements {
 }
 
 impl Measurements {
+    /// Keeps only the points `keep` (0-based, in that order) of every row.
+    pub fn keep_points(&mut self, keep: &[usize]) {
+        for (_, o) in &mut self.rows {
+            o.points = keep.iter().map(|&k| o.points[k]).collect();
+        }
+        self.points = keep.len();
+    }
+
     /// The observations of one split.
     pub fn of(&self, split: Split) -> Vec<Observation> {
         self.rows
@@ -122,6 +134,7 @@ fn check_columns(header: &[String], robot: &Polygon, file: &str) -> Result<()> {
             || (numbered("q") && h.len() > 1)
             || ["x", "y", "z"].iter().any(|a| numbered(a))
             || h == "split"
+            || h.starts_with("dir_")
     };
     for (i, h) in header.iter().enumerate() {
         if read(h)
@@ -207,6 +220,7 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
         joints: joint_columns(&header, robot, file)?,
         points: point_columns(&header, file)?,
         split: header.iter().position(|h| h == "split"),
+        dirs: direction_columns(&header, robot, file)?,
     };
     let lines = LineIndex::new(text);
     let mut rows = Vec::new();
@@ -224,6 +238,17 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
     if rows.is_empty() {
         return Err(Error::data(file, 0, "no data rows".to_string()));
     }
+    // Approach directions: a `dir_<joint>` column where the file has one,
+    // else the sign of the joint's last move in the file's row order (the
+    // order in which the poses were visited).
+    let order = sequence_signs(rows.iter().map(|(_, o)| o.q.as_slice()));
+    for ((_, o), d) in rows.iter_mut().zip(order) {
+        for (a, d) in o.approach.iter_mut().zip(d) {
+            if a.is_nan() {
+                *a = d;
+            }
+        }
+    }
     Ok(Measurements {
         rows,
         points: cols.points.len(),
@@ -231,11 +256,49 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
     })
 }
 
-/// Where the joint, point and split columns are.
+/// Where the joint, point, split and approach-direction columns are.
 struct Columns {
     joints: Vec<usize>,
     points: Vec<[usize; 3]>,
     split: Option<usize>,
+    dirs: Vec<Option<usize>>,
+}
+
+/// The `dir_<joint>` (or `dir_q{i}`) column of every joint, if any: the
+/// sign of the joint's last move before the pose (−1, 0, +1). A `dir_`
+/// column that names no joint is an error.
+fn direction_columns(header: &[String], robot: &Polygon, file: &str) -> Result<Vec<Option<usize>>> {
+    let mut dirs = vec![None; robot.joints.len()];
+    for (c, h) in header.iter().enumerate() {
+        let Some(name) = h.strip_prefix("dir_") else {
+            continue;
+        };
+        let j = robot
+            .joints
+            .iter()
+            .enumerate()
+            .position(|(i, j)| j.name == name || format!("q{}", i + 1) == name)
+            .ok_or_else(|| {
+                Error::data(
+                    file,
+                    1,
+                    format!("column '{h}': no joint named '{name}' (a direction column is dir_<joint> or dir_q<i>)"),
+                )
+            })?;
+        if let Some(c0) = dirs[j] {
+            return Err(Error::data(
+                file,
+                1,
+                format!(
+                    "joint {} has two direction columns ('{}' and '{h}')",
+                    j + 1,
+                    header[c0]
+                ),
+            ));
+        }
+        dirs[j] = Some(c);
+    }
+    Ok(dirs)
 }
 
 /// The column of every joint (by name, else `q{i}`).
@@ -429,7 +492,34 @@ fn parse_row(
             }
         },
     };
-    Ok((split, Observation { q, points, line }))
+    let mut approach = vec![f64::NAN; n];
+    for (a, c) in approach.iter_mut().zip(&cols.dirs) {
+        if let Some(c) = *c {
+            *a = match number(c)? {
+                Some(v) if v == 1.0 || v == -1.0 || v == 0.0 => v,
+                _ => {
+                    return Err(Error::data(
+                        file,
+                        line,
+                        format!(
+                            "column '{}': '{}' is not a move direction (-1, 0 or 1)",
+                            header[c],
+                            quoted(cell(c))
+                        ),
+                    ));
+                }
+            };
+        }
+    }
+    Ok((
+        split,
+        Observation {
+            q,
+            points,
+            line,
+            approach,
+        },
+    ))
 }
 
 #[cfg(test)]

@@ -522,6 +522,13 @@ impl KinematicModel {
                 j.gear.backlash,
                 TCP_SCALE / lever,
             );
+            let approach = self.push_param(
+                format!("j{jn}.approach"),
+                Group::Approach,
+                qty,
+                j.gear.approach,
+                TCP_SCALE / lever,
+            );
             joints.push(GearJoint {
                 kind: j.kind,
                 lead: j.gear.lead,
@@ -530,6 +537,7 @@ impl KinematicModel {
                 eccentricity,
                 compliance,
                 backlash,
+                approach,
             });
         }
         Gear { joints }
@@ -734,6 +742,7 @@ impl KinematicModel {
             }
             j.gear.compliance = p[g.compliance];
             j.gear.backlash = p[g.backlash];
+            j.gear.approach = p[g.approach];
         }
         for c in &mut poly.couplings {
             if let Some(&(_, k)) = self.gear.joints[c.joint]

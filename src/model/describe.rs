@@ -82,6 +82,10 @@ pub struct JointToml {
     /// Nominal backlash (rad or m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub backlash: Option<f64>,
+    /// Nominal approach-direction (lost-motion) offset `h` (rad or m):
+    /// `q += h · d`, `d` the sign of the joint's last move.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub approach: Option<f64>,
     /// Mass data of the link this joint moves.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<BodyToml>,
@@ -216,6 +220,7 @@ fn poly_joint(j: JointToml) -> PolyJoint {
             },
             eccentricity: j.eccentricity.unwrap_or([0.0; 2]),
             backlash: j.backlash.unwrap_or(0.0),
+            approach: j.approach.unwrap_or(0.0),
         },
         body: j.body.as_ref().map(body_of),
     }
@@ -363,6 +368,7 @@ impl RobotToml {
                     compliance: (j.gear.compliance < 0.0).then_some(j.gear.compliance),
                     eccentricity: (j.gear.eccentricity != [0.0; 2]).then_some(j.gear.eccentricity),
                     backlash: (j.gear.backlash != 0.0).then_some(j.gear.backlash),
+                    approach: (j.gear.approach != 0.0).then_some(j.gear.approach),
                     body: j.body.as_ref().map(|b| body_toml(b, true)),
                 })
                 .collect(),

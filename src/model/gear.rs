@@ -4,11 +4,16 @@
 //! q'_i = Σ_j c_ij h_j                                   transmission and coupling
 //! q_i  = q'_i + e_ci cos(a_i) + e_si sin(a_i)           first-order eccentricity
 //!             + k_i F_i + b_i s_i                       joint elasticity, backlash
+//!             + h_i d_i                                 approach direction (lost motion)
 //! ```
 //!
 //! with `a_i = q'_i` (rotary) or `2π q'_i / λ_i` (prismatic, screw lead `λ`),
 //! `F_i` the static load on the joint (torque or force, [`crate::model::statics`])
 //! and `s_i = sign(F_i)`, or 0 where `|F_i|` is below the backlash threshold.
+//! `d_i ∈ {−1, 0, +1}` is the sign of joint `i`'s last move before the pose
+//! (0 where unknown: the first pose of a sequence); `h_i` is half the lost
+//! motion (a joint that stops `h` short of its target on the way up and `h`
+//! past it on the way down has `h_i = −h`).
 //! The zero offsets `f_i0` are the kinematic parameters `θ_i`/`d_i`.
 
 use crate::model::polygon::JointKind;
@@ -30,6 +35,8 @@ pub struct GearJoint {
     pub compliance: usize,
     /// Backlash `b_i`.
     pub backlash: usize,
+    /// Approach-direction (lost-motion) offset `h_i`.
+    pub approach: usize,
 }
 
 /// The gear model of all joints.
@@ -64,15 +71,18 @@ impl GearJoint {
 }
 
 impl Gear {
-    /// Joint values `q` from encoder values `h`, loads `load` and backlash
-    /// signs `sign`; if `deriv` is given, it receives per joint the pairs
+    /// Joint values `q` from encoder values `h`, loads `load`, backlash
+    /// signs `sign` and approach directions `dir` (empty: all unknown, 0);
+    /// if `deriv` is given, it receives per joint the pairs
     /// (parameter, ∂q_i/∂parameter) of every gear parameter.
+    #[allow(clippy::too_many_arguments)]
     pub fn joint_values(
         &self,
         p: &[f64],
         h: &[f64],
         load: &[f64],
         sign: &[f64],
+        dir: &[f64],
         q: &mut [f64],
         mut deriv: Option<&mut Vec<Vec<(usize, f64)>>>,
     ) {
@@ -81,7 +91,11 @@ impl Gear {
         }
         for (i, g) in self.joints.iter().enumerate() {
             let qt = g.transmitted(i, p, h);
+            let di_sign = dir.get(i).copied().unwrap_or(0.0);
             let mut v = qt + p[g.compliance] * load[i] + p[g.backlash] * sign[i];
+            if di_sign != 0.0 {
+                v += p[g.approach] * di_sign;
+            }
             let mut dq_dqt = 1.0;
             let mut ecc = None;
             if let Some([ec, es]) = g.eccentricity
@@ -107,6 +121,7 @@ impl Gear {
                 }
                 di.push((g.compliance, load[i]));
                 di.push((g.backlash, sign[i]));
+                di.push((g.approach, di_sign));
             }
         }
     }

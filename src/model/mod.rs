@@ -1,5 +1,6 @@
 //! The calibration model: what the identification fits (DESIGN §2).
 
+pub mod approach;
 pub mod build;
 pub mod chain;
 pub mod describe;

@@ -7,7 +7,7 @@ use serde::Serialize;
 /// A parameter group. The bit of each group forms the paper's table codes
 /// (DESIGN §2.5): `00001` kinematic, `00010` transmission and coupling,
 /// `00100` joint elasticity, `01000` link elasticity, `10000` eccentricity,
-/// `100000` backlash.
+/// `100000` backlash, `1000000` approach direction (lost motion).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum Group {
@@ -23,6 +23,9 @@ pub enum Group {
     Eccentricity,
     /// Backlash (bit 5, diagnostic).
     Backlash,
+    /// Approach direction (lost motion, bit 6): a joint offset `h_j · s_j`
+    /// with `s_j` the sign of the joint's last move before the pose.
+    Approach,
     /// Structural constants of the model that are never identified (the `Tz(s)`
     /// offsets that place frames at the physical links, and the position of a
     /// prismatic axis, which has no kinematic effect).
@@ -31,13 +34,14 @@ pub enum Group {
 
 impl Group {
     /// Groups that can be selected for identification, in bit order.
-    pub const SELECTABLE: [Group; 6] = [
+    pub const SELECTABLE: [Group; 7] = [
         Group::Kinematic,
         Group::Transmission,
         Group::JointElasticity,
         Group::LinkElasticity,
         Group::Eccentricity,
         Group::Backlash,
+        Group::Approach,
     ];
 
     /// The bit of the group in a table code; `None` for structural constants.
@@ -57,6 +61,7 @@ impl Group {
             Group::LinkElasticity => "link_elasticity",
             Group::Eccentricity => "eccentricity",
             Group::Backlash => "backlash",
+            Group::Approach => "approach",
             Group::Structural => "structural",
         }
     }
@@ -91,7 +96,13 @@ impl GroupSet {
 
     /// The table code, at least five digits, most significant bit first (e.g. `00101`).
     pub fn code(self) -> String {
-        let width = if self.0 >= 32 { 6 } else { 5 };
+        let width = if self.0 >= 64 {
+            7
+        } else if self.0 >= 32 {
+            6
+        } else {
+            5
+        };
         format!("{:0width$b}", self.0, width = width)
     }
 
@@ -221,7 +232,13 @@ mod tests {
         assert_eq!(Group::LinkElasticity.bit(), Some(3));
         assert_eq!(Group::Eccentricity.bit(), Some(4));
         assert_eq!(Group::Backlash.bit(), Some(5));
+        assert_eq!(Group::Approach.bit(), Some(6));
         assert_eq!(Group::Structural.bit(), None);
+        assert_eq!(GroupSet(0b1000001).code(), "1000001");
+        assert_eq!(
+            GroupSet::parse("kinematic,approach").unwrap(),
+            GroupSet(0b1000001)
+        );
         assert_eq!(
             GroupSet::parse("00101").unwrap().groups(),
             vec![Group::Kinematic, Group::JointElasticity]
@@ -239,7 +256,7 @@ mod tests {
     fn bad_selections_are_errors() {
         assert!(GroupSet::parse("").is_err());
         assert!(GroupSet::parse("kinematik").is_err());
-        assert!(GroupSet::parse("0000001").is_err());
+        assert!(GroupSet::parse("00000001").is_err());
         let e = GroupSet::parse("geometry").unwrap_err().to_string();
         assert!(e.contains("unknown group 'geometry'"), "{e}");
     }

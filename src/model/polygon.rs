@@ -53,6 +53,9 @@ pub struct JointGear {
     pub eccentricity: [f64; 2],
     /// Nominal backlash (rad or m).
     pub backlash: f64,
+    /// Nominal approach-direction offset `h` (rad or m; `q += h · d`, `d`
+    /// the sign of the joint's last move).
+    pub approach: f64,
 }
 
 impl Default for JointGear {
@@ -63,6 +66,7 @@ impl Default for JointGear {
             compliance: 0.0,
             eccentricity: [0.0; 2],
             backlash: 0.0,
+            approach: 0.0,
         }
     }
 }
@@ -307,6 +311,9 @@ impl Polygon {
                     "{}: backlash and eccentricity must be finite",
                     key("backlash")
                 )));
+            }
+            if !g.approach.is_finite() {
+                return Err(err(format!("{}: must be finite", key("approach"))));
             }
             if let Some(b) = &j.body {
                 check_body(b, &key("body"), file)?;

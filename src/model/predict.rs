@@ -45,7 +45,7 @@ impl KinematicModel {
         let prep = self.chain.prepare(p, beams_on);
         let mut q = vec![0.0; self.chain.dof()];
         self.gear
-            .joint_values(p, h, &loads.joint, &loads.sign, &mut q, None);
+            .joint_values(p, h, &loads.joint, &loads.sign, &[], &mut q, None);
         let mut bv = Vec::new();
         if beams_on {
             self.beam_values(p, &loads, &mut bv);
@@ -90,6 +90,7 @@ mod tests {
             q: h.to_vec(),
             points: vec![Some(Point3::origin()); x.len()],
             line: 0,
+            approach: Vec::new(),
         }];
         let mut r = Vec::new();
         residuals(&model, &p, &obs, &mut r);

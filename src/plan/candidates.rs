@@ -196,6 +196,7 @@ fn candidate(
         q: h,
         points,
         line: 0,
+        approach: Vec::new(),
     })
 }
 

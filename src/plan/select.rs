@@ -432,6 +432,7 @@ mod tests {
                     .collect(),
                 points: vec![Some(Point3::origin()); model.chain.tools.len()],
                 line: 0,
+                approach: Vec::new(),
             })
             .collect()
     }

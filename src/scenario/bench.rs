@@ -3,7 +3,7 @@
 
 use crate::calibrate::Select;
 use crate::error::Result;
-use crate::identify::significance::DEFAULT_K;
+use crate::identify::significance::SCENARIO_DEFAULT_K;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use crate::scenario::check::{bad, finite};
@@ -150,7 +150,7 @@ pub fn identify(file: &str, i: &IdentifyToml, m: &MonteCarloToml) -> Result<Iden
         })?,
         None => Select::Significance,
     };
-    let significance = i.significance.unwrap_or(DEFAULT_K);
+    let significance = i.significance.unwrap_or(SCENARIO_DEFAULT_K);
     if !(significance.is_finite() && significance >= 0.0) {
         return Err(bad(
             file,

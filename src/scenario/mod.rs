@@ -81,6 +81,8 @@ impl Scenario {
             // The tables use neither: no outlier analysis, no diagnostics.
             outliers: OutlierMode::Off,
             diagnostics: false,
+            // The code decides: approach terms only with its approach bit.
+            approach: crate::identify::approach::ApproachMode::Off,
             ..CalibrateOptions::default()
         }
     }

@@ -67,6 +67,7 @@ pub fn measure_all(
                 q: s.h.clone(),
                 points,
                 line: i + 1,
+                approach: s.approach.clone(),
             })
         })
         .collect()
