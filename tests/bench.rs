@@ -67,7 +67,7 @@ fn bad_scenarios_are_refused_before_work() {
         ),
         (
             "code too long",
-            vec![("\"00000\", \"00001\",", "\"00000\", \"1000001\",")],
+            vec![("\"00000\", \"00001\",", "\"00000\", \"10000001\",")],
             "identify.codes[1]",
         ),
         (

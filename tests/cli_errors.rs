@@ -542,7 +542,11 @@ fn a_rerun_leaves_no_stale_output() {
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
     run(&["--select", "cv"]);
     assert!(out.join("selection.csv").is_file() && out.join("selection.svg").is_file());
-    run(&[]);
+    // No approach terms: the synthetic "noise" of good_csv is a smooth
+    // function of the row, as are the joint values, so the move signs
+    // explain part of it; a TOML robot's URDF is written for a purely
+    // kinematic calibration only.
+    run(&["--approach", "off"]);
     assert!(!out.join("selection.csv").exists() && !out.join("selection.svg").exists());
     assert!(out.join("report.json").is_file() && out.join("calibrated.urdf").is_file());
     assert_eq!(
@@ -572,7 +576,8 @@ fn calibrated_urdf_escapes_names() {
     );
     let data = write(d, "d.csv", &good_csv(30));
     let out = d.join("out");
-    calibrates(&robot, &data, &out, &[]);
+    // Purely kinematic (see a_rerun_leaves_no_stale_output): a URDF.
+    calibrates(&robot, &data, &out, &["--approach", "off"]);
     let urdf = std::fs::read_to_string(out.join("calibrated.urdf")).unwrap();
     assert!(
         urdf.contains("<robot name=\"R&amp;D &quot;arm&quot; &lt;1&gt;\">"),

@@ -7,6 +7,7 @@
 mod common;
 
 use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::identify::approach::ApproachMode;
 use calbench::identify::problem::{CalibrationProblem, Observation};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::io::report::{UrdfSource, render};
@@ -127,7 +128,13 @@ fn case(urdf: &Path, tip: Option<&str>, ident: &[Observation], verif: &[Observat
     let poly = load_robot(urdf, None, tip).unwrap();
     let model = KinematicModel::from_polygon(poly);
     let names = model.chain.joints.iter().map(|j| j.name.clone()).collect();
-    let cal = calibrate(model, ident, verif, &CalibrateOptions::default()).unwrap();
+    // A geometric calibration (no approach-direction terms, which a URDF has
+    // no place for), whose URDF must reproduce the calibrated model.
+    let opts = CalibrateOptions {
+        approach: ApproachMode::Off,
+        ..CalibrateOptions::default()
+    };
+    let cal = calibrate(model, ident, verif, &opts).unwrap();
     let text = std::fs::read_to_string(urdf).unwrap();
     let src = UrdfSource {
         text: text.clone(),
@@ -303,7 +310,10 @@ fn tiago_patched_urdf_keeps_every_link_and_reproduces_the_calibration() {
         model,
         &train.of(Split::Ident),
         &verif,
-        &CalibrateOptions::default(),
+        &CalibrateOptions {
+            approach: ApproachMode::Off,
+            ..CalibrateOptions::default()
+        },
     )
     .unwrap();
     let text = std::fs::read_to_string(&urdf).unwrap();

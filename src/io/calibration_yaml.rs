@@ -1,6 +1,6 @@
 //! `calibration.yaml`: the per-joint corrections a robot driver or a
 //! controller's mastering tool reads — joint zero offsets, transmission
-//! ratios and couplings, compliances, eccentricity, backlash — with the
+//! ratios and couplings, compliances, eccentricity, backlash, approach-direction offset — with the
 //! registered base frame and the measured points. Written by hand (flat
 //! YAML 1.2, every value a number or a list of numbers).
 
@@ -72,6 +72,7 @@ pub fn calibration_yaml(model: &KinematicModel, p: &[f64], code: &str) -> String
             let _ = writeln!(s, "    eccentricity: [{}, {}]", num(p[c]), num(p[si]));
         }
         let _ = writeln!(s, "    backlash: {}", num(p[g.backlash]));
+        let _ = writeln!(s, "    approach: {}", num(p[g.approach]));
     }
     let _ = writeln!(
         s,

@@ -453,7 +453,7 @@ pub fn markdown(r: &Report) -> String {
     if !r.purely_kinematic {
         let _ = writeln!(
             s,
-            "The calibrated model is not purely kinematic: the gear, elasticity, eccentricity and backlash corrections cannot live in a URDF origin. They are in calibration.yaml (per joint) and calibrated.toml (every group); calibrated.urdf, when written (URDF input), holds the geometry only.\n"
+            "The calibrated model is not purely kinematic: the gear, elasticity, eccentricity, backlash and approach-direction corrections cannot live in a URDF origin. They are in calibration.yaml (per joint) and calibrated.toml (every group); calibrated.urdf, when written (URDF input), holds the geometry only.\n"
         );
     }
     parameters_section(&mut s, r);
