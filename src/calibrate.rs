@@ -413,21 +413,8 @@ fn free_parameters(
         }
     };
     if sel.tests.is_empty() {
-        sel.tests = approach::sign_counts(dof, ident)
-            .into_iter()
-            .enumerate()
-            .map(|(j, (up, down))| approach::ApproachTest {
-                joint: name(j),
-                up,
-                down,
-                candidate: up >= approach::MIN_POSES_PER_SIGN
-                    && down >= approach::MIN_POSES_PER_SIGN,
-                h: None,
-                std: None,
-                t: None,
-                chosen_at: None,
-            })
-            .collect();
+        let names: Vec<String> = (0..dof).map(name).collect();
+        sel.tests = approach::untested(&names, ident);
     }
     free.extend(joints.iter().map(|&j| approach::parameter(model, j)));
     Ok((free, sel))

@@ -137,6 +137,25 @@ pub fn sign_counts(dof: usize, ident: &[Observation]) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// Every joint's record before any test: its move-sign counts on `ident`
+/// and whether it is a candidate.
+pub fn untested(names: &[String], ident: &[Observation]) -> Vec<ApproachTest> {
+    names
+        .iter()
+        .zip(sign_counts(names.len(), ident))
+        .map(|(n, (up, down))| ApproachTest {
+            joint: n.clone(),
+            up,
+            down,
+            candidate: up >= MIN_POSES_PER_SIGN && down >= MIN_POSES_PER_SIGN,
+            h: None,
+            std: None,
+            t: None,
+            chosen_at: None,
+        })
+        .collect()
+}
+
 /// The approach parameter (index) of joint `j`.
 pub fn parameter(model: &KinematicModel, j: usize) -> usize {
     model.gear.joints[j].approach
@@ -153,21 +172,7 @@ pub fn select(
     sig: &Significance,
 ) -> Result<(Vec<usize>, ApproachSelection)> {
     let names: Vec<String> = model.chain.joints.iter().map(|j| j.name.clone()).collect();
-    let counts = sign_counts(names.len(), ident);
-    let mut tests: Vec<ApproachTest> = names
-        .iter()
-        .zip(&counts)
-        .map(|(n, &(up, down))| ApproachTest {
-            joint: n.clone(),
-            up,
-            down,
-            candidate: up >= MIN_POSES_PER_SIGN && down >= MIN_POSES_PER_SIGN,
-            h: None,
-            std: None,
-            t: None,
-            chosen_at: None,
-        })
-        .collect();
+    let mut tests = untested(&names, ident);
     let candidates: Vec<usize> = (0..names.len()).filter(|&j| tests[j].candidate).collect();
     let m = candidates.len();
     let mut chosen: Vec<usize> = Vec::new();
