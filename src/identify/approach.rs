@@ -188,12 +188,11 @@ pub fn select(
                 let pj = parameter(&reg, j);
                 free.push(pj);
                 let f = fit_supported(&pb, &before.p, &free, &reg.params.params, gn, sig)?;
-                let (cols, inv) = f.gn.scaled_covariance_factor();
                 let sigma = sig.sigma.unwrap_or_else(|| sigma_hat(&f.gn));
-                let (t, h, sd) = match cols.iter().position(|&c| c == pj) {
-                    Some(a) => {
-                        let sd = sigma * inv[(a, a)].sqrt() * reg.params.params[pj].scale;
-                        let h = f.gn.p[pj] - reg.params.params[pj].nominal;
+                let q = &reg.params.params[pj];
+                let (t, h, sd) = match f.gn.std_of(pj, sigma, q.scale) {
+                    Some(sd) => {
+                        let h = f.gn.p[pj] - q.nominal;
                         (h / sd, Some(h), Some(sd))
                     }
                     None => (0.0, None, None),

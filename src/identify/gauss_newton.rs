@@ -128,6 +128,15 @@ impl GnResult {
             .collect();
         (cols, self.final_qr.inverse_normal_matrix())
     }
+
+    /// Standard deviation of identified parameter `i` (SI), `σ √[(J_sᵀJ_s)⁻¹]_ii`
+    /// times its `scale`, `sigma` the noise per coordinate in scale units;
+    /// `None` if `i` was not identified.
+    pub fn std_of(&self, i: usize, sigma: f64, scale: f64) -> Option<f64> {
+        let (cols, inv) = self.scaled_covariance_factor();
+        let a = cols.iter().position(|&c| c == i)?;
+        Some(sigma * inv[(a, a)].sqrt() * scale)
+    }
 }
 
 fn half_sq(r: &[f64]) -> f64 {

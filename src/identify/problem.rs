@@ -216,15 +216,7 @@ impl<'a> CalibrationProblem<'a> {
                 )
             })
             .collect();
-        let gear_cols = model.gear.joints.iter().any(|g| {
-            colmap[g.ratio].is_some()
-                || colmap[g.compliance].is_some()
-                || colmap[g.backlash].is_some()
-                || colmap[g.approach].is_some()
-                || g.couplings.iter().any(|c| colmap[c.1].is_some())
-                || g.eccentricity
-                    .is_some_and(|e| e.iter().any(|&k| colmap[k].is_some()))
-        });
+        let gear_cols = model.gear.any_parameter(|i| colmap[i].is_some());
         let beam_cols: Vec<(usize, Option<usize>, Option<usize>)> = model
             .beam_params
             .iter()

@@ -71,6 +71,18 @@ impl GearJoint {
 }
 
 impl Gear {
+    /// Whether `pred` holds for any gear parameter (ratio, coupling,
+    /// eccentricity, compliance, backlash, approach) of any joint.
+    pub fn any_parameter(&self, pred: impl Fn(usize) -> bool) -> bool {
+        self.joints.iter().any(|g| {
+            [g.ratio, g.compliance, g.backlash, g.approach]
+                .into_iter()
+                .any(&pred)
+                || g.couplings.iter().any(|c| pred(c.1))
+                || g.eccentricity.is_some_and(|e| e.into_iter().any(&pred))
+        })
+    }
+
     /// Joint values `q` from encoder values `h`, loads `load`, backlash
     /// signs `sign` and approach directions `dir` (empty: all unknown, 0);
     /// if `deriv` is given, it receives per joint the pairs
