@@ -19,5 +19,6 @@ pub mod study;
 #[cfg(test)]
 pub(crate) mod test_support;
 pub mod truth;
+pub mod verify;
 
 pub use error::{Error, Result};

@@ -44,6 +44,9 @@ macro_rules! say {
     }};
 }
 
+#[path = "bench/verify.rs"]
+mod verify;
+
 /// calbench: a virtual robot calibration bench (Duelen & Schröer, 1991).
 #[derive(Parser)]
 #[command(version, about)]
@@ -65,6 +68,10 @@ enum Command {
     /// Calibrate a robot on measured data: identify, verify, write a report and
     /// the calibrated robot description.
     Calibrate(Box<CalibrateArgs>),
+    /// Verify a calibrated robot on new data (another day): base frame and
+    /// measured points re-registered, nothing else fitted; the calibrated and
+    /// nominal errors and the drift test of every joint's zero offset.
+    Verify(verify::VerifyArgs),
     /// Write the polygon-model TOML of a robot description (e.g. of a URDF, to
     /// add masses, gear data and stiffness to it).
     Describe(DescribeArgs),
@@ -668,7 +675,7 @@ fn run_simulate(a: &SimulateArgs) -> Result<()> {
 
 /// The robot description arguments shared by the commands.
 #[derive(clap::Args)]
-struct RobotArgs {
+pub(crate) struct RobotArgs {
     /// Robot description: a polygon-model TOML or a URDF.
     #[arg(long)]
     robot: PathBuf,
@@ -946,7 +953,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
 
 /// `--points 1,3`: the 0-based indices of the chosen points, each within
 /// the file's `count`.
-fn point_selection(s: &str, count: usize, file: &str) -> Result<Vec<usize>> {
+pub(crate) fn point_selection(s: &str, count: usize, file: &str) -> Result<Vec<usize>> {
     let mut v = Vec::new();
     for t in s.split(',').map(str::trim) {
         let k: usize =
@@ -1095,6 +1102,7 @@ fn main() {
         Command::Run(a) => run_bench(a),
         Command::Study(a) => run_study(a),
         Command::Calibrate(a) => run_calibrate(a),
+        Command::Verify(a) => verify::run_verify(a),
         Command::Describe(a) => run_describe(a),
         Command::Simulate(a) => run_simulate(a),
         Command::Merge(a) => run_merge(a),

@@ -7,3 +7,4 @@ pub mod output_set;
 pub mod report;
 pub mod table;
 pub mod urdf_patch;
+pub mod verify_report;

@@ -1,0 +1,222 @@
+//! `bench verify`: a calibrated robot checked on other data with the base
+//! frame and points re-registered, and the drift test of the joint offsets.
+
+mod common;
+
+use std::path::Path;
+
+/// The rows of a dataset file with `split = verif`, joint `q3` shifted by
+/// `dq3` (rad): a joint re-homed since the calibration.
+fn verification_rows(src: &Path, dq3: f64, out: &Path) {
+    let mut rdr = csv::Reader::from_path(src).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let (split, q3) = (
+        h.iter().position(|c| c == "split").unwrap(),
+        h.iter().position(|c| c == "q3").unwrap(),
+    );
+    let mut w = csv::Writer::from_path(out).unwrap();
+    w.write_record(&h).unwrap();
+    for r in rdr.records() {
+        let r = r.unwrap();
+        if &r[split] != "verif" {
+            continue;
+        }
+        let mut row: Vec<String> = r.iter().map(str::to_string).collect();
+        row[q3] = format!("{:?}", row[q3].parse::<f64>().unwrap() + dq3);
+        w.write_record(&row).unwrap();
+    }
+    w.flush().unwrap();
+}
+
+fn run(args: &[&str]) -> serde_json::Value {
+    let (ok, stdout, stderr) = common::bench(args);
+    assert!(ok, "{stderr}");
+    eprint!("{stdout}");
+    let out = args[args.iter().position(|a| *a == "--out").unwrap() + 1];
+    common::report(Path::new(out))
+}
+
+fn flagged(r: &serde_json::Value) -> Vec<String> {
+    r["drift"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|d| d["flagged"] == true)
+        .map(|d| d["joint"].as_str().unwrap().to_string())
+        .collect()
+}
+
+/// kr150: verified on its own verification rows, re-registered, the
+/// calibration gives calibrate's figure (0.0368 mm) to within the
+/// re-registration's gain and no offset drifts; with joint 3's values
+/// shifted by +0.05°, the drift test names joint 3 and only it, and asks
+/// for −0.05°.
+#[test]
+fn kr150_verification_and_drift_test() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let urdf = dir.join("kr150_like.urdf");
+    let data = dir.join("six_axis_200.csv");
+    let cal = t.join("cal");
+    let rc = run(&[
+        "calibrate",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    let cal_rms = rc["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    let clean = t.join("verif.csv");
+    verification_rows(&data, 0.0, &clean);
+    let v = run(&[
+        "verify",
+        "--calibrated",
+        cal.to_str().unwrap(),
+        "--data",
+        clean.to_str().unwrap(),
+        "--nominal",
+        urdf.to_str().unwrap(),
+        "--out",
+        t.join("v").to_str().unwrap(),
+    ]);
+    let rms = v["calibrated"]["rms_mm"].as_f64().unwrap();
+    let nominal = v["nominal"]["rms_mm"].as_f64().unwrap();
+    assert_eq!(v["calibrated"]["poses"], 100);
+    assert!(
+        rms <= cal_rms && rms > 0.98 * cal_rms,
+        "{rms} vs calibrate's {cal_rms} mm"
+    );
+    assert!(nominal > 50.0 * rms, "nominal {nominal} mm");
+    assert!(flagged(&v).is_empty(), "{:?}", v["drift"]);
+    for f in ["report.json", "report.md", "residuals.csv"] {
+        assert!(t.join("v").join(f).is_file(), "{f}");
+    }
+
+    let shifted = t.join("verif_q3.csv");
+    verification_rows(&data, 0.05f64.to_radians(), &shifted);
+    let d = run(&[
+        "verify",
+        "--calibrated",
+        cal.join("calibrated.toml").to_str().unwrap(),
+        "--data",
+        shifted.to_str().unwrap(),
+        "--out",
+        t.join("d").to_str().unwrap(),
+    ]);
+    assert_eq!(flagged(&d), ["joint3"]);
+    let j3 = &d["drift"][2];
+    let change = j3["change"].as_f64().unwrap().to_degrees();
+    assert!((change + 0.05).abs() < 0.002, "joint 3 moves {change}°");
+    assert!(
+        d["warnings"][0].as_str().unwrap().contains("joint3"),
+        "{:?}",
+        d["warnings"]
+    );
+    eprintln!(
+        "kr150 verify: {rms:.4} mm (calibrate {cal_rms:.4}, nominal {nominal:.4}); joint 3 +0.05° found as {change:+.4}°"
+    );
+}
+
+/// TIAGo identified on 2021-11-30 (marker 1) and verified on 2021-11-26
+/// re-registered: the calibration still beats the nominal robot by far.
+#[test]
+fn tiago_verified_on_another_day() {
+    let Some(dir) = common::dataset("tiago_mocap") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let urdf = dir.join("tiago_48_schunk.urdf");
+    let cal = t.join("cal");
+    run(&[
+        "calibrate",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--tip",
+        "wrist_ft_tool_link",
+        "--data",
+        dir.join("qualisys_2021-11-30_static_postures.csv")
+            .to_str()
+            .unwrap(),
+        "--points",
+        "1",
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    let v = run(&[
+        "verify",
+        "--calibrated",
+        cal.to_str().unwrap(),
+        "--data",
+        dir.join("qualisys_2021-11-26_static_postures.csv")
+            .to_str()
+            .unwrap(),
+        "--points",
+        "1",
+        "--nominal",
+        urdf.to_str().unwrap(),
+        "--tip",
+        "wrist_ft_tool_link",
+        "--out",
+        t.join("v").to_str().unwrap(),
+    ]);
+    let rms = v["calibrated"]["rms_mm"].as_f64().unwrap();
+    let nominal = v["nominal"]["rms_mm"].as_f64().unwrap();
+    assert_eq!(v["calibrated"]["poses"], 62);
+    // Regression bounds on today's 1.733 mm (nominal 4.272 mm).
+    assert!(rms <= 1.75, "calibrated, re-registered: {rms} mm");
+    assert!(nominal > 2.0 * rms, "nominal {nominal} mm");
+    eprintln!(
+        "tiago verify: {rms:.4} mm, nominal {nominal:.4} mm, drift {:?}",
+        flagged(&v)
+    );
+}
+
+/// A point count that does not match the calibrated robot is a one-line
+/// error naming the file, and nothing is written.
+#[test]
+fn wrong_point_count_is_refused() {
+    let Some(dir) = common::dataset("tiago_mocap") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let urdf = dir.join("tiago_48_schunk.urdf");
+    let train = dir.join("qualisys_2021-11-30_static_postures.csv");
+    let cal = t.join("cal");
+    run(&[
+        "calibrate",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--tip",
+        "wrist_ft_tool_link",
+        "--data",
+        train.to_str().unwrap(),
+        "--points",
+        "1",
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    let out = t.join("v");
+    let (ok, _, stderr) = common::bench(&[
+        "verify",
+        "--calibrated",
+        cal.to_str().unwrap(),
+        "--data",
+        train.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert!(
+        stderr.contains("4 measured points per pose") && stderr.contains("--points"),
+        "{stderr}"
+    );
+    assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+    assert!(!out.exists());
+}
