@@ -13,6 +13,7 @@ use crate::identify::report::*;
 use crate::identify::select::{CvOptions, DEFAULT_K_GRID, Selection, cross_validate};
 use crate::identify::significance::{Significance, sigma_hat};
 use crate::identify::stats::ErrorStats;
+use crate::identify::step::{StepTest, step_test};
 use crate::identify::warnings::{self, WEAK_T, Warning};
 use crate::model::KinematicModel;
 use crate::model::chain::JointForm;
@@ -315,6 +316,7 @@ struct Fitted {
     sig: Significance,
     selection: Selection,
     approach: ApproachSelection,
+    step: Option<StepTest>,
     fit: Fit,
     used: Vec<Observation>,
     outliers: Vec<Outlier>,
@@ -343,8 +345,31 @@ fn fit_checked(
     let registration_ms = f.registration_ms;
     let rank_analysis_ms = f.supported.rank_analysis_ms;
     let iterations_ms = f.identification_ms - rank_analysis_ms;
-    plausibility::check_before(&f.model, ident, f.p_before())?;
-    plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)?;
+    // A step inside the file, found before any verdict on the corrections:
+    // it is their likeliest cause.
+    // (With the diagnostics: not in the bench's Monte-Carlo loop.)
+    let step = opts
+        .diagnostics
+        .then(|| {
+            step_test(
+                &CalibrationProblem::new(&f.model, ident),
+                &f.supported.gn,
+                sig.sigma,
+            )
+        })
+        .flatten();
+    let flagged = step.as_ref().filter(|s| s.flagged);
+    let with_step = |e: Error| match (flagged, e) {
+        (Some(s), Error::Identification(m)) => Error::Identification(format!(
+            "{} — but first: {}",
+            m,
+            step_message(s, &opts.source)
+        )),
+        (_, e) => e,
+    };
+    plausibility::check_before(&f.model, ident, f.p_before()).map_err(with_step)?;
+    plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)
+        .map_err(with_step)?;
     let t1 = Instant::now();
     let (f, used, outliers) = fit_with_outliers(f, model, ident, &free, &sig, opts)?;
     let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;
@@ -353,6 +378,7 @@ fn fit_checked(
         sig,
         selection,
         approach,
+        step,
         fit: f,
         used,
         outliers,
@@ -454,6 +480,7 @@ pub fn calibrate(
         sig,
         selection,
         approach,
+        step,
         fit: f,
         used,
         outliers,
@@ -489,6 +516,13 @@ pub fn calibrate(
         &verif_norms,
     ));
     warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
+    if let Some(s) = step.as_ref().filter(|s| s.flagged) {
+        warnings.push(Warning::new(
+            "step",
+            step_message(s, &opts.source),
+            json!({"line": s.line, "translation_mm": s.translation_mm, "rotation_deg": s.rotation_deg}),
+        ));
+    }
     let diagnostics = residual_diagnostics(opts.diagnostics, &model, &p, &used, verif);
     warnings.extend(previous_move_warning(&diagnostics));
     timing.statistics_ms = t_stats.elapsed().as_secs_f64() * 1e3;
@@ -525,6 +559,7 @@ pub fn calibrate(
         significance: sig.k,
         selection,
         approach,
+        step,
         outliers,
         outlier_threshold: opts.outlier_threshold,
         diagnostics,
@@ -734,6 +769,26 @@ fn plausibility_warnings(
     w.extend(warnings::extrapolation(&joint_names, used, verif));
     w.extend(warnings::worst_points(verif, verif_norms));
     w
+}
+
+/// What a flagged step says: where, how large, what to do.
+fn step_message(s: &StepTest, source: &str) -> String {
+    let t = s.translation_mm;
+    let w = s.rotation_deg;
+    format!(
+        "the identification poses from {source}:{} on ({} of {}) look measured in another frame than those before: a step of ({:.3}, {:.3}, {:.3}) mm and ({:.4}, {:.4}, {:.4})° explains {:.0} % of the residuals (p = {:.1e}) — the robot bumped, the instrument or a marker moved, or a joint re-homed there: split the file at that line and calibrate on one part (bench verify checks the other)",
+        s.line,
+        s.after,
+        s.before + s.after,
+        t[0],
+        t[1],
+        t[2],
+        w[0],
+        w[1],
+        w[2],
+        100.0 * s.share,
+        s.p_value
+    )
 }
 
 /// The `outliers` warning (loud when more than 5 % of the points were removed).

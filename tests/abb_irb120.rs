@@ -99,6 +99,7 @@ fn irb120_geometric_calibration_matches_the_reference() {
     assert!((before - 0.864).abs() < 0.0015, "before {before}");
     assert!(after <= 0.2905, "geometric verification RMS {after} mm");
 
+    assert_eq!(r["step"]["flagged"], false, "{}", r["step"]);
     // Without approach terms the commanded joints give the same figure.
     let off = run(
         &dir,
@@ -137,6 +138,7 @@ fn irb120_geometric_calibration_matches_the_reference() {
         .map(|v| v.as_str().unwrap())
         .collect();
     assert!(chosen.contains(&"joint1"), "{chosen:?}");
+    assert_eq!(a["step"]["flagged"], false, "{}", a["step"]);
     assert!(
         after_a < 0.95 * after_m,
         "read-back with approach terms {after_a} mm vs {after_m}"

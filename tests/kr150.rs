@@ -255,3 +255,65 @@ fn kr150_gross_error_is_flagged_and_rejected() {
         r.outliers[0].studentized
     );
 }
+
+/// A base step of 5 mm (every identification pose from line `k` on measured
+/// 5 mm further along x) is found at its line, with its size, and named in
+/// a `step` warning; the clean file has none.
+#[test]
+fn a_step_inside_the_file_is_found_at_its_line() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = dir.join("kr150_like.urdf");
+    let src = dir.join("six_axis_200.csv");
+    let calibrate = |data: &std::path::Path, out: &str| {
+        let out = tmp.path().join(out);
+        let (ok, _, stderr) = common::bench(&[
+            "calibrate",
+            "--robot",
+            urdf.to_str().unwrap(),
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{stderr}");
+        (common::report(&out), stderr)
+    };
+    let (clean, _) = calibrate(&src, "clean");
+    assert_eq!(clean["step"]["flagged"], false, "{}", clean["step"]);
+    for k in [30usize, 101, 170] {
+        let mut rdr = csv::Reader::from_path(&src).unwrap();
+        let h = rdr.headers().unwrap().clone();
+        let (x, split) = (
+            h.iter().position(|c| c == "x").unwrap(),
+            h.iter().position(|c| c == "split").unwrap(),
+        );
+        let path = tmp.path().join(format!("step{k}.csv"));
+        let mut w = csv::Writer::from_path(&path).unwrap();
+        w.write_record(&h).unwrap();
+        for (i, r) in rdr.records().enumerate() {
+            let mut row: Vec<String> = r.unwrap().iter().map(str::to_string).collect();
+            if i + 2 >= k && row[split] == "ident" {
+                row[x] = format!("{:?}", row[x].parse::<f64>().unwrap() + 0.005);
+            }
+            w.write_record(&row).unwrap();
+        }
+        w.flush().unwrap();
+        let (r, stderr) = calibrate(&path, &format!("out{k}"));
+        let s = &r["step"];
+        assert_eq!(s["flagged"], true, "{s}");
+        let line = s["line"].as_u64().unwrap() as usize;
+        assert!(
+            line.abs_diff(k) <= 1,
+            "step at line {line}, injected at {k}"
+        );
+        let t = s["translation_mm"][0].as_f64().unwrap();
+        assert!((t - 5.0).abs() < 0.05, "step of {t} mm");
+        assert!(
+            stderr.contains(&format!("step{k}.csv:{line} on")),
+            "{stderr}"
+        );
+    }
+}

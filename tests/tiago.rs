@@ -115,6 +115,9 @@ fn tiago_kinematic_calibration() {
     // residuals, plus the approach-direction terms the training file
     // supports (arm_6 first, as the previous-move diagnostic says).
     let r = calibrate(&dir, &train, &valid, &tmp.path().join("all"), &[]);
+    // The clean file has no step (the largest six-parameter step explains
+    // 30 % of the residuals, below the half a set-up change must).
+    assert_eq!(r["step"]["flagged"], false, "{}", r["step"]);
     let chosen4 = approach_terms(&r);
     assert_eq!(chosen4[0], "arm_6_joint", "{chosen4:?}");
     assert_eq!(r["rank"], 42 + chosen4.len());
@@ -155,6 +158,7 @@ fn tiago_kinematic_calibration() {
     assert!((before_v - 4.87).abs() < 0.01, "{before_v}");
     // Defaults (k = 1, approach terms by the t test on the training file):
     // FIGAROH (31 parameters): 1.64 / 3.07 mm.
+    assert_eq!(r["step"]["flagged"], false, "{}", r["step"]);
     let chosen1 = approach_terms(&r);
     assert!(chosen1.contains(&"arm_6_joint".to_string()), "{chosen1:?}");
     let (tr, va) = rms(&r);

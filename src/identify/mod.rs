@@ -15,4 +15,5 @@ pub mod report;
 pub mod select;
 pub mod significance;
 pub mod stats;
+pub mod step;
 pub mod warnings;

@@ -196,6 +196,9 @@ pub struct Report {
     pub selection: Selection,
     /// Which joints got an approach-direction (lost-motion) term, and why.
     pub approach: crate::identify::approach::ApproachSelection,
+    /// The most likely step inside the identification file and whether it
+    /// is one (`None` with too few poses).
+    pub step: Option<crate::identify::step::StepTest>,
     /// Flagged measured points (studentized residual above the threshold).
     pub outliers: Vec<Outlier>,
     /// Studentized-residual threshold of the outlier analysis.
