@@ -418,6 +418,15 @@ fn free_parameters(
         (Vec::new(), sel)
     } else {
         match &opts.approach {
+            // Code 00000 is the registration alone: no model term.
+            ApproachMode::Auto if groups == GroupSet(0) => (
+                Vec::new(),
+                ApproachSelection {
+                    mode: "auto".into(),
+                    reason: "code 00000 fits the registration only".into(),
+                    ..Default::default()
+                },
+            ),
             ApproachMode::Auto => approach::select(model, ident, &free, &opts.gn, sig)?,
             ApproachMode::Off => (
                 Vec::new(),

@@ -66,6 +66,11 @@ fn bad_scenarios_are_refused_before_work() {
             "identify.codes[1]",
         ),
         (
+            "approach neither off nor auto",
+            vec![("[identify]\n", "[identify]\napproach = \"sometimes\"\n")],
+            "identify.approach",
+        ),
+        (
             "code too long",
             vec![("\"00000\", \"00001\",", "\"00000\", \"10000001\",")],
             "identify.codes[1]",
@@ -598,4 +603,70 @@ fn paths_counts_and_threads_are_checked_first() {
     let (ok, _, err) = bench(&["run", &small, "--quiet", "--out", file.to_str().unwrap()]);
     assert!(!ok && err.contains("not a directory"), "{err}");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+}
+
+/// Approach-direction terms in the bench (`scenarios/scara_approach.toml`,
+/// `scara_no_lost_motion.toml`, 4 robots): on the SCARA whose truth has
+/// lost motion (3′ backlash, friction stopping the joints in their dead
+/// bands) every robot's 00011 fit chooses terms and its error falls by
+/// almost half against the bundled scenario's 00011; on the same robot
+/// without lost motion the terms change nothing.
+#[test]
+fn approach_terms_pay_where_the_truth_has_lost_motion() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |name: &str| {
+        let out = tmp.path().join(name);
+        let scenario = root().join(format!("scenarios/{name}.toml"));
+        let (ok, _, stderr) = bench(&[
+            "run",
+            scenario.to_str().unwrap(),
+            "--robots",
+            "4",
+            "--quiet",
+            "--no-plan-cache",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{stderr}");
+        summary(&out)
+    };
+    let row = |s: &serde_json::Value, code: &str| -> (f64, u64) {
+        let r = s["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["code"] == code)
+            .unwrap()
+            .clone();
+        (
+            r["mean_mm"].as_f64().unwrap(),
+            r["rank_min"].as_u64().unwrap(),
+        )
+    };
+    let plain = row(&run("scara"), "00011");
+    let lost = run("scara_approach");
+    let (auto, rank) = row(&lost, "00011");
+    assert!(
+        auto < 0.75 * plain.0,
+        "00011 {auto} mm with terms, {} without",
+        plain.0
+    );
+    assert!(rank > plain.1, "every robot chooses a term: rank {rank}");
+    let (all, _) = row(&lost, "1000011");
+    assert!(
+        (all - auto).abs() < 0.02 * auto,
+        "auto {auto}, all joints {all}"
+    );
+    let none = run("scara_no_lost_motion");
+    let (a0, r0) = row(&none, "00011");
+    let (all0, _) = row(&none, "1000011");
+    assert!(
+        (all0 - a0).abs() < 0.02 * a0,
+        "no lost motion: {a0} vs {all0} mm"
+    );
+    assert_eq!(r0, plain.1, "some robot takes no term");
+    assert!(
+        a0 < 0.2 * plain.0,
+        "the SCARA's 00011 error is its lost motion"
+    );
 }

@@ -72,6 +72,9 @@ pub struct Identify {
     pub significance: f64,
     /// Cross-validation folds.
     pub folds: usize,
+    /// Whether codes without the approach bit choose approach-direction
+    /// terms by the data (`auto`) or take none (`off`, the default).
+    pub approach_auto: bool,
     /// Monte-Carlo robots.
     pub robots: usize,
 }
@@ -165,6 +168,17 @@ pub fn identify(file: &str, i: &IdentifyToml, m: &MonteCarloToml) -> Result<Iden
         MAX_ROBOTS,
         "robots",
     )?;
+    let approach_auto = match i.approach.as_deref() {
+        None | Some("off") => false,
+        Some("auto") => true,
+        Some(v) => {
+            return Err(bad(
+                file,
+                "identify.approach",
+                format!("'{v}' is neither off nor auto"),
+            ));
+        }
+    };
     Ok(Identify {
         codes,
         compensation,
@@ -172,6 +186,7 @@ pub fn identify(file: &str, i: &IdentifyToml, m: &MonteCarloToml) -> Result<Iden
         select,
         significance,
         folds: i.folds.unwrap_or(5),
+        approach_auto,
         robots,
     })
 }

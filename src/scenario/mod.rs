@@ -81,8 +81,13 @@ impl Scenario {
             // The tables use neither: no outlier analysis, no diagnostics.
             outliers: OutlierMode::Off,
             diagnostics: false,
-            // The code decides: approach terms only with its approach bit.
-            approach: crate::identify::approach::ApproachMode::Off,
+            // The code decides (approach terms with its approach bit), or
+            // with `identify.approach = "auto"` the data.
+            approach: if i.approach_auto {
+                crate::identify::approach::ApproachMode::Auto
+            } else {
+                crate::identify::approach::ApproachMode::Off
+            },
             ..CalibrateOptions::default()
         }
     }

@@ -117,6 +117,7 @@ pub struct IdentifyToml {
     pub(crate) select: Option<String>,
     pub(crate) significance: Option<f64>,
     pub(crate) folds: Option<usize>,
+    pub(crate) approach: Option<String>,
 }
 
 /// `[monte_carlo]`.
