@@ -13,6 +13,7 @@ pub mod problem;
 pub mod registration;
 pub mod report;
 pub mod select;
+pub mod sessions;
 pub mod significance;
 pub mod stats;
 pub mod step;
