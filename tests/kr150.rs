@@ -317,3 +317,73 @@ fn a_step_inside_the_file_is_found_at_its_line() {
         );
     }
 }
+
+/// The file with a 5 mm step at line 101, split there into two sessions
+/// (`--data` twice, each its own measuring frame and point): the pooled
+/// calibration verifies within 5 % of the clean file's, where the unsplit
+/// file is off by millimetres.
+#[test]
+fn a_step_split_into_two_sessions_calibrates_as_the_clean_file() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = dir.join("kr150_like.urdf");
+    let src = dir.join("six_axis_200.csv");
+    let mut rdr = csv::Reader::from_path(&src).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let (x, split) = (
+        h.iter().position(|c| c == "x").unwrap(),
+        h.iter().position(|c| c == "split").unwrap(),
+    );
+    let (p1, p2) = (tmp.path().join("s1.csv"), tmp.path().join("s2.csv"));
+    let (mut w1, mut w2) = (
+        csv::Writer::from_path(&p1).unwrap(),
+        csv::Writer::from_path(&p2).unwrap(),
+    );
+    w1.write_record(&h).unwrap();
+    w2.write_record(&h).unwrap();
+    for (i, r) in rdr.records().enumerate() {
+        let mut row: Vec<String> = r.unwrap().iter().map(str::to_string).collect();
+        if i + 2 >= 101 && row[split] == "ident" {
+            row[x] = format!("{:?}", row[x].parse::<f64>().unwrap() + 0.005);
+            w2.write_record(&row).unwrap();
+        } else {
+            w1.write_record(&row).unwrap();
+        }
+    }
+    w1.flush().unwrap();
+    w2.flush().unwrap();
+    let run = |args: &[&str], out: &str| {
+        let out = tmp.path().join(out);
+        let mut a = vec!["calibrate", "--robot", urdf.to_str().unwrap()];
+        a.extend_from_slice(args);
+        a.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let (ok, stdout, stderr) = common::bench(&a);
+        assert!(ok, "{stderr}");
+        eprint!("{stdout}");
+        common::report(&out)
+    };
+    let clean = run(&["--data", src.to_str().unwrap()], "clean");
+    let clean_rms = clean["verification"]["after"]["rms_mm"].as_f64().unwrap();
+    let pooled = run(
+        &[
+            "--data",
+            p1.to_str().unwrap(),
+            "--data",
+            p2.to_str().unwrap(),
+        ],
+        "sessions",
+    );
+    assert_eq!(pooled["sessions"].as_array().unwrap().len(), 2);
+    let rms = pooled["pooled_verification"]["rms_mm"].as_f64().unwrap();
+    assert!(
+        (rms - clean_rms).abs() <= 0.05 * clean_rms,
+        "split: {rms} mm, clean {clean_rms} mm"
+    );
+    // Session 2's frame is session 1's moved by the step (5 mm along x).
+    let b1 = &pooled["sessions"][0]["base_frame"]["xyz"];
+    let b2 = &pooled["sessions"][1]["base_frame"]["xyz"];
+    let dx = b2[0].as_f64().unwrap() - b1[0].as_f64().unwrap();
+    assert!((dx - 0.005).abs() < 1e-4, "step between the frames {dx} m");
+}

@@ -44,6 +44,8 @@ macro_rules! say {
     }};
 }
 
+#[path = "bench/sessions.rs"]
+mod sessions;
 #[path = "bench/verify.rs"]
 mod verify;
 
@@ -732,12 +734,18 @@ fn run_describe(a: &DescribeArgs) -> Result<()> {
 }
 
 #[derive(clap::Args)]
-struct CalibrateArgs {
+pub(crate) struct CalibrateArgs {
     #[command(flatten)]
     robot: RobotArgs,
     /// Measurement CSV (rows with split = verif are verification poses).
+    /// Given several times: one measuring session per file (the robot
+    /// shared, each session with its own measuring frame and points).
+    #[arg(long, required = true)]
+    data: Vec<PathBuf>,
+    /// With several --data: the measured points are the same in every
+    /// session (markers not re-mounted); default: each session its own.
     #[arg(long)]
-    data: PathBuf,
+    shared_points: bool,
     /// Extra verification CSV (all its rows are verification poses).
     #[arg(long)]
     verify: Option<PathBuf>,
@@ -802,7 +810,7 @@ struct CalibrateArgs {
 }
 
 /// The calibration options of the command line, checked before any file is read.
-fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
+pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
     // `--select cv --groups 00001,00101,00111`: a list of bit codes is the
     // set of codes cross-validation chooses among (names stay one group set).
     let code_list: Vec<&str> = a.groups.split(',').map(str::trim).collect();
@@ -883,24 +891,30 @@ fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
         folds: a.folds,
         outliers: OutlierMode::parse(&a.outliers)?,
         outlier_threshold: a.outlier_threshold,
-        source: a.data.display().to_string(),
+        source: a.data[0].display().to_string(),
         ..CalibrateOptions::default()
     };
     Ok(opts)
 }
 
 fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
+    if a.data.len() > 1 {
+        return sessions::run_sessions(a);
+    }
+    if a.shared_points {
+        bail!("--shared-points needs several --data files (sessions)");
+    }
     let mut opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
     let mut poly = a.robot.load()?;
     let names: Vec<String> = poly.joints.iter().map(|j| j.name.clone()).collect();
     opts.approach = ApproachMode::parse(&a.approach, &names).map_err(anyhow::Error::msg)?;
-    let mut data = read_csv(&a.data, &poly, units)?;
+    let mut data = read_csv(&a.data[0], &poly, units)?;
     let keep = a
         .points
         .as_deref()
-        .map(|s| point_selection(s, data.points, &a.data.display().to_string()))
+        .map(|s| point_selection(s, data.points, &a.data[0].display().to_string()))
         .transpose()?;
     if let Some(k) = &keep {
         data.keep_points(k);
@@ -909,7 +923,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let mut verif = data.of(Split::Verif);
     if !a.allow_outside_limits {
         let all: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
-        check_limits(&all, &poly, &a.data.display().to_string())?;
+        check_limits(&all, &poly, &a.data[0].display().to_string())?;
     }
     if let Some(v) = &a.verify {
         let mut vd = read_csv(v, &poly, units)?;
@@ -933,7 +947,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
                 "{}: {} measured points per pose, {} has {}",
                 v.display(),
                 vd.points,
-                a.data.display(),
+                a.data[0].display(),
                 data.points
             );
         }
@@ -942,7 +956,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     match_points(&mut poly, data.points, a)?;
     let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
     let cal = calibrate(model, &ident, &verif, &opts)
-        .with_context(|| format!("calibrating on {}", a.data.display()))?;
+        .with_context(|| format!("calibrating on {}", a.data[0].display()))?;
     let urdf = urdf_source(&a.robot)?;
     let files = render(&cal, urdf.as_ref())?;
     commit(&a.out, &files, &calbench::io::report::CALIBRATE_OUTPUTS)?;
@@ -973,7 +987,7 @@ pub(crate) fn point_selection(s: &str, count: usize, file: &str) -> Result<Vec<u
 
 /// A description with one measured point stands for all the data's points;
 /// otherwise the counts must agree.
-fn match_points(
+pub(crate) fn match_points(
     poly: &mut calbench::model::polygon::Polygon,
     points: usize,
     a: &CalibrateArgs,
@@ -992,7 +1006,7 @@ fn match_points(
                 "{}: the robot describes {} measured points (key 'tool'), {} has {} per pose",
                 a.robot.robot.display(),
                 poly.tools.len(),
-                a.data.display(),
+                a.data[0].display(),
                 points
             );
         }

@@ -17,12 +17,14 @@ use crate::error::{Error, Result};
 use crate::identify::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
 use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
 use crate::identify::registration::register;
+use crate::identify::report::BaseFrame;
 use crate::identify::significance::{Significance, SupportedFit, fit_supported};
 use crate::identify::stats::ErrorStats;
 use crate::model::KinematicModel;
 use crate::model::params::{GroupSet, Param};
 use crate::model::transform::Frame;
 use faer::Mat;
+use serde::Serialize;
 
 /// One session's data and set-up.
 #[derive(Debug, Clone)]
@@ -235,6 +237,110 @@ impl SessionCalibration {
     pub fn gn(&self) -> &GnResult {
         &self.fit.gn
     }
+
+    /// The report, sessions named by `names` (their files).
+    pub fn report(&self, names: &[String]) -> SessionsReport {
+        let params = &self.stack.model.params.params;
+        let gn = &self.fit.gn;
+        let sigma = self.fit.sigma;
+        SessionsReport {
+            version: env!("CARGO_PKG_VERSION").to_string(),
+            robot: self.stack.model.polygon.name.clone(),
+            rank: gn.rank,
+            sigma_hat_mm: sigma * crate::model::params::TCP_SCALE * 1e3,
+            sessions: self
+                .per_session
+                .iter()
+                .enumerate()
+                .map(|(s, (i, v))| {
+                    let (m, ps) = self.stack.session(s, &gn.p);
+                    SessionEntry {
+                        data: names.get(s).cloned().unwrap_or_default(),
+                        identification: *i,
+                        verification: *v,
+                        base_frame: BaseFrame::of(&m.robot_frame(&ps)),
+                    }
+                })
+                .collect(),
+            pooled_verification: self.pooled,
+            parameters: params
+                .iter()
+                .enumerate()
+                .filter(|(i, q)| {
+                    q.registration || self.fit.free.contains(i) || gn.p[*i] != q.nominal
+                })
+                .map(|(i, q)| SessionParameter {
+                    name: q.name.clone(),
+                    nominal: q.nominal,
+                    value: gn.p[i],
+                    std: gn.std_of(i, sigma, q.scale),
+                    identified: gn.identified.contains(&i),
+                })
+                .collect(),
+            unidentifiable: gn
+                .unidentifiable
+                .iter()
+                .map(|&i| params[i].name.clone())
+                .collect(),
+            not_significant: self
+                .fit
+                .not_significant
+                .iter()
+                .map(|&i| params[i].name.clone())
+                .collect(),
+        }
+    }
+}
+
+/// One session in a [`SessionsReport`].
+#[derive(Debug, Clone, Serialize)]
+pub struct SessionEntry {
+    /// Its data file.
+    pub data: String,
+    /// Identification errors after the pooled fit (mm).
+    pub identification: ErrorStats,
+    /// Verification errors (mm), if the session has verification poses.
+    pub verification: Option<ErrorStats>,
+    /// Its measuring frame (the robot frame in the instrument's frame).
+    pub base_frame: BaseFrame,
+}
+
+/// One parameter of a several-session calibration.
+#[derive(Debug, Clone, Serialize)]
+pub struct SessionParameter {
+    /// Name (`s2.base.x`: session 2's copy).
+    pub name: String,
+    /// Nominal value (SI).
+    pub nominal: f64,
+    /// Identified value.
+    pub value: f64,
+    /// Standard deviation, if identified.
+    pub std: Option<f64>,
+    /// Whether identified.
+    pub identified: bool,
+}
+
+/// `report.json` of `bench calibrate` with several `--data` files.
+#[derive(Debug, Clone, Serialize)]
+pub struct SessionsReport {
+    /// calbench version.
+    pub version: String,
+    /// Robot name.
+    pub robot: String,
+    /// Pseudo-rank of the pooled fit.
+    pub rank: usize,
+    /// Noise per coordinate of the pooled fit (mm).
+    pub sigma_hat_mm: f64,
+    /// Per session.
+    pub sessions: Vec<SessionEntry>,
+    /// Every session's verification poses pooled (mm).
+    pub pooled_verification: Option<ErrorStats>,
+    /// The robot's and the sessions' parameters.
+    pub parameters: Vec<SessionParameter>,
+    /// Parameters the rank analysis found dependent.
+    pub unidentifiable: Vec<String>,
+    /// Parameters dropped as not significant.
+    pub not_significant: Vec<String>,
 }
 
 /// Identifies `groups` on every session's identification poses at once

@@ -5,6 +5,7 @@ pub mod dataset_csv;
 pub mod measurements;
 pub mod output_set;
 pub mod report;
+pub mod sessions_report;
 pub mod table;
 pub mod urdf_patch;
 pub mod verify_report;

@@ -1,0 +1,102 @@
+//! `bench calibrate --data a.csv --data b.csv`: one robot measured in
+//! several sessions (`calbench::identify::sessions`).
+
+use super::{CalibrateArgs, calibrate_options, match_points, point_selection};
+use anyhow::{Context, Result, bail};
+use calbench::calibrate::Select;
+use calbench::identify::sessions::{Session, calibrate_sessions};
+use calbench::io::measurements::{Split, Units, check_limits, read_csv};
+use calbench::io::output_set::{check_writable, commit};
+use calbench::io::sessions_report::{SESSIONS_OUTPUTS, render_sessions};
+use calbench::model::KinematicModel;
+
+pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
+    let opts = calibrate_options(a)?;
+    if opts.select == Select::Cv {
+        bail!("--select cv is not available with several --data files (sessions)");
+    }
+    if a.verify.is_some() {
+        bail!(
+            "--verify with several --data files: give each session's verification poses as rows with split = verif in its file"
+        );
+    }
+    let units = Units::parse(&a.length_unit, &a.angle_unit)?;
+    check_writable(&a.out, true)?;
+    let mut poly = a.robot.load()?;
+    let mut sessions = Vec::new();
+    let mut points = None;
+    let names: Vec<String> = a.data.iter().map(|d| d.display().to_string()).collect();
+    for (d, name) in a.data.iter().zip(&names) {
+        let mut m = read_csv(d, &poly, units)?;
+        if let Some(s) = &a.points {
+            m.keep_points(&point_selection(s, m.points, name)?);
+        }
+        match points {
+            None => points = Some(m.points),
+            Some(n) if n != m.points => bail!(
+                "{name}: {} measured points per pose, {} has {n}",
+                m.points,
+                names[0]
+            ),
+            _ => {}
+        }
+        if !a.allow_outside_limits {
+            let all: Vec<_> = m.rows.iter().map(|r| r.1.clone()).collect();
+            check_limits(&all, &poly, name)?;
+        }
+        sessions.push(Session {
+            ident: m.of(Split::Ident),
+            verif: m.of(Split::Verif),
+        });
+    }
+    match_points(&mut poly, points.unwrap_or(1), a)?;
+    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
+    let sig = match opts.select {
+        Select::Rank => calbench::identify::significance::Significance {
+            k: 0.0,
+            ..opts.significance
+        },
+        _ => opts.significance,
+    };
+    let cal = calibrate_sessions(
+        &model,
+        &sessions,
+        !a.shared_points,
+        opts.groups,
+        &opts.gn,
+        &sig,
+    )
+    .with_context(|| format!("calibrating on {} sessions", sessions.len()))?;
+    let report = cal.report(&names);
+    let files = render_sessions(&cal, &report, &opts.groups.code())?;
+    commit(&a.out, &files, &SESSIONS_OUTPUTS)?;
+    out!(
+        "{}: code {} on {} sessions — rank {}, noise {:.4} mm",
+        report.robot,
+        opts.groups.code(),
+        report.sessions.len(),
+        report.rank,
+        report.sigma_hat_mm
+    );
+    for (k, s) in report.sessions.iter().enumerate() {
+        let v = s.verification.map_or(String::new(), |v| {
+            format!(", verification RMS {:.4} mm ({} poses)", v.rms_mm, v.poses)
+        });
+        out!(
+            "session {} ({}): identification RMS {:.4} mm ({} poses){v}",
+            k + 1,
+            s.data,
+            s.identification.rms_mm,
+            s.identification.poses
+        );
+    }
+    if let Some(v) = report.pooled_verification {
+        out!(
+            "verification, sessions pooled: RMS {:.4} mm, max {:.4}",
+            v.rms_mm,
+            v.max_mm
+        );
+    }
+    out!("wrote {}", a.out.display());
+    Ok(())
+}
