@@ -92,13 +92,25 @@ impl Shard {
                     "SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"
                 ))
             })?;
-            return Self::new(index, count, "slurm").map(Some);
+            return Self::new(index, count, "slurm")
+                .map_err(|_| {
+                    option(format!(
+                        "shard {index} of {count} from the environment (SLURM_ARRAY_TASK_ID={id}, SLURM_ARRAY_TASK_MIN={min}, SLURM_ARRAY_TASK_COUNT={count}): the task index must be below the count"
+                    ))
+                })
+                .map(Some);
         }
         if let Some(index) = num("JOB_COMPLETION_INDEX")? {
             let count = shards.ok_or_else(|| {
                 option("JOB_COMPLETION_INDEX is set (a Kubernetes Indexed Job): give the job's completions as --shards N".into())
             })?;
-            return Self::new(index, count, "kubernetes").map(Some);
+            return Self::new(index, count, "kubernetes")
+                .map_err(|_| {
+                    option(format!(
+                        "shard {index} of {count} (JOB_COMPLETION_INDEX={index}, --shards {count}): the index must be below the count"
+                    ))
+                })
+                .map(Some);
         }
         Ok(None)
     }
@@ -174,6 +186,21 @@ mod tests {
             None,
         );
         assert!(stepped.unwrap_err().to_string().contains("not consecutive"));
+        // An index out of range names the variables it came from.
+        let out = Shard::from_env(
+            env(&[
+                ("SLURM_ARRAY_TASK_ID", "7"),
+                ("SLURM_ARRAY_TASK_MIN", "0"),
+                ("SLURM_ARRAY_TASK_COUNT", "2"),
+            ]),
+            None,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            out.contains("SLURM_ARRAY_TASK_ID=7, SLURM_ARRAY_TASK_MIN=0, SLURM_ARRAY_TASK_COUNT=2"),
+            "{out}"
+        );
         let partial = Shard::from_env(env(&[("SLURM_ARRAY_TASK_ID", "2")]), None);
         assert!(
             partial
@@ -191,7 +218,11 @@ mod tests {
         assert_eq!((s.index, s.count, s.source.as_str()), (3, 5, "kubernetes"));
         let e = Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "3")]), None).unwrap_err();
         assert!(e.to_string().contains("--shards"));
-        assert!(Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "5")]), Some(5)).is_err());
+        let e = Shard::from_env(env(&[("JOB_COMPLETION_INDEX", "5")]), Some(5)).unwrap_err();
+        assert!(
+            e.to_string().contains("JOB_COMPLETION_INDEX=5, --shards 5"),
+            "{e}"
+        );
         assert_eq!(Shard::from_env(env(&[]), Some(5)).unwrap(), None);
     }
 }
