@@ -4,8 +4,9 @@
 use crate::error::{Error, Result};
 use crate::identify::approach::{self, ApproachMode, ApproachSelection};
 use crate::identify::diagnostics::{Diagnostics, diagnose};
-use crate::identify::fit::{Fit, fit_free};
+use crate::identify::fit::{Fit, fit_free, fit_free_map};
 use crate::identify::gauss_newton::{GnOptions, GnResult};
+use crate::identify::map::MapSummary;
 use crate::identify::outliers::{Outlier, OutlierMode, flag, studentized, without};
 use crate::identify::plausibility;
 use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
@@ -30,6 +31,9 @@ pub enum Select {
     Significance,
     /// Cross-validated choice among group codes and significance factors.
     Cv,
+    /// Prior-informed identification, the prior's weight from the evidence
+    /// ([`crate::identify::map`]).
+    Map,
 }
 
 impl Select {
@@ -39,8 +43,9 @@ impl Select {
             "rank" => Ok(Select::Rank),
             "significance" => Ok(Select::Significance),
             "cv" => Ok(Select::Cv),
+            "map" => Ok(Select::Map),
             _ => Err(Error::Option(format!(
-                "selection '{s}': expected rank, significance or cv"
+                "selection '{s}': expected rank, significance, cv or map"
             ))),
         }
     }
@@ -50,6 +55,7 @@ impl Select {
             Select::Rank => "rank",
             Select::Significance => "significance",
             Select::Cv => "cv",
+            Select::Map => "map",
         }
     }
 }
@@ -217,6 +223,16 @@ fn choose(
                 candidates: Vec::new(),
             },
         ),
+        Select::Map => (
+            opts.groups,
+            Significance { k: 0.0, ..sig },
+            Selection {
+                method: "map".into(),
+                chosen: format!("{} map", opts.groups.code()),
+                reason: "prior-informed identification: every identifiable parameter has a prior of standard deviation δ/√α on its correction (δ its plausible size), registration flat; α and the noise from the evidence of the identification data".into(),
+                candidates: Vec::new(),
+            },
+        ),
         Select::Cv => {
             let cv = CvOptions {
                 folds: opts.folds,
@@ -312,6 +328,8 @@ fn previous_poses(
 
 /// A calibration's fit before its report.
 struct Fitted {
+    /// The MAP summary and its noise (scale units), with `--select map`.
+    map: Option<(MapSummary, f64)>,
     groups: GroupSet,
     sig: Significance,
     selection: Selection,
@@ -341,7 +359,13 @@ fn fit_checked(
         0.0
     };
     let (free, approach) = free_parameters(model, ident, groups, &sig, opts)?;
-    let f = fit_free(model, ident, &free, &opts.gn, &sig)?;
+    let (f, map) = if opts.select == Select::Map {
+        let (f, m) = fit_free_map(model, ident, &free, &opts.gn, &sig.plausible)?;
+        let summary = m.summary(&f.model.params.params, &sig.plausible);
+        (f, Some((summary, m.sigma)))
+    } else {
+        (fit_free(model, ident, &free, &opts.gn, &sig)?, None)
+    };
     let registration_ms = f.registration_ms;
     let rank_analysis_ms = f.supported.rank_analysis_ms;
     let iterations_ms = f.identification_ms - rank_analysis_ms;
@@ -371,9 +395,16 @@ fn fit_checked(
     plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)
         .map_err(with_step)?;
     let t1 = Instant::now();
-    let (f, used, outliers) = fit_with_outliers(f, model, ident, &free, &sig, opts)?;
+    // The MAP fit's QR holds the prior rows: the leverage-based outlier
+    // analysis does not apply to it.
+    let (f, used, outliers) = if map.is_some() {
+        (f, ident.to_vec(), Vec::new())
+    } else {
+        fit_with_outliers(f, model, ident, &free, &sig, opts)?
+    };
     let outliers_ms = t1.elapsed().as_secs_f64() * 1e3;
     Ok(Fitted {
+        map,
         groups,
         sig,
         selection,
@@ -485,6 +516,7 @@ pub fn calibrate(
 ) -> Result<Calibration> {
     check_inputs(&model, ident, verif, opts.groups)?;
     let Fitted {
+        map,
         groups,
         sig,
         selection,
@@ -504,7 +536,9 @@ pub fn calibrate(
     let pv = CalibrationProblem::new(&model, verif);
 
     // Covariance of the identified parameters in scaled units.
-    let sigma_fit = sigma_hat(&gn); // µm per coordinate
+    // µm per coordinate (the MAP fit's residuals include its prior rows: its
+    // own noise estimate).
+    let sigma_fit = map.as_ref().map_or_else(|| sigma_hat(&gn), |m| m.1);
     let sigma = sig.sigma.unwrap_or(sigma_fit);
     let (std, correlations) = covariance(&model, &gn, sigma, opts.correlation_threshold);
     let condition_number = condition(&gn)?;
@@ -569,6 +603,7 @@ pub fn calibrate(
         selection,
         approach,
         step,
+        map: map.map(|m| m.0),
         outliers,
         outlier_threshold: opts.outlier_threshold,
         diagnostics,

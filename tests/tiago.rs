@@ -164,6 +164,20 @@ fn tiago_kinematic_calibration() {
     let (tr, va) = rms(&r);
     assert!(tr <= 1.0, "training RMS {tr} mm");
     assert!(va <= 2.6, "validation RMS {va} mm");
+    // The prior-informed fit (--select map, the prior's weight from the
+    // evidence of the training file) validates worse than the default here
+    // (3.154 mm): it is not the default.
+    let rm = calibrate(
+        &dir,
+        &train,
+        &valid,
+        &tmp.path().join("m1map"),
+        &["--points", "1", "--select", "map"],
+    );
+    let (_, vam) = rms(&rm);
+    assert!(rm["map"]["alpha"].as_f64().unwrap() > 0.0);
+    assert!(!rm["map"]["parameters"].as_array().unwrap().is_empty());
+    assert!(vam > va && vam < 3.2, "map: validation {vam} mm");
     // `--points 1` is the file cut to marker 1.
     let (t1, v1) = (tmp.path().join("t1.csv"), tmp.path().join("v1.csv"));
     one_marker(&train, 1, &t1);

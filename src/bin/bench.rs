@@ -762,7 +762,8 @@ pub(crate) struct CalibrateArgs {
     #[arg(long, default_value_t = GnOptions::default().rank_tolerance)]
     rank_tolerance: f64,
     /// Model selection: rank (numerical only), significance (statistically
-    /// supported rank) or cv (cross-validated choice of groups and k).
+    /// supported rank), cv (cross-validated choice of groups and k) or map
+    /// (prior-informed, the prior's weight from the evidence).
     #[arg(long, default_value = "significance")]
     select: String,
     /// Significance factor k of `--select significance`: keep a parameter if

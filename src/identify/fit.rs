@@ -6,9 +6,10 @@
 
 use crate::error::Result;
 use crate::identify::gauss_newton::{GnOptions, GnResult, identify};
+use crate::identify::map::{MapFit, fit_map};
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::identify::registration::register;
-use crate::identify::significance::{Significance, SupportedFit, fit_supported};
+use crate::identify::significance::{Plausible, Significance, SupportedFit, fit_supported};
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 
@@ -65,6 +66,42 @@ pub fn fit(
     sig: &Significance,
 ) -> Result<Fit> {
     fit_free(model, ident, &model.params.selected(groups), gn, sig)
+}
+
+/// [`fit_free`] with the prior-informed identification
+/// ([`crate::identify::map`]) in place of the significance rule.
+pub fn fit_free_map(
+    model: &KinematicModel,
+    ident: &[Observation],
+    free: &[usize],
+    gn: &GnOptions,
+    plausible: &Plausible,
+) -> Result<(Fit, MapFit)> {
+    let t0 = std::time::Instant::now();
+    let (model, before) = register_before(model, ident, gn)?;
+    let t1 = std::time::Instant::now();
+    let pi = CalibrationProblem::new(&model, ident);
+    let map = fit_map(&pi, &before.p, free, &model.params.params, gn, plausible)?;
+    let supported = SupportedFit {
+        rank_analysis_ms: map.gn.rank_analysis_ms,
+        gn: map.gn.clone(),
+        sigma: map.sigma,
+        sigma_estimated: true,
+        not_significant: Vec::new(),
+        free: free.to_vec(),
+        fits: map.iterations,
+    };
+    Ok((
+        Fit {
+            model,
+            before,
+            supported,
+            free: free.to_vec(),
+            registration_ms: (t1 - t0).as_secs_f64() * 1e3,
+            identification_ms: t1.elapsed().as_secs_f64() * 1e3,
+        },
+        map,
+    ))
 }
 
 /// Registers `model` on `ident` and identifies the parameters `free` (which

@@ -6,6 +6,7 @@ pub mod diagnostics;
 pub mod fit;
 pub mod gauss_newton;
 pub mod hfti;
+pub mod map;
 pub mod observability;
 pub mod outliers;
 pub mod plausibility;

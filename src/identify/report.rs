@@ -196,6 +196,8 @@ pub struct Report {
     pub selection: Selection,
     /// Which joints got an approach-direction (lost-motion) term, and why.
     pub approach: crate::identify::approach::ApproachSelection,
+    /// The prior's weight and the determined parameters, with `--select map`.
+    pub map: Option<crate::identify::map::MapSummary>,
     /// The most likely step inside the identification file and whether it
     /// is one (`None` with too few poses).
     pub step: Option<crate::identify::step::StepTest>,

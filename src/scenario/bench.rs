@@ -148,7 +148,7 @@ pub fn identify(file: &str, i: &IdentifyToml, m: &MonteCarloToml) -> Result<Iden
             bad(
                 file,
                 "identify.select",
-                format!("'{v}' is not rank, significance or cv"),
+                format!("'{v}' is not rank, significance, cv or map"),
             )
         })?,
         None => Select::Significance,

@@ -12,8 +12,11 @@ use calbench::model::KinematicModel;
 
 pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
     let opts = calibrate_options(a)?;
-    if opts.select == Select::Cv {
-        bail!("--select cv is not available with several --data files (sessions)");
+    if matches!(opts.select, Select::Cv | Select::Map) {
+        bail!(
+            "--select {} is not available with several --data files (sessions)",
+            opts.select.name()
+        );
     }
     if a.verify.is_some() {
         bail!(
