@@ -177,3 +177,77 @@ fn scenario_errors_and_tracker() {
     let (ok, out, e) = run("tracker.toml", &tracker);
     assert!(ok && out.contains("3 poses measured"), "{e}");
 }
+
+/// `--session`: session 1 is the default output; a later session is the
+/// same robot measured anew (other poses and noise), and pooling three
+/// sessions verifies them better than their own poses do, on average over
+/// the sessions (kinematic code: not every session — 11 of 12 over 4 robots
+/// in `results/sim/sessions.md`, where robot 0's session 3 is the
+/// exception); session 0 is refused.
+#[test]
+fn sessions_of_one_robot() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = scenario();
+    let sim = |session: &str, out: &std::path::Path| {
+        common::bench(&[
+            "simulate",
+            sc.to_str().unwrap(),
+            "--poses",
+            "40",
+            "--verif",
+            "100",
+            "--session",
+            session,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let files: Vec<PathBuf> = (1..=3)
+        .map(|s| tmp.path().join(format!("s{s}.csv")))
+        .collect();
+    for (s, f) in files.iter().enumerate() {
+        let (ok, _, stderr) = sim(&(s + 1).to_string(), f);
+        assert!(ok, "{stderr}");
+    }
+    let default = tmp.path().join("default.csv");
+    let (ok, _, stderr) = sim("1", &default);
+    assert!(ok, "{stderr}");
+    let read = |p: &PathBuf| std::fs::read_to_string(p).unwrap();
+    assert_eq!(read(&files[0]), read(&default));
+    assert_ne!(read(&files[0]), read(&files[1]));
+    let (ok, _, stderr) = sim("0", &tmp.path().join("zero.csv"));
+    assert!(!ok && stderr.contains("sessions count from 1"), "{stderr}");
+
+    let robot = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
+    let calibrate = |data: &[&PathBuf], out: &str| {
+        let out = tmp.path().join(out);
+        let mut args = vec![
+            "calibrate",
+            "--robot",
+            robot.to_str().unwrap(),
+            "--approach",
+            "off",
+        ];
+        for d in data {
+            args.extend_from_slice(&["--data", d.to_str().unwrap()]);
+        }
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let (ok, _, stderr) = common::bench(&args);
+        assert!(ok, "{stderr}");
+        common::report(&out)
+    };
+    let pooled = calibrate(&[&files[0], &files[1], &files[2]], "pooled");
+    let (mut a, mut p) = (0.0, 0.0);
+    for (s, f) in files.iter().enumerate() {
+        let alone = calibrate(&[f], &format!("alone{s}"));
+        a += alone["verification"]["after"]["rms_mm"].as_f64().unwrap() / 3.0;
+        p += pooled["sessions"][s]["verification"]["rms_mm"]
+            .as_f64()
+            .unwrap()
+            / 3.0;
+    }
+    assert!(
+        p < 0.98 * a,
+        "pooled {p} mm, alone {a} mm (means over the sessions)"
+    );
+}

@@ -614,6 +614,10 @@ struct SimulateArgs {
     /// Which Monte-Carlo robot of the seed to simulate.
     #[arg(long, default_value_t = 0)]
     robot: u64,
+    /// Measuring session (1-based): the same robot, the instrument set up
+    /// anew, other poses and noise (for `bench calibrate --data` per session).
+    #[arg(long, default_value_t = 1)]
+    session: u32,
     /// Seed (default: the scenario's `seed`).
     #[arg(long)]
     seed: Option<u64>,
@@ -637,7 +641,12 @@ fn run_simulate(a: &SimulateArgs) -> Result<()> {
         sc.cell.seed = seed;
     }
     check_writable(&a.out, false)?;
-    let d = calbench::cell::dataset::simulate(&sc.cell, &sc.model, a.robot, a.poses, a.verif)?;
+    if a.session == 0 {
+        bail!("--session 0: sessions count from 1");
+    }
+    let d = calbench::cell::dataset::simulate_session(
+        &sc.cell, &sc.model, a.robot, a.poses, a.verif, a.session,
+    )?;
     for m in &d.dropped {
         say!("warning: {m}: not used as a measurement");
     }

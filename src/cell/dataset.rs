@@ -31,11 +31,30 @@ pub fn simulate(
     poses: usize,
     verif: usize,
 ) -> Result<Dataset> {
+    simulate_session(spec, model, robot, poses, verif, 1)
+}
+
+/// [`simulate`] of measuring session `session` (1-based): the same robot,
+/// the instrument set up anew ([`Cell::for_session`]) and other poses
+/// (stream `poses.s<k>`); session 1 is [`simulate`].
+pub fn simulate_session(
+    spec: &CellSpec,
+    model: &KinematicModel,
+    robot: u64,
+    poses: usize,
+    verif: usize,
+    session: u32,
+) -> Result<Dataset> {
     let total = poses.checked_add(verif).ok_or_else(|| {
         Error::Simulation(format!("{poses} + {verif} poses overflow the pose count"))
     })?;
-    let mut cell = Cell::new(spec, robot)?;
-    let mut rng = seeds::rng(spec.seed, robot, "poses");
+    let mut cell = Cell::for_session(spec, robot, session)?;
+    let purpose = if session <= 1 {
+        "poses".to_string()
+    } else {
+        format!("poses.s{session}")
+    };
+    let mut rng = seeds::rng(spec.seed, robot, &purpose);
     let mut out = Dataset {
         identification: Vec::new(),
         verification: Vec::new(),

@@ -59,6 +59,11 @@ impl CellSpec {
         Campaign::new(&self.measurement, self.seed, robot, self.radii())
     }
 
+    /// The measuring campaign of `robot`'s session `session` (1-based).
+    pub fn campaign_of_session(&self, robot: u64, session: u32) -> Campaign {
+        Campaign::for_session(&self.measurement, self.seed, robot, self.radii(), session)
+    }
+
     /// Motor values rounded to whole encoder counts (the servo holds
     /// counts); unchanged without an encoder resolution.
     pub fn quantised(&self, h: &[f64]) -> Vec<f64> {
@@ -106,6 +111,18 @@ impl<'a> Cell<'a> {
     /// (seed, index, `measure.noise`).
     pub fn new(spec: &'a CellSpec, index: u64) -> Result<Cell<'a>> {
         Cell::with_noise(spec, index, "measure.noise")
+    }
+
+    /// Robot `index` measured in session `session` (1-based): session 1 is
+    /// [`Cell::new`]; a later one has the instrument set up anew and its own
+    /// noise stream (`measure.noise.s<k>`). The robot is the same.
+    pub fn for_session(spec: &'a CellSpec, index: u64, session: u32) -> Result<Cell<'a>> {
+        if session <= 1 {
+            return Cell::new(spec, index);
+        }
+        let mut c = Cell::with_noise(spec, index, &format!("measure.noise.s{session}"))?;
+        c.campaign = spec.campaign_of_session(index, session);
+        Ok(c)
     }
 
     /// [`Cell::new`] with the measurement noise from stream `purpose`.

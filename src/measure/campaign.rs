@@ -60,7 +60,24 @@ fn yaw_matrix(yaw: f64) -> nalgebra::Matrix3<f64> {
 /// differ from the surveyed ones by the set-up error, drawn once from the
 /// stream (seed, robot, `measure.setup`).
 pub fn theodolites(m: &MeasurementSpec, seed: u64, robot: u64) -> TheodoliteSystem {
-    let mut rng = seeds::rng(seed, robot, "measure.setup");
+    theodolites_set_up(m, seed, robot, 1)
+}
+
+/// [`theodolites`] as set up for measuring session `session` (1-based):
+/// session 1 draws from stream `measure.setup`, session `k > 1` from
+/// `measure.setup.s<k>` (the stations surveyed anew).
+pub fn theodolites_set_up(
+    m: &MeasurementSpec,
+    seed: u64,
+    robot: u64,
+    session: u32,
+) -> TheodoliteSystem {
+    let purpose = if session <= 1 {
+        "measure.setup".to_string()
+    } else {
+        format!("measure.setup.s{session}")
+    };
+    let mut rng = seeds::rng(seed, robot, &purpose);
     let nl = Normal::new(0.0, m.setup_error.max(1e-300)).ok();
     let na = Normal::new(0.0, m.setup_error_angle.max(1e-300)).ok();
     let stations = m
@@ -102,8 +119,20 @@ impl Campaign {
     /// The campaign of robot `robot` of a run with seed `seed`; `radii` are
     /// the links' capsule radii (`body.radius`, else the scenario's).
     pub fn new(m: &MeasurementSpec, seed: u64, robot: u64, radii: Vec<f64>) -> Campaign {
+        Campaign::for_session(m, seed, robot, radii, 1)
+    }
+
+    /// [`Campaign::new`] for measuring session `session` (1-based; the
+    /// instrument set up anew for every session).
+    pub fn for_session(
+        m: &MeasurementSpec,
+        seed: u64,
+        robot: u64,
+        radii: Vec<f64>,
+        session: u32,
+    ) -> Campaign {
         Campaign {
-            system: theodolites(m, seed, robot),
+            system: theodolites_set_up(m, seed, robot, session),
             tracker: m.tracker.as_ref().map(|t| LaserTracker {
                 position: t.position,
                 rotation: yaw_matrix(t.yaw),
