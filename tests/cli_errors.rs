@@ -300,14 +300,24 @@ fn bad_model_selection_options() {
     let d = t.path();
     let robot = write(d, "r.toml", ROBOT);
     let data = write(d, "good.csv", &good_csv(40));
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 11] = [
+        (&["--approach", "j9"], "--approach 'j9': no joint 'j9'"),
+        (
+            &["--points", "2"],
+            "has 1 measured points per pose, no point 2",
+        ),
+        (&["--points", "0"], "'0' is not a point number"),
+        (
+            &["--shared-points"],
+            "--shared-points needs several --data files",
+        ),
         (
             &["--groups", "00001,00101"],
             "several codes need --select cv",
         ),
         (
             &["--select", "magic"],
-            "selection 'magic': expected rank, significance or cv",
+            "selection 'magic': expected rank, significance, cv or map",
         ),
         (
             &["--outliers", "maybe"],
