@@ -333,4 +333,34 @@ fn check_flags_a_moved_cell_and_update_rewrites_the_baseline() {
         s(&tmp.path().join("none.json")),
     ]);
     assert!(!ok && err.contains("none.json"), "{err}");
+    // Exit codes: 1 a regression, 2 an error (a missing file, another
+    // scenario unless allowed).
+    let code = |args: &[&str]| common::command().args(args).output().unwrap().status.code();
+    assert_eq!(code(&["check", s(&out), "--baseline", s(&lower)]), Some(1));
+    assert_eq!(
+        code(&[
+            "check",
+            s(&out),
+            "--baseline",
+            s(&tmp.path().join("none.json"))
+        ]),
+        Some(2)
+    );
+    let other = tmp.path().join("other.json");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["scenario"] = serde_json::json!("another");
+    std::fs::write(&other, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let (ok, _, err) = bench(&["check", s(&out), "--baseline", s(&other)]);
+    assert!(!ok && err.contains("another scenario"), "{err}");
+    assert_eq!(code(&["check", s(&out), "--baseline", s(&other)]), Some(2));
+    assert_eq!(
+        code(&[
+            "check",
+            s(&out),
+            "--baseline",
+            s(&other),
+            "--allow-other-scenario"
+        ]),
+        Some(0)
+    );
 }

@@ -82,8 +82,10 @@ enum Command {
     /// Merge the shards of a run (`bench run --shard I/N`) into the outputs
     /// of the single-process run.
     Merge(MergeArgs),
-    /// Compare a run's summary.json with a baseline: exit 0 if no cell moved
-    /// beyond its allowance, 1 if one did (a Markdown diff table on stdout).
+    /// Compare a run's summary.json with a baseline (a Markdown diff table
+    /// on stdout). Exit 0: no cell moved beyond its allowance; 1: a
+    /// regression; 2: an error (bad input, a missing or unreadable file, a
+    /// baseline of another scenario without --allow-other-scenario).
     Check(CheckArgs),
 }
 
@@ -108,6 +110,10 @@ struct CheckArgs {
     /// Rewrite the baseline with the run's summary (after printing the diff).
     #[arg(long)]
     update: bool,
+    /// Compare with a baseline of another scenario (its `scenario` name
+    /// differs) instead of refusing.
+    #[arg(long)]
+    allow_other_scenario: bool,
 }
 
 fn read_summary(p: &std::path::Path) -> Result<(PathBuf, serde_json::Value)> {
@@ -131,6 +137,15 @@ fn run_check(a: &CheckArgs) -> Result<bool> {
     }
     let (rfile, run) = read_summary(&a.run)?;
     let (bfile, base) = read_summary(&a.baseline)?;
+    if run.get("scenario") != base.get("scenario") && !a.allow_other_scenario {
+        bail!(
+            "{} is a run of scenario {}, the baseline {} of {}: another scenario (--allow-other-scenario compares anyway)",
+            rfile.display(),
+            run.get("scenario").unwrap_or(&serde_json::Value::Null),
+            bfile.display(),
+            base.get("scenario").unwrap_or(&serde_json::Value::Null)
+        );
+    }
     let o = check(
         &run,
         &base,
@@ -1130,10 +1145,14 @@ fn main() {
         Command::Describe(a) => run_describe(a),
         Command::Simulate(a) => run_simulate(a),
         Command::Merge(a) => run_merge(a),
+        // Exit 1 is a regression; an error is 2, so that CI can tell them apart.
         Command::Check(a) => match run_check(a) {
             Ok(true) => Ok(()),
             Ok(false) => std::process::exit(1),
-            Err(e) => Err(e),
+            Err(e) => {
+                say!("error: {e:#}");
+                std::process::exit(2);
+            }
         },
     };
     if let Err(e) = result {
