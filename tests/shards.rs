@@ -197,6 +197,42 @@ fn shards_that_are_not_one_whole_run_are_refused() {
         let (_, _, err) = bench(&["merge", s(&dirs[0]), s(&dirs[1]), s(&dirs[2]), s(d)]);
         assert!(err.contains(&format!("{}", d.display())), "{what}: {err}");
     }
+    // A shard's rows edited after the run (still valid JSON: one value
+    // × 1.5) are refused, naming the shard; the untouched shards merge.
+    let rows = dirs[2].join("robots.jsonl");
+    let text = std::fs::read_to_string(&rows).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let mut v: serde_json::Value = serde_json::from_str(&lines[0]).unwrap();
+    let x = v["rows"][1]["norms_mm"][0].as_f64().unwrap();
+    v["rows"][1]["norms_mm"][0] = serde_json::json!(1.5 * x);
+    lines[0] = serde_json::to_string(&v).unwrap();
+    std::fs::write(&rows, lines.join("\n") + "\n").unwrap();
+    let (ok, _, err) = bench(&[
+        "merge",
+        s(&dirs[0]),
+        s(&dirs[1]),
+        s(&dirs[2]),
+        s(&dirs[3]),
+        "--out",
+        s(&bad),
+    ]);
+    assert!(
+        !ok && err.contains("was changed after the shard ran"),
+        "{err}"
+    );
+    assert!(err.contains(&dirs[2].display().to_string()), "{err}");
+    assert!(!bad.exists());
+    std::fs::write(&rows, text).unwrap();
+    let (ok, _, err) = bench(&[
+        "merge",
+        s(&dirs[0]),
+        s(&dirs[1]),
+        s(&dirs[2]),
+        s(&dirs[3]),
+        "--out",
+        s(&bad),
+    ]);
+    assert!(ok, "{err}");
 }
 
 #[test]

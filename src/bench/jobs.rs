@@ -167,6 +167,7 @@ fn write(
             planning,
             threads: o.threads,
             wall_s: wall,
+            robots_sha256: None, // set by write_shard
         };
         write_shard(&job.out, &manifest, &done, &job.extra)?;
         Done::Shard(Box::new(manifest))

@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::io::output_set::commit;
 use crate::plan::sets::PoseSets;
 use crate::scenario::Scenario;
+use crate::scenario::sha256_hex;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -131,6 +132,10 @@ pub struct Manifest {
     pub threads: usize,
     /// Wall time of the shard (s).
     pub wall_s: f64,
+    /// SHA-256 of the shard's `robots.jsonl`, written with it; `bench merge`
+    /// refuses a shard whose rows no longer match (`None`: an older shard).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robots_sha256: Option<String>,
 }
 
 impl Manifest {
@@ -152,8 +157,12 @@ pub fn write_shard(
     for r in robots {
         let _ = writeln!(lines, "{}", line(r)?);
     }
+    let manifest = Manifest {
+        robots_sha256: Some(sha256_hex(&[lines.as_bytes()])),
+        ..manifest.clone()
+    };
     let mut files = vec![
-        (MANIFEST.to_string(), crate::bench::run::json(manifest)?),
+        (MANIFEST.to_string(), crate::bench::run::json(&manifest)?),
         (ROBOTS.to_string(), lines),
     ];
     files.extend(extra.iter().cloned());
@@ -182,6 +191,14 @@ pub fn read_shard(dir: &Path) -> Result<(Manifest, Vec<RobotResult>)> {
     let rpath = dir.join(ROBOTS);
     let text =
         std::fs::read_to_string(&rpath).map_err(|e| Error::io(rpath.display().to_string(), e))?;
+    if let Some(want) = &manifest.robots_sha256
+        && sha256_hex(&[text.as_bytes()]) != *want
+    {
+        return Err(Error::run(
+            rpath.display(),
+            "was changed after the shard ran: its SHA-256 differs from the one in manifest.json (re-run this shard)".to_string(),
+        ));
+    }
     let mut robots = Vec::new();
     for (k, l) in text.lines().enumerate() {
         let r: RobotResult = serde_json::from_str(l).map_err(|e| Error::Data {

@@ -11,7 +11,9 @@
 //! selection, the count, and the path, size and modification time of the
 //! running binary (a rebuilt binary never reads an older one's plans).
 //! Entries are written to a temporary name and renamed; an unreadable or
-//! mismatching entry is reported on stderr and recomputed.
+//! mismatching entry, or one whose content no longer matches its SHA-256
+//! checksum (edited to other valid indices), is reported on stderr and
+//! recomputed.
 
 use crate::error::Result;
 use crate::scenario::{Scenario, Selection};
@@ -22,7 +24,7 @@ use std::sync::RwLock;
 static DIR: RwLock<Option<PathBuf>> = RwLock::new(None);
 
 /// Format of an entry; part of the key.
-const FORMAT: &str = "calbench plan cache 1";
+const FORMAT: &str = "calbench plan cache 2";
 
 /// Turns the cache on in `dir` (created when first written), or off.
 pub fn enable(dir: Option<PathBuf>) {
@@ -49,7 +51,8 @@ pub fn dir() -> Option<PathBuf> {
     DIR.read().unwrap_or_else(|e| e.into_inner()).clone()
 }
 
-/// An entry: the selected pool indices of one scenario, selection and count.
+/// An entry: the selected pool indices of one scenario, selection and
+/// count, with the SHA-256 of its content ([`checksum`]).
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Entry {
     key: String,
@@ -57,6 +60,19 @@ struct Entry {
     count: usize,
     pool: usize,
     chosen: Vec<usize>,
+    checksum: String,
+}
+
+/// SHA-256 of an entry's key, count, pool and chosen indices: an entry
+/// edited to other valid indices no longer matches it.
+fn checksum(key: &str, count: usize, pool: usize, chosen: &[usize]) -> String {
+    let idx: Vec<String> = chosen.iter().map(|c| c.to_string()).collect();
+    crate::scenario::sha256_hex(&[
+        key.as_bytes(),
+        count.to_string().as_bytes(),
+        pool.to_string().as_bytes(),
+        idx.join(",").as_bytes(),
+    ])
 }
 
 /// The running binary's identity (path, size, modification time), if it
@@ -117,6 +133,7 @@ pub fn selection(
     }
     let chosen = compute()?;
     let entry = Entry {
+        checksum: checksum(&key, count, pool, &chosen),
         key,
         scenario: sc.name.clone(),
         count,
@@ -143,6 +160,9 @@ fn read(
     let e: Entry = serde_json::from_str(&text).map_err(|e| format!("unreadable ({e})"))?;
     if e.key != key || e.count != count || e.pool != pool || e.chosen.len() != count {
         return Err("it is not this selection's entry".into());
+    }
+    if e.checksum != checksum(&e.key, e.count, e.pool, &e.chosen) {
+        return Err("its checksum does not match its content (edited or damaged)".into());
     }
     let mut seen = vec![false; pool];
     for &c in &e.chosen {
@@ -207,14 +227,26 @@ mod tests {
             count: 3,
             pool: 5,
             chosen: vec![4, 0, 2],
+            checksum: checksum("k", 3, 5, &[4, 0, 2]),
         };
         write(&dir, &path, &e).unwrap();
         assert_eq!(read(&path, "k", 3, 5).unwrap(), vec![4, 0, 2]);
         assert!(read(&path, "other", 3, 5).is_err());
         assert!(read(&path, "k", 3, 4).is_err());
+        // Edited to other valid indices: the checksum tells.
+        let edited = Entry {
+            chosen: vec![1, 0, 2],
+            checksum: e.checksum.clone(),
+            key: e.key.clone(),
+            scenario: e.scenario.clone(),
+            ..e
+        };
+        write(&dir, &path, &edited).unwrap();
+        assert!(read(&path, "k", 3, 5).unwrap_err().contains("checksum"));
         let bad = Entry {
             chosen: vec![4, 4, 2],
-            ..e
+            checksum: checksum("k", 3, 5, &[4, 4, 2]),
+            ..edited
         };
         write(&dir, &path, &bad).unwrap();
         assert!(read(&path, "k", 3, 5).unwrap_err().contains("repeated"));
