@@ -67,6 +67,22 @@ fn a_cached_selection_is_read_back_and_changes_nothing() {
     let err = run(s(&cache), &out("edited"), &[]);
     assert!(err.contains("repeated"), "{err}");
     assert_same_outputs(&out("first"), &out("edited"));
+    // Edited to other valid indices (a pool index not chosen): its checksum
+    // tells, the selection is recomputed, the outputs stay.
+    let mut v: serde_json::Value = serde_json::from_slice(&written).unwrap();
+    let pool = v["pool"].as_u64().unwrap();
+    let chosen: Vec<u64> = v["chosen"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_u64().unwrap())
+        .collect();
+    let free = (0..pool).find(|i| !chosen.contains(i)).unwrap();
+    v["chosen"][0] = serde_json::json!(free);
+    std::fs::write(&e[0], v.to_string()).unwrap();
+    let err = run(s(&cache), &out("valid_edit"), &[]);
+    assert!(err.contains("checksum"), "{err}");
+    assert_same_outputs(&out("first"), &out("valid_edit"));
     // The opt-out flag writes nothing.
     let other = tmp.path().join("other");
     run(s(&other), &out("flag"), &["--no-plan-cache"]);

@@ -94,6 +94,61 @@ pub fn step_test(pb: &CalibrationProblem, gn: &GnResult, sigma: Option<f64>) -> 
     let mut r = Vec::new();
     pb.scaled_jacobian(&gn.p, &cols, &mut jac, &mut r);
     let nc = cols.len();
+    let per_pose = per_pose_sums(obs, &jac, &r);
+    // Jᵀr and C Jᵀr.
+    let jtr: Vec<f64> = (0..nc)
+        .map(|j| (0..r.len()).map(|i| jac[(i, j)] * r[i]).sum())
+        .collect();
+    let cjtr: Vec<f64> = (0..nc)
+        .map(|i| (0..nc).map(|j| c[(i, j)] * jtr[j]).sum())
+        .collect();
+    let rss: f64 = r.iter().map(|v| v * v).sum();
+    let candidates = n - 2 * MIN_SEGMENT + 1;
+    let (mut g, mut h, mut b) = (Vector6::zeros(), Matrix6::zeros(), Mat::<f64>::zeros(nc, 6));
+    let mut best: Option<(f64, usize, Vector6<f64>)> = None;
+    for k in (MIN_SEGMENT..n).rev() {
+        let (gk, hk, bk) = &per_pose[k];
+        g += gk;
+        h += hk;
+        b += bk;
+        if n - k < MIN_SEGMENT {
+            continue;
+        }
+        let (x, delta) = explained(&h, &g, &b, &c, &cjtr);
+        if best.is_none_or(|bst| x > bst.0) {
+            best = Some((x, k, delta));
+        }
+    }
+    let (drss, k, delta) = best?;
+    let var = match sigma {
+        Some(s) => s * s,
+        None => (rss - drss).max(0.0) / (nu - 6) as f64,
+    };
+    let statistic = if var > 0.0 { drss / var } else { f64::INFINITY };
+    let p_value = (candidates as f64 * chi2_6_survival(statistic)).min(1.0);
+    let share = if rss > 0.0 { drss / rss } else { 0.0 };
+    // Scale units: 1 µm, 1 µrad. The fitted step moves the residuals by
+    // −δ; the later poses' frame moved by −δ as seen from the model.
+    Some(StepTest {
+        line: obs[k].line,
+        before: k,
+        after: n - k,
+        translation_mm: [0, 1, 2].map(|i| -delta[i] * 1e-3),
+        rotation_deg: [3, 4, 5].map(|i| (-delta[i] * 1e-6).to_degrees()),
+        statistic,
+        p_value,
+        share,
+        flagged: p_value < STEP_ALPHA && share >= STEP_SHARE,
+    })
+}
+
+/// Per pose, the sums over its residual rows of `Uᵀr`, `UᵀU` and `JᵀU`
+/// (module docs), `U` about the measured points' centroid.
+type PoseSums = (Vector6<f64>, Matrix6<f64>, Mat<f64>);
+
+fn per_pose_sums(obs: &[Observation], jac: &Mat<f64>, r: &[f64]) -> Vec<PoseSums> {
+    let nc = jac.ncols();
+    let n = obs.len();
     // Centroid of the measured points (m).
     let pts: Vec<Vector3<f64>> = obs
         .iter()
@@ -101,7 +156,7 @@ pub fn step_test(pb: &CalibrationProblem, gn: &GnResult, sigma: Option<f64>) -> 
         .collect();
     let centroid = pts.iter().sum::<Vector3<f64>>() / pts.len().max(1) as f64;
     // Per pose: Σ Uᵀr, Σ UᵀU, Σ JᵀU over its rows.
-    let mut per_pose: Vec<(Vector6<f64>, Matrix6<f64>, Mat<f64>)> = Vec::with_capacity(n);
+    let mut per_pose: Vec<PoseSums> = Vec::with_capacity(n);
     let mut row = 0;
     for o in obs {
         let (mut g, mut h, mut b) = (Vector6::zeros(), Matrix6::zeros(), Mat::zeros(nc, 6));
@@ -133,70 +188,40 @@ pub fn step_test(pb: &CalibrationProblem, gn: &GnResult, sigma: Option<f64>) -> 
         }
         per_pose.push((g, h, b));
     }
-    // Jᵀr and C Jᵀr.
-    let jtr: Vec<f64> = (0..nc)
-        .map(|j| (0..r.len()).map(|i| jac[(i, j)] * r[i]).sum())
-        .collect();
-    let cjtr: Vec<f64> = (0..nc)
-        .map(|i| (0..nc).map(|j| c[(i, j)] * jtr[j]).sum())
-        .collect();
-    let rss: f64 = r.iter().map(|v| v * v).sum();
-    let candidates = n - 2 * MIN_SEGMENT + 1;
-    let (mut g, mut h, mut b) = (Vector6::zeros(), Matrix6::zeros(), Mat::<f64>::zeros(nc, 6));
-    let mut best: Option<(f64, usize, Vector6<f64>)> = None;
-    for k in (MIN_SEGMENT..n).rev() {
-        let (gk, hk, bk) = &per_pose[k];
-        g += gk;
-        h += hk;
-        b += bk;
-        if n - k < MIN_SEGMENT {
-            continue;
+    per_pose
+}
+
+/// What a step explains, `ΔRSS = vᵀA⁺v` (eigenvalues below 1e-10 of the
+/// largest dropped), and the fitted step `A⁺v`, for
+/// `A = H − BᵀCB`, `v = g − BᵀC(Jᵀr)`.
+fn explained(
+    h: &Matrix6<f64>,
+    g: &Vector6<f64>,
+    b: &Mat<f64>,
+    c: &Mat<f64>,
+    cjtr: &[f64],
+) -> (f64, Vector6<f64>) {
+    let nc = b.nrows();
+    let cb = c * b;
+    let mut a = *h;
+    let mut v = *g;
+    for p in 0..6 {
+        for q in 0..6 {
+            a[(p, q)] -= (0..nc).map(|j| b[(j, p)] * cb[(j, q)]).sum::<f64>();
         }
-        // A = H − Bᵀ C B, v = g − Bᵀ C Jᵀr.
-        let cb = &c * &b;
-        let mut a = h;
-        let mut v = g;
-        for p in 0..6 {
-            for q in 0..6 {
-                a[(p, q)] -= (0..nc).map(|j| b[(j, p)] * cb[(j, q)]).sum::<f64>();
-            }
-            v[p] -= (0..nc).map(|j| b[(j, p)] * cjtr[j]).sum::<f64>();
-        }
-        let eig = a.symmetric_eigen();
-        let top = eig.eigenvalues.max();
-        let mut delta = Vector6::zeros();
-        let mut x = 0.0;
-        for (i, &l) in eig.eigenvalues.iter().enumerate() {
-            if l > 1e-10 * top {
-                let e = eig.eigenvectors.column(i);
-                let proj = e.dot(&v);
-                x += proj * proj / l;
-                delta += e * (proj / l);
-            }
-        }
-        if best.is_none_or(|bst| x > bst.0) {
-            best = Some((x, k, delta));
+        v[p] -= (0..nc).map(|j| b[(j, p)] * cjtr[j]).sum::<f64>();
+    }
+    let eig = a.symmetric_eigen();
+    let top = eig.eigenvalues.max();
+    let mut delta = Vector6::zeros();
+    let mut x = 0.0;
+    for (i, &l) in eig.eigenvalues.iter().enumerate() {
+        if l > 1e-10 * top {
+            let e = eig.eigenvectors.column(i);
+            let proj = e.dot(&v);
+            x += proj * proj / l;
+            delta += e * (proj / l);
         }
     }
-    let (drss, k, delta) = best?;
-    let var = match sigma {
-        Some(s) => s * s,
-        None => (rss - drss).max(0.0) / (nu - 6) as f64,
-    };
-    let statistic = if var > 0.0 { drss / var } else { f64::INFINITY };
-    let p_value = (candidates as f64 * chi2_6_survival(statistic)).min(1.0);
-    let share = if rss > 0.0 { drss / rss } else { 0.0 };
-    // Scale units: 1 µm, 1 µrad. The fitted step moves the residuals by
-    // −δ; the later poses' frame moved by −δ as seen from the model.
-    Some(StepTest {
-        line: obs[k].line,
-        before: k,
-        after: n - k,
-        translation_mm: [0, 1, 2].map(|i| -delta[i] * 1e-3),
-        rotation_deg: [3, 4, 5].map(|i| (-delta[i] * 1e-6).to_degrees()),
-        statistic,
-        p_value,
-        share,
-        flagged: p_value < STEP_ALPHA && share >= STEP_SHARE,
-    })
+    (x, delta)
 }

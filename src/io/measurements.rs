@@ -492,25 +492,7 @@ fn parse_row(
             }
         },
     };
-    let mut approach = vec![f64::NAN; n];
-    for (a, c) in approach.iter_mut().zip(&cols.dirs) {
-        if let Some(c) = *c {
-            *a = match number(c)? {
-                Some(v) if v == 1.0 || v == -1.0 || v == 0.0 => v,
-                _ => {
-                    return Err(Error::data(
-                        file,
-                        line,
-                        format!(
-                            "column '{}': '{}' is not a move direction (-1, 0 or 1)",
-                            header[c],
-                            quoted(cell(c))
-                        ),
-                    ));
-                }
-            };
-        }
-    }
+    let approach = directions(rec, line, header, &cols.dirs, file)?;
     Ok((
         split,
         Observation {
@@ -520,6 +502,35 @@ fn parse_row(
             approach,
         },
     ))
+}
+
+/// The `dir_<joint>` cells of a row (−1, 0, 1), NaN for a joint without a
+/// direction column (filled in from the row order by [`parse_csv`]).
+fn directions(
+    rec: &csv::StringRecord,
+    line: usize,
+    header: &[String],
+    dirs: &[Option<usize>],
+    file: &str,
+) -> Result<Vec<f64>> {
+    dirs.iter()
+        .map(|c| {
+            let Some(c) = *c else { return Ok(f64::NAN) };
+            let cell = rec.get(c).unwrap_or("");
+            match cell.parse::<f64>() {
+                Ok(v) if v == 1.0 || v == -1.0 || v == 0.0 => Ok(v),
+                _ => Err(Error::data(
+                    file,
+                    line,
+                    format!(
+                        "column '{}': '{}' is not a move direction (-1, 0 or 1)",
+                        header[c],
+                        quoted(cell)
+                    ),
+                )),
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -574,6 +585,37 @@ mod tests {
             m.of(Split::Verif)[0].points[1],
             Some(Point3::new(0.004, 0.005, 0.006))
         );
+    }
+
+    /// Approach directions: from the row order (0 first, a joint that did
+    /// not move keeps its sign), or from a `dir_<joint>` column; a bad
+    /// direction or an unknown joint is an error naming the column.
+    #[test]
+    fn approach_directions_from_order_or_columns() {
+        let text = "a,q2,x,y,z\n0,0,1,2,3\n10,0,1,2,3\n5,0,1,2,3\n5,-1,1,2,3\n";
+        let m = parse_csv(text, "d.csv", &robot(), Units::default()).unwrap();
+        let d: Vec<Vec<f64>> = m.rows.iter().map(|r| r.1.approach.clone()).collect();
+        assert_eq!(
+            d,
+            [[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [-1.0, -1.0]].map(|v| v.to_vec())
+        );
+        let text = "a,q2,x,y,z,dir_q2\n0,0,1,2,3,1\n10,0,1,2,3,-1\n";
+        let m = parse_csv(text, "d.csv", &robot(), Units::default()).unwrap();
+        assert_eq!(m.rows[0].1.approach, [0.0, 1.0]);
+        assert_eq!(m.rows[1].1.approach, [1.0, -1.0]);
+        let bad = "a,q2,x,y,z,dir_q2\n0,0,1,2,3,2\n";
+        let e = parse_csv(bad, "d.csv", &robot(), Units::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("d.csv:2") && e.contains("'dir_q2': '2' is not a move direction"),
+            "{e}"
+        );
+        let unknown = "a,q2,x,y,z,dir_zz\n0,0,1,2,3,1\n";
+        let e = parse_csv(unknown, "d.csv", &robot(), Units::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no joint named 'zz'"), "{e}");
     }
 
     #[test]

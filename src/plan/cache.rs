@@ -161,15 +161,15 @@ fn read(
     if e.key != key || e.count != count || e.pool != pool || e.chosen.len() != count {
         return Err("it is not this selection's entry".into());
     }
-    if e.checksum != checksum(&e.key, e.count, e.pool, &e.chosen) {
-        return Err("its checksum does not match its content (edited or damaged)".into());
-    }
     let mut seen = vec![false; pool];
     for &c in &e.chosen {
         if c >= pool || seen[c] {
             return Err(format!("pose index {c} is out of range or repeated"));
         }
         seen[c] = true;
+    }
+    if e.checksum != checksum(&e.key, e.count, e.pool, &e.chosen) {
+        return Err("its checksum does not match its content (edited or damaged)".into());
     }
     Ok(e.chosen)
 }
