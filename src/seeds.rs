@@ -27,10 +27,30 @@ pub fn rng(seed: u64, robot: u64, purpose: &str) -> ChaCha8Rng {
         ^ hash(purpose)))
 }
 
+/// The planning seed of pose plan `plan` of a run planned with seed `seed`
+/// (`[monte_carlo] plans`): plan 0 is `seed` itself, so a run of one plan is
+/// the run of before; plan `k > 0` takes the first word of the stream
+/// (`seed`, `k`, `"plan.seed"`).
+pub fn plan_seed(seed: u64, plan: usize) -> u64 {
+    if plan == 0 {
+        return seed;
+    }
+    use rand::Rng;
+    rng(seed, plan as u64, "plan.seed").next_u64()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use rand::RngExt;
+
+    #[test]
+    fn plan_zero_keeps_the_planning_seed() {
+        assert_eq!(plan_seed(1991, 0), 1991);
+        assert_eq!(plan_seed(1991, 3), plan_seed(1991, 3));
+        assert!(plan_seed(1991, 1) != plan_seed(1991, 2));
+        assert!(plan_seed(1991, 1) != 1991);
+    }
 
     #[test]
     fn streams_are_stable_and_distinct() {

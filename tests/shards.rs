@@ -103,6 +103,95 @@ fn shards_merge_to_the_single_process_run() {
     }
 }
 
+/// A campaign (2 cells, robots spread over 2 pose plans) run as 2 shards
+/// and merged from the shard roots: every cell and the campaign table as
+/// the single-process campaign writes them.
+#[test]
+fn campaign_shards_merge_to_the_single_process_campaign() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let camp = tmp.path().join("camp.toml");
+    std::fs::write(
+        &camp,
+        format!(
+            "name = \"c\"\nbase = \"{}\"\n[grid]\n\"measurement.sigma_arcsec\" = [0.5, 2.0]\n",
+            root.join("scenarios/scara.toml").display()
+        ),
+    )
+    .unwrap();
+    let args = |out: &Path, shard: Option<&str>| {
+        let mut a = vec![
+            "run".to_string(),
+            s(&camp).to_string(),
+            "--robots".into(),
+            "3".into(),
+            "--plans".into(),
+            "2".into(),
+            "--quiet".into(),
+            "--out".into(),
+            s(out).to_string(),
+        ];
+        if let Some(x) = shard {
+            a.extend(["--shard".into(), x.into()]);
+        }
+        a
+    };
+    // The single-process campaign is run where the merge will write, then
+    // moved aside: the tables name the cells' scenario files by path.
+    let merged = tmp.path().join("w2").join("merged");
+    run(&args(&merged, None)
+        .iter()
+        .map(String::as_str)
+        .collect::<Vec<_>>());
+    let full = tmp.path().join("full");
+    std::fs::rename(&merged, &full).unwrap();
+    let roots: Vec<PathBuf> = (0..2)
+        .map(|i| tmp.path().join("w2").join(format!("shard-{i}")))
+        .collect();
+    for (i, r) in roots.iter().enumerate() {
+        let a = args(r, Some(&format!("{i}/2")));
+        run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(r.join("campaign-shard.json").is_file());
+    }
+    run(&["merge", s(&roots[1]), s(&roots[0]), "--out", s(&merged)]);
+    for f in ["campaign.csv", "campaign.svg", "campaign.md"] {
+        assert!(
+            std::fs::read(full.join(f)).unwrap() == std::fs::read(merged.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    let cells: Vec<_> = std::fs::read_dir(&full)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(cells.len(), 2);
+    for c in cells {
+        assert_same_outputs(&full.join(&c), &merged.join(&c));
+        assert!(
+            std::fs::read(full.join(&c).join("scenario.toml")).unwrap()
+                == std::fs::read(merged.join(&c).join("scenario.toml")).unwrap()
+        );
+    }
+    // A root without one of the cells is named.
+    let cell0 = std::fs::read_dir(&roots[1])
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .find(|e| e.path().is_dir())
+        .unwrap()
+        .path();
+    std::fs::remove_dir_all(&cell0).unwrap();
+    let (ok, _, err) = bench(&[
+        "merge",
+        s(&roots[0]),
+        s(&roots[1]),
+        "--out",
+        s(&tmp.path().join("m2")),
+    ]);
+    assert!(!ok && err.contains("shard-1"), "{err}");
+}
+
 #[test]
 fn a_slurm_array_task_is_the_shard_of_its_index() {
     let tmp = tempfile::tempdir().unwrap();
@@ -398,5 +487,26 @@ fn check_flags_a_moved_cell_and_update_rewrites_the_baseline() {
             "--allow-other-scenario"
         ]),
         Some(0)
+    );
+    // Another design (a setting other than seeds and counts changed) is
+    // another scenario; other seeds are another sample, tested cell by cell
+    // with p-values in --json.
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["design_hash"] = serde_json::json!("0".repeat(64));
+    std::fs::write(&other, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let (ok, _, err) = bench(&["check", s(&out), "--baseline", s(&other)]);
+    assert!(!ok && err.contains("design hash"), "{err}");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["planning_seed"] = serde_json::json!(7);
+    std::fs::write(&other, serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    let (ok, json, err) = bench(&["check", s(&out), "--baseline", s(&other), "--json"]);
+    assert!(ok, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(j["same_sample"], false);
+    assert_eq!(j["differences"][0], "planning_seed: 1991 ≠ 7");
+    let c = &j["cells"][0];
+    assert!(
+        c["p_value"].as_f64() == Some(1.0) && c["p_holm"].as_f64() == Some(1.0),
+        "{c}"
     );
 }

@@ -5,11 +5,14 @@
 #   deploy/slurm/submit.sh SCENARIO TASKS OUT [bench run options…]
 #   e.g. deploy/slurm/submit.sh scenarios/scara.toml 4 runs/scara --robots 8
 #
+# SCENARIO may be a campaign file: every shard then runs its robots of every
+# cell, and the merge rebuilds every cell and campaign.md/.csv/.svg in
+# OUT/merged.
 # OUT must be on a file system every node sees; BENCH (default: `bench` on
 # the PATH) is the calbench binary. Prints the array and merge job ids.
 set -euo pipefail
 if [ $# -lt 3 ]; then
-    sed -n '2,10p' "$0" >&2
+    sed -n '2,14p' "$0" >&2
     exit 2
 fi
 scenario=$(realpath "$1")

@@ -3,21 +3,54 @@
 //! 1 mm and ratio to the uncalibrated mean, and the compensation's mean
 //! after — for regression tests of accuracy tables.
 //!
-//! - Same seed and robot count (the same Monte-Carlo sample): every cell must
-//!   be equal within 1e-9 relative; any other change is a regression.
-//! - Otherwise a cell regresses only if it moved by more than
-//!   `max(practical tolerance, 3 × √(SE_run² + SE_baseline²))`, the practical
-//!   tolerance being the larger of `tol_mm` (cells in mm) and `tol_rel` ×
-//!   the baseline value; the standard errors come from the summaries (the
-//!   mean's cluster SE, the bootstrap intervals as `SE = width / 3.92`).
+//! - **The same sample** — the same scenario (name and content hash), robot
+//!   seed, planning seed, robot count and plan count: every cell must be
+//!   equal within 1e-9 relative; any other change is a regression.
+//! - **Another sample of the same design** (only seeds or counts differ):
+//!   per cell the Welch statistic `t = (run − baseline) / √(SE_run² +
+//!   SE_base²)` on the Welch–Satterthwaite degrees of freedom
+//!   `ν = SE⁴ / (SE_run⁴/ν_run + SE_base⁴/ν_base)` (Welch 1947), each
+//!   summary's `ν` being its rows' `mean_se_df` (plans − 1, or robots − 1
+//!   with one plan); the standard errors are the mean's two-level SE and, for
+//!   the other cells, the bootstrap intervals as `SE = width / 3.92`. The
+//!   two-sided p-values are adjusted over all compared cells by Holm's step-down
+//!   method (Holm 1979), which holds the family-wise error rate at `alpha`
+//!   under any dependence between the cells. A cell regresses when its
+//!   adjusted p-value is below `alpha` *and* it moved by more than the
+//!   practical tolerance (the larger of `tol_mm` for cells in mm and
+//!   `tol_rel` × the baseline value); a cell without standard errors in
+//!   both summaries is held to the practical tolerance alone. The
+//!   false-alarm and detection rates of this test are measured in
+//!   `results/check_calibration/`.
+//! - A run of another scenario (name or [`crate::scenario::design_hash`])
+//!   is refused by the CLI unless `--allow-other-scenario`.
 
 use crate::error::{Error, Result};
+use crate::student_t;
 use serde::Serialize;
 use serde_json::Value;
 use std::fmt::Write as _;
 
 /// Relative equality of the same sample.
 pub const SAME_SAMPLE_REL: f64 = 1e-9;
+
+/// Family-wise false-alarm rate of a check of another sample, per check
+/// (`--alpha`): a CI job run on every commit that failed one time in 20 on
+/// an unchanged program would be ignored; 1 % keeps the measured false
+/// alarms rare and still detects the injected regressions (see
+/// `results/check_calibration/`).
+pub const DEFAULT_ALPHA: f64 = 0.01;
+
+/// The identity of a sample: equal in both summaries for the exact
+/// comparison.
+pub const IDENTITY: [&str; 6] = [
+    "scenario",
+    "scenario_hash",
+    "seed",
+    "planning_seed",
+    "robots",
+    "plans",
+];
 
 /// The practical tolerance of a different sample.
 #[derive(Debug, Clone, Copy)]
@@ -26,6 +59,8 @@ pub struct Tolerance {
     pub mm: f64,
     /// Relative to the baseline value, for every cell.
     pub rel: f64,
+    /// Family-wise false-alarm rate of the test ([`DEFAULT_ALPHA`]).
+    pub alpha: f64,
 }
 
 /// One compared cell.
@@ -39,11 +74,22 @@ pub struct Cell {
     pub baseline: Option<f64>,
     /// Run value (`None`: the cell is missing there).
     pub run: Option<f64>,
-    /// How far it may move.
+    /// How far it may move: the practical tolerance, or the change at which
+    /// the test rejects even as the cell with the smallest p-value
+    /// (Bonferroni's `t_{1−α/2m, ν}` · SE, an upper bound of Holm's), if
+    /// larger.
     pub allowed: f64,
-    /// The combined standard error the allowance used (`None`: same sample,
-    /// or no standard error in one of the summaries).
+    /// The combined standard error (`None`: same sample, or no standard
+    /// error in one of the summaries).
     pub combined_se: Option<f64>,
+    /// Welch–Satterthwaite degrees of freedom of the statistic.
+    pub df: Option<f64>,
+    /// The statistic `(run − baseline) / combined_se`.
+    pub statistic: Option<f64>,
+    /// Its two-sided p-value.
+    pub p_value: Option<f64>,
+    /// The p-value adjusted by Holm's method over the compared cells.
+    pub p_holm: Option<f64>,
     /// Whether it moved by more than allowed.
     pub regression: bool,
 }
@@ -51,8 +97,12 @@ pub struct Cell {
 /// The outcome of a check.
 #[derive(Debug, Clone, Serialize)]
 pub struct Outcome {
-    /// Same seed and robot count: compared within 1e-9 relative.
+    /// Same scenario, seeds and counts: compared within 1e-9 relative.
     pub same_sample: bool,
+    /// The identity fields that differ (`key: run ≠ baseline`).
+    pub differences: Vec<String>,
+    /// Family-wise false-alarm rate of the test.
+    pub alpha: f64,
     /// Every compared cell.
     pub cells: Vec<Cell>,
     /// Cells that regressed.
@@ -84,6 +134,14 @@ fn se(row: &Value, cell: &str) -> Option<f64> {
     }
 }
 
+/// Degrees of freedom of a row's standard errors: its `mean_se_df`, else
+/// the summary's robots − 1.
+fn dof(row: &Value, summary: &Value) -> Option<f64> {
+    num(row, "mean_se_df")
+        .or_else(|| Some(num(summary, "robots")? - 1.0))
+        .filter(|d| *d >= 1.0)
+}
+
 const ROW_CELLS: [&str; 5] = [
     "mean_mm",
     "std_mm",
@@ -100,6 +158,26 @@ type Pair<'a> = (
     Vec<&'static str>,
 );
 
+/// Why `run` is not a sample of `base`'s scenario (its name or its design
+/// hash differs), if it is not.
+pub fn other_scenario(run: &Value, base: &Value) -> Option<String> {
+    let g = |v: &Value, k: &str| v.get(k).cloned().unwrap_or(Value::Null);
+    if g(run, "scenario") != g(base, "scenario") {
+        return Some(format!(
+            "another scenario: a run of {} against a baseline of {}",
+            g(run, "scenario"),
+            g(base, "scenario")
+        ));
+    }
+    let (a, b) = (g(run, "design_hash"), g(base, "design_hash"));
+    (!a.is_null() && !b.is_null() && a != b).then(|| {
+        format!(
+            "another scenario: {} with other settings than the baseline's (the design hash differs: more than seeds or counts changed)",
+            g(run, "scenario")
+        )
+    })
+}
+
 /// Compares a run's summary with a baseline's.
 pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
     let bad = |what: &str| {
@@ -114,15 +192,18 @@ pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
             .ok_or_else(|| bad(what))
     };
     let (rr, br) = (rows(run, "run")?, rows(base, "baseline")?);
-    let same_sample =
-        run.get("seed") == base.get("seed") && run.get("robots") == base.get("robots");
+    let differences: Vec<String> = IDENTITY
+        .iter()
+        .filter(|k| run.get(**k) != base.get(**k))
+        .map(|k| {
+            let g = |v: &Value| v.get(*k).cloned().unwrap_or(Value::Null);
+            format!("{k}: {} ≠ {}", g(run), g(base))
+        })
+        .collect();
+    let same_sample = differences.is_empty();
     let mut notes = Vec::new();
-    if run.get("scenario") != base.get("scenario") {
-        notes.push(format!(
-            "scenario {} against a baseline of {}",
-            run.get("scenario").unwrap_or(&Value::Null),
-            base.get("scenario").unwrap_or(&Value::Null)
-        ));
+    if let Some(why) = other_scenario(run, base) {
+        notes.push(why);
     }
     let code = |r: &Value| {
         r.get("code")
@@ -154,18 +235,29 @@ pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
     let mut cells = Vec::new();
     for (row, b, r, keys) in pairs {
         for k in keys {
-            cells.push(compare(&row, k, b, r, same_sample, tol, &mut notes));
+            let side = |s: Option<&Value>, summary: &Value| {
+                s.and_then(|s| Some((se(s, k)?, dof(s, summary)?)))
+            };
+            let ses = side(b, base).zip(side(r, run));
+            cells.push(compare(&row, k, b, r, same_sample, tol, ses, &mut notes));
         }
+    }
+    if !same_sample {
+        holm(&mut cells, tol);
     }
     let regressions = cells.iter().filter(|c| c.regression).count();
     Ok(Outcome {
         same_sample,
+        differences,
+        alpha: tol.alpha,
         cells,
         regressions,
         notes,
     })
 }
 
+/// The statistic of one cell (and, for the same sample, its verdict).
+#[allow(clippy::too_many_arguments)]
 fn compare(
     row: &str,
     k: &str,
@@ -173,6 +265,7 @@ fn compare(
     r: Option<&Value>,
     same_sample: bool,
     tol: Tolerance,
+    ses: Option<((f64, f64), (f64, f64))>,
     notes: &mut Vec<String>,
 ) -> Cell {
     let bv = b.and_then(|b| num(b, k));
@@ -184,6 +277,10 @@ fn compare(
         run: rv,
         allowed: 0.0,
         combined_se: None,
+        df: None,
+        statistic: None,
+        p_value: None,
+        p_holm: None,
         regression: true,
     };
     let (Some(x), Some(y)) = (bv, rv) else {
@@ -191,19 +288,58 @@ fn compare(
     };
     if same_sample {
         cell.allowed = SAME_SAMPLE_REL * x.abs().max(y.abs());
-    } else {
-        let practical = if k.ends_with("_mm") { tol.mm } else { 0.0 }.max(tol.rel * x.abs());
-        let ses = b.and_then(|b| se(b, k)).zip(r.and_then(|r| se(r, k)));
-        cell.combined_se = ses.map(|(p, q)| (p * p + q * q).sqrt());
-        if cell.combined_se.is_none() {
-            notes.push(format!(
-                "{row} {k}: no standard error in both summaries, practical tolerance only"
-            ));
+        cell.regression = (y - x).abs() > cell.allowed;
+        return cell;
+    }
+    cell.allowed = if k.ends_with("_mm") { tol.mm } else { 0.0 }.max(tol.rel * x.abs());
+    match ses {
+        Some(((sb, nb), (sr, nr))) if sb > 0.0 || sr > 0.0 => {
+            let v = sb * sb + sr * sr;
+            let df = v * v / (sb.powi(4) / nb + sr.powi(4) / nr);
+            let t = (y - x) / v.sqrt();
+            cell.combined_se = Some(v.sqrt());
+            cell.df = Some(df);
+            cell.statistic = Some(t);
+            cell.p_value = Some(student_t::two_sided_p(t, df));
         }
-        cell.allowed = practical.max(3.0 * cell.combined_se.unwrap_or(0.0));
+        _ => notes.push(format!(
+            "{row} {k}: no standard error in both summaries, practical tolerance only"
+        )),
     }
     cell.regression = (y - x).abs() > cell.allowed;
     cell
+}
+
+/// Holm's step-down adjustment over the cells with a p-value: the `i`-th
+/// smallest of `m` gets `max_{j ≤ i} min(1, (m − j + 1) p_(j))`; a tested cell
+/// regresses when that is below `alpha` and it moved by more than its
+/// practical tolerance, which `allowed` then widens to Bonferroni's bound.
+fn holm(cells: &mut [Cell], tol: Tolerance) {
+    let mut tested: Vec<usize> = (0..cells.len())
+        .filter(|&i| cells[i].p_value.is_some())
+        .collect();
+    tested.sort_by(|&a, &b| {
+        cells[a]
+            .p_value
+            .unwrap_or(1.0)
+            .total_cmp(&cells[b].p_value.unwrap_or(1.0))
+    });
+    let m = tested.len();
+    let mut running: f64 = 0.0;
+    for (j, &i) in tested.iter().enumerate() {
+        let c = &mut cells[i];
+        let p = c.p_value.unwrap_or(1.0);
+        running = running.max(((m - j) as f64 * p).min(1.0));
+        c.p_holm = Some(running);
+        let (Some(x), Some(y), Some(se), Some(df)) = (c.baseline, c.run, c.combined_se, c.df)
+        else {
+            continue;
+        };
+        let bound = student_t::quantile(1.0 - tol.alpha / (2.0 * m as f64), df) * se;
+        let practical = c.allowed;
+        c.allowed = practical.max(bound);
+        c.regression = running < tol.alpha && (y - x).abs() > practical;
+    }
 }
 
 fn fmt(v: Option<f64>) -> String {
@@ -220,27 +356,33 @@ pub fn markdown(o: &Outcome) -> String {
         o.regressions,
         o.cells.len(),
         if o.same_sample {
-            "same seed and robots: equal within 1e-9 relative"
+            "the same sample (scenario, seeds and counts): equal within 1e-9 relative".to_string()
         } else {
-            "another sample: max(practical tolerance, 3 combined standard errors)"
+            format!(
+                "another sample ({}): Welch t tests, Holm-adjusted to a family-wise α = {}, and the practical tolerance",
+                o.differences.join("; "),
+                o.alpha
+            )
         }
     );
     let _ = writeln!(
         t,
-        "| row | cell | baseline | run | change | combined SE | allowed | |"
+        "| row | cell | baseline | run | change | combined SE | t | p (Holm) | allowed | |"
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|");
     for c in &o.cells {
         let change = c.baseline.zip(c.run).map(|(b, r)| r - b);
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
             c.row,
             c.cell,
             fmt(c.baseline),
             fmt(c.run),
             change.map_or("—".into(), |d| format!("{d:+.3e}")),
             c.combined_se.map_or("—".into(), |v| format!("{v:.3e}")),
+            c.statistic.map_or("—".into(), |v| format!("{v:+.2}")),
+            c.p_holm.map_or("—".into(), |v| format!("{v:.3}")),
             c.allowed,
             if c.regression { "**moved**" } else { "ok" }
         );
@@ -272,6 +414,7 @@ mod tests {
     const TOL: Tolerance = Tolerance {
         mm: 0.005,
         rel: 0.01,
+        alpha: DEFAULT_ALPHA,
     };
 
     #[test]
@@ -287,14 +430,23 @@ mod tests {
     }
 
     #[test]
-    fn another_sample_may_move_by_three_standard_errors() {
+    fn another_sample_is_tested_with_holm_adjusted_welch_tests() {
         let b = summary(1, 20, 0.4, 0.02);
-        // 3 √2 · 0.02 = 0.085 mm allowed.
+        // SE √2 · 0.02 = 0.0283 mm on ν = 20.5 (19 and 7 degrees of
+        // freedom); three cells move together (mean, ratio, compensation),
+        // six are tested.
         let near = summary(2, 8, 0.48, 0.02);
-        assert_eq!(check(&near, &b, TOL).unwrap().regressions, 0);
-        let far = summary(2, 8, 0.50, 0.02);
+        let o = check(&near, &b, TOL).unwrap();
+        assert_eq!(o.regressions, 0, "{}", markdown(&o));
+        let c = &o.cells[0];
+        assert!((c.df.unwrap() - 20.46).abs() < 0.01, "{c:?}");
+        assert!((c.statistic.unwrap() - 0.08 / 0.02 / 2f64.sqrt()).abs() < 1e-9);
+        // p = 0.0102, times 6 by Holm: 0.061, not below 1 %.
+        assert!((c.p_holm.unwrap() - 6.0 * c.p_value.unwrap()).abs() < 1e-12);
+        let far = summary(2, 8, 0.52, 0.02);
         let o = check(&far, &b, TOL).unwrap();
         assert!(!o.same_sample);
+        assert_eq!(o.differences, ["seed: 2 ≠ 1", "robots: 8 ≠ 20"]);
         let moved: Vec<&str> = o
             .cells
             .iter()
@@ -315,6 +467,51 @@ mod tests {
                 .any(|n| n.contains("practical tolerance only"))
         );
         assert!(!o.cells[0].regression, "0.004 mm is within 0.005 mm");
+        // Significant but within the practical tolerance: no regression.
+        let b = summary(1, 20, 0.4, 0.0001);
+        let tiny = summary(2, 20, 0.4035, 0.0001);
+        let o = check(&tiny, &b, TOL).unwrap();
+        assert!(o.cells[0].p_holm.unwrap() < 1e-6 && o.regressions == 0);
+    }
+
+    #[test]
+    fn holm_steps_down_and_keeps_the_adjusted_values_monotone() {
+        let mk = |p: f64| Cell {
+            row: "r".into(),
+            cell: "mean_mm".into(),
+            baseline: Some(0.0),
+            run: Some(1.0),
+            allowed: 0.0,
+            combined_se: Some(0.1),
+            df: Some(10.0),
+            statistic: None,
+            p_value: Some(p),
+            p_holm: None,
+            regression: false,
+        };
+        let mut cells: Vec<Cell> = [0.04, 0.001, 0.03, 0.2].map(mk).into();
+        holm(&mut cells, TOL);
+        let adj: Vec<f64> = cells.iter().map(|c| c.p_holm.unwrap()).collect();
+        // 0.001·4, then max(0.004, 0.03·3), max(0.09, 0.04·2), max(…, 0.2).
+        let want = [0.09, 0.004, 0.09, 0.2];
+        for (a, w) in adj.iter().zip(want) {
+            assert!((a - w).abs() < 1e-12, "{adj:?}");
+        }
+        let flagged: Vec<bool> = cells.iter().map(|c| c.regression).collect();
+        assert_eq!(flagged, [false, true, false, false]);
+    }
+
+    #[test]
+    fn another_design_is_named_and_the_seeds_are_not_the_design() {
+        let mut b = summary(1, 20, 0.4, 0.02);
+        b["design_hash"] = json!("aa");
+        let mut r = summary(2, 20, 0.4, 0.02);
+        r["design_hash"] = json!("aa");
+        assert_eq!(other_scenario(&r, &b), None);
+        r["design_hash"] = json!("bb");
+        assert!(other_scenario(&r, &b).unwrap().contains("design hash"));
+        r["scenario"] = json!("t");
+        assert!(other_scenario(&r, &b).unwrap().contains("a run of \"t\""));
     }
 
     #[test]

@@ -62,7 +62,7 @@ struct Prepared<'a> {
     owned: Vec<u64>,
     todo: Vec<u64>,
     done: Vec<RobotResult>,
-    plan: Option<PoseSets>,
+    plan: Option<Vec<PoseSets>>,
 }
 
 /// Runs `jobs` on one pool and writes each one's outputs (or shard) into
@@ -101,7 +101,7 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
     }
     let pool = thread_pool(o.threads)?;
     let single = jobs.len() == 1;
-    let results: Vec<Result<(Vec<RobotResult>, PoseSets, f64)>> = pool.install(|| {
+    let results: Vec<Result<(Vec<RobotResult>, Vec<PoseSets>, f64)>> = pool.install(|| {
         prepared
             .par_iter_mut()
             .map(|p| {
@@ -111,7 +111,7 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
                     progress: Some(&p.progress),
                     plan: p.plan.take(),
                 };
-                run::run_units(&p.job.sc, &p.todo, &opts, single)
+                run::run_units(&p.job.sc, p.job.robots, &p.todo, &opts, single)
                     .map(|(r, poses)| (r, poses, t0.elapsed().as_secs_f64()))
                     .map_err(|e| e.context(&format!("running {}", p.job.given.display())))
             })
@@ -144,7 +144,7 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
 fn write(
     p: Prepared,
     new: Vec<RobotResult>,
-    poses: &PoseSets,
+    poses: &[PoseSets],
     wall: f64,
     o: &Options,
 ) -> Result<Done> {

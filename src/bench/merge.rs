@@ -146,6 +146,8 @@ pub fn scenario(m: &Manifest) -> Result<Scenario> {
         ));
     }
     sc.set_select(Select::parse(&m.identity.select)?);
+    // `--plans` of the shards' command line (the plan count the robots ran on).
+    sc.set_plans(m.identity.plans);
     // The tables name the scenario file as the shards' command line did.
     sc.file = PathBuf::from(&m.scenario_file);
     Ok(sc)

@@ -7,6 +7,7 @@ pub mod check;
 pub mod histogram;
 pub mod jobs;
 pub mod merge;
+pub mod merge_group;
 pub mod progress;
 pub mod raw;
 pub mod robot;

@@ -31,8 +31,8 @@ pub struct Progress {
 pub struct Resumed {
     /// Finished robots, in robot order.
     pub robots: Vec<RobotResult>,
-    /// The planned poses, if the run got that far.
-    pub plan: Option<PoseSets>,
+    /// The planned poses (one entry per plan), if the run got that far.
+    pub plan: Option<Vec<PoseSets>>,
 }
 
 /// The progress directory of output directory `out`: `<out>.partial`.
@@ -115,7 +115,7 @@ impl Progress {
             robots.push(r);
         }
         robots.sort_by_key(|r| r.index);
-        let ppath = self.dir.join("plan.json");
+        let ppath = self.dir.join("plans.json");
         let plan =
             if ppath.exists() {
                 let text = std::fs::read_to_string(&ppath).map_err(|e| io(&ppath, e))?;
@@ -128,9 +128,12 @@ impl Progress {
         Ok(Resumed { robots, plan })
     }
 
-    /// Keeps the planned poses.
-    pub fn save_plan(&self, plan: &PoseSets) -> Result<()> {
-        write_file(&self.dir.join("plan.json"), &crate::bench::run::json(plan)?)
+    /// Keeps the planned poses (every plan of the run, in plan order).
+    pub fn save_plan(&self, plans: &[PoseSets]) -> Result<()> {
+        write_file(
+            &self.dir.join("plans.json"),
+            &crate::bench::run::json(&plans)?,
+        )
     }
 
     /// Keeps a finished robot.

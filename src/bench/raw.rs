@@ -43,6 +43,9 @@ pub struct Identity {
     pub robots: usize,
     /// Model selection of the identifications.
     pub select: String,
+    /// Pose plans of the run.
+    #[serde(default = "one")]
+    pub plans: usize,
 }
 
 impl Identity {
@@ -56,6 +59,7 @@ impl Identity {
             seed: sc.cell.seed,
             robots,
             select: sc.identify.select.name().into(),
+            plans: sc.plans_for(robots),
         }
     }
 
@@ -78,6 +82,7 @@ impl Identity {
         cmp("seed", self.seed.to_string(), other.seed.to_string());
         cmp("robots", self.robots.to_string(), other.robots.to_string());
         cmp("select", self.select.clone(), other.select.clone());
+        cmp("plans", self.plans.to_string(), other.plans.to_string());
         d
     }
 }
@@ -95,17 +100,36 @@ pub struct Planning {
     pub o1: f64,
     /// O1 of as many random candidates.
     pub o1_random: f64,
+    /// Pose plans of the run (the figures above are plan 0's).
+    #[serde(default = "one")]
+    pub plans: usize,
+    /// O1 of every plan's identification poses, in plan order (empty with
+    /// one plan).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub o1_plans: Vec<f64>,
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Planning {
-    /// The figures of planned `poses`.
-    pub fn of(poses: &PoseSets) -> Planning {
+    /// The figures of the planned `poses` of a run (one entry per plan;
+    /// plan 0's pools and O1, every plan's O1).
+    pub fn of(poses: &[PoseSets]) -> Planning {
+        let p0 = &poses[0];
         Planning {
-            identification_candidates: poses.identification_candidates,
-            verification_candidates: poses.verification_candidates,
-            selected_parameters: poses.selected_parameters,
-            o1: poses.o1,
-            o1_random: poses.o1_random,
+            identification_candidates: p0.identification_candidates,
+            verification_candidates: p0.verification_candidates,
+            selected_parameters: p0.selected_parameters,
+            o1: p0.o1,
+            o1_random: p0.o1_random,
+            plans: poses.len(),
+            o1_plans: if poses.len() > 1 {
+                poses.iter().map(|p| p.o1).collect()
+            } else {
+                Vec::new()
+            },
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::bench::raw::Planning;
 use crate::bench::robot::{RobotResult, run_robot};
 use crate::bench::table::{self, Summary};
 use crate::error::{Error, Result};
-use crate::plan::sets::{PoseSets, plan};
+use crate::plan::sets::{PoseSets, plans};
 use crate::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
@@ -61,12 +61,13 @@ pub struct RunOptions<'a> {
     pub quiet: bool,
     /// Where finished robots and the plan are kept for `--resume`.
     pub progress: Option<&'a Progress>,
-    /// The plan of an interrupted run, if it got that far.
-    pub plan: Option<PoseSets>,
+    /// The plans of an interrupted run, if it got that far.
+    pub plan: Option<Vec<PoseSets>>,
 }
 
-/// Plans the poses (unless `opts.plan` has them) and runs the Monte-Carlo
-/// robots `which` of `sc` — the work units of a run or of its shard — in
+/// Plans the poses (unless `opts.plan` has them: [`crate::plan::sets::plans`],
+/// `robots` decides how many with [`Scenario::plans_for`]) and runs the
+/// Monte-Carlo robots `which` of `sc` (robot `r` on plan `r mod plans`) — the work units of a run or of its shard — in
 /// parallel on the current rayon pool (`bench::jobs` runs the units of all
 /// its scenarios on one pool); the results come back in the order of
 /// `which`, whatever the thread count. Every finished robot is kept in
@@ -74,15 +75,17 @@ pub struct RunOptions<'a> {
 /// robot unless `opts.quiet`.
 pub fn run_units(
     sc: &Scenario,
+    robots: usize,
     which: &[u64],
     opts: &RunOptions,
     bar: bool,
-) -> Result<(Vec<RobotResult>, PoseSets)> {
+) -> Result<(Vec<RobotResult>, Vec<PoseSets>)> {
+    let count = sc.plans_for(robots);
     let poses = match &opts.plan {
-        Some(p) => p.clone(),
+        Some(p) if p.len() == count => p.clone(),
         // The pose selection scans its candidates in parallel, on the same pool.
-        None => {
-            let p = plan(sc)?;
+        _ => {
+            let p = plans(sc, count)?;
             if let Some(pr) = opts.progress {
                 pr.save_plan(&p)?;
             }
@@ -95,7 +98,7 @@ pub fn run_units(
     let results: Vec<Result<RobotResult>> = which
         .par_iter()
         .map(|&r| {
-            let out = run_robot(sc, &poses, r)
+            let out = run_robot(sc, &poses[r as usize % count], r)
                 .map_err(|e| e.context(&format!("robot {r}")))
                 .and_then(|res| match opts.progress {
                     Some(p) => p.save(&res).map(|_| res),

@@ -100,6 +100,18 @@ pub struct Summary {
     pub seed: u64,
     /// Monte-Carlo robots.
     pub robots: usize,
+    /// Pose plans the robots were spread over (robot `r` on plan `r mod
+    /// plans`).
+    pub plans: usize,
+    /// The planning seed (`poses.seed`; plan `k` derives its own from it).
+    pub planning_seed: u64,
+    /// SHA-256 of the scenario and its nominal robot (the same sample
+    /// needs the same hash, seeds and counts).
+    pub scenario_hash: String,
+    /// SHA-256 of the scenario without its seeds and counts
+    /// ([`crate::scenario::design_hash`]: runs of one design are samples
+    /// of one experiment).
+    pub design_hash: String,
     /// Identification poses planned per robot.
     pub identification_poses: usize,
     /// Verification poses planned per robot.
@@ -150,6 +162,12 @@ fn code_row(sc: &Scenario, robots: &[RobotResult], i: usize, uncalibrated_mm: f6
     let code = sc.identify.codes[i];
     let per: Vec<_> = robots.iter().map(|r| &r.rows[i]).collect();
     let ok: Vec<_> = per.iter().filter(|c| c.error.is_none()).collect();
+    let plans = sc.plans_for(robots.len());
+    let plan_of: Vec<usize> = robots
+        .iter()
+        .filter(|r| r.rows[i].error.is_none())
+        .map(|r| r.index as usize % plans)
+        .collect();
     let pooled: Vec<f64> = ok.iter().flat_map(|c| c.norms_mm.iter().copied()).collect();
     let s = stats(&pooled);
     let means: Vec<f64> = ok.iter().map(|c| mean(&c.norms_mm)).collect();
@@ -178,7 +196,7 @@ fn code_row(sc: &Scenario, robots: &[RobotResult], i: usize, uncalibrated_mm: f6
         unconverged_robots: ok.iter().filter(|c| !c.converged).count(),
         rank_min: ok.iter().map(|c| c.rank).min().unwrap_or(0),
         rank_max: ok.iter().map(|c| c.rank).max().unwrap_or(0),
-        uncertainty: uncertainty::of(&norms, Some(&unc), &mut rng),
+        uncertainty: uncertainty::of(&norms, &plan_of, Some(&unc), &mut rng),
     }
 }
 
@@ -211,6 +229,10 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
         scenario: sc.name.clone(),
         seed: sc.cell.seed,
         robots: robots.len(),
+        plans: sc.plans_for(robots.len()),
+        planning_seed: sc.poses.seed,
+        scenario_hash: sc.content_hash.clone(),
+        design_hash: sc.design_hash.clone(),
         identification_poses: sc.poses.identification,
         verification_poses: sc.poses.verification,
         selection: sc.poses.selection.name().into(),
@@ -235,8 +257,11 @@ pub fn summarise(sc: &Scenario, robots: &[RobotResult], wall_s: f64, threads: us
                     .iter()
                     .map(|r| r.compensation.after_mm.as_slice())
                     .collect();
+                let plans = sc.plans_for(robots.len());
+                let plan_of: Vec<usize> = robots.iter().map(|r| r.index as usize % plans).collect();
                 uncertainty::of(
                     &per,
+                    &plan_of,
                     None,
                     &mut seeds::rng(sc.cell.seed, 0, "bootstrap compensation"),
                 )

@@ -12,6 +12,23 @@
 //! percentile interval), from a generator seeded by the scenario seed and the
 //! cell, so the intervals are reproducible and the same for any thread count
 //! or shard split.
+//!
+//! **With several pose plans** (`[monte_carlo] plans = K ≥ 2`, robots nested
+//! in plans) the plans are the primary units of a two-stage sample
+//! (Cochran 1977, §10.2, with-replacement primary units): with plan totals
+//! `S_k` over `N_k` points, `SE² = K/(K−1) · Σ_k (S_k − m N_k)² / (Σ N_k)²`,
+//! on `K − 1` degrees of freedom; it contains the scatter between plans and
+//! between robots. Its components: the robots' part
+//! `SE_r² = Σ_k n_k/(n_k−1) · Σ_{r∈k} (s_r − m_k n_r)² / (Σ N_k)²` (the
+//! plans as strata, `m_k` plan `k`'s pooled mean) and the plans' part
+//! `SE_p² = max(0, SE² − SE_r²)`; the plans' share of one robot's variance
+//! is `K SE_p² / (K SE_p² + R SE_r²)` over `R` robots (the intra-class
+//! correlation of a one-way random-effects layout). The interval of the mean
+//! is then `m ± t_{K−1, 0.975} · SE` (few plans make a percentile bootstrap
+//! short: it resamples `K` values as if they were the population), the
+//! bootstrap of the other statistics resamples plans, then robots within
+//! each drawn plan (Davison & Hinkley 1997, §3.8, strategy 2). With one plan
+//! everything is the robot-level computation above, bit for bit.
 
 use crate::identify::stats::percentile;
 use rand::RngExt;
@@ -39,6 +56,37 @@ pub struct Uncertainty {
     /// both taken from each resample: the scatter of both is in it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ratio_ci95: Option<[f64; 2]>,
+    /// Degrees of freedom of `mean_se_mm`: plans − 1 with several plans,
+    /// else robots − 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_se_df: Option<usize>,
+    /// The between-robots part of `mean_se_mm` (mm; several plans, each
+    /// with ≥ 2 robots).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_se_robots_mm: Option<f64>,
+    /// The between-plans part of `mean_se_mm` (mm).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_se_plans_mm: Option<f64>,
+    /// The plans' share of the variance of one robot's mean (0–1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_variance_share: Option<f64>,
+}
+
+impl Uncertainty {
+    fn none() -> Uncertainty {
+        Uncertainty {
+            mean_se_mm: None,
+            mean_ci95_mm: None,
+            p95_ci95_mm: None,
+            std_ci95_mm: None,
+            frac_below_1mm_ci95: None,
+            ratio_ci95: None,
+            mean_se_df: None,
+            mean_se_robots_mm: None,
+            mean_se_plans_mm: None,
+            plan_variance_share: None,
+        }
+    }
 }
 
 /// The standard error of the pooled mean of `robots` (each robot's values).
@@ -73,25 +121,97 @@ fn p95(v: &mut [f64]) -> f64 {
     }
 }
 
+/// The two-level standard error of the pooled mean of `robots` whose plans
+/// are `plan_of` (see the module documentation), its degrees of freedom,
+/// and its robots' and plans' parts (`None` where a plan has one robot).
+pub fn nested_se(robots: &[&[f64]], plan_of: &[usize]) -> Option<NestedSe> {
+    let mut ids: Vec<usize> = plan_of.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    let k = ids.len();
+    let total: usize = robots.iter().map(|v| v.len()).sum();
+    if k < 2 || total == 0 {
+        return None;
+    }
+    let n2 = (total as f64).powi(2);
+    let m = robots.iter().map(|v| v.iter().sum::<f64>()).sum::<f64>() / total as f64;
+    let mut between = 0.0;
+    let mut within = Some(0.0);
+    for &id in &ids {
+        let members: Vec<&[f64]> = robots
+            .iter()
+            .zip(plan_of)
+            .filter(|(_, p)| **p == id)
+            .map(|(v, _)| *v)
+            .collect();
+        let (s, c) = members.iter().fold((0.0, 0usize), |a, v| {
+            (a.0 + v.iter().sum::<f64>(), a.1 + v.len())
+        });
+        between += (s - m * c as f64).powi(2);
+        let nk = members.len();
+        within = match within {
+            Some(w) if nk >= 2 && c > 0 => {
+                let mk = s / c as f64;
+                let ss: f64 = members
+                    .iter()
+                    .map(|v| (v.iter().sum::<f64>() - mk * v.len() as f64).powi(2))
+                    .sum();
+                Some(w + nk as f64 / (nk - 1) as f64 * ss)
+            }
+            _ => None,
+        };
+    }
+    let se2 = k as f64 / (k - 1) as f64 * between / n2;
+    let parts = within.map(|w| {
+        let r2 = w / n2;
+        let p2 = (se2 - r2).max(0.0);
+        let (kp, rr) = (k as f64 * p2, robots.len() as f64 * r2);
+        (
+            r2.sqrt(),
+            p2.sqrt(),
+            if kp + rr > 0.0 { kp / (kp + rr) } else { 0.0 },
+        )
+    });
+    Some(NestedSe {
+        se: se2.sqrt(),
+        df: k - 1,
+        robots: parts.map(|p| p.0),
+        plans: parts.map(|p| p.1),
+        plan_share: parts.map(|p| p.2),
+    })
+}
+
+/// [`nested_se`]'s result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NestedSe {
+    /// Two-level standard error of the pooled mean (mm).
+    pub se: f64,
+    /// Its degrees of freedom (plans − 1).
+    pub df: usize,
+    /// Its robots' part (mm).
+    pub robots: Option<f64>,
+    /// Its plans' part (mm).
+    pub plans: Option<f64>,
+    /// The plans' share of one robot's variance.
+    pub plan_share: Option<f64>,
+}
+
 /// The standard error and the bootstrap intervals of the pooled mean and
-/// 95th percentile of `robots`, resampled with `rng`; with `reference` (one
-/// entry per robot), also of the ratio of the pooled means.
+/// 95th percentile of `robots` (their plans `plan_of`, one entry per
+/// robot), resampled with `rng`; with `reference` (one entry per robot),
+/// also of the ratio of the pooled means. With one plan, the robot-level
+/// computation; with several, the two-level one (module documentation).
 pub fn of(
     robots: &[&[f64]],
+    plan_of: &[usize],
     reference: Option<&[&[f64]]>,
     rng: &mut impl rand::Rng,
 ) -> Uncertainty {
     let n = robots.len();
     if n < 2 || robots.iter().all(|v| v.is_empty()) {
-        return Uncertainty {
-            mean_se_mm: None,
-            mean_ci95_mm: None,
-            p95_ci95_mm: None,
-            std_ci95_mm: None,
-            frac_below_1mm_ci95: None,
-            ratio_ci95: None,
-        };
+        return Uncertainty::none();
     }
+    let nested = nested_se(robots, plan_of);
     let refs: Option<Vec<(f64, usize)>> =
         reference.map(|r| r.iter().map(|v| (v.iter().sum(), v.len())).collect());
     let mut ratios = Vec::new();
@@ -109,12 +229,33 @@ pub fn of(
     let mut stds = Vec::with_capacity(RESAMPLES);
     let mut fracs = Vec::with_capacity(RESAMPLES);
     let mut pool = Vec::new();
+    // With several plans: the robots of every plan, resampled in two stages.
+    let groups: Vec<Vec<usize>> = match nested {
+        Some(_) => {
+            let mut ids: Vec<usize> = plan_of.to_vec();
+            ids.sort_unstable();
+            ids.dedup();
+            ids.iter()
+                .map(|id| (0..n).filter(|&r| plan_of[r] == *id).collect())
+                .collect()
+        }
+        None => Vec::new(),
+    };
+    let mut draw = Vec::with_capacity(n);
     for _ in 0..RESAMPLES {
         pool.clear();
+        draw.clear();
+        if groups.is_empty() {
+            draw.extend((0..n).map(|_| rng.random_range(0..n)));
+        } else {
+            for _ in 0..groups.len() {
+                let g = &groups[rng.random_range(0..groups.len())];
+                draw.extend((0..g.len()).map(|_| g[rng.random_range(0..g.len())]));
+            }
+        }
         let mut s = [0.0; 3];
         let mut r = (0.0, 0usize);
-        for _ in 0..n {
-            let k = rng.random_range(0..n);
+        for &k in &draw {
             for (a, b) in s.iter_mut().zip(sums[k]) {
                 *a += b;
             }
@@ -143,13 +284,26 @@ pub fn of(
         v.sort_by(f64::total_cmp);
         (!v.is_empty()).then(|| [percentile(v, 0.025), percentile(v, 0.975)])
     };
+    let total: usize = robots.iter().map(|v| v.len()).sum();
+    let m = robots.iter().map(|v| v.iter().sum::<f64>()).sum::<f64>() / total as f64;
+    let mean_ci95_mm = match nested {
+        Some(ns) => {
+            let h = crate::student_t::quantile(0.975, ns.df as f64) * ns.se;
+            Some([m - h, m + h])
+        }
+        None => interval(&mut means),
+    };
     Uncertainty {
-        mean_se_mm: mean_se(robots),
-        mean_ci95_mm: interval(&mut means),
+        mean_se_mm: nested.map(|ns| ns.se).or_else(|| mean_se(robots)),
+        mean_ci95_mm,
         p95_ci95_mm: interval(&mut p95s),
         std_ci95_mm: interval(&mut stds),
         frac_below_1mm_ci95: interval(&mut fracs),
         ratio_ci95: refs.and(interval(&mut ratios)),
+        mean_se_df: Some(nested.map_or(n - 1, |ns| ns.df)),
+        mean_se_robots_mm: nested.and_then(|ns| ns.robots),
+        mean_se_plans_mm: nested.and_then(|ns| ns.plans),
+        plan_variance_share: nested.and_then(|ns| ns.plan_share),
     }
 }
 
@@ -193,7 +347,7 @@ mod tests {
                 })
                 .collect();
             let refs: Vec<&[f64]> = robots.iter().map(|v| v.as_slice()).collect();
-            let u = of(&refs, None, &mut g);
+            let u = of(&refs, &[0; 20], None, &mut g);
             let [lo, hi] = u.mean_ci95_mm.unwrap();
             if lo <= 1.0 && 1.0 <= hi {
                 covered += 1;

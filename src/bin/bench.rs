@@ -44,6 +44,8 @@ macro_rules! say {
     }};
 }
 
+#[path = "bench/merge_bench.rs"]
+mod merge_bench;
 #[path = "bench/sessions.rs"]
 mod sessions;
 #[path = "bench/verify.rs"]
@@ -104,14 +106,19 @@ struct CheckArgs {
     /// seed or robot count.
     #[arg(long, default_value_t = 0.01)]
     tol_rel: f64,
+    /// Family-wise false-alarm rate of the cell tests of another sample
+    /// (Welch t tests, Holm-adjusted over all cells).
+    #[arg(long, default_value_t = calbench::bench::check::DEFAULT_ALPHA)]
+    alpha: f64,
     /// The outcome as JSON instead of Markdown.
     #[arg(long)]
     json: bool,
     /// Rewrite the baseline with the run's summary (after printing the diff).
     #[arg(long)]
     update: bool,
-    /// Compare with a baseline of another scenario (its `scenario` name
-    /// differs) instead of refusing.
+    /// Compare with a baseline of another scenario (its `scenario` name or
+    /// its design hash — the scenario without seeds and counts — differs)
+    /// instead of refusing.
     #[arg(long)]
     allow_other_scenario: bool,
 }
@@ -129,21 +136,24 @@ fn read_summary(p: &std::path::Path) -> Result<(PathBuf, serde_json::Value)> {
 
 /// `bench check`: `Ok(true)` when no cell regressed.
 fn run_check(a: &CheckArgs) -> Result<bool> {
-    use calbench::bench::check::{Tolerance, check, markdown};
+    use calbench::bench::check::{Tolerance, check, markdown, other_scenario};
     for (k, v) in [("--tol-mm", a.tol_mm), ("--tol-rel", a.tol_rel)] {
         if !(v.is_finite() && v >= 0.0) {
             bail!("{k} must be a finite value ≥ 0, got {v}");
         }
     }
+    if !(a.alpha > 0.0 && a.alpha < 1.0) {
+        bail!("--alpha must be in (0, 1), got {}", a.alpha);
+    }
     let (rfile, run) = read_summary(&a.run)?;
     let (bfile, base) = read_summary(&a.baseline)?;
-    if run.get("scenario") != base.get("scenario") && !a.allow_other_scenario {
+    if let Some(why) = other_scenario(&run, &base)
+        && !a.allow_other_scenario
+    {
         bail!(
-            "{} is a run of scenario {}, the baseline {} of {}: another scenario (--allow-other-scenario compares anyway)",
+            "{} against {}: {why} (--allow-other-scenario compares anyway)",
             rfile.display(),
-            run.get("scenario").unwrap_or(&serde_json::Value::Null),
-            bfile.display(),
-            base.get("scenario").unwrap_or(&serde_json::Value::Null)
+            bfile.display()
         );
     }
     let o = check(
@@ -152,6 +162,7 @@ fn run_check(a: &CheckArgs) -> Result<bool> {
         Tolerance {
             mm: a.tol_mm,
             rel: a.tol_rel,
+            alpha: a.alpha,
         },
     )
     .with_context(|| format!("{} against {}", rfile.display(), bfile.display()))?;
@@ -179,6 +190,11 @@ struct RunArgs {
     /// Monte-Carlo robots (default: the scenario's `monte_carlo.robots`).
     #[arg(long)]
     robots: Option<usize>,
+    /// Independent pose plans the robots are spread over, robot r on plan
+    /// r mod PLANS (default: the scenario's `monte_carlo.plans`; at most one
+    /// per robot).
+    #[arg(long)]
+    plans: Option<usize>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
@@ -216,11 +232,15 @@ struct RunArgs {
 }
 
 #[derive(clap::Args)]
-struct MergeArgs {
-    /// Shard directories (each written by `bench run --shard`).
+pub(crate) struct MergeArgs {
+    /// Shard directories (each written by `bench run --shard`); or the
+    /// shard roots of a campaign or of several scenarios (each holding one
+    /// shard directory per scenario), merged member by member, with the
+    /// campaign table rebuilt.
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
-    /// Output directory (default: results/<scenario name>).
+    /// Output directory (default: results/<scenario name>, or
+    /// results/<campaign name> for a campaign's shards).
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -281,6 +301,12 @@ fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<Campaig
      -> Result<Job> {
         if let Some(s) = select {
             sc.set_select(s);
+        }
+        if let Some(k) = a.plans {
+            if k == 0 {
+                anyhow::bail!("--plans 0: give at least one plan");
+            }
+            sc.set_plans(k);
         }
         let robots = robots(a.robots, sc.identify.robots)?;
         Ok(Job {
@@ -399,9 +425,24 @@ fn run_bench(a: &RunArgs) -> Result<()> {
         }
     }
     if shard.is_some() {
-        if !campaigns.is_empty() {
+        // A campaign's shard root names its campaign, so that `bench merge`
+        // of the roots rebuilds the campaign table too.
+        for c in &campaigns {
+            use calbench::bench::merge_group::{CAMPAIGN_SHARD, CampaignShard};
+            let m = CampaignShard {
+                campaign_file: c.campaign.file.display().to_string(),
+                campaign_path: std::path::absolute(&c.campaign.file)
+                    .unwrap_or_else(|_| c.campaign.file.clone())
+                    .display()
+                    .to_string(),
+                cells: c.cells.iter().map(|x| x.name.clone()).collect(),
+            };
+            let text = calbench::bench::run::json(&m)?;
+            commit(&c.out, &[(CAMPAIGN_SHARD.into(), text)], &[CAMPAIGN_SHARD])?;
             say!(
-                "note: a shard writes no campaign table: merge every cell's shards with bench merge"
+                "campaign {}: shard written; `bench merge` of every shard's {} rebuilds the cells and the campaign table",
+                c.campaign.name,
+                c.out.display()
             );
         }
         return Ok(());
@@ -429,7 +470,10 @@ fn run_bench(a: &RunArgs) -> Result<()> {
 }
 
 fn run_merge(a: &MergeArgs) -> Result<()> {
-    use calbench::bench::{merge, run};
+    use calbench::bench::{merge, merge_group, run};
+    if a.dirs.first().is_some_and(|d| merge_group::is_group(d)) {
+        return merge_bench::group(a);
+    }
     let shards = merge::read(&a.dirs)?;
     let sc = merge::scenario(&shards.manifests[0].1)?;
     let out = a
@@ -451,7 +495,7 @@ fn report_run(r: &calbench::bench::run::Run, out: &std::path::Path) {
 }
 
 /// The first problems of every kind of a run, with counts, on stderr.
-fn report_problems(r: &calbench::bench::run::Run) {
+pub(crate) fn report_problems(r: &calbench::bench::run::Run) {
     // Reported, not hidden: the first problems of every kind, with counts.
     let report = |what: &str, items: Vec<String>| {
         for m in items.iter().take(5) {

@@ -8,7 +8,7 @@
 //! `$XDG_CACHE_HOME/calbench/plans`, else `~/.cache/calbench/plans`
 //! (`--no-plan-cache` disables it for one command). An entry is
 //! `<key>.json`, the key a SHA-256 of the scenario's content hash, the
-//! selection, the count, and the path, size and modification time of the
+//! planning seed (one per plan of a run), the selection, the count, and the path, size and modification time of the
 //! running binary (a rebuilt binary never reads an older one's plans).
 //! Entries are written to a temporary name and renamed; an unreadable or
 //! mismatching entry, or one whose content no longer matches its SHA-256
@@ -100,6 +100,7 @@ fn key(sc: &Scenario, selection: Selection, count: usize, bin: &str) -> String {
         env!("CARGO_PKG_VERSION").as_bytes(),
         bin.as_bytes(),
         sc.content_hash.as_bytes(),
+        sc.poses.seed.to_string().as_bytes(),
         format!("{selection:?}").as_bytes(),
         count.to_string().as_bytes(),
     ])

@@ -184,6 +184,26 @@ pub fn plan(sc: &Scenario) -> Result<PoseSets> {
     plan_from(sc, &pools(sc)?).map(|(p, _)| p)
 }
 
+/// The `count` independent pose plans of a run of `sc` (the Monte-Carlo
+/// level above the robots, `[monte_carlo] plans`): plan `k` is planned
+/// with the planning seed [`crate::seeds::plan_seed`]`(poses.seed, k)`, so
+/// plan 0 is [`plan`]`(sc)`. Planned in parallel, returned in plan order.
+pub fn plans(sc: &Scenario, count: usize) -> Result<Vec<PoseSets>> {
+    use rayon::prelude::*;
+    (0..count)
+        .into_par_iter()
+        .map(|k| {
+            plan(&sc.for_plan(k)).map_err(|e| {
+                if count > 1 {
+                    e.context(&format!("plan {k}"))
+                } else {
+                    e
+                }
+            })
+        })
+        .collect()
+}
+
 /// The pose sets from drawn pools, and the selected pool indices.
 pub fn plan_from(sc: &Scenario, pools: &Pools) -> Result<(PoseSets, Vec<usize>)> {
     let chosen = select(sc, pools, sc.poses.selection, sc.poses.identification)?;

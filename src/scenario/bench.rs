@@ -18,6 +18,9 @@ pub const MAX_CANDIDATES: usize = 10_000_000;
 /// Most Monte-Carlo robots of one scenario.
 pub const MAX_ROBOTS: usize = 1_000_000;
 
+/// Pose plans per run when `monte_carlo.plans` is not given.
+pub const DEFAULT_PLANS: usize = 1;
+
 /// How identification poses are chosen from the candidates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Selection {
@@ -77,6 +80,9 @@ pub struct Identify {
     pub approach_auto: bool,
     /// Monte-Carlo robots.
     pub robots: usize,
+    /// Independent pose plans the robots are spread over (robot `r` uses
+    /// plan `r mod plans`; see [`crate::plan::sets::plan_seed`]).
+    pub plans: usize,
 }
 
 /// A code of key `key`.
@@ -168,6 +174,13 @@ pub fn identify(file: &str, i: &IdentifyToml, m: &MonteCarloToml) -> Result<Iden
         MAX_ROBOTS,
         "robots",
     )?;
+    let plans = count(
+        file,
+        "monte_carlo.plans",
+        m.plans.unwrap_or(DEFAULT_PLANS),
+        MAX_ROBOTS,
+        "plans",
+    )?;
     let approach_auto = match i.approach.as_deref() {
         None | Some("off") => false,
         Some("auto") => true,
@@ -188,6 +201,7 @@ pub fn identify(file: &str, i: &IdentifyToml, m: &MonteCarloToml) -> Result<Iden
         folds: i.folds.unwrap_or(5),
         approach_auto,
         robots,
+        plans,
     })
 }
 

@@ -41,9 +41,13 @@ pub struct CellScenario {
     pub model: KinematicModel,
     /// SHA-256 of what the results depend on (see [`content_hash`]).
     pub content_hash: String,
+    /// SHA-256 of the experiment without its seeds and counts (see
+    /// [`design_hash`]).
+    pub design_hash: String,
 }
 
 /// A validated bench scenario.
+#[derive(Clone)]
 pub struct Scenario {
     /// Name (the `name` key, else the file stem): `results/<name>/`.
     pub name: String,
@@ -60,6 +64,9 @@ pub struct Scenario {
     pub identify: Identify,
     /// SHA-256 of what the results depend on (see [`content_hash`]).
     pub content_hash: String,
+    /// SHA-256 of the experiment without its seeds and counts (see
+    /// [`design_hash`]): two runs of one design may be compared as samples.
+    pub design_hash: String,
 }
 
 impl Scenario {
@@ -90,6 +97,27 @@ impl Scenario {
             },
             ..CalibrateOptions::default()
         }
+    }
+
+    /// The scenario as planned for pose plan `plan` of its run: the same
+    /// scenario with the planning seed [`crate::seeds::plan_seed`] (plan 0
+    /// is the scenario itself). The content hash stays the run's; the plan
+    /// cache keys on the planning seed as well.
+    pub fn for_plan(&self, plan: usize) -> Scenario {
+        let mut sc = self.clone();
+        sc.poses.seed = crate::seeds::plan_seed(self.poses.seed, plan);
+        sc
+    }
+
+    /// The plans a run of `robots` robots uses: `monte_carlo.plans`, at
+    /// most one per robot.
+    pub fn plans_for(&self, robots: usize) -> usize {
+        self.identify.plans.min(robots).max(1)
+    }
+
+    /// Overrides the number of pose plans (`monte_carlo.plans`).
+    pub fn set_plans(&mut self, plans: usize) {
+        self.identify.plans = plans.max(1);
     }
 
     /// Overrides the model selection of every identification.
@@ -181,6 +209,7 @@ fn read_text(path: &Path, text: &str) -> Result<(ScenarioToml, CellScenario)> {
         name,
         file: path.to_path_buf(),
         content_hash: content_hash(&text, &cell.nominal),
+        design_hash: design_hash(&text, &cell.nominal),
         cell,
         model,
     };
@@ -238,6 +267,7 @@ fn bench_scenario(t: ScenarioToml, sc: CellScenario) -> Result<Scenario> {
         poses,
         identify,
         content_hash: sc.content_hash,
+        design_hash: sc.design_hash,
     })
 }
 
@@ -248,6 +278,51 @@ fn bench_scenario(t: ScenarioToml, sc: CellScenario) -> Result<Scenario> {
 pub fn content_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> String {
     let robot = crate::model::describe::to_toml_string(nominal, "");
     sha256_hex(&[text.as_bytes(), robot.as_bytes()])
+}
+
+/// SHA-256 (hex) of the experiment a scenario describes, without what
+/// only draws another sample of it: the scenario's values (comments and key
+/// order left out) less `seed`, `poses.seed` and `[monte_carlo]`, and the
+/// nominal robot as in [`content_hash`]. `bench check` compares runs of one
+/// design as samples, and refuses runs of another design.
+pub fn design_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> String {
+    fn canonical(v: &toml::Value, out: &mut String) {
+        match v {
+            toml::Value::Table(t) => {
+                let mut keys: Vec<&String> = t.keys().collect();
+                keys.sort();
+                out.push('{');
+                for k in keys {
+                    out.push_str(&format!("{k:?}="));
+                    canonical(&t[k], out);
+                    out.push(';');
+                }
+                out.push('}');
+            }
+            toml::Value::Array(a) => {
+                out.push('[');
+                for x in a {
+                    canonical(x, out);
+                    out.push(',');
+                }
+                out.push(']');
+            }
+            other => out.push_str(&other.to_string()),
+        }
+    }
+    let mut canon = String::new();
+    if let Ok(mut t) = text.parse::<toml::Table>() {
+        t.remove("seed");
+        t.remove("monte_carlo");
+        if let Some(toml::Value::Table(p)) = t.get_mut("poses") {
+            p.remove("seed");
+        }
+        canonical(&toml::Value::Table(t), &mut canon);
+    } else {
+        canon.push_str(text);
+    }
+    let robot = crate::model::describe::to_toml_string(nominal, "");
+    sha256_hex(&[canon.as_bytes(), robot.as_bytes()])
 }
 
 /// SHA-256 (lower-case hex) of `parts` joined by zero bytes.

@@ -125,6 +125,7 @@ pub struct IdentifyToml {
 #[serde(deny_unknown_fields)]
 pub struct MonteCarloToml {
     pub(crate) robots: Option<usize>,
+    pub(crate) plans: Option<usize>,
 }
 
 /// The whole file. `[poses]` and `[identify]` are needed by `bench run` and

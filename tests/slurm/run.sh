@@ -110,20 +110,25 @@ for i in $(seq 120); do
     sleep 1
 done
 
+# Waits until the queue is empty; the state of job $1.
+wait_for() {
+    for i in $(seq 600); do
+        [ -z "$(squeue --noheader 2>/dev/null)" ] && break
+        if [ "$i" = 600 ]; then
+            echo "slurm test: jobs still queued after 600 s" >&2
+            squeue >&2
+            exit 1
+        fi
+        sleep 1
+    done
+    scontrol show job "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' || true
+}
+
 run="$work/run"
 ids=$(BENCH="$bench" deploy/slurm/submit.sh scenarios/scara.toml 4 "$run" --robots 8)
 echo "slurm test: submitted $ids" >&2
 merge_id=${ids##* }
-for i in $(seq 600); do
-    [ -z "$(squeue --noheader 2>/dev/null)" ] && break
-    if [ "$i" = 600 ]; then
-        echo "slurm test: jobs still queued after 600 s" >&2
-        squeue >&2
-        exit 1
-    fi
-    sleep 1
-done
-state=$(scontrol show job "$merge_id" 2>/dev/null | grep -o 'JobState=[A-Z_]*' || true)
+state=$(wait_for "$merge_id")
 if [ ! -f "$run/merged/summary.json" ]; then
     echo "slurm test: no merged outputs (merge job $merge_id: ${state:-gone})" >&2
     cat "$run"/*.out >&2 || true
@@ -151,5 +156,44 @@ else
     echo "slurm test: FAILED: merged summary.json differs from the single-process run" >&2
     status=1
 fi
-[ "$status" = 0 ] && echo "slurm test: passed (4 array tasks + dependent merge, ${state:-merge done})" >&2
+
+# A campaign of 2 cells as 2 array shards: the merge rebuilds every cell and
+# the campaign table, byte for byte those of the single-process campaign.
+campaign=$(realpath tests/slurm/campaign.toml)
+crun="$work/campaign"
+ids=$(BENCH="$bench" deploy/slurm/submit.sh "$campaign" 2 "$crun" --robots 4)
+echo "slurm test: submitted the campaign, $ids" >&2
+cstate=$(wait_for "${ids##* }")
+if [ ! -f "$crun/merged/campaign.csv" ]; then
+    echo "slurm test: FAILED: no merged campaign (merge job: ${cstate:-gone})" >&2
+    cat "$crun"/*.out >&2 || true
+    exit 1
+fi
+mkdir -p "$work/csingle"
+"$bench" run "$campaign" --robots 4 --quiet --out "$work/csingle/merged" >/dev/null
+cells=0
+for f in campaign.csv campaign.svg campaign.md; do
+    if ! cmp -s "$crun/merged/$f" "$work/csingle/merged/$f"; then
+        echo "slurm test: FAILED: merged campaign $f differs from the single-process campaign" >&2
+        status=1
+    fi
+done
+for d in "$work/csingle/merged"/c*/; do
+    c=$(basename "$d")
+    cells=$((cells + 1))
+    for f in table.csv robots.csv scenario.toml; do
+        if ! cmp -s "$crun/merged/$c/$f" "$d/$f"; then
+            echo "slurm test: FAILED: campaign cell $c: merged $f differs" >&2
+            status=1
+        fi
+    done
+    if ! diff <(rows "$crun/merged/$c") <(rows "$d") >/dev/null; then
+        echo "slurm test: FAILED: campaign cell $c: merged summary.json differs" >&2
+        status=1
+    fi
+done
+[ "$cells" = 2 ] || { echo "slurm test: FAILED: $cells campaign cells, expected 2" >&2; status=1; }
+[ "$status" = 0 ] && echo "slurm test: campaign of $cells cells × 2 shards identical to the single-process campaign" >&2
+
+[ "$status" = 0 ] && echo "slurm test: passed (4 array tasks + dependent merge, ${state:-merge done}; a campaign of 2 cells × 2 shards)" >&2
 exit "$status"

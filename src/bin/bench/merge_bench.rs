@@ -1,0 +1,127 @@
+//! `bench merge` of shard roots that hold several scenarios (a campaign's
+//! or a multi-scenario run's shards, `calbench::bench::merge_group`): every
+//! member merged as one run into `<out>/<member>`, and a campaign's table
+//! rebuilt in `<out>`. Everything is computed before anything is written.
+
+use super::{MergeArgs, report_problems};
+use anyhow::{Context, Result};
+use calbench::bench::merge_group::{Group, group as group_of};
+use calbench::bench::{campaign as campaign_table, merge, run};
+use calbench::io::output_set::{check_writable, commit};
+use std::path::PathBuf;
+
+/// One merged member: its directory, files and the files it owns.
+struct Merged {
+    dir: PathBuf,
+    files: Vec<(String, String)>,
+    owned: Vec<&'static str>,
+    run: run::Run,
+}
+
+pub(crate) fn group(a: &MergeArgs) -> Result<()> {
+    let g: Group = group_of(&a.dirs)?;
+    let campaign = match &g.campaign {
+        Some(c) => {
+            // The file as the shards were given it, if it still resolves to
+            // the same file from here (the tables then name the base
+            // scenario as the single-process run does), else the absolute
+            // path.
+            let given = std::path::Path::new(&c.campaign_file);
+            let same = std::path::absolute(given)
+                .is_ok_and(|p| p.display().to_string() == c.campaign_path);
+            let path = if same && given.is_file() {
+                given
+            } else {
+                std::path::Path::new(&c.campaign_path)
+            };
+            let mut camp = calbench::scenario::campaign::load(path)
+                .with_context(|| "the shards' campaign".to_string())?;
+            camp.file = PathBuf::from(&c.campaign_file);
+            Some(camp)
+        }
+        None => None,
+    };
+    let out = match (&a.out, &campaign) {
+        (Some(o), _) => o.clone(),
+        (None, Some(c)) => PathBuf::from("results").join(&c.name),
+        (None, None) => PathBuf::from("results"),
+    };
+    // The campaign's cells as they would be written under `out`.
+    let cells = match &campaign {
+        Some(c) => {
+            let cells = c.expand(&out)?;
+            let want: Vec<&str> = cells.iter().map(|x| x.name.as_str()).collect();
+            let have: Vec<&str> = g.members.iter().map(|m| m.name.as_str()).collect();
+            if want != have {
+                anyhow::bail!(
+                    "{}: the campaign's cells are now {} but the shards hold {} (the campaign file changed since the shards ran)",
+                    c.file.display(),
+                    want.join(", "),
+                    have.join(", ")
+                );
+            }
+            Some(cells)
+        }
+        None => None,
+    };
+    let mut merged = Vec::with_capacity(g.members.len());
+    for (k, m) in g.members.iter().enumerate() {
+        let shards = merge::read(&m.dirs)?;
+        let mut sc = merge::scenario(&shards.manifests[0].1)?;
+        let dir = out.join(&m.name);
+        let mut extra = Vec::new();
+        if let Some(cells) = &cells {
+            // As the single-process campaign names and writes its cells.
+            sc.file = dir.join("scenario.toml");
+            extra.push(("scenario.toml".to_string(), cells[k].text.clone()));
+        }
+        check_writable(&dir, true)?;
+        let r = merge::merge(&sc, shards);
+        let mut files = run::render(&sc, &r)?;
+        let mut owned: Vec<&'static str> = run::OUTPUTS.to_vec();
+        if !extra.is_empty() {
+            owned.push("scenario.toml");
+        }
+        files.extend(extra);
+        merged.push(Merged {
+            dir,
+            files,
+            owned,
+            run: r,
+        });
+    }
+    let table = match (&campaign, cells) {
+        (Some(c), Some(cells)) => {
+            let pairs: Vec<_> = cells
+                .into_iter()
+                .zip(&merged)
+                .map(|(cell, m)| (cell, m.run.summary.clone()))
+                .collect();
+            Some(campaign_table::render(c, &pairs)?)
+        }
+        _ => None,
+    };
+    for m in &merged {
+        commit(&m.dir, &m.files, &m.owned)?;
+        report_problems(&m.run);
+        let s = &m.run.summary;
+        out!(
+            "{}: {} robots from {} shards, compensated {:.3} mm; wrote {}",
+            s.scenario,
+            s.robots,
+            m.run.shards.as_ref().map_or(1, |x| x.count),
+            s.compensation.after_mean_mm,
+            m.dir.display()
+        );
+    }
+    if let (Some(files), Some(c)) = (table, &campaign) {
+        commit(&out, &files, &campaign_table::OUTPUTS)?;
+        out!(
+            "campaign {}: {} cells; wrote {}",
+            c.name,
+            merged.len(),
+            out.join("campaign.md").display()
+        );
+    }
+    Ok(())
+}
