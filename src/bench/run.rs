@@ -253,6 +253,9 @@ fn table_markdown(sc: &Scenario, s: &Summary) -> String {
         s.uncalibrated.max_mm
     );
     md.push_str(&table::markdown(s));
+    if s.plans > 1 {
+        md.push_str(&plan_level_markdown(s));
+    }
     let c = &s.compensation;
     let _ = writeln!(
         md,
@@ -272,6 +275,34 @@ fn table_markdown(sc: &Scenario, s: &Summary) -> String {
         "\n{} poses simulated, {} dropped (not measured by two stations, or not settled); wall time {:.1} s on {} threads.",
         s.simulated_poses, s.dropped_poses, s.wall_s, s.threads
     );
+    md
+}
+
+/// With several pose plans: per code the mean's two-level standard error,
+/// its t interval and, where every plan has two robots or more, the parts
+/// of the robots and of the plans and the plans' share of the variance.
+fn plan_level_markdown(s: &Summary) -> String {
+    let mut md = format!(
+        "\nThe robots ran on {} independent pose plans (robot r on plan r mod {}; planning seed {}): the intervals contain the plan's scatter. Standard error of the mean over plans and robots, its t interval on plans − 1 degrees of freedom, and its parts:\n\n| code | mean (mm) | SE (mm) | 95 % interval (mm) | robots' part (mm) | plans' part (mm) | plans' share of a robot's variance |\n|---|---|---|---|---|---|---|\n",
+        s.plans, s.plans, s.planning_seed
+    );
+    let f = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.4}"));
+    for r in &s.rows {
+        let u = &r.uncertainty;
+        let _ = writeln!(
+            md,
+            "| `{}` | {:.3} | {} | {} | {} | {} | {} |",
+            r.code,
+            r.mean_mm,
+            f(u.mean_se_mm),
+            u.mean_ci95_mm
+                .map_or("—".into(), |c| format!("{:.3}–{:.3}", c[0], c[1])),
+            f(u.mean_se_robots_mm),
+            f(u.mean_se_plans_mm),
+            u.plan_variance_share
+                .map_or("—".into(), |v| format!("{:.0} %", 100.0 * v))
+        );
+    }
     md
 }
 

@@ -359,4 +359,53 @@ mod tests {
         // Percentile intervals of 20 clusters run a little short of 95 %.
         assert!((175..=199).contains(&covered), "{covered} of 200");
     }
+
+    /// Robots nested in plans (5 plans × 4 robots) with a plan effect twice
+    /// the robot scatter: the t interval on the two-level SE covers the mean
+    /// of plans and robots about 95 % of the time, the robot-level SE alone
+    /// far less, and the plans' share is found.
+    #[test]
+    fn the_two_level_interval_covers_the_mean_over_plans() {
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let normal = |g: &mut rand_chacha::ChaCha8Rng| {
+            // Box–Muller.
+            let (u, v): (f64, f64) = (g.random(), g.random());
+            (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let (mut covered, mut covered_robots, mut share) = (0, 0, 0.0);
+        let runs = 400;
+        for _ in 0..runs {
+            let plan_effect: Vec<f64> = (0..5).map(|_| 0.1 * normal(&mut g)).collect();
+            let plan_of: Vec<usize> = (0..20).map(|r| r % 5).collect();
+            let robots: Vec<Vec<f64>> = plan_of
+                .iter()
+                .map(|&k| {
+                    let m = 1.0 + plan_effect[k] + 0.05 * normal(&mut g);
+                    (0..30).map(|_| m + 0.2 * normal(&mut g)).collect()
+                })
+                .collect();
+            let refs: Vec<&[f64]> = robots.iter().map(|v| v.as_slice()).collect();
+            let u = of(&refs, &plan_of, None, &mut g);
+            let [lo, hi] = u.mean_ci95_mm.unwrap();
+            covered += usize::from(lo <= 1.0 && 1.0 <= hi);
+            assert_eq!(u.mean_se_df, Some(4));
+            let se_r = mean_se(&refs).unwrap();
+            let m = (lo + hi) / 2.0;
+            covered_robots += usize::from((m - 1.0).abs() <= 1.96 * se_r);
+            share += u.plan_variance_share.unwrap() / runs as f64;
+            // The parts add up (where the plans' part is not truncated at 0).
+            let (r, p) = (u.mean_se_robots_mm.unwrap(), u.mean_se_plans_mm.unwrap());
+            if p > 0.0 {
+                assert!((r * r + p * p - u.mean_se_mm.unwrap().powi(2)).abs() < 1e-12);
+            }
+        }
+        assert!((370..=392).contains(&covered), "{covered} of {runs}");
+        // The robot-level SE over all 20 robots: about 0.56 of the true SE here
+        // (≈ 73 % coverage at best).
+        assert!(covered_robots < 300, "{covered_robots} of {runs}");
+        // True share: 0.1² / (0.1² + 0.05² + 0.2²/30) = 0.72; the mean of
+        // the estimates runs lower (0.65: a ratio of variances estimated
+        // from 5 plans).
+        assert!((share - 0.72).abs() < 0.1, "{share}");
+    }
 }
