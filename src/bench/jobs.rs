@@ -55,6 +55,9 @@ pub enum Done {
     Shard(Box<Manifest>),
 }
 
+/// A job's new robots, its plans and its wall time (s).
+type Finished = (Vec<RobotResult>, Vec<PoseSets>, f64);
+
 struct Prepared<'a> {
     job: &'a Job,
     identity: Identity,
@@ -101,7 +104,7 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
     }
     let pool = thread_pool(o.threads)?;
     let single = jobs.len() == 1;
-    let results: Vec<Result<(Vec<RobotResult>, Vec<PoseSets>, f64)>> = pool.install(|| {
+    let results: Vec<Result<Finished>> = pool.install(|| {
         prepared
             .par_iter_mut()
             .map(|p| {
