@@ -282,8 +282,8 @@ pub fn content_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> Str
 
 /// SHA-256 (hex) of the experiment a scenario describes, without what
 /// only draws another sample of it: the scenario's values (comments and key
-/// order left out) less `seed`, `poses.seed` and `[monte_carlo]`, and the
-/// nominal robot as in [`content_hash`]. `bench check` compares runs of one
+/// order left out) less `seed`, `poses.seed`, `[monte_carlo]` and the
+/// robot's path, and the nominal robot as in [`content_hash`]. `bench check` compares runs of one
 /// design as samples, and refuses runs of another design.
 pub fn design_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> String {
     fn canonical(v: &toml::Value, out: &mut String) {
@@ -314,6 +314,8 @@ pub fn design_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> Stri
     if let Ok(mut t) = text.parse::<toml::Table>() {
         t.remove("seed");
         t.remove("monte_carlo");
+        // The robot is hashed by its content below, not by its path.
+        t.remove("robot");
         if let Some(toml::Value::Table(p)) = t.get_mut("poses") {
             p.remove("seed");
         }
@@ -422,5 +424,32 @@ mod tests {
                 assert!(row.contains(f), "{key}: field '{f}' not in its row: {row}");
             }
         }
+    }
+
+    /// The design hash ignores what only draws another sample (seeds,
+    /// counts), comments, key order and the robot's path; any other value
+    /// changes it.
+    #[test]
+    fn the_design_hash_is_the_experiment_without_its_seeds() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let file = root.join("scenarios/scara.toml");
+        let text = std::fs::read_to_string(&file).unwrap();
+        let base = super::load_text(&file, &text).unwrap();
+        let abs = format!(
+            "robot = \"{}\"",
+            root.join("scenarios/robots/scara.toml").display()
+        );
+        let same = text
+            .replace("seed = 1991  ", "seed = 7  ")
+            .replacen("seed = 1991", "seed = 8", 1)
+            .replace("robots = 20", "robots = 3\n# a comment")
+            .replace("robot = \"robots/scara.toml\"", &abs);
+        assert!(same != text);
+        let s = super::load_text(&file, &same).unwrap();
+        assert_eq!(s.design_hash, base.design_hash);
+        assert!(s.content_hash != base.content_hash);
+        let other = text.replace("sigma_arcsec = 0.5", "sigma_arcsec = 1.0");
+        let o = super::load_text(&file, &other).unwrap();
+        assert!(o.design_hash != base.design_hash);
     }
 }
