@@ -263,7 +263,7 @@ fn results_do_not_depend_on_the_thread_count() {
     let mut rows = Vec::new();
     for threads in ["1", "2"] {
         let out = tmp.path().join(format!("t{threads}"));
-        let (ok, _, err) = bench(&[
+        let (ok, stdout, err) = bench(&[
             "run",
             &sc,
             "--quiet",
@@ -275,6 +275,18 @@ fn results_do_not_depend_on_the_thread_count() {
         assert!(ok, "{err}");
         let s = summary(&out);
         assert_eq!(s["threads"].as_u64().unwrap().to_string(), threads);
+        // Counts in words: "1 thread", "3 robots".
+        let md = std::fs::read_to_string(out.join("table.md")).unwrap();
+        let want = if threads == "1" {
+            "on 1 thread"
+        } else {
+            "on 2 threads"
+        };
+        assert!(stdout.contains(want) && md.contains(want), "{stdout}");
+        assert!(!stdout.contains("1 threads") && !md.contains("1 threads"));
+        assert!(stdout.contains("3 robots ×") && md.contains("3 Monte-Carlo robots"));
+        // Robots spread over plans: 3 robots, at most one plan each.
+        assert_eq!(s["plans"], 3);
         rows.push((
             s["rows"].clone(),
             s["compensation"].clone(),

@@ -22,7 +22,12 @@ shift 3
 here=$(cd "$(dirname "$0")" && pwd)
 mkdir -p "$out"
 export CALBENCH_SCENARIO="$scenario" CALBENCH_OUT="$out" CALBENCH_ARGS="$*"
-export CALBENCH_BENCH="${BENCH:-bench}"
+# The jobs run with --chdir=OUT: a BENCH given as a path is made absolute.
+bench=${BENCH:-bench}
+case "$bench" in
+    */*) bench=$(realpath "$bench") ;;
+esac
+export CALBENCH_BENCH="$bench"
 array=$(sbatch --parsable --chdir="$out" --array="0-$((tasks - 1))" \
     --export=ALL "$here/shard.sbatch")
 array=${array%%;*}

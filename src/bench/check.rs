@@ -379,7 +379,11 @@ pub fn markdown(o: &Outcome) -> String {
             c.cell,
             fmt(c.baseline),
             fmt(c.run),
-            change.map_or("—".into(), |d| format!("{d:+.3e}")),
+            change.map_or("—".into(), |d| if d == 0.0 {
+                "0".into()
+            } else {
+                format!("{d:+.3e}")
+            }),
             c.combined_se.map_or("—".into(), |v| format!("{v:.3e}")),
             c.statistic.map_or("—".into(), |v| format!("{v:+.2}")),
             c.p_holm.map_or("—".into(), |v| format!("{v:.3}")),

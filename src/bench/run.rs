@@ -219,10 +219,10 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
     let values = table::pooled(sc, &run.robots, final_code);
     let w = histogram::bin_width(&values);
     let title = format!(
-        "{}: verification error norms after identification with code {} ({} robots)",
+        "{}: verification error norms after identification with code {} ({})",
         sc.name,
         final_code.code(),
-        s.robots
+        crate::io::count::count(s.robots, "robot", "robots")
     );
     Ok(vec![
         ("table.md".into(), table_markdown(sc, s)),
@@ -241,9 +241,9 @@ fn table_markdown(sc: &Scenario, s: &Summary) -> String {
     let _ = writeln!(md, "# {} — accuracy table\n", sc.name);
     let _ = writeln!(
         md,
-        "`bench run {}`: {} Monte-Carlo robots (seed {}), {} identification poses ({}) and {} verification poses per robot; every measured verification point of every robot pooled. Uncalibrated (base frame and points fitted): mean {:.3} mm, std {:.3} mm, max {:.3} mm.\n",
+        "`bench run {}`: {} (seed {}), {} identification poses ({}) and {} verification poses per robot; every measured verification point of every robot pooled. Uncalibrated (base frame and points fitted): mean {:.3} mm, std {:.3} mm, max {:.3} mm.\n",
         sc.file.display(),
-        s.robots,
+        crate::io::count::count(s.robots, "Monte-Carlo robot", "Monte-Carlo robots"),
         s.seed,
         s.identification_poses,
         s.selection,
@@ -272,8 +272,11 @@ fn table_markdown(sc: &Scenario, s: &Summary) -> String {
     );
     let _ = writeln!(
         md,
-        "\n{} poses simulated, {} dropped (not measured by two stations, or not settled); wall time {:.1} s on {} threads.",
-        s.simulated_poses, s.dropped_poses, s.wall_s, s.threads
+        "\n{} poses simulated, {} dropped (not measured by two stations, or not settled); wall time {:.1} s on {}.",
+        s.simulated_poses,
+        s.dropped_poses,
+        s.wall_s,
+        crate::io::count::count(s.threads, "thread", "threads")
     );
     md
 }

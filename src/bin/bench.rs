@@ -397,13 +397,14 @@ fn run_bench(a: &RunArgs) -> Result<()> {
     for (job, d) in jobs.iter().zip(&done) {
         match d {
             Done::Shard(m) => out!(
-                "{}: shard {}/{} ({}): robots {} in {:.1} s on {threads} threads; wrote {}",
+                "{}: shard {}/{} ({}): robots {} in {:.1} s on {}; wrote {}",
                 job.sc.name,
                 m.shard.as_ref().map_or(0, |s| s.index),
                 m.shard.as_ref().map_or(1, |s| s.count),
                 m.shard.as_ref().map_or("", |s| s.source.as_str()),
                 calbench::bench::raw::ranges(&m.shard_robots),
                 m.wall_s,
+                calbench::io::count::count(threads, "thread", "threads"),
                 job.out.display()
             ),
             Done::Run(r) if several => {
@@ -548,15 +549,15 @@ pub(crate) fn report_problems(r: &calbench::bench::run::Run) {
 fn report_table(r: &calbench::bench::run::Run, out: &std::path::Path) {
     let s = &r.summary;
     out!(
-        "{}: {} robots × ({} + {} poses), {} simulated, {} dropped, {:.1} s on {} threads",
+        "{}: {} × ({} + {} poses), {} simulated, {} dropped, {:.1} s on {}",
         s.scenario,
-        s.robots,
+        calbench::io::count::count(s.robots, "robot", "robots"),
         s.identification_poses,
         s.verification_poses,
         s.simulated_poses,
         s.dropped_poses,
         s.wall_s,
-        s.threads
+        calbench::io::count::count(s.threads, "thread", "threads")
     );
     out!(
         "uncalibrated: mean {:.3} mm, std {:.3} mm",
@@ -619,11 +620,11 @@ fn run_study(a: &StudyArgs) -> Result<()> {
         .with_context(|| format!("studying {}", a.scenario.display()))?;
     commit(&out, &files, &calbench::study::run::OUTPUTS)?;
     out!(
-        "{}: {} robots, {:.1} s on {} threads",
+        "{}: {}, {:.1} s on {}",
         s.scenario,
-        s.robots,
+        calbench::io::count::count(s.robots, "robot", "robots"),
         s.wall_s,
-        s.threads
+        calbench::io::count::count(s.threads, "thread", "threads")
     );
     for c in &s.codes {
         out!(
@@ -788,11 +789,11 @@ fn run_describe(a: &DescribeArgs) -> Result<()> {
     let text = to_toml_string(&model.polygon, &header);
     write_file(&a.out, &text)?;
     out!(
-        "{}: {} joints, {} measured points, {} beams; wrote {}",
+        "{}: {}, {}, {}; wrote {}",
         model.polygon.name,
-        model.chain.dof(),
-        model.chain.tools.len(),
-        model.chain.beams.len(),
+        calbench::io::count::count(model.chain.dof(), "joint", "joints"),
+        calbench::io::count::count(model.chain.tools.len(), "measured point", "measured points"),
+        calbench::io::count::count(model.chain.beams.len(), "beam", "beams"),
         a.out.display()
     );
     for n in &model.notes {

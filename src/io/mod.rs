@@ -1,6 +1,7 @@
 //! Input and output: measurement CSV files, reports, calibrated descriptions.
 
 pub mod calibration_yaml;
+pub mod count;
 pub mod dataset_csv;
 pub mod measurements;
 pub mod output_set;

@@ -437,14 +437,14 @@ fn markdown(sc: &Scenario, s: &Study) -> String {
     );
     let _ = writeln!(
         md,
-        "`bench study {}`: {} Monte-Carlo robots (seed {}), final code `{}`, predicted measuring noise {:.1} µm per coordinate; wall time {:.1} s on {} threads.\n",
+        "`bench study {}`: {} Monte-Carlo robots (seed {}), final code `{}`, predicted measuring noise {:.1} µm per coordinate; wall time {:.1} s on {}.\n",
         sc.file.display(),
         s.robots,
         s.seed,
         s.final_code,
         s.measuring_sigma_um,
         s.wall_s,
-        s.threads
+        crate::io::count::count(s.threads, "thread", "threads")
     );
     let _ = writeln!(
         md,
