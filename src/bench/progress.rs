@@ -1,7 +1,7 @@
 //! The progress of a run, kept so that an interrupted run (or shard) can
 //! resume: `<out>.partial/` beside the output directory holds what the run
 //! is (`identity.json`: [`Identity`] and shard), its planned poses
-//! (`plan.json`) and one file per finished robot (`robot-<index>.json`),
+//! (`plans.json`, every plan of the run) and one file per finished robot (`robot-<index>.json`),
 //! each written to a temporary name and renamed, so a file there is whole.
 //! A robot that was half done has no file and is redone. The directory is
 //! removed when the run's outputs are in place.
