@@ -820,7 +820,7 @@ fn step_message(s: &StepTest, source: &str) -> String {
     let t = s.translation_mm;
     let w = s.rotation_deg;
     format!(
-        "the identification poses from {source}:{} on ({} of {}) look measured in another frame than those before: a step of ({:.3}, {:.3}, {:.3}) mm and ({:.4}, {:.4}, {:.4})° explains {:.0} % of the residuals (p = {:.1e}) — the robot bumped, the instrument or a marker moved, or a joint re-homed there: split the file at that line and calibrate on one part (bench verify checks the other)",
+        "the identification poses from {source}:{} on ({} of {}) look measured in another frame than those before: a step of ({:.3}, {:.3}, {:.3}) mm and ({:.4}, {:.4}, {:.4})° explains {:.0} % of the residuals (p = {:.1e}) — the robot bumped, the instrument or a marker moved, or a joint re-homed there: calibrate with --split-at {} (two sessions, each its own frame), or on one part (bench verify checks the other)",
         s.line,
         s.after,
         s.before + s.after,
@@ -831,7 +831,8 @@ fn step_message(s: &StepTest, source: &str) -> String {
         w[1],
         w[2],
         100.0 * s.share,
-        s.p_value
+        s.p_value,
+        s.line
     )
 }
 

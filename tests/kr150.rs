@@ -387,3 +387,78 @@ fn a_step_split_into_two_sessions_calibrates_as_the_clean_file() {
     let dx = b2[0].as_f64().unwrap() - b1[0].as_f64().unwrap();
     assert!((dx - 0.005).abs() < 1e-4, "step between the frames {dx} m");
 }
+
+/// A 5 mm step on every row from line 101 on (the instrument moved), split
+/// there with `--split-at 101`: two sessions, the second frame moved by the
+/// step, and verification as good as the clean file's; a split with one
+/// side empty, or with two files, is a one-line error.
+#[test]
+fn split_at_turns_one_file_into_two_sessions() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = dir.join("kr150_like.urdf");
+    let src = dir.join("six_axis_200.csv");
+    let mut rdr = csv::Reader::from_path(&src).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let x = h.iter().position(|c| c == "x").unwrap();
+    let path = tmp.path().join("step.csv");
+    let mut w = csv::Writer::from_path(&path).unwrap();
+    w.write_record(&h).unwrap();
+    for (i, r) in rdr.records().enumerate() {
+        let mut row: Vec<String> = r.unwrap().iter().map(str::to_string).collect();
+        if i + 2 >= 101 {
+            row[x] = format!("{:?}", row[x].parse::<f64>().unwrap() + 0.005);
+        }
+        w.write_record(&row).unwrap();
+    }
+    w.flush().unwrap();
+    let run = |args: &[&str], out: &str| {
+        let out = tmp.path().join(out);
+        let mut a = vec!["calibrate", "--robot", urdf.to_str().unwrap()];
+        a.extend_from_slice(args);
+        a.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let r = common::bench(&a);
+        (r, out)
+    };
+    let ((ok, _, err), out) = run(&["--data", src.to_str().unwrap()], "clean");
+    assert!(ok, "{err}");
+    let clean = common::report(&out)["verification"]["after"]["rms_mm"]
+        .as_f64()
+        .unwrap();
+    let p = path.to_str().unwrap();
+    let ((ok, stdout, err), out) = run(&["--data", p, "--split-at", "101"], "split");
+    assert!(ok, "{err}");
+    assert!(
+        stdout.contains("step.csv:2-100") && stdout.contains("step.csv:101-"),
+        "{stdout}"
+    );
+    let r = common::report(&out);
+    assert_eq!(r["sessions"].as_array().unwrap().len(), 2);
+    let rms = r["pooled_verification"]["rms_mm"].as_f64().unwrap();
+    assert!(
+        (rms - clean).abs() <= 0.05 * clean,
+        "split {rms} mm, clean {clean} mm"
+    );
+    let b1 = &r["sessions"][0]["base_frame"]["xyz"];
+    let b2 = &r["sessions"][1]["base_frame"]["xyz"];
+    let dx = b2[0].as_f64().unwrap() - b1[0].as_f64().unwrap();
+    assert!((dx - 0.005).abs() < 1e-4, "step between the frames {dx} m");
+    for (args, want) in [
+        (
+            vec!["--data", p, "--split-at", "2"],
+            "one side of the split would be empty",
+        ),
+        (
+            vec!["--data", p, "--data", p, "--split-at", "50"],
+            "give one file",
+        ),
+    ] {
+        let ((ok, _, err), _) = run(&args, "bad");
+        assert!(
+            !ok && err.contains(want) && err.trim().lines().count() == 1,
+            "{err}"
+        );
+    }
+}

@@ -815,6 +815,12 @@ pub(crate) struct CalibrateArgs {
     /// session (markers not re-mounted); default: each session its own.
     #[arg(long)]
     shared_points: bool,
+    /// Split the one --data file at this line (1-based, the header is line
+    /// 1) into two sessions: the rows before it and the rows from it on,
+    /// each with its own base frame and points (a step the report names —
+    /// the robot bumped, the instrument moved — then fits as two set-ups).
+    #[arg(long)]
+    split_at: Option<usize>,
     /// Extra verification CSV (all its rows are verification poses).
     #[arg(long)]
     verify: Option<PathBuf>,
@@ -968,7 +974,7 @@ pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
 }
 
 fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
-    if a.data.len() > 1 {
+    if a.data.len() > 1 || a.split_at.is_some() {
         return sessions::run_sessions(a);
     }
     if a.shared_points {

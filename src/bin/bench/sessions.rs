@@ -10,6 +10,49 @@ use calbench::io::output_set::{check_writable, commit};
 use calbench::io::sessions_report::{SESSIONS_OUTPUTS, render_sessions};
 use calbench::model::KinematicModel;
 
+/// The sessions' measurements with their names: one per --data file, or
+/// the one file split at --split-at into the rows before the line and the
+/// rows from it on.
+fn inputs(
+    a: &CalibrateArgs,
+    poly: &calbench::model::polygon::Polygon,
+    units: Units,
+) -> Result<Vec<(String, calbench::io::measurements::Measurements)>> {
+    let Some(line) = a.split_at else {
+        return a
+            .data
+            .iter()
+            .map(|d| Ok((d.display().to_string(), read_csv(d, poly, units)?)))
+            .collect();
+    };
+    if a.data.len() != 1 {
+        bail!(
+            "--split-at splits one --data file into two sessions: give one file, not {}",
+            a.data.len()
+        );
+    }
+    let file = a.data[0].display().to_string();
+    let m = read_csv(&a.data[0], poly, units)?;
+    let (before, after): (Vec<_>, Vec<_>) =
+        m.rows.iter().cloned().partition(|(_, o)| o.line < line);
+    let last = m.rows.iter().map(|(_, o)| o.line).max().unwrap_or(0);
+    if before.is_empty() || after.is_empty() {
+        bail!(
+            "--split-at {line}: {file} has its rows on lines {}–{last}, so one side of the split would be empty",
+            m.rows.iter().map(|(_, o)| o.line).min().unwrap_or(0)
+        );
+    }
+    let part = |rows| calbench::io::measurements::Measurements {
+        rows,
+        points: m.points,
+        has_split: m.has_split,
+    };
+    Ok(vec![
+        (format!("{file}:2-{}", line - 1), part(before)),
+        (format!("{file}:{line}-{last}"), part(after)),
+    ])
+}
+
 pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
     let opts = calibrate_options(a)?;
     if matches!(opts.select, Select::Cv | Select::Map) {
@@ -28,9 +71,10 @@ pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
     let mut poly = a.robot.load()?;
     let mut sessions = Vec::new();
     let mut points = None;
-    let names: Vec<String> = a.data.iter().map(|d| d.display().to_string()).collect();
-    for (d, name) in a.data.iter().zip(&names) {
-        let mut m = read_csv(d, &poly, units)?;
+    let inputs = inputs(a, &poly, units)?;
+    let names: Vec<String> = inputs.iter().map(|(n, _)| n.clone()).collect();
+    for (name, mut m) in inputs {
+        let name = &name;
         if let Some(s) = &a.points {
             m.keep_points(&point_selection(s, m.points, name)?);
         }
