@@ -815,10 +815,11 @@ pub(crate) struct CalibrateArgs {
     /// session (markers not re-mounted); default: each session its own.
     #[arg(long)]
     shared_points: bool,
-    /// Split the one --data file at this line (1-based, the header is line
-    /// 1) into two sessions: the rows before it and the rows from it on,
-    /// each with its own base frame and points (a step the report names —
-    /// the robot bumped, the instrument moved — then fits as two set-ups).
+    /// Split the one --data file at this line into two sessions (lines
+    /// count from the header's, 1): the rows before it and the rows from it
+    /// on, each with its own base frame and points (a step the report
+    /// names, the robot bumped or the instrument moved, then fits as two
+    /// set-ups).
     #[arg(long)]
     split_at: Option<usize>,
     /// Extra verification CSV (all its rows are verification poses).
