@@ -94,11 +94,7 @@ pub struct Verification {
 
 /// The zero-offset parameter of joint `j`.
 fn offset_parameter(model: &KinematicModel, j: usize) -> Option<usize> {
-    let name = match model.chain.joints[j].kind {
-        JointKind::Revolute => format!("j{}.theta", j + 1),
-        JointKind::Prismatic => format!("j{}.d", j + 1),
-    };
-    model.params.index_of(&name)
+    model.offset_parameter(j)
 }
 
 /// Registration only: the stats and the registered model and parameters.

@@ -822,6 +822,11 @@ pub(crate) struct CalibrateArgs {
     /// set-ups).
     #[arg(long)]
     split_at: Option<usize>,
+    /// With sessions: `offsets` gives every session beyond the first its
+    /// own joint zero offsets (`s2.j3.theta`: a joint re-homed between the
+    /// sessions), identified with the shared parameters.
+    #[arg(long)]
+    per_session: Option<String>,
     /// Extra verification CSV (all its rows are verification poses).
     #[arg(long)]
     verify: Option<PathBuf>,
@@ -980,6 +985,9 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     }
     if a.shared_points {
         bail!("--shared-points needs several --data files (sessions)");
+    }
+    if a.per_session.is_some() {
+        bail!("--per-session needs several sessions (--data twice, or --split-at)");
     }
     let mut opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;

@@ -51,10 +51,17 @@ pub struct SessionModel {
 
 impl SessionModel {
     /// Adds the copies of the registration parameters for `count` sessions
-    /// (the points' too when `own_points`).
-    pub fn new(model: &KinematicModel, count: usize, own_points: bool) -> SessionModel {
+    /// (the points' too when `own_points`), and with `own_offsets` of every
+    /// joint's zero offset (`s2.j3.theta`: the joint re-homed between the
+    /// sessions; identified like the shared parameters, not registered).
+    pub fn new(
+        model: &KinematicModel,
+        count: usize,
+        own_points: bool,
+        own_offsets: bool,
+    ) -> SessionModel {
         let mut m = model.clone();
-        let originals: Vec<usize> = model
+        let mut originals: Vec<usize> = model
             .params
             .params
             .iter()
@@ -62,6 +69,9 @@ impl SessionModel {
             .filter(|(_, p)| p.registration && (own_points || p.name.starts_with("base.")))
             .map(|(i, _)| i)
             .collect();
+        if own_offsets {
+            originals.extend((0..model.chain.dof()).filter_map(|j| model.offset_parameter(j)));
+        }
         let mut maps = vec![Vec::new()];
         for s in 1..count {
             let map = originals
@@ -115,7 +125,11 @@ impl SessionModel {
                     .filter(|&i| !self.is_copy(i))
                     .collect()
             } else {
-                self.maps[s].iter().map(|&(o, _)| o).collect()
+                self.maps[s]
+                    .iter()
+                    .filter(|&&(o, _)| self.model.params.params[o].registration)
+                    .map(|&(o, _)| o)
+                    .collect()
             };
             let fit = identify(&CalibrationProblem::new(&m, &sess.ident), &ps, &reg, gn)
                 .map_err(|e| at_session(s, e))?;
@@ -129,7 +143,9 @@ impl SessionModel {
                 }
             } else {
                 for &(o, c) in &self.maps[s] {
-                    p[c] = fit.p[o];
+                    if self.model.params.params[o].registration {
+                        p[c] = fit.p[o];
+                    }
                 }
             }
         }
@@ -349,6 +365,7 @@ pub fn calibrate_sessions(
     model: &KinematicModel,
     sessions: &[Session],
     own_points: bool,
+    own_offsets: bool,
     groups: GroupSet,
     gn: &GnOptions,
     sig: &Significance,
@@ -356,7 +373,7 @@ pub fn calibrate_sessions(
     if sessions.is_empty() {
         return Err(Error::Identification("no session".into()));
     }
-    let mut stack = SessionModel::new(model, sessions.len(), own_points);
+    let mut stack = SessionModel::new(model, sessions.len(), own_points, own_offsets);
     let p0 = stack.register(sessions, gn)?;
     let obs: Vec<&[Observation]> = sessions.iter().map(|s| s.ident.as_slice()).collect();
     let pb = SessionProblem::new(&stack, obs);
@@ -491,18 +508,35 @@ mod tests {
                     .collect()
             };
             let exact = sessions(0.0, 12, &mut rng);
-            let c = calibrate_sessions(&model, &exact, own_points, GroupSet::KINEMATIC, &gn, &sig)
-                .unwrap();
+            let c = calibrate_sessions(
+                &model,
+                &exact,
+                own_points,
+                false,
+                GroupSet::KINEMATIC,
+                &gn,
+                &sig,
+            )
+            .unwrap();
             let pooled = c.pooled.unwrap();
             assert!(pooled.max_mm < 1e-6, "noise-free: {pooled:?}");
             let noisy = sessions(2e-5, 12, &mut rng);
-            let c = calibrate_sessions(&model, &noisy, own_points, GroupSet::KINEMATIC, &gn, &sig)
-                .unwrap();
+            let c = calibrate_sessions(
+                &model,
+                &noisy,
+                own_points,
+                false,
+                GroupSet::KINEMATIC,
+                &gn,
+                &sig,
+            )
+            .unwrap();
             let pooled = c.pooled.unwrap().rms_mm;
             let one = calibrate_sessions(
                 &model,
                 &noisy[..1],
                 own_points,
+                false,
                 GroupSet::KINEMATIC,
                 &gn,
                 &sig,
@@ -522,5 +556,78 @@ mod tests {
                 "own points {own_points}: session 1 verifies at {pooled_first:.4} mm pooled, {alone:.4} mm alone; all sessions pooled {pooled:.4} mm"
             );
         }
+    }
+
+    /// Joint 3 re-homed between sessions 1 and 2 (+0.05°): with per-session
+    /// offsets the fit finds it on session 2's copy within 3σ and verifies
+    /// at the noise; with shared offsets it cannot, and verifies worse.
+    #[test]
+    fn a_joint_re_homed_between_sessions_is_found_on_its_copy() {
+        let model = KinematicModel::new(parse_toml(SIX_R, "t.toml").unwrap(), "t.toml").unwrap();
+        let frames = [
+            Frame::from_xyz_rpy([2.0, 0.5, 0.1], [0.01, -0.02, 0.3]),
+            Frame::from_xyz_rpy([-1.5, 2.2, -0.3], [-0.02, 0.03, 2.1]),
+        ];
+        let gn = GnOptions::default();
+        let sig = Significance {
+            k: 0.0,
+            ..Significance::default()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let t = truth(&model, &mut rng);
+        let j3 = model.offset_parameter(2).unwrap();
+        let step = 0.05f64.to_radians();
+        let sessions: Vec<Session> = frames
+            .iter()
+            .enumerate()
+            .map(|(s, f)| {
+                let mut ts = t.clone();
+                if s == 1 {
+                    ts[j3] += step;
+                }
+                Session {
+                    ident: measure(&model, &ts, *f, [0.0; 3], 40, 2e-5, &mut rng),
+                    verif: measure(&model, &ts, *f, [0.0; 3], 30, 2e-5, &mut rng),
+                }
+            })
+            .collect();
+        let own = calibrate_sessions(
+            &model,
+            &sessions,
+            false,
+            true,
+            GroupSet::KINEMATIC,
+            &gn,
+            &sig,
+        )
+        .unwrap();
+        let shared = calibrate_sessions(
+            &model,
+            &sessions,
+            false,
+            false,
+            GroupSet::KINEMATIC,
+            &gn,
+            &sig,
+        )
+        .unwrap();
+        let params = &own.stack.model.params;
+        let copy = params.index_of("s2.j3.theta").expect("the copy");
+        let gn_own = own.gn();
+        let found = gn_own.p[copy] - gn_own.p[j3];
+        let sd = gn_own.std_of(copy, own.fit.sigma, params.params[copy].scale);
+        assert!(gn_own.identified.contains(&copy));
+        assert!(
+            (found - step).abs() < 3.0 * sd.unwrap_or(0.0) + 1e-9,
+            "found {}° ± {:?}, want 0.05°",
+            found.to_degrees(),
+            sd.map(f64::to_degrees)
+        );
+        let (a, b) = (own.pooled.unwrap().rms_mm, shared.pooled.unwrap().rms_mm);
+        assert!(a < 0.05 && b > 2.0 * a, "own offsets {a} mm, shared {b} mm");
+        eprintln!(
+            "own offsets {a:.4} mm, shared {b:.4} mm, found {:.4}°",
+            found.to_degrees()
+        );
     }
 }

@@ -680,6 +680,16 @@ impl KinematicModel {
 }
 
 impl KinematicModel {
+    /// The zero-offset parameter of joint `j` (0-based): `jN.theta` of a
+    /// revolute joint, `jN.d` of a prismatic one.
+    pub fn offset_parameter(&self, j: usize) -> Option<usize> {
+        let name = match self.chain.joints.get(j)?.kind {
+            crate::model::polygon::JointKind::Revolute => format!("j{}.theta", j + 1),
+            crate::model::polygon::JointKind::Prismatic => format!("j{}.d", j + 1),
+        };
+        self.params.index_of(&name)
+    }
+
     /// The robot frame in the measuring frame at parameters `p`:
     /// `base_pre · Tx Ty Tz Rz Ry Rx`.
     pub fn robot_frame(&self, p: &[f64]) -> Frame {

@@ -53,6 +53,18 @@ fn inputs(
     ])
 }
 
+/// `--per-session offsets`: every session beyond the first with its own
+/// joint zero offsets.
+fn per_session_offsets(a: &CalibrateArgs) -> Result<bool> {
+    match a.per_session.as_deref() {
+        None => Ok(false),
+        Some("offsets") => Ok(true),
+        Some(v) => bail!(
+            "--per-session '{v}': the one per-session choice is 'offsets' (each session its own joint zero offsets)"
+        ),
+    }
+}
+
 pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
     let opts = calibrate_options(a)?;
     if matches!(opts.select, Select::Cv | Select::Map) {
@@ -109,6 +121,7 @@ pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
         &model,
         &sessions,
         !a.shared_points,
+        per_session_offsets(a)?,
         opts.groups,
         &opts.gn,
         &sig,
