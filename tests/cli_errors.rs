@@ -300,7 +300,7 @@ fn bad_model_selection_options() {
     let d = t.path();
     let robot = write(d, "r.toml", ROBOT);
     let data = write(d, "good.csv", &good_csv(40));
-    let cases: [(&[&str], &str); 11] = [
+    let cases: [(&[&str], &str); 13] = [
         (&["--approach", "j9"], "--approach 'j9': no joint 'j9'"),
         (
             &["--points", "2"],
@@ -310,6 +310,14 @@ fn bad_model_selection_options() {
         (
             &["--shared-points"],
             "--shared-points needs several --data files",
+        ),
+        (
+            &["--per-session", "offsets"],
+            "--per-session needs several sessions",
+        ),
+        (
+            &["--split-at", "3", "--per-session", "gains"],
+            "--per-session 'gains': the one per-session choice is 'offsets'",
         ),
         (
             &["--groups", "00001,00101"],
