@@ -14,6 +14,11 @@ fn run(cache: &str, out: &Path, extra: &[&str]) -> String {
     let out = common::command()
         .env("CALBENCH_PLAN_CACHE", cache)
         .args(["run", sc, "--robots", "2", "--quiet", "--out", s(out)])
+        .args(if extra.contains(&"--plans") {
+            &[][..]
+        } else {
+            &["--plans", "1"][..]
+        })
         .args(extra)
         .output()
         .unwrap();
@@ -40,6 +45,12 @@ fn a_cached_selection_is_read_back_and_changes_nothing() {
     run(s(&cache), &out("first"), &[]);
     let e = entries(&cache);
     assert_eq!(e.len(), 1, "one selection cached: {e:?}");
+    // Two plans: one entry per planning seed, plan 0's the same as before.
+    let two = tmp.path().join("cache2");
+    run(s(&two), &out("two"), &["--plans", "2"]);
+    let e2 = entries(&two);
+    assert_eq!(e2.len(), 2, "one selection per plan: {e2:?}");
+    assert!(e2.iter().any(|p| p.file_name() == e[0].file_name()));
     let written = std::fs::read(&e[0]).unwrap();
     let stamp = std::fs::metadata(&e[0]).unwrap().modified().unwrap();
     // The second run reads the entry: not rewritten, same outputs.
