@@ -395,7 +395,12 @@ fn outputs_and_interruption() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.starts_with('.'))
         .collect();
-    assert!(beside.is_empty(), "temporaries left: {beside:?}");
+    // A killed run leaves its lock file (released by the kernel; the next
+    // run into `out` takes it and removes it), nothing else.
+    assert_eq!(beside, [".out.lock"], "temporaries left: {beside:?}");
+    let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    assert!(!tmp.path().join(".out.lock").exists());
 }
 
 /// `bench check` of the run in `out` against the committed
@@ -681,4 +686,40 @@ fn approach_terms_pay_where_the_truth_has_lost_motion() {
         a0 < 0.2 * plain.0,
         "the SCARA's 00011 error is its lost motion"
     );
+}
+
+/// Two runs into one `--out` at the same time: the second stops at once,
+/// naming the output and the other writer, and writes nothing; the first is
+/// not disturbed.
+#[test]
+fn a_second_run_into_the_same_output_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = small(tmp.path());
+    let out = tmp.path().join("shared");
+    let mut first = common::command()
+        .args([
+            "run",
+            &sc,
+            "--robots",
+            "200",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let stderr = first.stderr.take().unwrap();
+    let mut lines = std::io::BufRead::lines(std::io::BufReader::new(stderr));
+    // Once a robot is done the first run holds its lock.
+    assert!(lines.any(|l| l.unwrap().contains("done")));
+    let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
+    assert!(!ok, "the second run was not refused");
+    assert!(
+        err.contains("another bench is writing") && err.contains("shared"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    first.kill().unwrap();
+    let _ = first.wait();
+    assert!(!out.exists(), "the refused run wrote {out:?}");
 }

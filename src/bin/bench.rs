@@ -362,6 +362,23 @@ fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<Campaig
     Ok((jobs, campaigns))
 }
 
+/// The locks of every output a run writes (each job's directory, each
+/// campaign's), held until the run ends.
+fn lock_outputs(
+    jobs: &[calbench::bench::jobs::Job],
+    campaigns: &[CampaignRun],
+) -> Result<Vec<calbench::io::output_lock::OutputLock>> {
+    let mut dirs: Vec<&std::path::Path> = jobs.iter().map(|j| j.out.as_path()).collect();
+    for c in campaigns {
+        check_writable(&c.out, true)?;
+        dirs.push(&c.out);
+    }
+    Ok(dirs
+        .into_iter()
+        .map(calbench::io::output_lock::lock_output)
+        .collect::<calbench::error::Result<Vec<_>>>()?)
+}
+
 /// Turns the plan cache on (from the environment) unless `off`.
 fn plan_cache(off: bool) {
     calbench::plan::cache::enable(if off {
@@ -386,6 +403,7 @@ fn run_bench(a: &RunArgs) -> Result<()> {
         );
     }
     let (jobs, campaigns) = run_jobs(a)?;
+    let _locks = lock_outputs(&jobs, &campaigns)?;
     let opts = Options {
         threads,
         quiet: a.quiet,
@@ -482,6 +500,7 @@ fn run_merge(a: &MergeArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     check_writable(&out, true)?;
+    let _lock = calbench::io::output_lock::lock_output(&out)?;
     let r = merge::merge(&sc, shards);
     let files = run::render(&sc, &r)?;
     commit(&out, &files, &run::OUTPUTS)?;
@@ -616,6 +635,7 @@ fn run_study(a: &StudyArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join("study"));
     check_writable(&out, true)?;
+    let _lock = calbench::io::output_lock::lock_output(&out)?;
     let (s, files) = calbench::study::run::study(&sc, robots, a.target_mm, threads)
         .with_context(|| format!("studying {}", a.scenario.display()))?;
     commit(&out, &files, &calbench::study::run::OUTPUTS)?;
@@ -992,6 +1012,7 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let mut opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
+    let _lock = calbench::io::output_lock::lock_output(&a.out)?;
     let mut poly = a.robot.load()?;
     let names: Vec<String> = poly.joints.iter().map(|j| j.name.clone()).collect();
     opts.approach = ApproachMode::parse(&a.approach, &names).map_err(anyhow::Error::msg)?;

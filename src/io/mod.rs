@@ -4,6 +4,7 @@ pub mod calibration_yaml;
 pub mod count;
 pub mod dataset_csv;
 pub mod measurements;
+pub mod output_lock;
 pub mod output_set;
 pub mod report;
 pub mod sessions_report;
