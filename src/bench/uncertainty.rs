@@ -367,12 +367,12 @@ mod tests {
     #[test]
     fn the_two_level_interval_covers_the_mean_over_plans() {
         let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let normal = |g: &mut rand_chacha::ChaCha8Rng| {
-            // Box–Muller.
-            let (u, v): (f64, f64) = (g.random(), g.random());
-            (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        let normal = |g: &mut rand_chacha::ChaCha8Rng| -> f64 {
+            use rand_distr::Distribution;
+            rand_distr::StandardNormal.sample(g)
         };
-        let (mut covered, mut covered_robots, mut share) = (0, 0, 0.0);
+        let (mut covered, mut covered_robots) = (0, 0);
+        let (mut plan_var, mut robot_var) = (0.0, 0.0);
         let runs = 400;
         for _ in 0..runs {
             let plan_effect: Vec<f64> = (0..5).map(|_| 0.1 * normal(&mut g)).collect();
@@ -392,9 +392,13 @@ mod tests {
             let se_r = mean_se(&refs).unwrap();
             let m = (lo + hi) / 2.0;
             covered_robots += usize::from((m - 1.0).abs() <= 1.96 * se_r);
-            share += u.plan_variance_share.unwrap() / runs as f64;
+            assert!((0.0..=1.0).contains(&u.plan_variance_share.unwrap()));
             // The parts add up (where the plans' part is not truncated at 0).
             let (r, p) = (u.mean_se_robots_mm.unwrap(), u.mean_se_plans_mm.unwrap());
+            // K SE_p² estimates the plans' variance, R SE_r² a robot
+            // mean's variance within a plan (unbiased but for the truncation).
+            plan_var += 5.0 * p * p / runs as f64;
+            robot_var += 20.0 * r * r / runs as f64;
             if p > 0.0 {
                 assert!((r * r + p * p - u.mean_se_mm.unwrap().powi(2)).abs() < 1e-12);
             }
@@ -403,9 +407,12 @@ mod tests {
         // The robot-level SE over all 20 robots: about 0.56 of the true SE here
         // (≈ 73 % coverage at best).
         assert!(covered_robots < 300, "{covered_robots} of {runs}");
-        // True share: 0.1² / (0.1² + 0.05² + 0.2²/30) = 0.72; the mean of
-        // the estimates runs lower (0.65: a ratio of variances estimated
-        // from 5 plans).
-        assert!((share - 0.72).abs() < 0.1, "{share}");
+        // True: the plans' variance 0.1² = 0.01, a robot mean's
+        // 0.05² + 0.2²/30 = 0.00383 (the share of plans 0.72).
+        assert!((plan_var / 0.01 - 1.0).abs() < 0.15, "plans {plan_var}");
+        assert!(
+            (robot_var / 0.003833 - 1.0).abs() < 0.1,
+            "robots {robot_var}"
+        );
     }
 }
