@@ -4,6 +4,7 @@
 
 pub mod data;
 pub mod identifiability;
+pub mod plan_sensitivity;
 pub mod plots;
 pub mod run;
 pub mod spread;

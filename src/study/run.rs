@@ -62,6 +62,9 @@ pub struct Study {
     pub noise_sweep: Vec<NoisePoint>,
     /// Spread diagnosis.
     pub spread: Spread,
+    /// How much of every code's error is the pose plan's (`None`: the pool
+    /// holds fewer than two disjoint plans' worth of candidates).
+    pub plan_sensitivity: Option<crate::study::plan_sensitivity::PlanSensitivity>,
     /// Wall time (s).
     pub wall_s: f64,
     /// Threads.
@@ -69,9 +72,10 @@ pub struct Study {
 }
 
 /// Every file `bench study` writes into its output directory.
-pub const OUTPUTS: [&str; 10] = [
+pub const OUTPUTS: [&str; 11] = [
     "study.md",
     "study.json",
+    "plan_sensitivity.csv",
     "identifiability.csv",
     "pose_sweep.csv",
     "noise_sweep.csv",
@@ -123,6 +127,7 @@ fn run(
     // 4. Sweeps and 5. the spread diagnosis.
     let pose = pose_sweep(sc, &pools, &measured)?;
     let noise = noise_sweep(sc, &states, &chosen);
+    let plans = crate::study::plan_sensitivity::plan_sensitivity(sc, &pools, &measured)?;
     let spread = diagnose(sc, &poses, 0)?;
     let (recommended, target, from) = recommend(&pose, target_mm);
     let s = Study {
@@ -139,6 +144,7 @@ fn run(
         pose_sweep: pose,
         noise_sweep: noise,
         spread,
+        plan_sensitivity: plans,
         wall_s: t0.elapsed().as_secs_f64(),
         threads,
     };
@@ -336,6 +342,34 @@ fn figures(s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
 
 /// `identifiability.csv`, `pose_sweep.csv`, `noise_sweep.csv`, `spread.csv`.
 fn csv_files(s: &Study) -> Vec<(String, String)> {
+    let mut plans = Table::new(&[
+        "code",
+        "plans",
+        "plan_means_mm",
+        "plan_sd_mm",
+        "robot_sd_mm",
+        "residual_sd_mm",
+        "plan_share",
+        "failed",
+    ]);
+    if let Some(p) = &s.plan_sensitivity {
+        for c in &p.codes {
+            plans.row(vec![
+                c.code.clone(),
+                p.plans.to_string(),
+                c.plan_means_mm
+                    .iter()
+                    .map(|v| format!("{v:.6}"))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                format!("{:.6}", c.plan_sd_mm),
+                format!("{:.6}", c.robot_sd_mm),
+                format!("{:.6}", c.residual_sd_mm),
+                format!("{:.4}", c.plan_share),
+                c.failed.to_string(),
+            ]);
+        }
+    }
     let mut ident = Table::new(&[
         "code",
         "parameters",
@@ -421,6 +455,7 @@ fn csv_files(s: &Study) -> Vec<(String, String)> {
     );
     vec![
         ("identifiability.csv".into(), ident.csv()),
+        ("plan_sensitivity.csv".into(), plans.csv()),
         ("pose_sweep.csv".into(), pose.csv()),
         ("noise_sweep.csv".into(), noise.csv()),
         ("spread.csv".into(), spread.csv()),
@@ -461,8 +496,49 @@ fn markdown(sc: &Scenario, s: &Study) -> String {
     );
     md_identifiability(&mut md, sc, s);
     md_sweeps(&mut md, s);
+    md_plans(&mut md, s);
     md_spread(&mut md, s);
     md
+}
+
+/// The plan-sensitivity section of `study.md`.
+fn md_plans(md: &mut String, s: &Study) {
+    let Some(p) = &s.plan_sensitivity else {
+        let _ = writeln!(
+            md,
+            "## Plan sensitivity\n\nNot measured: the identification pool holds fewer than two disjoint plans' worth of candidates.\n"
+        );
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "## Plan sensitivity\n\n{} plans of {} D-optimal poses, each selected from its own disjoint part of the identification pool ({} candidates), identified on every study robot and verified on the same poses; a two-way ANOVA of the robots' mean errors separates the plan's scatter from the robots'. A code whose error depends on the plan absorbs an un-modelled effect differently in each plan: a bench table of it needs several plans (`monte_carlo.plans`).\n",
+        p.plans, p.poses, p.pool_per_plan
+    );
+    let mut t = Table::new(&[
+        "code",
+        "plan means (mm)",
+        "plan SD (mm)",
+        "robot SD (mm)",
+        "residual SD (mm)",
+        "plans' share",
+    ]);
+    for c in &p.codes {
+        t.row(vec![
+            format!("`{}`", c.code),
+            c.plan_means_mm
+                .iter()
+                .map(|v| format!("{v:.3}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            format!("{:.4}", c.plan_sd_mm),
+            format!("{:.4}", c.robot_sd_mm),
+            format!("{:.4}", c.residual_sd_mm),
+            format!("{:.0} %", 100.0 * c.plan_share),
+        ]);
+    }
+    md.push_str(&t.markdown());
+    md.push('\n');
 }
 
 /// The identifiability section of `study.md`.
