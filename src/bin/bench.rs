@@ -500,7 +500,6 @@ fn run_merge(a: &MergeArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
     check_writable(&out, true)?;
-    let _lock = calbench::io::output_lock::lock_output(&out)?;
     let r = merge::merge(&sc, shards);
     let files = run::render(&sc, &r)?;
     commit(&out, &files, &run::OUTPUTS)?;
@@ -635,7 +634,6 @@ fn run_study(a: &StudyArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join("study"));
     check_writable(&out, true)?;
-    let _lock = calbench::io::output_lock::lock_output(&out)?;
     let (s, files) = calbench::study::run::study(&sc, robots, a.target_mm, threads)
         .with_context(|| format!("studying {}", a.scenario.display()))?;
     commit(&out, &files, &calbench::study::run::OUTPUTS)?;
@@ -1012,7 +1010,6 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let mut opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
-    let _lock = calbench::io::output_lock::lock_output(&a.out)?;
     let mut poly = a.robot.load()?;
     let names: Vec<String> = poly.joints.iter().map(|j| j.name.clone()).collect();
     opts.approach = ApproachMode::parse(&a.approach, &names).map_err(anyhow::Error::msg)?;

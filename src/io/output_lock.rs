@@ -1,5 +1,6 @@
-//! One writer per output: a command that will write `OUT` first takes an
-//! exclusive lock on `.OUT.lock` beside it (an advisory `flock`, released
+//! One writer per output: `bench run` (whose progress directory
+//! `OUT.partial` two runs would share) first takes an exclusive lock on
+//! `.OUT.lock` beside its output (an advisory `flock`, released
 //! when the process ends, however it ends), so a second command into the
 //! same `OUT` stops before any work with "another bench is writing OUT"
 //! instead of failing half-way in the other's temporary files. The lock

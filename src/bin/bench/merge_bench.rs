@@ -65,7 +65,6 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
         None => None,
     };
     check_writable(&out, true)?;
-    let _lock = calbench::io::output_lock::lock_output(&out)?;
     let mut merged = Vec::with_capacity(g.members.len());
     for (k, m) in g.members.iter().enumerate() {
         let shards = merge::read(&m.dirs)?;

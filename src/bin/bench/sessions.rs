@@ -80,7 +80,6 @@ pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
     }
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
-    let _lock = calbench::io::output_lock::lock_output(&a.out)?;
     let mut poly = a.robot.load()?;
     let mut sessions = Vec::new();
     let mut points = None;

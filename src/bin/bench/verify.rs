@@ -52,7 +52,6 @@ pub(crate) struct VerifyArgs {
 pub(crate) fn run_verify(a: &VerifyArgs) -> Result<()> {
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
-    let _lock = calbench::io::output_lock::lock_output(&a.out)?;
     let cal_file = if a.calibrated.is_dir() {
         a.calibrated.join("calibrated.toml")
     } else {
