@@ -407,8 +407,8 @@ fn outputs_and_interruption() {
 /// `results/<name>/summary.json`: the same seed and robots give every cell
 /// equal within 1e-9 relative, so any change to the numbers is seen here,
 /// not only one that leaves the paper's bands; another Monte-Carlo sample
-/// (seed 77, the same poses) stays within max(tolerance, 3 combined
-/// standard errors) of it.
+/// (seed 77, the same plans) passes the check's Holm-adjusted Welch tests
+/// (`bench::check`) against it.
 fn check_against_committed(tmp: &Path, name: &str, out: &Path) {
     let base = root().join(format!("results/{name}/summary.json"));
     let check = |run: &Path| {
