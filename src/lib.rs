@@ -11,6 +11,7 @@ pub mod identify;
 pub mod io;
 pub mod measure;
 pub mod model;
+pub mod parallel;
 pub mod plan;
 pub mod scenario;
 pub mod seeds;

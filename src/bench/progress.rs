@@ -78,7 +78,7 @@ impl Progress {
             std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
         }
         std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        write_file(&kpath, &crate::bench::run::json(&key)?)?;
+        write_file(&kpath, &crate::io::json::json(&key)?)?;
         let resumed = Resumed {
             robots: Vec::new(),
             plan: None,
@@ -132,7 +132,7 @@ impl Progress {
     pub fn save_plan(&self, plans: &[PoseSets]) -> Result<()> {
         write_file(
             &self.dir.join("plans.json"),
-            &crate::bench::run::json(&plans)?,
+            &crate::io::json::json(&plans)?,
         )
     }
 

@@ -7,7 +7,7 @@ use crate::bench::progress::Progress;
 use crate::bench::raw::Planning;
 use crate::bench::robot::{RobotResult, run_robot};
 use crate::bench::table::{self, Summary};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::plan::sets::{PoseSets, plans};
 use crate::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -372,18 +372,5 @@ fn metadata(sc: &Scenario, run: &Run) -> Metadata {
     }
 }
 
-/// A rayon pool of `threads` workers (the runs install their work on it, so
-/// `--threads` bounds every parallel loop inside).
-pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| Error::Simulation(format!("thread pool: {e}")))
-}
-
-/// Pretty JSON of a serialisable value, newline-terminated.
-pub fn json<T: Serialize>(v: &T) -> Result<String> {
-    serde_json::to_string_pretty(v)
-        .map(|s| s + "\n")
-        .map_err(|e| Error::Numerics(format!("JSON: {e}")))
-}
+pub use crate::io::json::json;
+pub use crate::parallel::thread_pool;

@@ -4,7 +4,7 @@
 //! partial output.
 
 use crate::calibrate::Calibration;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::identify::problem::CalibrationProblem;
 use crate::identify::report::Report;
 use crate::identify::select::Selection;
@@ -35,8 +35,7 @@ pub struct UrdfSource {
 /// geometry folded into its joint origins (any code: the geometry part);
 /// without it, a bare chain, for purely kinematic models only.
 pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(String, String)>> {
-    let json = serde_json::to_string_pretty(&cal.report)
-        .map_err(|e| Error::Numerics(format!("cannot serialise the report: {e}")))?;
+    let json = crate::io::json::json(&cal.report)?;
     let poly = cal.model.to_polygon(&cal.p);
     let header = format!(
         "Calibrated by calbench {} (code {}, groups {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame;\n[base] is the robot frame in the measuring frame.",
@@ -45,7 +44,7 @@ pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(Strin
         cal.report.groups.join(", ")
     );
     let mut files = vec![
-        ("report.json".to_string(), json + "\n"),
+        ("report.json".to_string(), json),
         ("report.md".to_string(), markdown(&cal.report)),
         (
             "calibrated.toml".to_string(),

@@ -3,7 +3,7 @@
 //! `report.md` and `calibrated.toml` (the robot, registered in the first
 //! session's measuring frame; every group, as for one session).
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::identify::sessions::{SessionCalibration, SessionsReport};
 use crate::identify::stats::ErrorStats;
 use crate::io::table::Table;
@@ -19,8 +19,7 @@ pub fn render_sessions(
     report: &SessionsReport,
     code: &str,
 ) -> Result<Vec<(String, String)>> {
-    let json = serde_json::to_string_pretty(report)
-        .map_err(|e| Error::Numerics(format!("cannot serialise the report: {e}")))?;
+    let json = crate::io::json::json(report)?;
     let (m, p) = cal.stack.session(0, &cal.fit.gn.p);
     let header = format!(
         "Calibrated by calbench {} (code {code}) on {} sessions.\nUnits: m, rad; joint axes and points at the zero position in the robot frame;\n[base] is the robot frame in the first session's measuring frame ({}).",
@@ -29,7 +28,7 @@ pub fn render_sessions(
         report.sessions[0].data
     );
     Ok(vec![
-        ("report.json".into(), json + "\n"),
+        ("report.json".into(), json),
         ("report.md".into(), markdown(report, code)),
         (
             "calibrated.toml".into(),

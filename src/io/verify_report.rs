@@ -3,7 +3,7 @@
 //! model's error after re-registration and, with a nominal robot, the
 //! nominal one's).
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::identify::stats::ErrorStats;
 use crate::io::table::Table;
 use crate::verify::{Verification, VerifyReport};
@@ -14,10 +14,9 @@ pub const VERIFY_OUTPUTS: [&str; 3] = ["report.json", "report.md", "residuals.cs
 
 /// The output files of a verification: (file name, contents).
 pub fn render_verification(v: &Verification) -> Result<Vec<(String, String)>> {
-    let json = serde_json::to_string_pretty(&v.report)
-        .map_err(|e| Error::Numerics(format!("cannot serialise the report: {e}")))?;
+    let json = crate::io::json::json(&v.report)?;
     Ok(vec![
-        ("report.json".into(), json + "\n"),
+        ("report.json".into(), json),
         ("report.md".into(), markdown(&v.report)),
         ("residuals.csv".into(), residuals_csv(v)),
     ])

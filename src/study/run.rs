@@ -3,7 +3,7 @@
 //! `study.json`, a Markdown report with the SVG figures, and CSVs.
 
 use crate::calibrate::calibrate;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::identify::problem::Observation;
 use crate::io::table::Table;
 use crate::plan::sets::{plan_from, pools};
@@ -94,7 +94,7 @@ pub fn study(
     threads: usize,
 ) -> Result<(Study, Vec<(String, String)>)> {
     let t0 = Instant::now();
-    crate::bench::run::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0))
+    crate::parallel::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0))
 }
 
 fn run(
@@ -250,8 +250,7 @@ fn recommend(pose: &[PosePoint], target_mm: Option<f64>) -> (Option<usize>, f64,
 }
 
 fn render(sc: &Scenario, s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
-    let json =
-        serde_json::to_string_pretty(s).map_err(|e| Error::Numerics(format!("JSON: {e}")))? + "\n";
+    let json = crate::io::json::json(s)?;
     let mut files = vec![
         ("study.md".to_string(), markdown(sc, s)),
         ("study.json".to_string(), json),
