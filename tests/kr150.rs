@@ -256,6 +256,27 @@ fn kr150_gross_error_is_flagged_and_rejected() {
     );
 }
 
+/// `src` written to `path` with x + 5 mm on every row from line `from` on
+/// (the header is line 1), only on the identification rows if `ident_only`.
+fn with_step(src: &std::path::Path, path: &std::path::Path, from: usize, ident_only: bool) {
+    let mut rdr = csv::Reader::from_path(src).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let (x, split) = (
+        h.iter().position(|c| c == "x").unwrap(),
+        h.iter().position(|c| c == "split").unwrap(),
+    );
+    let mut w = csv::Writer::from_path(path).unwrap();
+    w.write_record(&h).unwrap();
+    for (i, r) in rdr.records().enumerate() {
+        let mut row: Vec<String> = r.unwrap().iter().map(str::to_string).collect();
+        if i + 2 >= from && (!ident_only || row[split] == "ident") {
+            row[x] = format!("{:?}", row[x].parse::<f64>().unwrap() + 0.005);
+        }
+        w.write_record(&row).unwrap();
+    }
+    w.flush().unwrap();
+}
+
 /// A base step of 5 mm (every identification pose from line `k` on measured
 /// 5 mm further along x) is found at its line, with its size, and named in
 /// a `step` warning; the clean file has none.
@@ -284,23 +305,8 @@ fn a_step_inside_the_file_is_found_at_its_line() {
     let (clean, _) = calibrate(&src, "clean");
     assert_eq!(clean["step"]["flagged"], false, "{}", clean["step"]);
     for k in [30usize, 101, 170] {
-        let mut rdr = csv::Reader::from_path(&src).unwrap();
-        let h = rdr.headers().unwrap().clone();
-        let (x, split) = (
-            h.iter().position(|c| c == "x").unwrap(),
-            h.iter().position(|c| c == "split").unwrap(),
-        );
         let path = tmp.path().join(format!("step{k}.csv"));
-        let mut w = csv::Writer::from_path(&path).unwrap();
-        w.write_record(&h).unwrap();
-        for (i, r) in rdr.records().enumerate() {
-            let mut row: Vec<String> = r.unwrap().iter().map(str::to_string).collect();
-            if i + 2 >= k && row[split] == "ident" {
-                row[x] = format!("{:?}", row[x].parse::<f64>().unwrap() + 0.005);
-            }
-            w.write_record(&row).unwrap();
-        }
-        w.flush().unwrap();
+        with_step(&src, &path, k, true);
         let (r, stderr) = calibrate(&path, &format!("out{k}"));
         let s = &r["step"];
         assert_eq!(s["flagged"], true, "{s}");
@@ -400,20 +406,8 @@ fn split_at_turns_one_file_into_two_sessions() {
     let tmp = tempfile::tempdir().unwrap();
     let urdf = dir.join("kr150_like.urdf");
     let src = dir.join("six_axis_200.csv");
-    let mut rdr = csv::Reader::from_path(&src).unwrap();
-    let h = rdr.headers().unwrap().clone();
-    let x = h.iter().position(|c| c == "x").unwrap();
     let path = tmp.path().join("step.csv");
-    let mut w = csv::Writer::from_path(&path).unwrap();
-    w.write_record(&h).unwrap();
-    for (i, r) in rdr.records().enumerate() {
-        let mut row: Vec<String> = r.unwrap().iter().map(str::to_string).collect();
-        if i + 2 >= 101 {
-            row[x] = format!("{:?}", row[x].parse::<f64>().unwrap() + 0.005);
-        }
-        w.write_record(&row).unwrap();
-    }
-    w.flush().unwrap();
+    with_step(&src, &path, 101, false);
     let run = |args: &[&str], out: &str| {
         let out = tmp.path().join(out);
         let mut a = vec!["calibrate", "--robot", urdf.to_str().unwrap()];

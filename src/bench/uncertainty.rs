@@ -125,10 +125,8 @@ fn p95(v: &mut [f64]) -> f64 {
 /// are `plan_of` (see the module documentation), its degrees of freedom,
 /// and its robots' and plans' parts (`None` where a plan has one robot).
 pub fn nested_se(robots: &[&[f64]], plan_of: &[usize]) -> Option<NestedSe> {
-    let mut ids: Vec<usize> = plan_of.to_vec();
-    ids.sort_unstable();
-    ids.dedup();
-    let k = ids.len();
+    let groups = plan_groups(plan_of);
+    let k = groups.len();
     let total: usize = robots.iter().map(|v| v.len()).sum();
     if k < 2 || total == 0 {
         return None;
@@ -137,13 +135,8 @@ pub fn nested_se(robots: &[&[f64]], plan_of: &[usize]) -> Option<NestedSe> {
     let m = robots.iter().map(|v| v.iter().sum::<f64>()).sum::<f64>() / total as f64;
     let mut between = 0.0;
     let mut within = Some(0.0);
-    for &id in &ids {
-        let members: Vec<&[f64]> = robots
-            .iter()
-            .zip(plan_of)
-            .filter(|(_, p)| **p == id)
-            .map(|(v, _)| *v)
-            .collect();
+    for g in &groups {
+        let members: Vec<&[f64]> = g.iter().map(|&r| robots[r]).collect();
         let (s, c) = members.iter().fold((0.0, 0usize), |a, v| {
             (a.0 + v.iter().sum::<f64>(), a.1 + v.len())
         });
@@ -179,6 +172,16 @@ pub fn nested_se(robots: &[&[f64]], plan_of: &[usize]) -> Option<NestedSe> {
         plans: parts.map(|p| p.1),
         plan_share: parts.map(|p| p.2),
     })
+}
+
+/// The robots (indices) of every plan in `plan_of`, by plan.
+fn plan_groups(plan_of: &[usize]) -> Vec<Vec<usize>> {
+    let mut ids: Vec<usize> = plan_of.to_vec();
+    ids.sort_unstable();
+    ids.dedup();
+    ids.iter()
+        .map(|id| (0..plan_of.len()).filter(|&r| plan_of[r] == *id).collect())
+        .collect()
 }
 
 /// [`nested_se`]'s result.
@@ -230,15 +233,8 @@ pub fn of(
     let mut fracs = Vec::with_capacity(RESAMPLES);
     let mut pool = Vec::new();
     // With several plans: the robots of every plan, resampled in two stages.
-    let groups: Vec<Vec<usize>> = match nested {
-        Some(_) => {
-            let mut ids: Vec<usize> = plan_of.to_vec();
-            ids.sort_unstable();
-            ids.dedup();
-            ids.iter()
-                .map(|id| (0..n).filter(|&r| plan_of[r] == *id).collect())
-                .collect()
-        }
+    let groups = match nested {
+        Some(_) => plan_groups(plan_of),
         None => Vec::new(),
     };
     let mut draw = Vec::with_capacity(n);

@@ -15,14 +15,12 @@
 //! identifiability finding (SCARA `00001` with its wrong transmission
 //! coefficient).
 
-use crate::calibrate::calibrate;
 use crate::error::Result;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::problem::Observation;
 use crate::plan::select::select_d_optimal;
 use crate::plan::sets::Pools;
 use crate::scenario::Scenario;
-use crate::study::data::subset;
-use crate::study::sweeps::Measured;
+use crate::study::sweeps::{Measured, robot_errors};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -133,19 +131,15 @@ pub fn plan_sensitivity(
         .codes
         .iter()
         .map(|&code| {
-            let opts = sc.calibrate_options(code);
             // y[plan][robot]: the robot's mean verification error (mm).
             let y: Vec<Vec<Option<f64>>> = sets
                 .iter()
                 .map(|idx| {
-                    measured
-                        .par_iter()
-                        .map(|m| {
-                            let ident = subset(&m.pool, idx);
-                            let cal =
-                                calibrate(sc.model.clone(), &ident, &m.verification, &opts).ok()?;
-                            let v = CalibrationProblem::new(&cal.model, &cal.verif).norms(&cal.p);
-                            (!v.is_empty()).then(|| 1e3 * v.iter().sum::<f64>() / v.len() as f64)
+                    robot_errors(sc, measured, idx, code)
+                        .into_iter()
+                        .map(|v| {
+                            v.filter(|v| !v.is_empty())
+                                .map(|v| v.iter().sum::<f64>() / v.len() as f64)
                         })
                         .collect()
                 })

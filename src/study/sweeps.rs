@@ -84,10 +84,16 @@ pub fn measure_robot(
     Measured { pool, verification }
 }
 
-/// Calibrates `code` on the pool subset `idx` of every robot; the pooled accuracy.
-pub fn accuracy(sc: &Scenario, measured: &[Measured], idx: &[usize], code: GroupSet) -> Accuracy {
+/// Per robot, the verification error norms (mm) after identifying `code`
+/// on the pool poses `idx` (`None` where the identification failed).
+pub fn robot_errors(
+    sc: &Scenario,
+    measured: &[Measured],
+    idx: &[usize],
+    code: GroupSet,
+) -> Vec<Option<Vec<f64>>> {
     let opts = sc.calibrate_options(code);
-    let per: Vec<Option<Vec<f64>>> = measured
+    measured
         .par_iter()
         .map(|m| {
             let ident = subset(&m.pool, idx);
@@ -100,7 +106,12 @@ pub fn accuracy(sc: &Scenario, measured: &[Measured], idx: &[usize], code: Group
                     .collect(),
             )
         })
-        .collect();
+        .collect()
+}
+
+/// Calibrates `code` on the pool subset `idx` of every robot; the pooled accuracy.
+pub fn accuracy(sc: &Scenario, measured: &[Measured], idx: &[usize], code: GroupSet) -> Accuracy {
+    let per = robot_errors(sc, measured, idx, code);
     let ok: Vec<&Vec<f64>> = per.iter().flatten().collect();
     let mut pooled: Vec<f64> = ok.iter().flat_map(|v| v.iter().copied()).collect();
     pooled.sort_by(f64::total_cmp);
