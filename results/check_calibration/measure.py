@@ -11,8 +11,11 @@ baselines of the bundled scenarios (`results/<scenario>/summary.json`).
 - Detection: the same seeds with a regression injected into the code
   (`inject.patch`, applied to a worktree of HEAD and built into
   `target/inject`): the positioning error after compensation × 1.10, 1.25,
-  1.5, and every calibrated code's prediction error × 1.10; detected when
-  `bench check` exits 1.
+  1.5, every calibrated code's prediction error × 1.10, and the
+  instrument's angle noise × 2; detected when `bench check` exits 1.
+
+`--cases NAME,...` runs only those cases and keeps the other cases' rows of
+the existing `runs.csv` (the table is rebuilt from all rows).
 
 Writes `README.md` (the table) and `runs.csv` here. Needs
 `cargo build --release` first; the injected build takes a few minutes the
@@ -25,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 BENCH = Path(os.environ.get("CALBENCH_BIN", ROOT / "target" / "release" / "bench"))
 SCENARIOS = ["six_axis", "scara"]
+READING = "## What the table says"
 # (name, environment of the injected build); None: the unchanged program.
 CASES = [
     ("unchanged", None),
@@ -32,6 +36,7 @@ CASES = [
     ("compensation error × 1.25", {"CALBENCH_INJECTED_FACTOR": "1.25"}),
     ("compensation error × 1.5", {"CALBENCH_INJECTED_FACTOR": "1.5"}),
     ("prediction errors × 1.10", {"CALBENCH_INJECTED_FACTOR": "1.0", "CALBENCH_INJECTED_ROWS_FACTOR": "1.10"}),
+    ("measurement noise × 2", {"CALBENCH_INJECTED_FACTOR": "1.0", "CALBENCH_INJECTED_NOISE_FACTOR": "2"}),
 ]
 
 
@@ -65,7 +70,12 @@ def injected_binary():
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--cases", default=None, help="comma-separated case names (default: all)")
     a = ap.parse_args()
+    wanted = [c for c, _ in CASES] if a.cases is None else a.cases.split(",")
+    unknown = [c for c in wanted if c not in dict(CASES)]
+    if unknown:
+        sys.exit(f"--cases: unknown case {unknown[0]!r}; cases: {', '.join(c for c, _ in CASES)}")
     inj = injected_binary()
     env0 = dict(os.environ)
     env0.setdefault("CALBENCH_PLAN_CACHE", str(Path(tempfile.gettempdir()) / "calbench-check-calibration-cache"))
@@ -76,6 +86,8 @@ def main():
             for j in range(a.runs):
                 path = copy(sc, tmp, 30000 + j, 40000 + j)
                 for name, extra in CASES:
+                    if name not in wanted:
+                        continue
                     env = dict(env0, **(extra or {}))
                     binary = BENCH if extra is None else inj
                     d = Path(tmp) / f"{sc}_{j}_{len(out)}"
@@ -92,6 +104,11 @@ def main():
                                     regressions=o["regressions"], cells=len(o["cells"]),
                                     moved=" ".join(moved)))
                 print(f"{sc}: run {j} done", file=sys.stderr)
+    if a.cases is not None and (HERE / "runs.csv").exists():
+        with open(HERE / "runs.csv", newline="") as f:
+            kept = [dict(r, run=int(r["run"]), exit=int(r["exit"])) for r in csv.DictReader(f)
+                    if r["case"] not in wanted]
+        out = kept + out
     with open(HERE / "runs.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(out[0].keys()))
         w.writeheader()
@@ -119,7 +136,10 @@ def main():
             c = Counter(m for r in out if r["scenario"] == sc and r["case"] == name for m in r["moved"].split())
             if c:
                 md.append(f"- {sc}, {name}: " + ", ".join(f"`{k}` {v}" for k, v in c.most_common(6)))
-    (HERE / "README.md").write_text("\n".join(md) + "\n")
+    # The hand-written reading of the table (from its heading on) is kept.
+    old = (HERE / "README.md").read_text() if (HERE / "README.md").exists() else ""
+    reading = old[old.find(READING):] if READING in old else ""
+    (HERE / "README.md").write_text("\n".join(md) + "\n" + ("\n" + reading if reading else ""))
     print((HERE / "README.md").read_text())
 
 
