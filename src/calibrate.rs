@@ -4,6 +4,7 @@
 use crate::error::{Error, Result};
 use crate::identify::approach::{self, ApproachMode, ApproachSelection};
 use crate::identify::diagnostics::{Diagnostics, diagnose};
+use crate::identify::evidence_choice::{self, EvidenceScore};
 use crate::identify::fit::{Fit, fit_free, fit_free_map};
 use crate::identify::gauss_newton::{GnOptions, GnResult};
 use crate::identify::map::MapSummary;
@@ -75,6 +76,9 @@ pub struct CalibrateOptions {
     pub significance: Significance,
     /// Codes among which `Select::Cv` chooses (empty: `groups` only).
     pub cv_groups: Vec<GroupSet>,
+    /// `--groups auto`: the codes among which the evidence chooses
+    /// ([`crate::identify::evidence_choice`]); empty: `groups` is used.
+    pub auto_groups: Vec<GroupSet>,
     /// Significance factors among which `Select::Cv` chooses.
     pub k_grid: Vec<f64>,
     /// Cross-validation folds.
@@ -103,6 +107,7 @@ impl Default for CalibrateOptions {
             select: Select::Significance,
             significance: Significance::default(),
             cv_groups: Vec::new(),
+            auto_groups: Vec::new(),
             k_grid: DEFAULT_K_GRID.to_vec(),
             folds: 5,
             cv_seed: 0,
@@ -206,6 +211,7 @@ fn choose(
                     opts.gn.rank_tolerance
                 ),
                 candidates: Vec::new(),
+                evidence: Vec::new(),
             },
         ),
         Select::Significance => (
@@ -221,6 +227,7 @@ fn choose(
                     sig.k
                 ),
                 candidates: Vec::new(),
+                evidence: Vec::new(),
             },
         ),
         Select::Map => (
@@ -231,6 +238,7 @@ fn choose(
                 chosen: format!("{} map", opts.groups.code()),
                 reason: "prior-informed identification: every identifiable parameter has a prior of standard deviation δ/√α on its correction (δ its plausible size), registration flat; α and the noise from the evidence of the identification data".into(),
                 candidates: Vec::new(),
+                evidence: Vec::new(),
             },
         ),
         Select::Cv => {
@@ -339,6 +347,97 @@ struct Fitted {
     used: Vec<Observation>,
     outliers: Vec<Outlier>,
     timing: Timing,
+}
+
+/// `--groups auto`: every candidate code's log evidence from its MAP fit,
+/// then the codes fitted in the evidence's order
+/// ([`evidence_choice::order`]) until one is accepted (a refused fit — an
+/// implausible correction — gives way to the next, and is reported).
+fn fit_auto(
+    model: &KinematicModel,
+    ident: &[Observation],
+    opts: &CalibrateOptions,
+) -> Result<Fitted> {
+    let t0 = Instant::now();
+    let mut scores: Vec<EvidenceScore> = opts
+        .auto_groups
+        .iter()
+        .map(|&g| evidence_of(model, ident, g, opts))
+        .collect();
+    let evidence_ms = t0.elapsed().as_secs_f64() * 1e3;
+    let mut refused = Vec::new();
+    for i in evidence_choice::order(&scores) {
+        let o = CalibrateOptions {
+            groups: opts.auto_groups[i],
+            auto_groups: Vec::new(),
+            ..opts.clone()
+        };
+        match fit_checked(model, ident, &o) {
+            Ok(mut f) => {
+                f.selection.reason = format!(
+                    "groups {}: {}; then {}",
+                    o.groups.code(),
+                    evidence_choice::reason(&scores, i),
+                    f.selection.reason
+                );
+                f.selection.evidence = scores;
+                f.timing.selection_ms += evidence_ms;
+                return Ok(f);
+            }
+            Err(Error::Identification(m)) => {
+                refused.push(format!("{}: {m}", o.groups.code()));
+                scores[i].failed = Some(m);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let failed: Vec<String> = scores
+        .iter()
+        .filter(|s| s.log_evidence.is_none())
+        .map(|s| {
+            format!(
+                "{}: {}",
+                s.groups,
+                s.failed.as_deref().unwrap_or("no evidence")
+            )
+        })
+        .chain(refused)
+        .collect();
+    Err(Error::Identification(format!(
+        "--groups auto: no candidate code gave an accepted fit ({})",
+        failed.join("; ")
+    )))
+}
+
+/// One candidate code's log evidence (its MAP fit, with the approach terms
+/// the options choose for it); a failure is recorded, not raised.
+fn evidence_of(
+    model: &KinematicModel,
+    ident: &[Observation],
+    groups: GroupSet,
+    opts: &CalibrateOptions,
+) -> EvidenceScore {
+    let sig = &opts.significance;
+    let fit = free_parameters(model, ident, groups, sig, opts)
+        .and_then(|(free, _)| fit_free_map(model, ident, &free, &opts.gn, &sig.plausible));
+    match fit {
+        Ok((_, m)) => EvidenceScore {
+            groups: groups.code(),
+            log_evidence: Some(m.log_evidence),
+            parameters: m.gn.identified.len(),
+            code_parameters: model.params.selected(groups).len(),
+            well_determined: m.gamma,
+            failed: None,
+        },
+        Err(e) => EvidenceScore {
+            groups: groups.code(),
+            log_evidence: None,
+            parameters: 0,
+            code_parameters: model.params.selected(groups).len(),
+            well_determined: 0.0,
+            failed: Some(e.to_string()),
+        },
+    }
 }
 
 /// The fit with its checks, timed: the data's scale, the model selection,
@@ -526,7 +625,11 @@ pub fn calibrate(
         used,
         outliers,
         mut timing,
-    } = fit_checked(&model, ident, opts)?;
+    } = if opts.auto_groups.is_empty() {
+        fit_checked(&model, ident, opts)?
+    } else {
+        fit_auto(&model, ident, opts)?
+    };
     let t_stats = Instant::now();
     // The fit is consumed here: its model and results move into the report.
     let (model, p_before) = (f.model, f.before.p);

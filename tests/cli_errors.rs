@@ -300,8 +300,17 @@ fn bad_model_selection_options() {
     let d = t.path();
     let robot = write(d, "r.toml", ROBOT);
     let data = write(d, "good.csv", &good_csv(40));
-    let cases: [(&[&str], &str); 13] = [
+    let cases: [(&[&str], &str); 16] = [
         (&["--approach", "j9"], "--approach 'j9': no joint 'j9'"),
+        (
+            &["--groups", "auto", "--select", "cv"],
+            "--groups auto chooses the groups by the evidence and --select cv by cross-validation",
+        ),
+        (
+            &["--groups", "auto", "--split-at", "3"],
+            "--groups auto: with several sessions the evidence of the pooled fit is not computed",
+        ),
+        (&["--auto-groups", "00001,2"], "--auto-groups"),
         (
             &["--points", "2"],
             "has 1 measured points per pose, no point 2",

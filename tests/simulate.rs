@@ -227,6 +227,10 @@ fn sessions_of_one_robot() {
             robot.to_str().unwrap(),
             "--approach",
             "off",
+            // The same code pooled and alone (a single session's default
+            // would choose its groups by the evidence).
+            "--groups",
+            "00001",
         ];
         for d in data {
             args.extend_from_slice(&["--data", d.to_str().unwrap()]);

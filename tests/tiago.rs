@@ -110,24 +110,49 @@ fn tiago_kinematic_calibration() {
     let valid = dir.join("qualisys_2021-11-26_static_postures.csv");
     let tmp = tempfile::tempdir().unwrap();
 
-    // All four markers: 4R·7 + 2P + 3 + 3·3 extra points = 42 identifiable
-    // kinematic parameters, every one significant with four markers'
-    // residuals, plus the approach-direction terms the training file
-    // supports (arm_6 first, as the previous-move diagnostic says).
-    let r = calibrate(&dir, &train, &valid, &tmp.path().join("all"), &[]);
+    // All four markers, kinematic only: 4R·7 + 2P + 3 + 3·3 extra points =
+    // 42 identifiable kinematic parameters, every one significant with four
+    // markers' residuals, plus the approach-direction terms the training
+    // file supports (arm_6 first, as the previous-move diagnostic says).
+    let rk = calibrate(
+        &dir,
+        &train,
+        &valid,
+        &tmp.path().join("all00001"),
+        &["--groups", "00001"],
+    );
     // The clean file has no step (the largest six-parameter step explains
     // 30 % of the residuals, below the half a set-up change must).
+    assert_eq!(rk["step"]["flagged"], false, "{}", rk["step"]);
+    let chosen4k = approach_terms(&rk);
+    assert_eq!(chosen4k[0], "arm_6_joint", "{chosen4k:?}");
+    assert_eq!(rk["rank"], 42 + chosen4k.len());
+    // Regression bound on 3.485 mm (4.201 without approach terms).
+    let (_, va4k) = rms(&rk);
+    assert!(va4k <= 3.49, "four markers, 00001: validation {va4k} mm");
+
+    // The default (`--groups auto`): the evidence of the training file
+    // ranks 11111 first, whose fit is refused (j7.ratio −26 %), then
+    // 01111 (kinematic, transmission, joint and link elasticity).
+    let r = calibrate(&dir, &train, &valid, &tmp.path().join("all"), &[]);
     assert_eq!(r["step"]["flagged"], false, "{}", r["step"]);
+    assert_eq!(r["code"], "01111", "{}", r["selection"]["reason"]);
+    let ev = r["selection"]["evidence"].as_array().unwrap();
+    assert_eq!(ev.len(), 7);
+    assert!(
+        ev.iter()
+            .any(|e| e["groups"] == "11111" && e["failed"].is_string()),
+        "{ev:?}"
+    );
     let chosen4 = approach_terms(&r);
     assert_eq!(chosen4[0], "arm_6_joint", "{chosen4:?}");
-    assert_eq!(r["rank"], 42 + chosen4.len());
     let (tr4, va4) = rms(&r);
-    // Regression bounds on today's 3.485 mm (4.201 without approach terms)
-    // and marker 1's 2.698 mm within it.
-    assert!(va4 <= 3.49, "four markers: validation {va4} mm");
+    // The targets (≤ 3.4, marker 1 ≤ 2.75 mm) and regression
+    // bounds on today's 2.868 and 2.382 mm.
+    assert!(va4 <= 2.87, "four markers: validation {va4} mm");
     let va4_m1 = point_rms(&tmp.path().join("all"), "verif", "1");
     assert!(
-        va4_m1 <= 2.75,
+        va4_m1 <= 2.39,
         "four markers: marker-1 validation {va4_m1} mm"
     );
     // The validation poses outside the training range are named.
@@ -156,28 +181,43 @@ fn tiago_kinematic_calibration() {
     let before_v = r["verification"]["before"]["rms_mm"].as_f64().unwrap();
     assert!((before_t - 3.37).abs() < 0.01, "{before_t}");
     assert!((before_v - 4.87).abs() < 0.01, "{before_v}");
-    // Defaults (k = 1, approach terms by the t test on the training file):
-    // FIGAROH (31 parameters): 1.64 / 3.07 mm.
+    // Defaults (groups by the evidence: 00101, within 0.2 nat of 00111 and
+    // 11111 and smaller; k = 1; approach terms by the t test on the
+    // training file). FIGAROH (31 parameters): 1.64 / 3.07 mm.
     assert_eq!(r["step"]["flagged"], false, "{}", r["step"]);
+    assert_eq!(r["code"], "00101", "{}", r["selection"]["reason"]);
     let chosen1 = approach_terms(&r);
     assert!(chosen1.contains(&"arm_6_joint".to_string()), "{chosen1:?}");
     let (tr, va) = rms(&r);
-    assert!(tr <= 1.0, "training RMS {tr} mm");
-    assert!(va <= 2.6, "validation RMS {va} mm");
+    // Regression bounds on today's 0.757 / 2.150 mm (the target
+    // 2.6 mm).
+    assert!(tr <= 0.76, "training RMS {tr} mm");
+    assert!(va <= 2.16, "validation RMS {va} mm");
+    // Kinematic only (the default before the evidence chose the groups):
+    // 0.956 / 2.583 mm.
+    let rk1 = calibrate(
+        &dir,
+        &train,
+        &valid,
+        &tmp.path().join("m1k"),
+        &["--points", "1", "--groups", "00001"],
+    );
+    let (_, vak) = rms(&rk1);
+    assert!(vak <= 2.59 && vak > va, "00001: validation {vak} mm");
     // The prior-informed fit (--select map, the prior's weight from the
-    // evidence of the training file) validates worse than the default here
-    // (3.154 mm): it is not the default.
+    // evidence of the training file) of the kinematic code validates worse
+    // than the significance rule here (3.154 mm).
     let rm = calibrate(
         &dir,
         &train,
         &valid,
         &tmp.path().join("m1map"),
-        &["--points", "1", "--select", "map"],
+        &["--points", "1", "--groups", "00001", "--select", "map"],
     );
     let (_, vam) = rms(&rm);
     assert!(rm["map"]["alpha"].as_f64().unwrap() > 0.0);
     assert!(!rm["map"]["parameters"].as_array().unwrap().is_empty());
-    assert!(vam > va && vam < 3.2, "map: validation {vam} mm");
+    assert!(vam > vak && vam < 3.2, "map: validation {vam} mm");
     // `--points 1` is the file cut to marker 1.
     let (t1, v1) = (tmp.path().join("t1.csv"), tmp.path().join("v1.csv"));
     one_marker(&train, 1, &t1);
@@ -192,7 +232,14 @@ fn tiago_kinematic_calibration() {
         &t1,
         &v1,
         &tmp.path().join("m1old"),
-        &["--approach", "off", "--significance", "0.5"],
+        &[
+            "--groups",
+            "00001",
+            "--approach",
+            "off",
+            "--significance",
+            "0.5",
+        ],
     );
     assert_eq!(not_significant(&ro), ["j6.alpha", "j7.alpha"]);
     assert_eq!(ro["rank"], 31);
@@ -204,7 +251,7 @@ fn tiago_kinematic_calibration() {
         &t1,
         &v1,
         &tmp.path().join("m1r"),
-        &["--select", "rank", "--approach", "off"],
+        &["--groups", "00001", "--select", "rank", "--approach", "off"],
     );
     assert_eq!(r0["rank"], 33);
     let (_, va0) = rms(&r0);

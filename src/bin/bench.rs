@@ -848,9 +848,15 @@ pub(crate) struct CalibrateArgs {
     /// Extra verification CSV (all its rows are verification poses).
     #[arg(long)]
     verify: Option<PathBuf>,
-    /// Groups to identify: names (kinematic,joint_elasticity) or a bit code (00001).
-    #[arg(long, default_value = "kinematic")]
-    groups: String,
+    /// Groups to identify: names (kinematic,joint_elasticity), a bit code
+    /// (00001), or auto: the code among --auto-groups with the highest
+    /// evidence of the identification data (ties within 1 nat to the
+    /// smaller model). Default: auto; kinematic with several sessions.
+    #[arg(long)]
+    groups: Option<String>,
+    /// Codes among which `--groups auto` chooses, comma-separated.
+    #[arg(long, default_value_t = calbench::identify::evidence_choice::DEFAULT_CANDIDATES.join(","))]
+    auto_groups: String,
     /// Length unit of the CSV files: m or mm.
     #[arg(long, default_value = "m")]
     length_unit: String,
@@ -909,19 +915,52 @@ pub(crate) struct CalibrateArgs {
     out: PathBuf,
 }
 
+impl CalibrateArgs {
+    /// Several sessions (`--data` twice, or `--split-at`).
+    fn sessions(&self) -> bool {
+        self.data.len() > 1 || self.split_at.is_some()
+    }
+
+    /// `--groups`, or its default: `auto` on one session, `kinematic` with
+    /// several (the pooled fit's evidence is not computed) or with
+    /// `--select cv` (which chooses among `--cv-groups` itself).
+    fn groups(&self) -> &str {
+        match &self.groups {
+            Some(g) => g.as_str(),
+            None if self.sessions() || self.select.trim() == "cv" => "kinematic",
+            None => "auto",
+        }
+    }
+}
+
 /// The calibration options of the command line, checked before any file is read.
 pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
+    let groups_arg = a.groups();
     // `--select cv --groups 00001,00101,00111`: a list of bit codes is the
     // set of codes cross-validation chooses among (names stay one group set).
-    let code_list: Vec<&str> = a.groups.split(',').map(str::trim).collect();
+    let code_list: Vec<&str> = groups_arg.split(',').map(str::trim).collect();
     let is_code_list = code_list.len() > 1
         && code_list
             .iter()
             .all(|c| !c.is_empty() && c.chars().all(|ch| ch == '0' || ch == '1'));
-    let groups = if is_code_list {
+    let auto = groups_arg.trim() == "auto";
+    let parse_codes = |list: &str| -> Result<Vec<GroupSet>> {
+        list.split(',')
+            .map(|c| GroupSet::parse(c.trim()))
+            .collect::<std::result::Result<Vec<_>, _>>()
+            .with_context(|| format!("codes '{list}'"))
+    };
+    let auto_groups = if auto {
+        parse_codes(&a.auto_groups).context("--auto-groups")?
+    } else {
+        Vec::new()
+    };
+    let groups = if auto {
+        auto_groups[0]
+    } else if is_code_list {
         GroupSet::parse(code_list[0])?
     } else {
-        GroupSet::parse(&a.groups)?
+        GroupSet::parse(groups_arg)?
     };
     if !(a.rank_tolerance.is_finite() && a.rank_tolerance > 0.0) {
         bail!("--rank-tolerance must be a positive number");
@@ -955,21 +994,22 @@ pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
     let cv_list = match (&a.cv_groups, is_code_list) {
         (Some(_), true) => bail!("give the codes to choose among once: --groups or --cv-groups"),
         (Some(list), false) => Some(list.as_str()),
-        (None, true) => Some(a.groups.as_str()),
+        (None, true) => Some(groups_arg),
         (None, false) => None,
     };
     let cv_groups = match cv_list {
-        Some(list) => list
-            .split(',')
-            .map(|c| GroupSet::parse(c.trim()))
-            .collect::<std::result::Result<Vec<_>, _>>()
-            .with_context(|| format!("codes '{list}'"))?,
+        Some(list) => parse_codes(list)?,
         None => Vec::new(),
     };
+    if auto && select == Select::Cv {
+        bail!(
+            "--groups auto chooses the groups by the evidence and --select cv by cross-validation: give --groups a code (and --cv-groups the codes to choose among), or another --select"
+        );
+    }
     if is_code_list && select != Select::Cv {
         bail!(
             "--groups '{}': several codes need --select cv (one code, or group names joined by commas, otherwise)",
-            a.groups
+            groups_arg
         );
     }
     if !cv_groups.is_empty() && select != Select::Cv {
@@ -988,6 +1028,7 @@ pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
             plausible,
         },
         cv_groups,
+        auto_groups,
         folds: a.folds,
         outliers: OutlierMode::parse(&a.outliers)?,
         outlier_threshold: a.outlier_threshold,
@@ -998,7 +1039,12 @@ pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
 }
 
 fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
-    if a.data.len() > 1 || a.split_at.is_some() {
+    if a.sessions() {
+        if a.groups().trim() == "auto" {
+            bail!(
+                "--groups auto: with several sessions the evidence of the pooled fit is not computed; give a code (--groups 00101), chosen e.g. by `--groups auto` on one session"
+            );
+        }
         return sessions::run_sessions(a);
     }
     if a.shared_points {

@@ -98,6 +98,11 @@ pub struct MapFit {
     pub prior: Vec<usize>,
     /// Data residuals at the solution (scaled).
     pub residuals: Vec<f64>,
+    /// Log evidence `ln p(y | α, β)` of the linearised model at the solution
+    /// (module docs), up to a constant that depends only on the data and the
+    /// flat (registration) parameters: comparable between models of the same
+    /// data and registration.
+    pub log_evidence: f64,
 }
 
 /// How the MAP fit chose its prior (`report.json` `map`).
@@ -111,6 +116,9 @@ pub struct MapSummary {
     pub prior_parameters: usize,
     /// Evidence iterations.
     pub iterations: usize,
+    /// Log evidence of the fit (nats, up to a constant shared by the models
+    /// of the same data and registration).
+    pub log_evidence: f64,
     /// Per parameter with a prior: its prior and posterior standard
     /// deviations (SI) and the share of its posterior precision the data
     /// carry, `1 − σ_post² / σ_prior²` (0: the prior alone, 1: the data).
@@ -153,6 +161,7 @@ impl MapFit {
             gamma: self.gamma,
             prior_parameters: self.prior.len(),
             iterations: self.iterations,
+            log_evidence: self.log_evidence,
             parameters,
         }
     }
@@ -202,7 +211,7 @@ pub fn fit_map(
         let gn = identify(&wp, &start, &cols, gn_opts)?;
         let (mut jac, mut r) = (Mat::zeros(0, 0), Vec::new());
         problem.jacobian(&gn.p, &cols, &mut jac, &mut r);
-        let lambdas = whitened_eigenvalues(&jac, &cols, &prior, &flat, &delta)?;
+        let (lambdas, logdet_flat) = whitened_eigenvalues(&jac, &cols, &prior, &flat, &delta)?;
         let beta = 1.0 / (sigma * sigma);
         let gamma: f64 = lambdas.iter().map(|l| beta * l / (beta * l + alpha)).sum();
         let u2: f64 = prior
@@ -211,6 +220,16 @@ pub fn fit_map(
             .map(|(&i, &d)| ((gn.p[i] - params[i].nominal) / scales[i] / d).powi(2))
             .sum();
         let rss: f64 = r.iter().map(|v| v * v).sum();
+        let log_evidence = log_evidence(&Evidence {
+            n_data,
+            beta,
+            alpha,
+            rss,
+            u2,
+            lambdas: &lambdas,
+            n_flat: flat.len(),
+            logdet_flat,
+        });
         let new_alpha = if u2 > 0.0 {
             (gamma / u2).max(1e-12)
         } else {
@@ -231,19 +250,65 @@ pub fn fit_map(
                 iterations,
                 prior,
                 residuals: r,
+                log_evidence,
             });
         }
     }
 }
 
-/// Eigenvalues of `D S D`, `S = J_Pᵀ J_P − J_Pᵀ J_F (J_Fᵀ J_F)⁻¹ J_Fᵀ J_P`.
+/// What the log evidence is computed from (scale units; `lambdas` are the
+/// eigenvalues of `D S D`, `logdet_flat` is `ln det J_Fᵀ J_F`).
+struct Evidence<'a> {
+    n_data: f64,
+    beta: f64,
+    alpha: f64,
+    rss: f64,
+    u2: f64,
+    lambdas: &'a [f64],
+    n_flat: usize,
+    logdet_flat: f64,
+}
+
+/// Log evidence of the linearised model with a Gaussian prior
+/// `N(0, δ²/α)` on the `k` prior parameters and a flat prior on the
+/// `n_F` registration parameters (Laplace's approximation at the MAP
+/// point, exact for a linear model; MacKay 1992, eq. 4.14; Bishop 2006,
+/// eq. 3.86, extended by integrating the flat parameters out):
+///
+/// ```text
+/// ln p(y) = N/2 ln(β/2π) − β/2 ‖r‖² − α/2 ‖D⁻¹x‖² + k/2 ln α
+///           − ½ Σ ln(β λ_i + α) − n_F/2 ln β − ½ ln det J_Fᵀ J_F + c
+/// ```
+///
+/// The Hessian's determinant splits into the flat block `β J_Fᵀ J_F` and
+/// the Schur complement `β S + α D⁻²`, whose `det D⁻²` cancels the prior's
+/// normaliser; `c = n_F (ln c_flat + ½ ln 2π)` depends only on the flat
+/// prior's constant density and is dropped: the value compares models that
+/// share the data and the registration parameters.
+fn log_evidence(e: &Evidence) -> f64 {
+    let k = e.lambdas.len() as f64;
+    0.5 * e.n_data * (e.beta / std::f64::consts::TAU).ln()
+        - 0.5 * e.beta * e.rss
+        - 0.5 * e.alpha * e.u2
+        + 0.5 * k * e.alpha.ln()
+        - 0.5
+            * e.lambdas
+                .iter()
+                .map(|l| (e.beta * l + e.alpha).ln())
+                .sum::<f64>()
+        - 0.5 * e.n_flat as f64 * e.beta.ln()
+        - 0.5 * e.logdet_flat
+}
+
+/// Eigenvalues of `D S D`, `S = J_Pᵀ J_P − J_Pᵀ J_F (J_Fᵀ J_F)⁻¹ J_Fᵀ J_P`,
+/// and `ln det J_Fᵀ J_F` (0 without flat parameters).
 fn whitened_eigenvalues(
     jac: &Mat<f64>,
     cols: &[usize],
     prior: &[usize],
     flat: &[usize],
     delta: &[f64],
-) -> Result<Vec<f64>> {
+) -> Result<(Vec<f64>, f64)> {
     let col = |i: usize| cols.iter().position(|&c| c == i).unwrap_or(0);
     let m = jac.nrows();
     let jp = Mat::from_fn(m, prior.len(), |r, c| jac[(r, col(prior[c]))]);
@@ -253,7 +318,14 @@ fn whitened_eigenvalues(
         (0..m).map(|r| a[(r, i)] * b[(r, j)]).sum()
     };
     let mut s = DMatrix::from_fn(np, np, |i, j| dot(&jp, i, &jp, j));
+    let mut logdet_flat = 0.0;
     if !flat.is_empty() {
+        let nf = flat.len();
+        let ff = DMatrix::from_fn(nf, nf, |i, j| dot(&jf, i, &jf, j));
+        let chol = ff.cholesky().ok_or_else(|| {
+            Error::Numerics("evidence: registration columns not positive definite".into())
+        })?;
+        logdet_flat = 2.0 * chol.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
         let inv = inverse_normal(jf.as_ref(), 1e-12)
             .map_err(|e| Error::Numerics(format!("evidence: registration columns: {e}")))?;
         let b = DMatrix::from_fn(flat.len(), np, |i, j| dot(&jf, i, &jp, j));
@@ -263,11 +335,13 @@ fn whitened_eigenvalues(
     let d = DMatrix::from_diagonal(&nalgebra::DVector::from_column_slice(delta));
     let w = &d * s * &d;
     let w = (&w + w.transpose()) * 0.5;
-    Ok(w.symmetric_eigen()
+    let lambdas = w
+        .symmetric_eigen()
         .eigenvalues
         .iter()
         .map(|l| l.max(0.0))
-        .collect())
+        .collect();
+    Ok((lambdas, logdet_flat))
 }
 
 #[cfg(test)]
@@ -379,6 +453,25 @@ mod tests {
             f.alpha
         );
         assert!((f.sigma - 0.05).abs() < 0.02, "σ = {}", f.sigma);
+        // The log evidence equals the exact marginal density of y,
+        // N(0, σ² I + A diag(δ²/α) Aᵀ) (no flat parameters here), at the
+        // converged α, σ (the evidence is stationary there: the 1e-3
+        // convergence of α moves it by far less than the tolerance).
+        let c = DMatrix::from_fn(m, m, |i, j| {
+            (0..n).map(|k| a[(i, k)] * a[(j, k)]).sum::<f64>() / f.alpha
+                + if i == j { f.sigma * f.sigma } else { 0.0 }
+        });
+        let yv = nalgebra::DVector::from_column_slice(&pb.y);
+        let chol = c.cholesky().unwrap();
+        let logdet = 2.0 * chol.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+        let exact = -0.5 * yv.dot(&chol.solve(&yv))
+            - 0.5 * logdet
+            - 0.5 * m as f64 * std::f64::consts::TAU.ln();
+        assert!(
+            (f.log_evidence - exact).abs() < 0.01,
+            "log evidence {} against exact {exact}",
+            f.log_evidence
+        );
         // Ridge: (AᵀA + (σ²α/δ²) I) x = Aᵀy at the final α, σ.
         let lam = f.sigma * f.sigma * f.alpha;
         let ata = DMatrix::from_fn(n, n, |i, j| {

@@ -3,6 +3,7 @@
 
 pub mod approach;
 pub mod diagnostics;
+pub mod evidence_choice;
 pub mod fit;
 pub mod gauss_newton;
 pub mod hfti;

@@ -68,6 +68,9 @@ pub struct Selection {
     pub reason: String,
     /// Every candidate tried (empty unless `cv`).
     pub candidates: Vec<CandidateScore>,
+    /// With `--groups auto`: every candidate code's evidence, in the order
+    /// given ([`crate::identify::evidence_choice`]); empty otherwise.
+    pub evidence: Vec<crate::identify::evidence_choice::EvidenceScore>,
 }
 
 /// Settings of a cross-validation.
@@ -276,6 +279,7 @@ pub fn cross_validate(
             chosen: scores[chosen].name.clone(),
             reason,
             candidates: scores,
+            evidence: Vec::new(),
         },
     ))
 }
