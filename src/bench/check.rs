@@ -90,6 +90,12 @@ pub struct Cell {
     pub p_value: Option<f64>,
     /// The p-value adjusted by Holm's method over the compared cells.
     pub p_holm: Option<f64>,
+    /// The shift this check finds with 95 % power from another sample of
+    /// the same size: `(t_{1−α/2m, ν} + t_{0.95, ν}) · SE` (the Bonferroni
+    /// bound, conservative for Holm; the normal-approximation power of a
+    /// two-sided test, Cohen 1988 §2.3, with t quantiles). `None` for the
+    /// same sample (every change is found) or without standard errors.
+    pub detectable: Option<f64>,
     /// Whether it moved by more than allowed.
     pub regression: bool,
 }
@@ -281,6 +287,7 @@ fn compare(
         statistic: None,
         p_value: None,
         p_holm: None,
+        detectable: None,
         regression: true,
     };
     let (Some(x), Some(y)) = (bv, rv) else {
@@ -336,10 +343,32 @@ fn holm(cells: &mut [Cell], tol: Tolerance) {
             continue;
         };
         let bound = student_t::quantile(1.0 - tol.alpha / (2.0 * m as f64), df) * se;
+        c.detectable = Some(bound + student_t::quantile(0.95, df) * se);
         let practical = c.allowed;
         c.allowed = practical.max(bound);
         c.regression = running < tol.alpha && (y - x).abs() > practical;
     }
+}
+
+/// What another sample can find: the range, over the `mean_mm` cells and
+/// the compensated mean, of the 95 %-power shift relative to the baseline.
+fn power_line(o: &Outcome) -> Option<String> {
+    let rel: Vec<f64> = o
+        .cells
+        .iter()
+        .filter(|c| c.cell == "mean_mm" || c.cell == "after_mean_mm")
+        .filter_map(|c| Some(c.detectable? / c.baseline?.abs()))
+        .filter(|v| v.is_finite())
+        .collect();
+    let lo = rel.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = rel.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (!rel.is_empty()).then(|| {
+        format!(
+            "With 95 % power this check finds shifts of the mean errors of {:.0}–{:.0} % of the baseline (per cell: `detectable`); smaller regressions of code need the same sample (rerun the baseline's seeds).",
+            100.0 * lo,
+            100.0 * hi
+        )
+    })
 }
 
 fn fmt(v: Option<f64>) -> String {
@@ -365,16 +394,19 @@ pub fn markdown(o: &Outcome) -> String {
             )
         }
     );
+    if let Some(line) = power_line(o) {
+        let _ = writeln!(t, "{line}\n");
+    }
     let _ = writeln!(
         t,
-        "| row | cell | baseline | run | change | combined SE | t | p (Holm) | allowed | |"
+        "| row | cell | baseline | run | change | combined SE | t | p (Holm) | allowed | detectable (95 % power) | |"
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
     for c in &o.cells {
         let change = c.baseline.zip(c.run).map(|(b, r)| r - b);
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} | {} |",
             c.row,
             c.cell,
             fmt(c.baseline),
@@ -388,6 +420,7 @@ pub fn markdown(o: &Outcome) -> String {
             c.statistic.map_or("—".into(), |v| format!("{v:+.2}")),
             c.p_holm.map_or("—".into(), |v| format!("{v:.3}")),
             c.allowed,
+            c.detectable.map_or("—".into(), |v| format!("{v:.3e}")),
             if c.regression { "**moved**" } else { "ok" }
         );
     }
@@ -431,6 +464,44 @@ mod tests {
         // mean, ratio and compensation moved; nothing else did.
         assert_eq!(o.regressions, 3, "{}", markdown(&o));
         assert!(markdown(&o).contains("| 00001 | mean_mm |"));
+    }
+
+    /// A shift of the `detectable` size is found in about 95 % of sample
+    /// pairs, half of it far less often, and without a shift the rule keeps
+    /// its family-wise rate: the means of both samples drawn around their
+    /// true values with the standard errors the summaries state.
+    #[test]
+    fn the_detectable_shift_is_found_with_95_percent_power() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let (mu, se) = (0.4, 0.02);
+        let o = check(&summary(2, 20, mu, se), &summary(1, 20, mu, se), TOL).unwrap();
+        let d = o
+            .cells
+            .iter()
+            .find(|c| c.cell == "mean_mm")
+            .and_then(|c| c.detectable)
+            .unwrap();
+        // (t_{1−0.01/12, 38} + t_{0.95, 38}) · √2 · 0.02 ≈ (3.36 + 1.69) · 0.0283.
+        assert!((d / (2f64.sqrt() * se) - 5.05).abs() < 0.1, "{d}");
+        let mut g = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let noise = Normal::new(0.0, se).unwrap();
+        let mut rate = |shift: f64| {
+            let n = 400;
+            let hit = (0..n)
+                .filter(|_| {
+                    let b = summary(1, 20, mu + noise.sample(&mut g), se);
+                    let r = summary(2, 20, mu + shift + noise.sample(&mut g), se);
+                    check(&r, &b, TOL).unwrap().regressions > 0
+                })
+                .count();
+            hit as f64 / n as f64
+        };
+        let (full, half, none) = (rate(d), rate(d / 2.0), rate(0.0));
+        assert!((0.92..=0.99).contains(&full), "power at d: {full}");
+        assert!(half < 0.5, "power at d/2: {half}");
+        assert!(none <= 0.02, "false alarms: {none}");
+        assert!(markdown(&o).contains("With 95 % power this check finds shifts"));
     }
 
     #[test]
@@ -491,6 +562,7 @@ mod tests {
             statistic: None,
             p_value: Some(p),
             p_holm: None,
+            detectable: None,
             regression: false,
         };
         let mut cells: Vec<Cell> = [0.04, 0.001, 0.03, 0.2].map(mk).into();
