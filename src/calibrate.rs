@@ -651,6 +651,7 @@ pub fn calibrate(
     let (verification, verif_norms) = verification_report(&pv, &p_before, &p, verif.len());
     let parameters = parameter_reports(&model, &p, &std, &gn, &not_significant);
     let mut warnings = model_form_warnings(&model, &p);
+    warnings.extend(no_mass_warning(&model, groups));
     warnings.extend(plausibility_warnings(
         &model,
         &p,
@@ -765,6 +766,34 @@ fn model_form_warnings(model: &KinematicModel, p: &[f64]) -> Vec<Warning> {
         .into_iter()
         .map(|m| Warning::new("model_form", m, json!({})))
         .collect()
+}
+
+/// Groups that act through the gravity load (joint and link elasticity,
+/// backlash) on a description without masses: their parameters have no
+/// effect and are unidentifiable, which the rank analysis alone reports
+/// without saying why.
+fn no_mass_warning(model: &KinematicModel, groups: GroupSet) -> Option<Warning> {
+    let loaded = [
+        Group::JointElasticity,
+        Group::LinkElasticity,
+        Group::Backlash,
+    ];
+    let asked: Vec<&str> = loaded
+        .iter()
+        .filter(|&&g| groups.contains(g))
+        .map(|g| g.name())
+        .collect();
+    if asked.is_empty() || !model.statics.masses.is_empty() {
+        return None;
+    }
+    Some(Warning::new(
+        "no_masses",
+        format!(
+            "{} act through the gravity load, and the robot description has no link masses (no <inertial> in the URDF, no body mass in the TOML) nor a payload: their parameters cannot be identified. Add masses: `bench describe --robot FILE --out robot.toml` writes the description as a TOML, then give each joint's link `body = {{ mass, cog }}` (kg, m; README, \"Robot description, TOML\") or a [payload]",
+            asked.join(", ")
+        ),
+        json!({ "groups": asked }),
+    ))
 }
 
 /// The R diagonal of the rank analysis by parameter name, in pivot order.

@@ -68,9 +68,14 @@ fn run_with(
     ] {
         assert!(out.join(f).is_file(), "{f} written");
     }
-    // A URDF holds geometry only: written for a purely kinematic calibration.
-    assert_eq!(out.join("calibrated.urdf").is_file(), groups == "kinematic");
-    common::report(&out)
+    // A URDF holds geometry only: written as the patched source URDF, or
+    // from a TOML for a purely kinematic calibration.
+    let r = common::report(&out);
+    assert_eq!(
+        out.join("calibrated.urdf").is_file(),
+        robot.ends_with(".urdf") || r["purely_kinematic"] == true
+    );
+    r
 }
 
 #[test]
@@ -219,6 +224,41 @@ fn irb120_joint_elasticity_reaches_the_reference() {
         .map(|v| v.as_str().unwrap())
         .collect();
     assert!(un.contains(&"j1.compliance"), "{un:?}");
+    let kinds = |r: &serde_json::Value| -> Vec<String> {
+        r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w["kind"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert!(!kinds(&r).contains(&"no_masses".to_string()));
+    // The dataset's URDF has no <inertial>: the same code says why its
+    // compliances cannot be identified, and how to add masses.
+    let urdf = dir.join("irb120.urdf");
+    let nm = run_with(
+        &dir,
+        "commanded_joints.txt",
+        tmp.path(),
+        urdf.to_str().unwrap(),
+        "00101",
+        &[],
+    );
+    assert!(
+        kinds(&nm).contains(&"no_masses".to_string()),
+        "{}",
+        nm["warnings"]
+    );
+    let w = nm["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|w| w["kind"] == "no_masses")
+        .unwrap();
+    assert!(
+        w["message"].as_str().unwrap().contains("bench describe"),
+        "{w}"
+    );
     // calibrated.toml carries every group: reloaded, its "before" (base and
     // reflectors re-registered) reproduces the elastic calibration, to the
     // second-order change of the loads, which are computed from the nominal
