@@ -30,6 +30,10 @@ pub enum Error {
     /// choices (the message names the option).
     #[error("{0}")]
     Option(String),
+    /// An argument of the front door ([`crate::api`]) has the wrong shape or
+    /// a value that is not finite (the message names the argument).
+    #[error("{0}")]
+    Input(String),
     /// The identification cannot be run on this input.
     #[error("identification: {0}")]
     Identification(String),
@@ -96,6 +100,7 @@ impl Error {
                 message: format!("{what}: {message}"),
             },
             Error::Option(m) => Error::Option(format!("{what}: {m}")),
+            Error::Input(m) => Error::Input(format!("{what}: {m}")),
             Error::Identification(m) => Error::Identification(format!("{what}: {m}")),
             Error::Io { file, error } => Error::Io {
                 file: format!("{what}: {file}"),

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 #![warn(missing_docs)]
 
+pub mod api;
 pub mod bench;
 pub mod calibrate;
 pub mod cell;
@@ -22,4 +23,5 @@ pub(crate) mod test_support;
 pub mod truth;
 pub mod verify;
 
+pub use api::{Robot, calibrate as calibrate_robot};
 pub use error::{Error, Result};

@@ -1,14 +1,14 @@
 //! `bench`: the calbench command line.
 
 use anyhow::{Context, Result, bail};
-use calbench::calibrate::{CalibrateOptions, Select, calibrate};
+use calbench::api::{self, Limits, Robot};
+use calbench::calibrate::{CalibrateOptions, Select};
 use calbench::identify::approach::ApproachMode;
 use calbench::identify::gauss_newton::GnOptions;
 use calbench::identify::outliers::OutlierMode;
 use calbench::identify::significance::{Plausible, Significance};
-use calbench::io::measurements::{Split, Units, check_limits, read_csv};
+use calbench::io::measurements::{Units, check_limits};
 use calbench::io::output_set::{check_writable, commit, write_file};
-use calbench::io::report::render;
 use calbench::model::KinematicModel;
 use calbench::model::describe::{load_robot, to_toml_string};
 use calbench::model::params::GroupSet;
@@ -1056,10 +1056,14 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let mut opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
-    let mut poly = a.robot.load()?;
-    let names: Vec<String> = poly.joints.iter().map(|j| j.name.clone()).collect();
-    opts.approach = ApproachMode::parse(&a.approach, &names).map_err(anyhow::Error::msg)?;
-    let mut data = read_csv(&a.data[0], &poly, units)?;
+    let robot = Robot::load(
+        &a.robot.robot,
+        a.robot.root.as_deref(),
+        a.robot.tip.as_deref(),
+    )?;
+    opts.approach =
+        ApproachMode::parse(&a.approach, &robot.joint_names()).map_err(anyhow::Error::msg)?;
+    let mut data = api::load_measurements(&a.data[0], &robot, units)?;
     let keep = a
         .points
         .as_deref()
@@ -1068,47 +1072,46 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     if let Some(k) = &keep {
         data.keep_points(k);
     }
-    let ident = data.of(Split::Ident);
-    let mut verif = data.of(Split::Verif);
-    if !a.allow_outside_limits {
-        let all: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
-        check_limits(&all, &poly, &a.data[0].display().to_string())?;
-    }
-    if let Some(v) = &a.verify {
-        let mut vd = read_csv(v, &poly, units)?;
-        if let Some(k) = &keep {
-            if let Some(&bad) = k.iter().find(|&&i| i >= vd.points) {
+    let limits = if a.allow_outside_limits {
+        Limits::Allow
+    } else {
+        Limits::Check
+    };
+    let vd = match &a.verify {
+        Some(v) => {
+            let mut vd = api::load_measurements(v, &robot, units)?;
+            if let Some(k) = &keep {
+                if let Some(&bad) = k.iter().find(|&&i| i >= vd.points) {
+                    bail!(
+                        "--points: {} has {} measured points per pose, no point {}",
+                        v.display(),
+                        vd.points,
+                        bad + 1
+                    );
+                }
+                vd.keep_points(k);
+            }
+            if limits == Limits::Check {
+                let all: Vec<_> = vd.rows.iter().map(|r| r.1.clone()).collect();
+                check_limits(&all, &robot.model.polygon, &v.display().to_string())?;
+            }
+            if vd.points != data.points {
                 bail!(
-                    "--points: {} has {} measured points per pose, no point {}",
+                    "{}: {} measured points per pose, {} has {}",
                     v.display(),
                     vd.points,
-                    bad + 1
+                    a.data[0].display(),
+                    data.points
                 );
             }
-            vd.keep_points(k);
+            Some(vd)
         }
-        if !a.allow_outside_limits {
-            let all: Vec<_> = vd.rows.iter().map(|r| r.1.clone()).collect();
-            check_limits(&all, &poly, &v.display().to_string())?;
-        }
-        if vd.points != data.points {
-            bail!(
-                "{}: {} measured points per pose, {} has {}",
-                v.display(),
-                vd.points,
-                a.data[0].display(),
-                data.points
-            );
-        }
-        verif.extend(vd.rows.into_iter().map(|(_, o)| o));
-    }
-    match_points(&mut poly, data.points, a)?;
-    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
-    let cal = calibrate(model, &ident, &verif, &opts)
+        None => None,
+    };
+    robot.with_points(data.points, &a.data[0].display().to_string())?;
+    let cal = api::calibrate(&robot, &data, vd.as_ref(), &opts, limits)
         .with_context(|| format!("calibrating on {}", a.data[0].display()))?;
-    let urdf = urdf_source(&a.robot)?;
-    let files = render(&cal, urdf.as_ref())?;
-    commit(&a.out, &files, &calbench::io::report::CALIBRATE_OUTPUTS)?;
+    api::write_calibration(&cal, &robot, &a.out)?;
     print_calibration(&cal.report)?;
     out!("wrote {}", a.out.display());
     Ok(())
@@ -1164,24 +1167,6 @@ pub(crate) fn match_points(
 }
 
 /// The user's URDF, when the description is one (`calibrated.urdf` patches it).
-fn urdf_source(r: &RobotArgs) -> Result<Option<calbench::io::report::UrdfSource>> {
-    let is_urdf = r
-        .robot
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
-    Ok(if is_urdf {
-        Some(calbench::io::report::UrdfSource {
-            text: std::fs::read_to_string(&r.robot)
-                .with_context(|| format!("reading {}", r.robot.display()))?,
-            file: r.robot.display().to_string(),
-            root: r.root.clone(),
-            tip: r.tip.clone(),
-        })
-    } else {
-        None
-    })
-}
-
 /// The calibration's summary on stdout and its warnings on stderr.
 fn print_calibration(r: &calbench::identify::report::Report) -> Result<()> {
     let not_significant = r

@@ -1,0 +1,343 @@
+//! The library's front door: load a robot and its measurements (from files
+//! or from arrays), calibrate, predict, write the output set. The `bench
+//! calibrate` command and the Python package are thin front-ends over these
+//! calls; everything below them (`model`, `identify`, `io`, …) stays
+//! reachable for programs that need more.
+//!
+//! ```no_run
+//! use calbench::api::{self, CalibrateOptions, Limits, Robot};
+//! # fn main() -> calbench::Result<()> {
+//! let robot = Robot::load("robot.urdf".as_ref(), None, None)?;
+//! // Two poses of a 6-joint arm (rad) and one measured point each (m).
+//! let q = vec![0.0; 12];
+//! let points = vec![0.5; 6];
+//! let data = api::measurements_from_arrays(&robot, &q, &points, 1, None)?;
+//! let cal = api::calibrate(&robot, &data, None, &CalibrateOptions::default(), Limits::Check)?;
+//! println!("{:.4} mm", cal.report.identification.rms_mm);
+//! api::write_calibration(&cal, &robot, "out".as_ref())?;
+//! # Ok(()) }
+//! ```
+
+use crate::error::{Error, Result};
+use crate::identify::problem::Observation;
+use crate::io::measurements::{check_limits, read_csv};
+use crate::io::output_set::{check_writable, commit};
+use crate::io::report::{CALIBRATE_OUTPUTS, UrdfSource, render};
+use crate::model::KinematicModel;
+use crate::model::approach::sequence_signs;
+use crate::model::describe::{load_robot, to_toml_string};
+use crate::model::polygon::PolyTool;
+use crate::model::urdf::to_urdf_string;
+use nalgebra::Point3;
+use std::path::Path;
+
+pub use crate::calibrate::{CalibrateOptions, Calibration, Select};
+pub use crate::io::measurements::{Measurements, Split, Units};
+
+/// A robot: its calibration model and parameter values (the description's
+/// nominal values, or a calibration's), and the URDF it came from, if any.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// The model (its polygon description included).
+    pub model: KinematicModel,
+    /// Parameter values (SI; base frame, joints, points).
+    pub p: Vec<f64>,
+    /// The source URDF (kept for `calibrated.urdf`), if it was one.
+    pub urdf: Option<UrdfSource>,
+    /// The description's file name (messages).
+    pub source: String,
+}
+
+/// Whether joint values outside the description's limits are an error
+/// (`bench calibrate` without `--allow-outside-limits`) or accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limits {
+    /// A value beyond the limits (and a 2 % margin) is an error naming its line.
+    Check,
+    /// Accepted.
+    Allow,
+}
+
+impl Robot {
+    /// Loads a robot description: a polygon-model TOML, or a URDF (its chain
+    /// from `root`, default its root link, to `tip`, default the only leaf).
+    pub fn load(path: &Path, root: Option<&str>, tip: Option<&str>) -> Result<Robot> {
+        let source = path.display().to_string();
+        let polygon = load_robot(path, root, tip)?;
+        let is_urdf = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+        let urdf = if is_urdf {
+            Some(UrdfSource {
+                text: std::fs::read_to_string(path).map_err(|e| Error::io(&source, e))?,
+                file: source.clone(),
+                root: root.map(str::to_string),
+                tip: tip.map(str::to_string),
+            })
+        } else {
+            None
+        };
+        let model = KinematicModel::new(polygon, &source)?;
+        let p = model.params.nominal();
+        Ok(Robot {
+            model,
+            p,
+            urdf,
+            source,
+        })
+    }
+
+    /// The calibrated robot of a calibration (its registered measuring frame,
+    /// identified parameters and measured points).
+    pub fn calibrated(cal: &Calibration, from: &Robot) -> Robot {
+        Robot {
+            model: cal.model.clone(),
+            p: cal.p.clone(),
+            urdf: from.urdf.clone(),
+            source: from.source.clone(),
+        }
+    }
+
+    /// The robot with `points` measured points per pose: a description of
+    /// one point stands for all of them (each placed there at the start of
+    /// the registration); otherwise the counts must agree.
+    pub fn with_points(&self, points: usize, data: &str) -> Result<Robot> {
+        let tools = &self.model.polygon.tools;
+        if tools.len() == points {
+            return Ok(self.clone());
+        }
+        if tools.len() != 1 {
+            return Err(Error::Description {
+                file: self.source.clone(),
+                message: format!(
+                    "the robot describes {} measured points (key 'tool'), {data} has {points} per pose",
+                    tools.len()
+                ),
+            });
+        }
+        let mut poly = self.model.polygon.clone();
+        let t = tools[0].clone();
+        poly.tools = (1..=points)
+            .map(|k| PolyTool {
+                name: format!("point{k}"),
+                point: t.point,
+            })
+            .collect();
+        let model = KinematicModel::new(poly, &self.source)?;
+        let p = model.params.nominal();
+        Ok(Robot {
+            model,
+            p,
+            urdf: self.urdf.clone(),
+            source: self.source.clone(),
+        })
+    }
+
+    /// Joint names, base to tip.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.model
+            .chain
+            .joints
+            .iter()
+            .map(|j| j.name.clone())
+            .collect()
+    }
+
+    /// Measured-point names.
+    pub fn point_names(&self) -> Vec<String> {
+        self.model
+            .polygon
+            .tools
+            .iter()
+            .map(|t| t.name.clone())
+            .collect()
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.model.chain.dof()
+    }
+
+    /// Every point's position (m, in the measuring frame: the description's
+    /// base frame, or the calibration's registered one) at each pose of `q`
+    /// (row-major, `poses × dof`, rad or m): `poses × points × 3`, row-major.
+    /// The non-geometric parameters act as in the identification (loads of
+    /// the nominal model).
+    pub fn forward(&self, q: &[f64]) -> Result<Vec<f64>> {
+        let n = self.dof();
+        if n == 0 || !q.len().is_multiple_of(n) {
+            return Err(Error::Input(format!(
+                "q: {} values are not a whole number of poses of {n} joints",
+                q.len()
+            )));
+        }
+        let mut out = Vec::with_capacity(q.len() / n * self.model.chain.tools.len() * 3);
+        for (i, pose) in q.chunks(n).enumerate() {
+            if let Some(j) = pose.iter().position(|v| !v.is_finite()) {
+                return Err(Error::Input(format!(
+                    "q: pose {i} joint {j} is not a finite number"
+                )));
+            }
+            for x in self.model.points(&self.p, pose) {
+                out.extend_from_slice(&[x.x, x.y, x.z]);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The polygon-model TOML of the robot (`bench describe`).
+    pub fn toml_string(&self) -> String {
+        let header = format!(
+            "Polygon model of {} (calbench {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame.",
+            self.source,
+            env!("CARGO_PKG_VERSION")
+        );
+        to_toml_string(&self.model.polygon, &header)
+    }
+
+    /// A URDF of the robot's geometry at its parameter values.
+    pub fn urdf_string(&self) -> String {
+        to_urdf_string(&self.model, &self.p)
+    }
+}
+
+/// Reads a measurement CSV (README, "Measurements, CSV") in `units`.
+pub fn load_measurements(path: &Path, robot: &Robot, units: Units) -> Result<Measurements> {
+    read_csv(path, &robot.model.polygon, units)
+}
+
+/// Measurements from arrays in SI units: `q` row-major `poses × dof` (rad,
+/// m), `points` row-major `poses × count × 3` (m; a point not measured at a
+/// pose is NaN in all three coordinates), `split` per pose (default: all
+/// identification). Row `i` is numbered as line `i + 2` of a CSV with a
+/// header, so messages and reports match the same data read from a file.
+/// Approach directions: the sign of every joint's last move in row order.
+pub fn measurements_from_arrays(
+    robot: &Robot,
+    q: &[f64],
+    points: &[f64],
+    count: usize,
+    split: Option<&[Split]>,
+) -> Result<Measurements> {
+    let n = robot.dof();
+    if count == 0 {
+        return Err(Error::Input("points: no measured points per pose".into()));
+    }
+    if n == 0 || !q.len().is_multiple_of(n) {
+        return Err(Error::Input(format!(
+            "q: {} values are not a whole number of poses of {n} joints",
+            q.len()
+        )));
+    }
+    let poses = q.len() / n;
+    if poses == 0 {
+        return Err(Error::Input("q: no poses".into()));
+    }
+    if points.len() != poses * count * 3 {
+        return Err(Error::Input(format!(
+            "points: {} values, expected {poses} poses × {count} points × 3",
+            points.len()
+        )));
+    }
+    if let Some(s) = split
+        && s.len() != poses
+    {
+        return Err(Error::Input(format!(
+            "split: {} values for {poses} poses",
+            s.len()
+        )));
+    }
+    let mut rows = Vec::with_capacity(poses);
+    for i in 0..poses {
+        let qi = &q[i * n..(i + 1) * n];
+        if let Some(j) = qi.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Input(format!(
+                "q: pose {i} joint {j} is not a finite number"
+            )));
+        }
+        let mut pts = Vec::with_capacity(count);
+        for k in 0..count {
+            let c = &points[(i * count + k) * 3..(i * count + k + 1) * 3];
+            let nan = c.iter().filter(|v| v.is_nan()).count();
+            pts.push(match nan {
+                3 => None,
+                0 if c.iter().all(|v| v.is_finite()) => Some(Point3::new(c[0], c[1], c[2])),
+                _ => {
+                    return Err(Error::Input(format!(
+                        "points: pose {i} point {k}: all three coordinates finite, or all three NaN (not measured)"
+                    )));
+                }
+            });
+        }
+        let s = split.map_or(Split::Ident, |s| s[i]);
+        rows.push((
+            s,
+            Observation {
+                q: qi.to_vec(),
+                points: pts,
+                line: i + 2,
+                approach: vec![0.0; n],
+            },
+        ));
+    }
+    let signs = sequence_signs(rows.iter().map(|(_, o)| o.q.as_slice()));
+    for ((_, o), d) in rows.iter_mut().zip(signs) {
+        o.approach = d;
+    }
+    Ok(Measurements {
+        rows,
+        points: count,
+        has_split: split.is_some(),
+    })
+}
+
+/// Calibrates `robot` on the identification rows of `data`, verified on its
+/// verification rows and on every row of `verify` (same points per pose).
+/// The robot's single point stands for all of the data's points
+/// ([`Robot::with_points`]); `limits` says whether joint values outside the
+/// description's limits are an error. Returns the calibration; nothing is
+/// written ([`write_calibration`]).
+pub fn calibrate(
+    robot: &Robot,
+    data: &Measurements,
+    verify: Option<&Measurements>,
+    opts: &CalibrateOptions,
+    limits: Limits,
+) -> Result<Calibration> {
+    let ident = data.of(Split::Ident);
+    let mut verif = data.of(Split::Verif);
+    let poly = &robot.model.polygon;
+    if limits == Limits::Check {
+        let all: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
+        check_limits(&all, poly, &opts.source)?;
+    }
+    if let Some(v) = verify {
+        if limits == Limits::Check {
+            let all: Vec<_> = v.rows.iter().map(|r| r.1.clone()).collect();
+            check_limits(&all, poly, "verification data")?;
+        }
+        if v.points != data.points {
+            return Err(Error::Input(format!(
+                "the verification data have {} measured points per pose, the identification data {}",
+                v.points, data.points
+            )));
+        }
+        verif.extend(v.rows.iter().map(|(_, o)| o.clone()));
+    }
+    let r = robot.with_points(data.points, &opts.source)?;
+    crate::calibrate::calibrate(r.model, &ident, &verif, opts)
+}
+
+/// The output files of a calibration (file name, contents; README, "What
+/// `bench calibrate` does"), rendered without writing.
+pub fn calibration_outputs(cal: &Calibration, robot: &Robot) -> Result<Vec<(String, String)>> {
+    render(cal, robot.urdf.as_ref())
+}
+
+/// Writes a calibration's output set into `dir`, all or nothing (a
+/// directory of earlier outputs is replaced only once every file is ready).
+pub fn write_calibration(cal: &Calibration, robot: &Robot, dir: &Path) -> Result<()> {
+    check_writable(dir, true)?;
+    let files = calibration_outputs(cal, robot)?;
+    commit(dir, &files, &CALIBRATE_OUTPUTS)
+}
