@@ -1,18 +1,18 @@
 //! `bench`: the calbench command line.
 
 use anyhow::{Context, Result, bail};
-use calbench::api::{self, Limits, Robot};
+use calbench::api::settings::{
+    DEFAULT_FOLDS, DEFAULT_OUTLIER_THRESHOLD, DEFAULT_PLAUSIBLE_DEG, DEFAULT_PLAUSIBLE_MM,
+};
+use calbench::api::{self, CalibrateSettings, Limits, Naming, Robot};
 use calbench::calibrate::{CalibrateOptions, Select};
 use calbench::identify::approach::ApproachMode;
 use calbench::identify::gauss_newton::GnOptions;
-use calbench::identify::outliers::OutlierMode;
-use calbench::identify::significance::{Plausible, Significance};
+
 use calbench::io::measurements::{Units, check_limits};
 use calbench::io::output_set::{check_writable, commit, write_file};
 use calbench::model::KinematicModel;
 use calbench::model::describe::{load_robot, to_toml_string};
-use calbench::model::params::GroupSet;
-use calbench::model::params::TCP_SCALE;
 use calbench::model::polygon::PolyTool;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -879,7 +879,7 @@ pub(crate) struct CalibrateArgs {
     #[arg(long)]
     sigma_mm: Option<f64>,
     /// Cross-validation folds (`--select cv`).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = DEFAULT_FOLDS)]
     folds: usize,
     /// Codes among which `--select cv` chooses, comma-separated (default:
     /// --groups, which may itself be such a list with --select cv).
@@ -899,16 +899,16 @@ pub(crate) struct CalibrateArgs {
     #[arg(long, default_value = "report")]
     outliers: String,
     /// Studentized-residual threshold of the outlier analysis.
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = DEFAULT_OUTLIER_THRESHOLD)]
     outlier_threshold: f64,
     /// Accept joint values outside the description's limits.
     #[arg(long)]
     allow_outside_limits: bool,
     /// Largest plausible angular correction (deg): significance δ and warnings.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = DEFAULT_PLAUSIBLE_DEG)]
     plausible_deg: f64,
     /// Largest plausible length correction (mm): significance δ and warnings.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = DEFAULT_PLAUSIBLE_MM)]
     plausible_mm: f64,
     /// Output directory.
     #[arg(long)]
@@ -921,121 +921,38 @@ impl CalibrateArgs {
         self.data.len() > 1 || self.split_at.is_some()
     }
 
-    /// `--groups`, or its default: `auto` on one session, `kinematic` with
-    /// several (the pooled fit's evidence is not computed) or with
-    /// `--select cv` (which chooses among `--cv-groups` itself).
-    fn groups(&self) -> &str {
-        match &self.groups {
-            Some(g) => g.as_str(),
-            None if self.sessions() || self.select.trim() == "cv" => "kinematic",
-            None => "auto",
+    /// `--groups`, or its default ([`CalibrateSettings::groups_or_default`]).
+    fn groups(&self) -> String {
+        self.settings()
+            .groups_or_default(self.sessions())
+            .to_string()
+    }
+
+    /// The settings as given, checked by the library.
+    fn settings(&self) -> CalibrateSettings {
+        CalibrateSettings {
+            groups: self.groups.clone(),
+            auto_groups: self.auto_groups.clone(),
+            select: self.select.clone(),
+            significance: self.significance,
+            sigma_mm: self.sigma_mm,
+            folds: self.folds,
+            cv_groups: self.cv_groups.clone(),
+            approach: self.approach.clone(),
+            outliers: self.outliers.clone(),
+            outlier_threshold: self.outlier_threshold,
+            plausible_deg: self.plausible_deg,
+            plausible_mm: self.plausible_mm,
+            rank_tolerance: self.rank_tolerance,
+            naming: Naming::Flags,
         }
     }
 }
 
 /// The calibration options of the command line, checked before any file is read.
 pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
-    let groups_arg = a.groups();
-    // `--select cv --groups 00001,00101,00111`: a list of bit codes is the
-    // set of codes cross-validation chooses among (names stay one group set).
-    let code_list: Vec<&str> = groups_arg.split(',').map(str::trim).collect();
-    let is_code_list = code_list.len() > 1
-        && code_list
-            .iter()
-            .all(|c| !c.is_empty() && c.chars().all(|ch| ch == '0' || ch == '1'));
-    let auto = groups_arg.trim() == "auto";
-    let parse_codes = |list: &str| -> Result<Vec<GroupSet>> {
-        list.split(',')
-            .map(|c| GroupSet::parse(c.trim()))
-            .collect::<std::result::Result<Vec<_>, _>>()
-            .with_context(|| format!("codes '{list}'"))
-    };
-    let auto_groups = if auto {
-        parse_codes(&a.auto_groups).context("--auto-groups")?
-    } else {
-        Vec::new()
-    };
-    let groups = if auto {
-        auto_groups[0]
-    } else if is_code_list {
-        GroupSet::parse(code_list[0])?
-    } else {
-        GroupSet::parse(groups_arg)?
-    };
-    if !(a.rank_tolerance.is_finite() && a.rank_tolerance > 0.0) {
-        bail!("--rank-tolerance must be a positive number");
-    }
-    let select = Select::parse(&a.select)?;
-    let positive = |v: f64, name: &str| -> Result<f64> {
-        if v.is_finite() && v > 0.0 {
-            Ok(v)
-        } else {
-            bail!("{name} must be a positive number, got {v}")
-        }
-    };
-    if !(a.significance.is_finite() && a.significance >= 0.0) {
-        bail!(
-            "--significance must be a number ≥ 0, got {}",
-            a.significance
-        );
-    }
-    let sigma = match a.sigma_mm {
-        Some(v) => Some(positive(v, "--sigma-mm")? * 1e-3 / TCP_SCALE),
-        None => None,
-    };
-    let plausible = Plausible {
-        angle: positive(a.plausible_deg, "--plausible-deg")?.to_radians(),
-        length: positive(a.plausible_mm, "--plausible-mm")? * 1e-3,
-    };
-    positive(a.outlier_threshold, "--outlier-threshold")?;
-    if a.folds < 2 {
-        bail!("--folds must be at least 2, got {}", a.folds);
-    }
-    let cv_list = match (&a.cv_groups, is_code_list) {
-        (Some(_), true) => bail!("give the codes to choose among once: --groups or --cv-groups"),
-        (Some(list), false) => Some(list.as_str()),
-        (None, true) => Some(groups_arg),
-        (None, false) => None,
-    };
-    let cv_groups = match cv_list {
-        Some(list) => parse_codes(list)?,
-        None => Vec::new(),
-    };
-    if auto && select == Select::Cv {
-        bail!(
-            "--groups auto chooses the groups by the evidence and --select cv by cross-validation: give --groups a code (and --cv-groups the codes to choose among), or another --select"
-        );
-    }
-    if is_code_list && select != Select::Cv {
-        bail!(
-            "--groups '{}': several codes need --select cv (one code, or group names joined by commas, otherwise)",
-            groups_arg
-        );
-    }
-    if !cv_groups.is_empty() && select != Select::Cv {
-        bail!("--cv-groups needs --select cv");
-    }
-    let opts = CalibrateOptions {
-        groups,
-        gn: GnOptions {
-            rank_tolerance: a.rank_tolerance,
-            ..GnOptions::default()
-        },
-        select,
-        significance: Significance {
-            k: a.significance,
-            sigma,
-            plausible,
-        },
-        cv_groups,
-        auto_groups,
-        folds: a.folds,
-        outliers: OutlierMode::parse(&a.outliers)?,
-        outlier_threshold: a.outlier_threshold,
-        source: a.data[0].display().to_string(),
-        ..CalibrateOptions::default()
-    };
-    Ok(opts)
+    Ok(a.settings()
+        .options(None, &a.data[0].display().to_string(), a.sessions())?)
 }
 
 fn run_calibrate(a: &CalibrateArgs) -> Result<()> {

@@ -31,8 +31,11 @@ use crate::model::urdf::to_urdf_string;
 use nalgebra::Point3;
 use std::path::Path;
 
+pub mod settings;
+
 pub use crate::calibrate::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
+pub use settings::{CalibrateSettings, Naming};
 
 /// A robot: its calibration model and parameter values (the description's
 /// nominal values, or a calibration's), and the URDF it came from, if any.

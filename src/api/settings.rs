@@ -1,0 +1,295 @@
+//! The calibration settings as a user gives them — the flags of `bench
+//! calibrate`, the keywords of the Python `calibrate` — with their defaults
+//! defined once, checked and turned into [`CalibrateOptions`].
+
+use crate::calibrate::{CalibrateOptions, Select};
+use crate::error::{Error, Result};
+use crate::identify::approach::ApproachMode;
+use crate::identify::evidence_choice::DEFAULT_CANDIDATES;
+use crate::identify::gauss_newton::GnOptions;
+use crate::identify::outliers::OutlierMode;
+use crate::identify::significance::{DEFAULT_K, Plausible, Significance};
+use crate::model::params::{GroupSet, TCP_SCALE};
+use serde::Deserialize;
+
+/// Default number of cross-validation folds.
+pub const DEFAULT_FOLDS: usize = 5;
+/// Default studentized-residual threshold of the outlier analysis.
+pub const DEFAULT_OUTLIER_THRESHOLD: f64 = 4.0;
+/// Default largest plausible angular correction (deg).
+pub const DEFAULT_PLAUSIBLE_DEG: f64 = 1.0;
+/// Default largest plausible length correction (mm).
+pub const DEFAULT_PLAUSIBLE_MM: f64 = 10.0;
+
+/// How a setting is named in messages: a command-line flag
+/// (`--rank-tolerance`) or a keyword (`rank_tolerance`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Naming {
+    /// `--rank-tolerance`.
+    #[default]
+    Flags,
+    /// `rank_tolerance`.
+    Keywords,
+}
+
+/// The settings of one calibration, as given (README, "What `bench
+/// calibrate` does"; every field's default is the command line's).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CalibrateSettings {
+    /// Groups: names, a bit code, `auto`, or (with `select = cv`) a list of
+    /// codes; `None`: `auto`, or `kinematic` with several sessions or `cv`.
+    pub groups: Option<String>,
+    /// Codes among which `auto` chooses, comma-separated.
+    pub auto_groups: String,
+    /// `rank`, `significance`, `cv` or `map`.
+    pub select: String,
+    /// Significance factor `k`.
+    pub significance: f64,
+    /// Known noise per coordinate (mm); `None`: estimated.
+    pub sigma_mm: Option<f64>,
+    /// Cross-validation folds.
+    pub folds: usize,
+    /// Codes among which `cv` chooses.
+    pub cv_groups: Option<String>,
+    /// Approach-direction terms: `auto`, `off`, `all` or joint names.
+    pub approach: String,
+    /// Gross errors: `report`, `reject` or `off`.
+    pub outliers: String,
+    /// Studentized-residual threshold.
+    pub outlier_threshold: f64,
+    /// Largest plausible angular correction (deg).
+    pub plausible_deg: f64,
+    /// Largest plausible length correction (mm).
+    pub plausible_mm: f64,
+    /// Pseudo-rank tolerance on |R_jj| (µm per scale unit).
+    pub rank_tolerance: f64,
+    /// How the settings are named in messages.
+    pub naming: Naming,
+}
+
+impl Default for CalibrateSettings {
+    fn default() -> Self {
+        CalibrateSettings {
+            groups: None,
+            auto_groups: DEFAULT_CANDIDATES.join(","),
+            select: "significance".into(),
+            significance: DEFAULT_K,
+            sigma_mm: None,
+            folds: DEFAULT_FOLDS,
+            cv_groups: None,
+            approach: "auto".into(),
+            outliers: "report".into(),
+            outlier_threshold: DEFAULT_OUTLIER_THRESHOLD,
+            plausible_deg: DEFAULT_PLAUSIBLE_DEG,
+            plausible_mm: DEFAULT_PLAUSIBLE_MM,
+            rank_tolerance: GnOptions::default().rank_tolerance,
+            naming: Naming::Flags,
+        }
+    }
+}
+
+impl CalibrateSettings {
+    /// A setting's name in messages.
+    fn name(&self, key: &str) -> String {
+        match self.naming {
+            Naming::Flags => format!("--{}", key.replace('_', "-")),
+            Naming::Keywords => key.to_string(),
+        }
+    }
+
+    /// The groups setting, or its default: `auto` on one session,
+    /// `kinematic` with several (the pooled fit's evidence is not computed)
+    /// or with `select = cv` (which chooses among the cv groups itself).
+    pub fn groups_or_default(&self, sessions: bool) -> &str {
+        match &self.groups {
+            Some(g) => g.as_str(),
+            None if sessions || self.select.trim() == "cv" => "kinematic",
+            None => "auto",
+        }
+    }
+
+    /// The checked options for data named `source`, on one session or
+    /// several; `joints` (the robot's joint names) resolve `approach`, which
+    /// stays `auto` without them (a front end that checks the settings before
+    /// loading the robot parses it later).
+    pub fn options(
+        &self,
+        joints: Option<&[String]>,
+        source: &str,
+        sessions: bool,
+    ) -> Result<CalibrateOptions> {
+        fn bad<T>(m: String) -> Result<T> {
+            Err(Error::Option(m))
+        }
+        let groups_arg = self.groups_or_default(sessions);
+        // `select = cv, groups = 00001,00101,00111`: a list of bit codes is
+        // the set of codes cross-validation chooses among (names stay one
+        // group set).
+        let code_list: Vec<&str> = groups_arg.split(',').map(str::trim).collect();
+        let is_code_list = code_list.len() > 1
+            && code_list
+                .iter()
+                .all(|c| !c.is_empty() && c.chars().all(|ch| ch == '0' || ch == '1'));
+        let auto = groups_arg.trim() == "auto";
+        let parse_codes = |list: &str| -> Result<Vec<GroupSet>> {
+            list.split(',')
+                .map(|c| GroupSet::parse(c.trim()))
+                .collect::<Result<Vec<_>>>()
+                .map_err(|e| Error::Option(format!("codes '{list}': {e}")))
+        };
+        let auto_groups = if auto {
+            parse_codes(&self.auto_groups)
+                .map_err(|e| Error::Option(format!("{}: {e}", self.name("auto_groups"))))?
+        } else {
+            Vec::new()
+        };
+        let groups = if auto {
+            auto_groups[0]
+        } else if is_code_list {
+            GroupSet::parse(code_list[0])?
+        } else {
+            GroupSet::parse(groups_arg)?
+        };
+        if !(self.rank_tolerance.is_finite() && self.rank_tolerance > 0.0) {
+            return bad(format!(
+                "{} must be a positive number",
+                self.name("rank_tolerance")
+            ));
+        }
+        let select = Select::parse(&self.select)?;
+        let positive = |v: f64, key: &str| -> Result<f64> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                bad(format!(
+                    "{} must be a positive number, got {v}",
+                    self.name(key)
+                ))
+            }
+        };
+        if !(self.significance.is_finite() && self.significance >= 0.0) {
+            return bad(format!(
+                "{} must be a number ≥ 0, got {}",
+                self.name("significance"),
+                self.significance
+            ));
+        }
+        let sigma = match self.sigma_mm {
+            Some(v) => Some(positive(v, "sigma_mm")? * 1e-3 / TCP_SCALE),
+            None => None,
+        };
+        let plausible = Plausible {
+            angle: positive(self.plausible_deg, "plausible_deg")?.to_radians(),
+            length: positive(self.plausible_mm, "plausible_mm")? * 1e-3,
+        };
+        positive(self.outlier_threshold, "outlier_threshold")?;
+        if self.folds < 2 {
+            return bad(format!(
+                "{} must be at least 2, got {}",
+                self.name("folds"),
+                self.folds
+            ));
+        }
+        let cv_list = match (&self.cv_groups, is_code_list) {
+            (Some(_), true) => {
+                return bad(format!(
+                    "give the codes to choose among once: {} or {}",
+                    self.name("groups"),
+                    self.name("cv_groups")
+                ));
+            }
+            (Some(list), false) => Some(list.as_str()),
+            (None, true) => Some(groups_arg),
+            (None, false) => None,
+        };
+        let cv_groups = match cv_list {
+            Some(list) => parse_codes(list)?,
+            None => Vec::new(),
+        };
+        if auto && select == Select::Cv {
+            return bad(format!(
+                "{g} auto chooses the groups by the evidence and {s} cv by cross-validation: give {g} a code (and {c} the codes to choose among), or another {s}",
+                g = self.name("groups"),
+                s = self.name("select"),
+                c = self.name("cv_groups")
+            ));
+        }
+        if is_code_list && select != Select::Cv {
+            return bad(format!(
+                "{} '{groups_arg}': several codes need {} cv (one code, or group names joined by commas, otherwise)",
+                self.name("groups"),
+                self.name("select")
+            ));
+        }
+        if !cv_groups.is_empty() && select != Select::Cv {
+            return bad(format!(
+                "{} needs {} cv",
+                self.name("cv_groups"),
+                self.name("select")
+            ));
+        }
+        let approach = match joints {
+            Some(j) => ApproachMode::parse(&self.approach, j).map_err(Error::Option)?,
+            None => ApproachMode::Auto,
+        };
+        Ok(CalibrateOptions {
+            groups,
+            gn: GnOptions {
+                rank_tolerance: self.rank_tolerance,
+                ..GnOptions::default()
+            },
+            select,
+            significance: Significance {
+                k: self.significance,
+                sigma,
+                plausible,
+            },
+            cv_groups,
+            auto_groups,
+            folds: self.folds,
+            outliers: OutlierMode::parse(&self.outliers)?,
+            outlier_threshold: self.outlier_threshold,
+            source: source.to_string(),
+            approach,
+            ..CalibrateOptions::default()
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_command_lines_and_names_follow_the_front_end() {
+        let j = vec!["j1".to_string()];
+        let o = CalibrateSettings::default()
+            .options(Some(&j), "d.csv", false)
+            .unwrap();
+        assert_eq!(o.auto_groups.len(), DEFAULT_CANDIDATES.len());
+        assert_eq!(o.select, Select::Significance);
+        assert_eq!(o.folds, DEFAULT_FOLDS);
+        let s = CalibrateSettings::default()
+            .options(Some(&j), "d", true)
+            .unwrap();
+        assert!(s.auto_groups.is_empty() && s.groups == GroupSet::KINEMATIC);
+        let bad = CalibrateSettings {
+            rank_tolerance: -1.0,
+            ..CalibrateSettings::default()
+        };
+        let e = bad.options(Some(&j), "d", false).unwrap_err().to_string();
+        assert_eq!(e, "--rank-tolerance must be a positive number");
+        let kw = CalibrateSettings {
+            naming: Naming::Keywords,
+            ..bad
+        };
+        let e = kw.options(Some(&j), "d", false).unwrap_err().to_string();
+        assert_eq!(e, "rank_tolerance must be a positive number");
+        let parsed: CalibrateSettings =
+            serde_json::from_str(r#"{"groups": "00101", "naming": "keywords"}"#).unwrap();
+        assert_eq!(parsed.groups.as_deref(), Some("00101"));
+        assert!(serde_json::from_str::<CalibrateSettings>(r#"{"grups": "1"}"#).is_err());
+    }
+}
