@@ -165,8 +165,11 @@ impl Robot {
     /// base frame, or the calibration's registered one) at each pose of `q`
     /// (row-major, `poses × dof`, rad or m): `poses × points × 3`, row-major.
     /// The non-geometric parameters act as in the identification (loads of
-    /// the nominal model).
-    pub fn forward(&self, q: &[f64]) -> Result<Vec<f64>> {
+    /// the nominal model); the approach-direction terms on `directions`
+    /// (row-major `poses × dof`, each joint's last-move sign −1, 0, +1),
+    /// by default the signs of the moves in the rows' order, as
+    /// [`measurements_from_arrays`] and the CSV reader take them.
+    pub fn forward(&self, q: &[f64], directions: Option<&[f64]>) -> Result<Vec<f64>> {
         let n = self.dof();
         if n == 0 || !q.len().is_multiple_of(n) {
             return Err(Error::Input(format!(
@@ -174,14 +177,29 @@ impl Robot {
                 q.len()
             )));
         }
+        if let Some(d) = directions
+            && d.len() != q.len()
+        {
+            return Err(Error::Input(format!(
+                "directions: {} values for {} poses of {n} joints",
+                d.len(),
+                q.len() / n
+            )));
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(Error::Input(format!(
+                "q: pose {} joint {} is not a finite number",
+                i / n,
+                i % n
+            )));
+        }
+        let signs: Vec<Vec<f64>> = match directions {
+            Some(d) => d.chunks(n).map(<[f64]>::to_vec).collect(),
+            None => sequence_signs(q.chunks(n)),
+        };
         let mut out = Vec::with_capacity(q.len() / n * self.model.chain.tools.len() * 3);
-        for (i, pose) in q.chunks(n).enumerate() {
-            if let Some(j) = pose.iter().position(|v| !v.is_finite()) {
-                return Err(Error::Input(format!(
-                    "q: pose {i} joint {j} is not a finite number"
-                )));
-            }
-            for x in self.model.points(&self.p, pose) {
+        for (pose, d) in q.chunks(n).zip(&signs) {
+            for x in self.model.points_approached(&self.p, pose, d) {
                 out.extend_from_slice(&[x.x, x.y, x.z]);
             }
         }

@@ -40,12 +40,19 @@ impl KinematicModel {
     /// measuring frame (m); the loads are those of the nominal model, as in
     /// the identification.
     pub fn points(&self, p: &[f64], h: &[f64]) -> Vec<Point3<f64>> {
+        self.points_approached(p, h, &[])
+    }
+
+    /// [`KinematicModel::points`] with the approach directions `d` of the
+    /// pose (per joint the sign of its last move, −1, 0 or +1; empty: all
+    /// unknown), which the approach-direction terms `h_j · d_j` act on.
+    pub fn points_approached(&self, p: &[f64], h: &[f64], d: &[f64]) -> Vec<Point3<f64>> {
         let loads = self.loads_at(&self.params.nominal(), h);
         let beams_on = self.beams_active(p, &[]);
         let prep = self.chain.prepare(p, beams_on);
         let mut q = vec![0.0; self.chain.dof()];
         self.gear
-            .joint_values(p, h, &loads.joint, &loads.sign, &[], &mut q, None);
+            .joint_values(p, h, &loads.joint, &loads.sign, d, &mut q, None);
         let mut bv = Vec::new();
         if beams_on {
             self.beam_values(p, &loads, &mut bv);

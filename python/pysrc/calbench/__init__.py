@@ -1,0 +1,367 @@
+"""calbench: robot calibration from arrays.
+
+The Python face of the calbench library (Duelen & Schröer, "Robot
+calibration — method and results", 1991, and beyond): load a robot
+description (URDF or calbench's polygon-model TOML), give joint values and
+measured points as numpy arrays, calibrate, predict. Every call goes through
+the same library functions as ``bench calibrate``, so the numbers are the
+command line's, bit for bit.
+
+Units are SI everywhere: joint values in rad (revolute) or m (prismatic),
+positions in m, in the measuring instrument's frame. ``load_measurements``
+converts a CSV in mm or degrees like ``bench calibrate`` does.
+
+    import calbench
+    robot = calbench.Robot.from_urdf("kr150_like.urdf")
+    q, points, verif = calbench.load_measurements(robot, "six_axis_200.csv")
+    cal = calbench.calibrate(robot, q, points, split=verif)
+    print(cal.report["verification"]["after"]["rms_mm"])
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _calbench
+
+__all__ = [
+    "Robot",
+    "Calibration",
+    "calibrate",
+    "load_measurements",
+    "Error",
+    "InputError",
+    "MissingFileError",
+    "CalibrationError",
+    "__version__",
+]
+
+__version__: str = _calbench.__version__
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+class Error(Exception):
+    """Base class of calbench's errors; the message is the command line's
+    one-line message (naming the file, key, line or argument)."""
+
+
+class InputError(Error, ValueError):
+    """A description, data file, setting or array that is wrong."""
+
+
+class MissingFileError(Error, FileNotFoundError):
+    """A file that does not exist."""
+
+
+class CalibrationError(Error):
+    """The identification refused (e.g. a correction 10× implausible): no
+    calibrated robot."""
+
+
+_KINDS = {
+    "input": InputError,
+    "missing_file": MissingFileError,
+    "calibration": CalibrationError,
+}
+
+
+def _raise(e: Exception) -> None:
+    kind, message = e.args if len(e.args) == 2 else ("error", str(e))
+    raise _KINDS.get(kind, Error)(message) from None
+
+
+def _array(name: str, value: Any, ndim: int, shape: str) -> np.ndarray:
+    """`value` as a float64 C-contiguous array of `ndim` dimensions (no copy
+    when it already is one); lists, integer arrays and strided views are
+    converted, float32, complex and non-numeric input are errors."""
+    a = np.asarray(value)
+    if a.dtype.kind not in "fiub" or (a.dtype.kind == "f" and a.dtype != np.float64):
+        raise InputError(
+            f"{name}: dtype {a.dtype}, expected float64 (shape {shape}); "
+            "calbench computes in float64 and does not convert lower precision silently"
+        )
+    if a.ndim != ndim:
+        raise InputError(f"{name}: shape {a.shape}, expected {shape}")
+    if a.size == 0:
+        raise InputError(f"{name}: empty, expected {shape}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+class Robot:
+    """A robot: its calibration model and parameter values (the
+    description's nominal values, or a calibration's)."""
+
+    def __init__(self, inner: Any) -> None:
+        self._inner = inner
+
+    @staticmethod
+    def from_urdf(path: PathLike, root: Optional[str] = None, tip: Optional[str] = None) -> "Robot":
+        """The chain of a URDF from link ``root`` (default its root) to
+        ``tip`` (default the only leaf), one measured point at the tip."""
+        try:
+            return Robot(_calbench.Robot.load(os.fspath(path), root, tip))
+        except _calbench.CalbenchError as e:
+            _raise(e)
+            raise
+
+    @staticmethod
+    def from_toml(path: PathLike) -> "Robot":
+        """A polygon-model TOML (README, "Robot description, TOML")."""
+        try:
+            return Robot(_calbench.Robot.load(os.fspath(path), None, None))
+        except _calbench.CalbenchError as e:
+            _raise(e)
+            raise
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names, base to tip."""
+        return list(self._inner.joint_names)
+
+    @property
+    def point_names(self) -> list[str]:
+        """Measured-point names."""
+        return list(self._inner.point_names)
+
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+        return int(self._inner.dof)
+
+    def with_points(self, count: int) -> "Robot":
+        """The robot with ``count`` measured points (a description of one
+        point stands for all of them)."""
+        try:
+            return Robot(self._inner.with_points(int(count)))
+        except _calbench.CalbenchError as e:
+            _raise(e)
+            raise
+
+    def forward(self, q: Any, directions: Optional[Any] = None) -> np.ndarray:
+        """Positions (m) of every measured point at each pose: ``q`` of shape
+        (n, dof) in rad / m gives (n, points, 3), in the measuring frame (the
+        description's base, or a calibration's registered frame); the
+        non-geometric parameters act as in the identification, the
+        approach-direction terms on ``directions`` ((n, dof) signs of each
+        joint's last move before the pose: −1, 0, +1), by default the moves
+        in the rows' order, as ``calibrate`` reads them."""
+        qa = _array("q", q, 2, f"(n, {self.dof})")
+        if qa.shape[1] != self.dof:
+            raise InputError(f"q: shape {qa.shape}, expected (n, {self.dof})")
+        da = None
+        if directions is not None:
+            da = _array("directions", directions, 2, f"{qa.shape}")
+            if da.shape != qa.shape:
+                raise InputError(f"directions: shape {da.shape}, expected {qa.shape}")
+        try:
+            return self._inner.forward(qa, da)
+        except _calbench.CalbenchError as e:
+            _raise(e)
+            raise
+
+    def write_toml(self, path: PathLike) -> None:
+        """Writes the polygon-model TOML (``bench describe``)."""
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self._inner.toml_string())
+
+    def write_urdf(self, path: PathLike) -> None:
+        """Writes a URDF of the geometry at the robot's parameter values."""
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self._inner.urdf_string())
+
+
+_RESIDUAL_DTYPE = np.dtype(
+    [
+        ("set", "U5"),
+        ("line", "i8"),
+        ("point", "i8"),
+        ("before_mm", "f8"),
+        ("after_mm", "f8"),
+        ("ex_mm", "f8"),
+        ("ey_mm", "f8"),
+        ("ez_mm", "f8"),
+    ]
+)
+
+
+@dataclass
+class Calibration:
+    """A calibrated robot and everything ``bench calibrate`` reports.
+
+    ``report`` is ``report.json`` as a dict; ``parameters`` its parameter
+    list (name, group, nominal, value, std, identified, t, dropped; SI);
+    ``warnings`` its warnings; ``residuals`` a structured array of every
+    measured point (set, line, point, before_mm, after_mm, ex_mm, ey_mm,
+    ez_mm — ``pandas.DataFrame(cal.residuals)`` works); ``robot`` the
+    calibrated robot."""
+
+    _inner: Any = field(repr=False)
+    report: dict = field(repr=False)
+
+    @property
+    def robot(self) -> Robot:
+        """The calibrated robot (its forward kinematics predicts the
+        measured points in the registered measuring frame)."""
+        return Robot(self._inner.robot())
+
+    @property
+    def parameters(self) -> list[dict]:
+        """Per parameter: name, group, nominal, value, std, identified, t,
+        dropped (SI units)."""
+        return self.report["parameters"]
+
+    @property
+    def warnings(self) -> list[dict]:
+        """The report's warnings: kind, message and their data."""
+        return self.report["warnings"]
+
+    @property
+    def residuals(self) -> np.ndarray:
+        """Every measured point's error norms and components (mm)."""
+        text = self._inner.outputs()["residuals.csv"]
+        rows = list(csv.reader(io.StringIO(text)))[1:]
+        out = np.empty(len(rows), dtype=_RESIDUAL_DTYPE)
+        for i, r in enumerate(rows):
+            out[i] = (r[0], int(r[1]), int(r[2]), *map(float, r[3:8]))
+        return out
+
+    def outputs(self) -> dict[str, str]:
+        """The output set (file name → text) as ``bench calibrate`` writes it."""
+        return dict(self._inner.outputs())
+
+    def write(self, directory: PathLike) -> None:
+        """Writes the output set into ``directory``, all or nothing."""
+        try:
+            self._inner.write(os.fspath(directory))
+        except _calbench.CalbenchError as e:
+            _raise(e)
+
+    def __repr__(self) -> str:
+        v = self.report.get("verification") or {}
+        after = (v.get("after") or {}).get("rms_mm")
+        return (
+            f"Calibration(code={self.report['code']!r}, rank={self.report['rank']}, "
+            f"identification_rms_mm={self.report['identification']['rms_mm']:.4f}, "
+            f"verification_rms_mm={after if after is None else round(after, 4)})"
+        )
+
+
+_DEFAULTS: dict = json.loads(_calbench.calibrate_defaults())
+
+
+def calibrate(
+    robot: Robot,
+    q: Any,
+    points: Any,
+    *,
+    split: Optional[Any] = None,
+    verify: Optional[Tuple[Any, Any]] = None,
+    groups: Optional[str] = _DEFAULTS["groups"],
+    auto_groups: str = _DEFAULTS["auto_groups"],
+    select: str = _DEFAULTS["select"],
+    significance: float = _DEFAULTS["significance"],
+    sigma_mm: Optional[float] = _DEFAULTS["sigma_mm"],
+    folds: int = _DEFAULTS["folds"],
+    cv_groups: Optional[str] = _DEFAULTS["cv_groups"],
+    approach: str = _DEFAULTS["approach"],
+    outliers: str = _DEFAULTS["outliers"],
+    outlier_threshold: float = _DEFAULTS["outlier_threshold"],
+    plausible_deg: float = _DEFAULTS["plausible_deg"],
+    plausible_mm: float = _DEFAULTS["plausible_mm"],
+    rank_tolerance: float = _DEFAULTS["rank_tolerance"],
+    allow_outside_limits: bool = False,
+    source: str = "arrays",
+) -> Calibration:
+    """Calibrates ``robot`` on measured points — ``bench calibrate`` from
+    arrays, with the same options and defaults.
+
+    q: (n, dof) joint values, rad / m, in the order the poses were visited
+        (the approach-direction terms read the moves from it).
+    points: (n, count, 3) measured positions, m; a point not measured at a
+        pose is NaN in all three coordinates. A description of one point
+        stands for all ``count``.
+    split: n booleans, True for a verification pose (default: all identify).
+    verify: (q, points) of further verification poses.
+    groups: None (the default: chosen by the evidence among ``auto_groups``,
+        README "Which groups"), ``"auto"``, a code (``"00101"``) or names
+        (``"kinematic,joint_elasticity"``).
+    select, significance, sigma_mm (mm), folds, cv_groups, approach,
+    outliers, outlier_threshold, plausible_deg (deg), plausible_mm (mm),
+    rank_tolerance (µm per scale unit), allow_outside_limits: as the
+    ``bench calibrate`` flags of the same names (``--help``).
+    source: the data's name in messages (rows are numbered as the lines of
+        a CSV with a header: row i is line i + 2).
+
+    Returns a Calibration; raises InputError for bad input, CalibrationError
+    when the identification refuses. Runs without the GIL.
+    """
+    qa = _array("q", q, 2, f"(n, {robot.dof})")
+    if qa.shape[1] != robot.dof:
+        raise InputError(f"q: shape {qa.shape}, expected (n, {robot.dof})")
+    pa = _array("points", points, 3, f"({qa.shape[0]}, count, 3)")
+    if pa.shape[0] != qa.shape[0] or pa.shape[2] != 3:
+        raise InputError(f"points: shape {pa.shape}, expected ({qa.shape[0]}, count, 3)")
+    sa = None
+    if split is not None:
+        sa = np.ascontiguousarray(np.asarray(split, dtype=bool))
+        if sa.shape != (qa.shape[0],):
+            raise InputError(f"split: shape {sa.shape}, expected ({qa.shape[0]},)")
+    vq = vp = None
+    if verify is not None:
+        if not (isinstance(verify, (tuple, list)) and len(verify) == 2):
+            raise InputError("verify: expected a pair (q, points)")
+        vq = _array("verify[0]", verify[0], 2, f"(m, {robot.dof})")
+        if vq.shape[1] != robot.dof:
+            raise InputError(f"verify[0]: shape {vq.shape}, expected (m, {robot.dof})")
+        vp = _array("verify[1]", verify[1], 3, f"({vq.shape[0]}, {pa.shape[1]}, 3)")
+        if vp.shape != (vq.shape[0], pa.shape[1], 3):
+            raise InputError(f"verify[1]: shape {vp.shape}, expected ({vq.shape[0]}, {pa.shape[1]}, 3)")
+    settings = dict(
+        groups=groups,
+        auto_groups=auto_groups,
+        select=select,
+        significance=float(significance),
+        sigma_mm=None if sigma_mm is None else float(sigma_mm),
+        folds=int(folds),
+        cv_groups=cv_groups,
+        approach=approach,
+        outliers=outliers,
+        outlier_threshold=float(outlier_threshold),
+        plausible_deg=float(plausible_deg),
+        plausible_mm=float(plausible_mm),
+        rank_tolerance=float(rank_tolerance),
+    )
+    try:
+        inner = _calbench.calibrate(
+            robot._inner, qa, pa, sa, vq, vp, json.dumps(settings), bool(allow_outside_limits), source
+        )
+    except _calbench.CalbenchError as e:
+        _raise(e)
+        raise
+    return Calibration(inner, json.loads(inner.report_json()))
+
+
+def load_measurements(
+    robot: Robot,
+    path: PathLike,
+    length_unit: str = "m",
+    angle_unit: str = "rad",
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Reads a measurement CSV (README, "Measurements, CSV") for ``robot``:
+    returns ``(q, points, verification)`` — q (n, dof) in rad / m, points
+    (n, count, 3) in m with NaN where a point was not measured, and n
+    booleans (True where the ``split`` column says ``verif``). ``length_unit``
+    (m, mm) and ``angle_unit`` (rad, deg) are the file's."""
+    try:
+        return _calbench.load_measurements(robot._inner, os.fspath(path), length_unit, angle_unit)
+    except _calbench.CalbenchError as e:
+        _raise(e)
+        raise

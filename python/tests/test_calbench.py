@@ -1,0 +1,208 @@
+"""Tests of the calbench Python package: the same numbers as `bench
+calibrate` bit for bit on the three datasets, forward kinematics that
+reproduce the report, clear errors, the GIL released."""
+
+import json
+import os
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import calbench
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT.parent / "shared" / "data"
+BENCH = Path(os.environ.get("CALBENCH_BIN", ROOT / "target" / "release" / "bench"))
+
+
+def dataset(name):
+    d = DATA / name
+    if not d.is_dir():
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"dataset {d} missing (CI=true)")
+        pytest.skip(f"dataset {d} not found")
+    return d
+
+
+def cli(tmp_path, *args):
+    """`bench calibrate ARGS --out DIR` and its report.json."""
+    if not BENCH.is_file():
+        pytest.fail(f"{BENCH} missing: build it with cargo build --release (or set CALBENCH_BIN)")
+    out = tmp_path / "cli"
+    r = subprocess.run([str(BENCH), "calibrate", *map(str, args), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    return json.loads((out / "report.json").read_text()), out
+
+
+def same_report(py, cli_report):
+    a, b = dict(py), dict(cli_report)
+    a.pop("timing")
+    b.pop("timing")
+    # Bit for bit: JSON numbers round-trip f64 exactly.
+    assert a == b
+
+
+def test_kr150_bit_for_bit_and_forward(tmp_path):
+    k = dataset("kr150_synthetic")
+    csv = k / "six_axis_200.csv"
+    robot = calbench.Robot.from_urdf(k / "kr150_like.urdf")
+    assert robot.joint_names == [f"joint{i}" for i in range(1, 7)]
+    q, p, verif = calbench.load_measurements(robot, csv)
+    assert q.shape == (300, 6) and p.shape == (300, 1, 3) and verif.sum() == 100
+    cal = calbench.calibrate(robot, q, p, split=verif, source=str(csv))
+    rep, out = cli(tmp_path, "--robot", k / "kr150_like.urdf", "--data", csv)
+    same_report(cal.report, rep)
+    assert cal.report["rank"] == 27
+    assert abs(cal.report["verification"]["after"]["rms_mm"] - 0.0368) < 0.0368 * 0.02
+    # Every output file but the report (timings) equals the CLI's.
+    for name, text in cal.outputs().items():
+        if name not in ("report.json", "report.md"):
+            assert (out / name).read_text() == text, name
+    # Arrays straight from the CSV text (SI already) give the same fit.
+    raw = np.genfromtxt(csv, delimiter=",", names=True, dtype=None, encoding="utf-8")
+    q2 = np.column_stack([raw[f"q{i}"] for i in range(1, 7)])
+    p2 = np.column_stack([raw["x"], raw["y"], raw["z"]]).reshape(-1, 1, 3)
+    cal2 = calbench.calibrate(robot, q2, p2, split=raw["split"] == "verif", source=str(csv))
+    same_report(cal2.report, rep)
+    # The calibrated robot's forward kinematics are the report's predictions.
+    res = cal.residuals
+    pred = cal.robot.forward(q)
+    err = np.linalg.norm(pred[:, 0, :] - p[:, 0, :], axis=1) * 1e3
+    assert np.allclose(err, res["after_mm"], atol=1e-6)
+    assert len(cal.parameters) == len(rep["parameters"])
+
+
+def abb_csv(d, path):
+    rows = np.column_stack([np.loadtxt(d / f) for f in
+                            ["commanded_joints.txt", "measured_SMR_1.txt", "measured_SMR_2.txt", "measured_SMR_3.txt"]])
+    head = "q1,q2,q3,q4,q5,q6,x1,y1,z1,x2,y2,z2,x3,y3,z3,split"
+    with open(path, "w") as f:
+        f.write(head + "\n")
+        for i, r in enumerate(rows):
+            f.write(",".join(repr(float(v)) for v in r) + ("," + ("ident" if i < 200 else "verif")) + "\n")
+
+
+def test_abb_bit_for_bit_from_mm_and_degrees(tmp_path):
+    d = dataset("abb_irb120_laser_tracker")
+    csv = tmp_path / "irb120.csv"
+    abb_csv(d, csv)
+    robot = calbench.Robot.from_urdf(d / "irb120.urdf")
+    q, p, verif = calbench.load_measurements(robot, csv, length_unit="mm", angle_unit="deg")
+    cal = calbench.calibrate(robot, q, p, split=verif, groups="00001", source=str(csv))
+    rep, _ = cli(tmp_path, "--robot", d / "irb120.urdf", "--data", csv, "--length-unit", "mm",
+                 "--angle-unit", "deg", "--groups", "00001")
+    same_report(cal.report, rep)
+
+
+def test_tiago_bit_for_bit_with_verification(tmp_path):
+    t = dataset("tiago_mocap")
+    train = t / "qualisys_2021-11-30_static_postures.csv"
+    valid = t / "qualisys_2021-11-26_static_postures.csv"
+    robot = calbench.Robot.from_urdf(t / "tiago_48_schunk.urdf", tip="wrist_ft_tool_link")
+    q, p, _ = calbench.load_measurements(robot, train)
+    vq, vp, _ = calbench.load_measurements(robot, valid)
+    cal = calbench.calibrate(robot, q, p, verify=(vq, vp), source=str(train))
+    rep, _ = cli(tmp_path, "--robot", t / "tiago_48_schunk.urdf", "--tip", "wrist_ft_tool_link",
+                 "--data", train, "--verify", valid)
+    same_report(cal.report, rep)
+    assert cal.report["code"] == "01111"
+    # forward() applies the approach-direction terms (arm_6, arm_5, arm_2
+    # here) on the moves in the rows' order, as the calibration did: the
+    # calibrated robot reproduces the report's validation errors.
+    assert cal.report["approach"]["chosen"]
+    res = cal.residuals
+    v = res[res["set"] == "verif"]
+    err = np.linalg.norm(cal.robot.forward(vq) - vp, axis=2) * 1e3
+    assert np.allclose(err.ravel(), v["after_mm"], atol=1e-5)
+    no_dirs = np.linalg.norm(cal.robot.forward(vq, directions=np.zeros_like(vq)) - vp, axis=2) * 1e3
+    assert not np.allclose(no_dirs.ravel(), v["after_mm"], atol=1e-3)
+
+
+def kr150():
+    k = dataset("kr150_synthetic")
+    robot = calbench.Robot.from_urdf(k / "kr150_like.urdf")
+    q, p, v = calbench.load_measurements(robot, k / "six_axis_200.csv")
+    return robot, q, p, v
+
+
+def test_arrays_are_used_converted_or_refused():
+    robot, q, p, v = kr150()
+    base = calbench.calibrate(robot, q, p, split=v, groups="00001").report
+    # Lists, Fortran order and strided views are converted: the same fit.
+    for qq in (q.tolist(), np.asfortranarray(q), np.repeat(q, 2, axis=0)[::2]):
+        r = calbench.calibrate(robot, qq, p, split=v, groups="00001").report
+        assert r["parameters"] == base["parameters"]
+    with pytest.raises(calbench.InputError, match=r"q: dtype float32, expected float64"):
+        calbench.calibrate(robot, q.astype(np.float32), p)
+    with pytest.raises(calbench.InputError, match=r"q: shape \(300, 5\), expected \(n, 6\)"):
+        calbench.calibrate(robot, q[:, :5], p)
+    with pytest.raises(calbench.InputError, match=r"points: shape"):
+        calbench.calibrate(robot, q, p[:10])
+    with pytest.raises(calbench.InputError, match=r"q: empty"):
+        calbench.calibrate(robot, q[:0], p[:0])
+    bad = q.copy()
+    bad[7, 2] = np.nan
+    with pytest.raises(calbench.InputError, match=r"q: pose 7 joint 2 is not a finite number"):
+        calbench.calibrate(robot, bad, p)
+    half = p.copy()
+    half[3, 0, 1] = np.nan
+    with pytest.raises(calbench.InputError, match=r"pose 3 point 0"):
+        calbench.calibrate(robot, q, half)
+    with pytest.raises(ValueError, match=r"rank_tolerance must be a positive number"):
+        calbench.calibrate(robot, q, p, rank_tolerance=-1.0)
+    with pytest.raises(calbench.InputError, match=r"groups 'nonsense'"):
+        calbench.calibrate(robot, q, p, groups="nonsense")
+
+
+def test_missing_points_are_nan_and_missing_files_are_file_errors(tmp_path):
+    robot, q, p, v = kr150()
+    gaps = p.copy()
+    gaps[5] = np.nan
+    cal = calbench.calibrate(robot, q, gaps, split=v, groups="00001")
+    assert cal.report["identification"]["points"] == 199
+    with pytest.raises(calbench.MissingFileError) as e:
+        calbench.Robot.from_urdf(tmp_path / "none.urdf")
+    assert isinstance(e.value, FileNotFoundError) and "none.urdf" in str(e.value)
+
+
+def test_write_is_the_cli_output_set(tmp_path):
+    robot, q, p, v = kr150()
+    cal = calbench.calibrate(robot, q, p, split=v)
+    cal.write(tmp_path / "out")
+    names = sorted(x.name for x in (tmp_path / "out").iterdir())
+    assert names == sorted(cal.outputs())
+    assert "calibrated.urdf" in names and "report.json" in names
+    robot.write_toml(tmp_path / "r.toml")
+    again = calbench.Robot.from_toml(tmp_path / "r.toml")
+    assert again.joint_names == robot.joint_names
+    assert np.allclose(again.forward(q[:3]), robot.forward(q[:3]), atol=1e-12)
+
+
+def test_the_gil_is_released_while_calibrating():
+    t = dataset("tiago_mocap")
+    robot = calbench.Robot.from_urdf(t / "tiago_48_schunk.urdf", tip="wrist_ft_tool_link")
+    q, p, _ = calbench.load_measurements(robot, t / "qualisys_2021-11-30_static_postures.csv")
+    ticks = []
+    done = threading.Event()
+
+    def tick():
+        while not done.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.01)
+
+    th = threading.Thread(target=tick)
+    th.start()
+    t0 = time.perf_counter()
+    calbench.calibrate(robot, q, p)
+    t1 = time.perf_counter()
+    done.set()
+    th.join()
+    during = [x for x in ticks if t0 < x < t1]
+    # The default (seven candidate codes) takes seconds; a thread that holds
+    # no GIL-free window would not tick at all.
+    assert t1 - t0 > 0.2 and len(during) >= 0.5 * (t1 - t0) / 0.01 * 0.5, (t1 - t0, len(during))
