@@ -760,7 +760,7 @@ fn identification_report(
 }
 
 /// The model-form warnings of `p` (axis moves and link lengths out of
-/// proportion, DESIGN §2.1 forms (a)/(b)), as report warnings.
+/// proportion, docs/DESIGN.md §2.1 forms (a)/(b)), as report warnings.
 fn model_form_warnings(model: &KinematicModel, p: &[f64]) -> Vec<Warning> {
     form_warnings(model, p)
         .into_iter()
@@ -1050,7 +1050,7 @@ fn condition(gn: &GnResult) -> Result<f64> {
     Ok(if min > 0.0 { max / min } else { f64::INFINITY })
 }
 
-/// Re-checks forms (a)/(b) at the identified values (DESIGN §2.1).
+/// Re-checks forms (a)/(b) at the identified values (docs/DESIGN.md §2.1).
 fn form_warnings(model: &KinematicModel, p: &[f64]) -> Vec<String> {
     let th = model.polygon.parallel_threshold;
     let mut w = Vec::new();

@@ -1,4 +1,4 @@
-//! Off-line compensation (DESIGN §6, the paper's §4.3). The controller knows
+//! Off-line compensation (docs/DESIGN.md §6, the paper's §4.3). The controller knows
 //! only its nominal model `f_st` (the rigid nominal chain and the nominal gear
 //! matrix) and its inverse. For a target position `X_t` of a measured point:
 //! solve the calibrated model for motor values `h*` with `T(p*, h*) = X_t`

@@ -1,7 +1,7 @@
 //! `bench run`: bad scenarios are refused before any work starts, runs are
 //! bit-identical for any thread count, an interrupted run leaves no result
 //! file, and a reduced Monte-Carlo of both bundled scenarios reproduces the
-//! paper's accuracy ratios within the bands of DESIGN §8.
+//! paper's accuracy ratios within the bands of docs/DESIGN.md §10.
 
 mod common;
 
@@ -468,7 +468,7 @@ fn within(what: &str, v: f64, target: f64, band: f64) {
 
 /// The default Monte-Carlo run of the 6-axis scenario (20 robots, ~20 s on
 /// two cores; the committed `results/six_axis` is its output): the paper's
-/// ratios within DESIGN §8's bands. Fewer robots are not enough: the first
+/// ratios within docs/DESIGN.md §10's bands. Fewer robots are not enough: the first
 /// four alone put the joint-elasticity ratio at the band's edge (0.096).
 #[test]
 fn six_axis_table_reproduces_the_paper() {

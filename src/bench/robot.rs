@@ -1,7 +1,7 @@
 //! One Monte-Carlo robot of a bench run: draw the truth, simulate and measure
 //! the planned poses, identify every code, measure the prediction error at the
 //! verification poses, and compensate the verification targets off-line on
-//! the simulated robot (DESIGN §1, §6). The truth is read only to build the
+//! the simulated robot (docs/DESIGN.md §1, §6). The truth is read only to build the
 //! simulator and to measure the positioning error; the calibration sees the
 //! measurements alone.
 

@@ -53,7 +53,7 @@ pub struct Row {
     pub uncertainty: Uncertainty,
 }
 
-/// Off-line compensation (DESIGN §6) with one code.
+/// Off-line compensation (docs/DESIGN.md §6) with one code.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct CompensationSummary {
     /// The code.

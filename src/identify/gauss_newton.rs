@@ -1,5 +1,5 @@
 //! Gauss–Newton identification with HFTI steps, model-based column scaling,
-//! Armijo backtracking line search and model-based stopping (DESIGN §3;
+//! Armijo backtracking line search and model-based stopping (docs/DESIGN.md §3;
 //! Dennis & Schnabel, *Numerical Methods for Unconstrained Optimization*, 1983,
 //! algorithm A6.3.1).
 

@@ -1,4 +1,4 @@
-//! Identification (DESIGN §3): HFTI, line-search Gauss–Newton, registration,
+//! Identification (docs/DESIGN.md §3): HFTI, line-search Gauss–Newton, registration,
 //! and the identification report.
 
 pub mod approach;

@@ -1,4 +1,4 @@
-//! Observability indices of a pose set (DESIGN §3), from the singular values
+//! Observability indices of a pose set (docs/DESIGN.md §3), from the singular values
 //! `σ_1 ≥ … ≥ σ_L` of the scaled Jacobian over `P` poses:
 //! `O1 = (σ_1 ⋯ σ_L)^{1/L} / √P` (Borm & Menq), `O2 = σ_L / σ_1` (Driels &
 //! Pathre), `O3 = σ_L` (Nahvi), `O4 = σ_L² / σ_1` (Nahvi & Hollerbach).

@@ -1,5 +1,5 @@
 //! The least-squares problem of identification: measured points at poses,
-//! residuals `T(p, q) − M` and the (column-scaled) Jacobian (DESIGN §3).
+//! residuals `T(p, q) − M` and the (column-scaled) Jacobian (docs/DESIGN.md §3).
 
 use crate::model::KinematicModel;
 use crate::model::chain::PoseFrames;

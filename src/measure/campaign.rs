@@ -1,4 +1,4 @@
-//! One measuring campaign (DESIGN §5): the scenario's instrument with the
+//! One measuring campaign (docs/DESIGN.md §5): the scenario's instrument with the
 //! set-up error of this campaign drawn once, the robot's base in the
 //! measuring frame, and the link capsules that block the lines of sight.
 

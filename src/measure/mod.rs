@@ -1,4 +1,4 @@
-//! Measuring systems of the bench (DESIGN §5): theodolites and a laser tracker.
+//! Measuring systems of the bench (docs/DESIGN.md §5): theodolites and a laser tracker.
 
 pub mod campaign;
 pub mod theodolite;

@@ -1,4 +1,4 @@
-//! A system of theodolites (DESIGN §5): each station measures the horizontal
+//! A system of theodolites (docs/DESIGN.md §5): each station measures the horizontal
 //! angle and the zenith angle to the target with Gaussian noise; the point is
 //! the least-squares intersection of the rays of the stations that see it,
 //! computed with the *surveyed* station poses (the true ones differ by the

@@ -1,4 +1,4 @@
-//! Generation of the internal model from a polygon model (DESIGN §2.1): the
+//! Generation of the internal model from a polygon model (docs/DESIGN.md §2.1): the
 //! joint transformation form of every joint, its nominal parameters, the base
 //! and tool parameters, names, groups and model-based scales.
 
@@ -11,7 +11,7 @@ use crate::model::statics::{BeamStatic, MassPoint, Statics, Walk, walk};
 use crate::model::transform::{Axis, Elementary, Frame, signed_angle};
 use nalgebra::{Matrix3, Point3, Vector3};
 
-/// The calibration model of a robot (DESIGN §2): its chain of elementary
+/// The calibration model of a robot (docs/DESIGN.md §2): its chain of elementary
 /// transforms with beams, the gear model, the static model and the parameter
 /// vector.
 #[derive(Debug, Clone, PartialEq)]
@@ -356,7 +356,7 @@ impl KinematicModel {
         }
     }
 
-    /// Adds the gear model, the static model and the beams (DESIGN §2.2–2.4);
+    /// Adds the gear model, the static model and the beams (docs/DESIGN.md §2.2–2.4);
     /// returns a message if a given beam compliance names no beam.
     fn add_non_geometric(&mut self) -> Option<String> {
         let n = self.chain.dof();

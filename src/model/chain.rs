@@ -1,4 +1,4 @@
-//! The kinematic chain `X = B · A_1(q_1) · … · A_n(q_n) · W` (DESIGN §2.1) as a
+//! The kinematic chain `X = B · A_1(q_1) · … · A_n(q_n) · W` (docs/DESIGN.md §2.1) as a
 //! sequence of parameterised elementary transforms, with forward kinematics
 //! and the analytic Jacobian of every measured point with respect to every
 //! parameter.
@@ -7,7 +7,7 @@ use crate::model::polygon::JointKind;
 use crate::model::transform::{Elementary, Frame};
 use nalgebra::{Point3, Vector3};
 
-/// Which of the paper's joint transformations a joint uses (DESIGN §2.1).
+/// Which of the paper's joint transformations a joint uses (docs/DESIGN.md §2.1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum JointForm {
     /// (a) rotary, next axis not parallel: `Rz(θ+q) Tz(d) Tx(a) Rx(α) Tz(s)`.
@@ -59,10 +59,10 @@ pub struct ToolPoint {
     pub params: [usize; 3],
 }
 
-/// A beam (DESIGN §2.3): after the translation element `element`, the
+/// A beam (docs/DESIGN.md §2.3): after the translation element `element`, the
 /// differential transformation of the beam's deflection is applied in the
 /// beam frame (z along the beam), realised as `Tx(dx) Ty(dy) Tz(dz) Rx(εx)
-/// Ry(εy) Rz(εz)`: equal to the DESIGN's `E` to first order in the (µrad)
+/// Ry(εy) Rz(εz)`: equal to the differential transformation of docs/DESIGN.md §2.3 to first order in the (µrad)
 /// deflections, and rigid, so that every frame stays orthonormal and every
 /// analytic derivative exact.
 #[derive(Debug, Clone, PartialEq)]

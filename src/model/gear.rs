@@ -1,4 +1,4 @@
-//! The gear model (DESIGN §2.2): motor encoder values `h` to joint values `q`,
+//! The gear model (docs/DESIGN.md §2.2): motor encoder values `h` to joint values `q`,
 //!
 //! ```text
 //! q'_i = Σ_j c_ij h_j                                   transmission and coupling

@@ -1,4 +1,4 @@
-//! The calibration model: what the identification fits (DESIGN §2).
+//! The calibration model: what the identification fits (docs/DESIGN.md §2).
 
 pub mod approach;
 pub mod build;

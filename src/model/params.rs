@@ -1,11 +1,11 @@
 //! The parameter vector of the calibration model: a stable name, a group, a
-//! nominal value and a model-based scale for every entry (DESIGN §2.5, §3).
+//! nominal value and a model-based scale for every entry (docs/DESIGN.md §2.5, §3).
 
 use crate::error::{Error, Result};
 use serde::Serialize;
 
 /// A parameter group. The bit of each group forms the paper's table codes
-/// (DESIGN §2.5): `00001` kinematic, `00010` transmission and coupling,
+/// (docs/DESIGN.md §2.5): `00001` kinematic, `00010` transmission and coupling,
 /// `00100` joint elasticity, `01000` link elasticity, `10000` eccentricity,
 /// `100000` backlash, `1000000` approach direction (lost motion).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, PartialOrd, Ord)]
@@ -161,10 +161,10 @@ pub struct Param {
     /// Nominal value (SI).
     pub nominal: f64,
     /// Model-based scale: the change of the parameter that moves the TCP by
-    /// about [`TCP_SCALE`] metres (DESIGN §3, step 2).
+    /// about [`TCP_SCALE`] metres (docs/DESIGN.md §3, step 2).
     pub scale: f64,
     /// Registration parameters (base frame, tool points) are fitted under every
-    /// code, since without them no error can be computed (DESIGN §2.5).
+    /// code, since without them no error can be computed (docs/DESIGN.md §2.5).
     pub registration: bool,
 }
 

@@ -1,5 +1,5 @@
 //! The polygon model: a robot described by its joint axes at the zero position
-//! (DESIGN §2.1), as read from a robot TOML or a URDF. Everything is expressed
+//! (docs/DESIGN.md §2.1), as read from a robot TOML or a URDF. Everything is expressed
 //! in the robot's own base frame, in SI units.
 
 use crate::error::{Error, Result};
@@ -36,7 +36,7 @@ pub struct PolyJoint {
     pub body: Option<Body>,
 }
 
-/// Gear data of one joint (DESIGN §2.2): `q' = Σ_j c_ij h_j`,
+/// Gear data of one joint (docs/DESIGN.md §2.2): `q' = Σ_j c_ij h_j`,
 /// `q = q' + e_c cos(arg) + e_s sin(arg) + k F + b sign(F)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointGear {
@@ -200,7 +200,7 @@ fn column_clash(name: &str, i: usize) -> Option<String> {
 }
 
 impl Polygon {
-    /// Checks modelability (DESIGN §2.1): non-zero directions (normalised here),
+    /// Checks modelability (docs/DESIGN.md §2.1): non-zero directions (normalised here),
     /// no coincident consecutive rotary axes, no parallel consecutive prismatic
     /// axes, at least one joint and one measured point, finite numbers.
     /// `file` names the description in errors.

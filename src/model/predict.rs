@@ -1,4 +1,4 @@
-//! The full model's forward kinematics (DESIGN §2): motor values `h` →
+//! The full model's forward kinematics (docs/DESIGN.md §2): motor values `h` →
 //! joint values through the gear (`q = C h` plus eccentricity and the joint
 //! compliance under the static loads of the nominal model) → the chain with
 //! its beam deflections → the measured points in the measuring frame. The

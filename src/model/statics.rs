@@ -1,4 +1,4 @@
-//! Static loads (DESIGN §2.4): with zero velocity and acceleration, the
+//! Static loads (docs/DESIGN.md §2.4): with zero velocity and acceleration, the
 //! recursive Newton–Euler equations reduce to sums over the distal masses.
 //! For joint `i` with axis `z_i` through `o_i`:
 //!
@@ -67,7 +67,7 @@ pub struct PoseLoads {
     /// `sign(F_i)`, or 0 below the backlash threshold.
     pub sign: Vec<f64>,
     /// Per beam, the six sub-element values per unit bending compliance and
-    /// per unit torsion compliance (DESIGN §2.3 formulas, beam frame).
+    /// per unit torsion compliance (docs/DESIGN.md §2.3 formulas, beam frame).
     pub beams: Vec<([f64; 6], [f64; 6])>,
 }
 

@@ -1,4 +1,4 @@
-//! Elementary transforms `Rx Ry Rz Tx Ty Tz` (DESIGN §2.1) and rigid frames.
+//! Elementary transforms `Rx Ry Rz Tx Ty Tz` (docs/DESIGN.md §2.1) and rigid frames.
 //!
 //! A frame is stored as a rotation matrix and an origin, both expressed in the
 //! measuring system's frame. Applying an elementary transform of value `v`

@@ -1,4 +1,4 @@
-//! Candidate poses for pose selection (DESIGN §3): random joint configurations
+//! Candidate poses for pose selection (docs/DESIGN.md §3): random joint configurations
 //! within the limits, kept if the robot (its links as capsules from the
 //! nominal model) is free of self-collision and of the floor, if every
 //! measured point is seen by the measuring system, and — where backlash is to

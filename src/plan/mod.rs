@@ -1,4 +1,4 @@
-//! Pose planning (DESIGN §3): candidate configurations, D-optimal selection,
+//! Pose planning (docs/DESIGN.md §3): candidate configurations, D-optimal selection,
 //! the pose sets of a scenario, and the cache of selections.
 
 pub mod cache;

@@ -1,4 +1,4 @@
-//! D-optimal pose selection (DESIGN §3): greedy construction, then exchange
+//! D-optimal pose selection (docs/DESIGN.md §3): greedy construction, then exchange
 //! (Fedorov / DETMAX: swap a chosen pose for a candidate while
 //! `det(J_sᵀ J_s)` grows), on the nominal model's scaled Jacobian of the
 //! parameters to identify. Each pose contributes a `3k × m` block `J_p`
@@ -201,7 +201,7 @@ fn add_gram(s: &mut [f64], r: usize, z: &DMatrix<f64>, lo: usize, sign: f64) {
 }
 
 /// The candidates' blocks in chunks, `B = M⁻¹ Jᵀ` kept up to date by rank
-/// updates as poses enter and leave the selection (DESIGN §3).
+/// updates as poses enter and leave the selection (docs/DESIGN.md §3).
 struct Stacked {
     chunks: Vec<Chunk>,
     /// Rank updates since the last exact recomputation.

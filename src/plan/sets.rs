@@ -1,4 +1,4 @@
-//! The pose sets of a bench scenario (DESIGN §3), planned once on the nominal
+//! The pose sets of a bench scenario (docs/DESIGN.md §3), planned once on the nominal
 //! model before any robot is simulated: identification poses selected from a
 //! candidate pool (D-optimal or random), verification poses drawn from an
 //! independent pool, never used in identification.

@@ -24,7 +24,7 @@ pub const DEFAULT_PLANS: usize = 1;
 /// How identification poses are chosen from the candidates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Selection {
-    /// Greedy + exchange maximising `det(J_sᵀ J_s)` (DESIGN §3).
+    /// Greedy + exchange maximising `det(J_sᵀ J_s)` (docs/DESIGN.md §3).
     DOptimal,
     /// The first candidates drawn.
     Random,

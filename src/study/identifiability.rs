@@ -1,4 +1,4 @@
-//! Identifiability of every code of a scenario (DESIGN §3) on the selected
+//! Identifiability of every code of a scenario (docs/DESIGN.md §3) on the selected
 //! identification poses: singular values of the scaled Jacobian, pseudo-rank
 //! (HFTI), condition number and O1–O4 of the identified columns, the
 //! unidentifiable parameters with the dependent combinations (null-space

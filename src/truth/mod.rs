@@ -1,4 +1,4 @@
-//! The "real robot" of the bench (DESIGN §4): a rapier3d-f64 multibody that
+//! The "real robot" of the bench (docs/DESIGN.md §4): a rapier3d-f64 multibody that
 //! settles under gravity with compliant gears, backlash and stick-slip. It
 //! never calls the calibration model to decide where it is.
 

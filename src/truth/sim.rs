@@ -94,7 +94,7 @@ impl TrueGear {
     }
 }
 
-/// Lumped link compliance (DESIGN §4): the link is split at `split` into two
+/// Lumped link compliance (docs/DESIGN.md §4): the link is split at `split` into two
 /// bodies joined by three compliant revolute hinges in series at that point
 /// (the two bending axes and the torsion axis, the beam direction). With the hinge at the
 /// middle of a link of length `L` and bending stiffness `k_b = 3 EI / (4 L)`,
