@@ -6,7 +6,7 @@ use crate::cell::{Cell, CellSpec};
 use crate::error::{Error, Result};
 use crate::identify::problem::Observation;
 use crate::model::KinematicModel;
-use crate::plan::candidates::random_configuration;
+use crate::model::configuration::random_configuration;
 use crate::seeds;
 
 /// The measured poses of one robot and those that could not be measured.

@@ -7,6 +7,7 @@ pub mod json;
 pub mod measurements;
 pub mod output_lock;
 pub mod output_set;
+pub mod plots;
 pub mod report;
 pub mod sessions_report;
 pub mod table;

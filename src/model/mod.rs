@@ -3,6 +3,7 @@
 pub mod approach;
 pub mod build;
 pub mod chain;
+pub mod configuration;
 pub mod describe;
 pub mod gear;
 pub mod inverse;

@@ -9,8 +9,9 @@ use crate::measure::Capsule;
 use crate::measure::segment_distance;
 use crate::model::KinematicModel;
 use crate::model::chain::PoseFrames;
+use crate::model::configuration::random_configuration;
 use nalgebra::Point3;
-use rand::{Rng, RngExt};
+use rand::Rng;
 
 /// Whether point `k` at a position is measured with the given link obstacles.
 pub type Visibility<'a> = &'a (dyn Fn(usize, &Point3<f64>, &[Capsule]) -> bool + Sync);
@@ -91,20 +92,6 @@ pub fn collides(capsules: &[Capsule], floor_z: f64) -> bool {
         }
     }
     false
-}
-
-/// A joint configuration drawn uniformly within the limits (±π where a
-/// joint has none).
-pub fn random_configuration(
-    limits: impl Iterator<Item = Option<[f64; 2]>>,
-    rng: &mut impl Rng,
-) -> Vec<f64> {
-    limits
-        .map(|l| {
-            let [lo, hi] = l.unwrap_or([-std::f64::consts::PI, std::f64::consts::PI]);
-            rng.random_range(lo..hi)
-        })
-        .collect()
 }
 
 /// Whether joint `i` stays parallel to gravity in every pose (it and every

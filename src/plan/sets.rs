@@ -10,10 +10,9 @@ use crate::identify::observability::Observability;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::measure::Capsule;
 use crate::measure::campaign::Campaign;
+use crate::model::configuration::random_configuration;
 use crate::model::params::Group;
-use crate::plan::candidates::{
-    CandidateRules, candidates, collides, link_capsules, random_configuration,
-};
+use crate::plan::candidates::{CandidateRules, candidates, collides, link_capsules};
 use crate::plan::select::select_d_optimal;
 use crate::scenario::{Scenario, Selection};
 use crate::seeds;

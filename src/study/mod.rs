@@ -5,7 +5,6 @@
 pub mod data;
 pub mod identifiability;
 pub mod plan_sensitivity;
-pub mod plots;
 pub mod run;
 pub mod spread;
 pub mod sweeps;

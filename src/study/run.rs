@@ -5,6 +5,7 @@
 use crate::calibrate::calibrate;
 use crate::error::Result;
 use crate::identify::problem::Observation;
+use crate::io::plots::{Series, heat_map, lines};
 use crate::io::table::Table;
 use crate::plan::sets::{plan_from, pools};
 use crate::scenario::Scenario;
@@ -12,7 +13,6 @@ use crate::study::data::{RobotStates, simulate_robot, subset};
 use crate::study::identifiability::{
     AtRobots, CodeIdentifiability, analyse, at_robots, measuring_sigma_um,
 };
-use crate::study::plots::{Series, heat_map, lines};
 use crate::study::spread::{Spread, diagnose};
 use crate::study::sweeps::{
     Measured, NoisePoint, PosePoint, measure_robot, noise_sweep, pose_sweep,

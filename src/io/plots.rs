@@ -1,11 +1,11 @@
-//! SVG figures of the study (plotters): line plots of the sweeps and the
-//! correlation heat map.
+//! SVG figures (plotters): line plots (the study's sweeps, the calibration's
+//! joint trends) and the correlation heat map.
 
 use crate::error::{Error, Result};
 use plotters::prelude::*;
 
 fn err(e: impl std::fmt::Display) -> Error {
-    Error::Numerics(format!("study SVG: {e}"))
+    Error::Numerics(format!("SVG: {e}"))
 }
 
 /// One line of a plot: a label and its `(x, y)` points.
