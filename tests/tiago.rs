@@ -257,6 +257,34 @@ fn tiago_kinematic_calibration() {
     let (_, va0) = rms(&r0);
     assert!(va0 > 4.0, "numerical rank: validation {va0} mm");
 
+    // A refused elasticity gets elasticity advice (masses, payload, stiffness
+    // units), not geometry advice; a refused ratio the ratio's.
+    let urdf = dir.join("tiago_48_schunk.urdf");
+    for (groups, select, want) in [
+        ("00111", "rank", "check the description's masses"),
+        ("11111", "significance", "check the joint's gear ratio"),
+    ] {
+        let out = tmp.path().join(format!("refused{groups}"));
+        let (ok, _, stderr) = common::bench(&[
+            "calibrate",
+            "--robot",
+            urdf.to_str().unwrap(),
+            "--tip",
+            "wrist_ft_tool_link",
+            "--data",
+            train.to_str().unwrap(),
+            "--groups",
+            groups,
+            "--select",
+            select,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!ok && stderr.contains(want), "{groups}: {stderr}");
+        assert!(!stderr.contains("axis direction"), "{stderr}");
+        assert!(!out.exists(), "a refused calibration writes nothing");
+    }
+
     // Cross-validated choice among three codes on four markers (regression
     // bound on today's 3.81 mm; the 3.07 mm goal is not reached, see
     // results/real/tiago.md).

@@ -44,16 +44,49 @@ pub fn check_corrections(
         });
     if let Some((i, q)) = worst {
         return Err(Error::Identification(format!(
-            "the fit moves {} by {:.6} (SI) from its nominal {:.6}, more than {} times a plausible correction ({:.1}°, {:.0} mm): not a calibration — check that parameter's joint in the description (axis direction, point, joint order) and the data; --plausible-deg/--plausible-mm raise the bound",
+            "the fit moves {} by {:.6} (SI) from its nominal {:.6}, more than {} times a plausible correction ({:.1}°, {:.0} mm): not a calibration — {}; --plausible-deg/--plausible-mm raise the bound",
             q.name,
             p[i] - q.nominal,
             q.nominal,
             ABSURD_FACTOR,
             plausible.angle.to_degrees(),
-            plausible.length * 1e3
+            plausible.length * 1e3,
+            advice(q)
         )));
     }
     Ok(())
+}
+
+/// What to check when parameter `q` moves implausibly far, by its kind.
+fn advice(q: &crate::model::params::Param) -> &'static str {
+    use crate::model::params::Group;
+    let n = q.name.as_str();
+    match q.group {
+        Group::JointElasticity | Group::LinkElasticity => {
+            "an elasticity absorbs what the loads do not explain: check the description's masses and centres of gravity (and the payload), the stiffness units (N·m/rad, N/m), and whether the data vary that joint's load; or identify without this group"
+        }
+        Group::Transmission if n.ends_with(".ratio") => {
+            "check the joint's gear ratio and the joint column's unit (--angle-unit, --length-unit), and that the column holds that joint"
+        }
+        Group::Transmission => {
+            "a coupling absorbs another joint's motion: check the joint order of the data against the description and the coupling in the description"
+        }
+        Group::Eccentricity => {
+            "an eccentricity this large is a periodic error the gear does not have: check the joint's ratio and screw lead, or identify without eccentricity"
+        }
+        Group::Backlash => {
+            "check the description's masses (the sign of the load selects the flank) and the joint's unit"
+        }
+        Group::Approach => {
+            "check that the rows are in the order the poses were visited (or the dir_<joint> columns), and the joint's unit"
+        }
+        _ if n.starts_with("base.") || n.starts_with("tool") || n.starts_with("point") => {
+            "check the measured points' unit (--length-unit), which columns hold which point, and the description's tool points"
+        }
+        _ => {
+            "check that parameter's joint in the description (axis direction, point, joint order) and the data"
+        }
+    }
 }
 
 /// RMS distance of points from their centroid, per point index, pooled.
