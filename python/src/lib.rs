@@ -259,7 +259,22 @@ fn load_measurements<'py>(
 )> {
     let units = Units::parse(length_unit, angle_unit).map_err(py_err)?;
     let m = api::load_measurements(&path, &robot.inner, units).map_err(py_err)?;
-    let (n, dof, count) = (m.rows.len(), robot.inner.dof(), m.points);
+    arrays(py, &robot.inner, &m)
+}
+
+/// Measurement rows as arrays: (q n × dof, points n × count × 3 with NaN
+/// where not measured, verification flag per row).
+#[allow(clippy::type_complexity)]
+fn arrays<'py>(
+    py: Python<'py>,
+    robot: &Robot,
+    m: &api::Measurements,
+) -> PyResult<(
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray1<bool>>,
+)> {
+    let (n, dof, count) = (m.rows.len(), robot.dof(), m.points);
     let mut q = Vec::with_capacity(n * dof);
     let mut pts = Vec::with_capacity(n * count * 3);
     let mut split = Vec::with_capacity(n);
@@ -280,6 +295,38 @@ fn load_measurements<'py>(
     ))
 }
 
+/// `bench simulate`: (nominal robot, q, points, verification flags,
+/// dropped-pose messages, seed), the arrays read from the CSV text the
+/// command writes.
+#[pyfunction]
+#[pyo3(signature = (scenario, poses, verif, robot, session, seed))]
+#[allow(clippy::type_complexity)]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: PathBuf,
+    poses: usize,
+    verif: usize,
+    robot: u64,
+    session: u32,
+    seed: Option<u64>,
+) -> PyResult<(
+    PyRobot,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray3<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Vec<String>,
+    u64,
+)> {
+    let sim = py
+        .detach(|| api::simulate(&scenario, poses, verif, robot, session, seed))
+        .map_err(py_err)?;
+    let name = scenario.display().to_string();
+    let m =
+        api::parse_measurements(&sim.csv, &name, &sim.robot, Units::default()).map_err(py_err)?;
+    let (q, p, s) = arrays(py, &sim.robot, &m)?;
+    Ok((PyRobot { inner: sim.robot }, q, p, s, sim.dropped, sim.seed))
+}
+
 /// The extension module.
 #[pymodule]
 fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -289,6 +336,7 @@ fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(load_measurements, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

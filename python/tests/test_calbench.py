@@ -206,3 +206,27 @@ def test_the_gil_is_released_while_calibrating():
     # The default (seven candidate codes) takes seconds; a thread that holds
     # no GIL-free window would not tick at all.
     assert t1 - t0 > 0.2 and len(during) >= 0.5 * (t1 - t0) / 0.01 * 0.5, (t1 - t0, len(during))
+
+
+def test_simulate_is_bench_simulate_and_calibrates_as_the_cli(tmp_path):
+    scen = ROOT / "scenarios" / "six_axis.toml"
+    sim = calbench.simulate(scen, poses=60, verif=20, robot=1)
+    assert sim.q.shape == (sim.points.shape[0], 6) and sim.seed == 1991
+    assert sim.verification.sum() <= 20 and sim.robot.dof == 6
+    csv = tmp_path / "sim.csv"
+    r = subprocess.run([str(BENCH), "simulate", str(scen), "--poses", "60", "--verif", "20",
+                        "--robot", "1", "--out", str(csv)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    q, p, v = calbench.load_measurements(sim.robot, csv)
+    assert np.array_equal(q, sim.q) and np.array_equal(v, sim.verification)
+    assert np.array_equal(np.isnan(p), np.isnan(sim.points))
+    assert np.array_equal(np.nan_to_num(p), np.nan_to_num(sim.points))
+    cal = calbench.calibrate(sim.robot, sim.q, sim.points, split=sim.verification,
+                             groups="00101", source=str(csv))
+    rep, _ = cli(tmp_path, "--robot", ROOT / "scenarios" / "robots" / "six_axis.toml",
+                 "--data", csv, "--groups", "00101")
+    same_report(cal.report, rep)
+    with pytest.raises(calbench.InputError, match="sessions count from 1"):
+        calbench.simulate(scen, session=0)
+    with pytest.raises(calbench.MissingFileError):
+        calbench.simulate(tmp_path / "none.toml")

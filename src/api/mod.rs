@@ -20,7 +20,7 @@
 
 use crate::error::{Error, Result};
 use crate::identify::problem::Observation;
-use crate::io::measurements::{check_limits, read_csv};
+use crate::io::measurements::{check_limits, parse_csv, read_csv};
 use crate::io::output_set::{check_writable, commit};
 use crate::io::report::{CALIBRATE_OUTPUTS, UrdfSource, render};
 use crate::model::KinematicModel;
@@ -32,10 +32,12 @@ use nalgebra::Point3;
 use std::path::Path;
 
 pub mod settings;
+pub mod simulate;
 
 pub use crate::calibrate::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
 pub use settings::{CalibrateSettings, Naming};
+pub use simulate::{Simulation, simulate};
 
 /// A robot: its calibration model and parameter values (the description's
 /// nominal values, or a calibration's), and the URDF it came from, if any.
@@ -225,6 +227,17 @@ impl Robot {
 /// Reads a measurement CSV (README, "Measurements, CSV") in `units`.
 pub fn load_measurements(path: &Path, robot: &Robot, units: Units) -> Result<Measurements> {
     read_csv(path, &robot.model.polygon, units)
+}
+
+/// Parses measurement CSV text (e.g. a [`Simulation`]'s); `name` names it in
+/// messages.
+pub fn parse_measurements(
+    text: &str,
+    name: &str,
+    robot: &Robot,
+    units: Units,
+) -> Result<Measurements> {
+    parse_csv(text, name, &robot.model.polygon, units)
 }
 
 /// Measurements from arrays in SI units: `q` row-major `poses × dof` (rad,

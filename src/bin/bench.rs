@@ -705,56 +705,18 @@ struct SimulateArgs {
 }
 
 fn run_simulate(a: &SimulateArgs) -> Result<()> {
-    use calbench::scenario::MAX_POSES;
-    for (flag, v) in [("--poses", a.poses), ("--verif", a.verif)] {
-        if v > MAX_POSES {
-            bail!("{flag} {v}: at most {MAX_POSES} poses");
-        }
-    }
-    if a.poses == 0 {
-        bail!("--poses must be at least 1");
-    }
-    let mut sc = calbench::scenario::load_cell(&a.scenario)?;
-    if let Some(seed) = a.seed {
-        sc.cell.seed = seed;
-    }
     check_writable(&a.out, false)?;
-    if a.session == 0 {
-        bail!("--session 0: sessions count from 1");
-    }
-    let d = calbench::cell::dataset::simulate_session(
-        &sc.cell, &sc.model, a.robot, a.poses, a.verif, a.session,
-    )?;
+    let d = api::simulate(&a.scenario, a.poses, a.verif, a.robot, a.session, a.seed)?;
     for m in &d.dropped {
         say!("warning: {m}: not used as a measurement");
     }
-    let written = d.identification.len() + d.verification.len();
-    if d.identification.is_empty() {
-        bail!(
-            "{}: none of the {} identification poses could be measured",
-            a.scenario.display(),
-            a.poses
-        );
-    }
-    let joints: Vec<&str> = sc
-        .cell
-        .nominal
-        .joints
-        .iter()
-        .map(|j| j.name.as_str())
-        .collect();
-    let csv = calbench::io::dataset_csv::to_csv(
-        &joints,
-        sc.cell.nominal.tools.len(),
-        &d.identification,
-        &d.verification,
-    );
-    write_file(&a.out, &csv)?;
+    let written = d.csv.lines().count() - 1;
+    write_file(&a.out, &d.csv)?;
     out!(
         "{} (robot {}, seed {}): {} poses measured ({} dropped); wrote {}",
         a.scenario.display(),
         a.robot,
-        sc.cell.seed,
+        d.seed,
         written,
         d.dropped.len(),
         a.out.display()

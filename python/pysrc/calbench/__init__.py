@@ -36,6 +36,8 @@ __all__ = [
     "Calibration",
     "calibrate",
     "load_measurements",
+    "simulate",
+    "Simulation",
     "Error",
     "InputError",
     "MissingFileError",
@@ -365,3 +367,42 @@ def load_measurements(
     except _calbench.CalbenchError as e:
         _raise(e)
         raise
+
+
+@dataclass
+class Simulation:
+    """A simulated data set (``bench simulate``): the scenario's nominal
+    ``robot`` (what the controller knows), ``q`` (n, dof), ``points``
+    (n, count, 3) m with NaN where not measured, ``verification`` (n
+    booleans), the ``dropped`` poses' messages and the ``seed`` used."""
+
+    robot: Robot
+    q: np.ndarray
+    points: np.ndarray
+    verification: np.ndarray
+    dropped: list
+    seed: int
+
+
+def simulate(
+    scenario: PathLike,
+    poses: int = 200,
+    verif: int = 0,
+    robot: int = 0,
+    session: int = 1,
+    seed: Optional[int] = None,
+) -> Simulation:
+    """Simulates Monte-Carlo robot ``robot`` of a bench scenario measured by
+    its virtual instrument: ``poses`` identification and ``verif``
+    verification poses in measuring session ``session`` (1-based; the same
+    robot, the instrument set up anew), with ``seed`` instead of the
+    scenario's. The numbers are those of the CSV ``bench simulate`` writes
+    (to 1e-12 rad / 1 nm). Runs without the GIL."""
+    try:
+        r, q, p, v, dropped, used = _calbench.simulate(
+            os.fspath(scenario), int(poses), int(verif), int(robot), int(session), seed
+        )
+    except _calbench.CalbenchError as e:
+        _raise(e)
+        raise
+    return Simulation(Robot(r), q, p, v, list(dropped), int(used))

@@ -45,3 +45,13 @@ def calibrate(
 def load_measurements(
     robot: Robot, path: str, length_unit: str, angle_unit: str
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.bool_]]: ...
+def simulate(
+    scenario: str, poses: int, verif: int, robot: int, session: int, seed: Optional[int]
+) -> Tuple[
+    Robot,
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.bool_],
+    list[str],
+    int,
+]: ...
