@@ -75,9 +75,13 @@ _KINDS = {
 }
 
 
-def _raise(e: Exception) -> None:
-    kind, message = e.args if len(e.args) == 2 else ("error", str(e))
-    raise _KINDS.get(kind, Error)(message) from None
+def _call(f: Any, *args: Any) -> Any:
+    """``f(*args)`` with the extension's errors raised as the package's."""
+    try:
+        return f(*args)
+    except _calbench.CalbenchError as e:
+        kind, message = e.args if len(e.args) == 2 else ("error", str(e))
+        raise _KINDS.get(kind, Error)(message) from None
 
 
 def _array(name: str, value: Any, ndim: int, shape: str) -> np.ndarray:
@@ -108,20 +112,12 @@ class Robot:
     def from_urdf(path: PathLike, root: Optional[str] = None, tip: Optional[str] = None) -> "Robot":
         """The chain of a URDF from link ``root`` (default its root) to
         ``tip`` (default the only leaf), one measured point at the tip."""
-        try:
-            return Robot(_calbench.Robot.load(os.fspath(path), root, tip))
-        except _calbench.CalbenchError as e:
-            _raise(e)
-            raise
+        return Robot(_call(_calbench.Robot.load, os.fspath(path), root, tip))
 
     @staticmethod
     def from_toml(path: PathLike) -> "Robot":
         """A polygon-model TOML (README, "Robot description, TOML")."""
-        try:
-            return Robot(_calbench.Robot.load(os.fspath(path), None, None))
-        except _calbench.CalbenchError as e:
-            _raise(e)
-            raise
+        return Robot(_call(_calbench.Robot.load, os.fspath(path), None, None))
 
     @property
     def joint_names(self) -> list[str]:
@@ -141,11 +137,7 @@ class Robot:
     def with_points(self, count: int) -> "Robot":
         """The robot with ``count`` measured points (a description of one
         point stands for all of them)."""
-        try:
-            return Robot(self._inner.with_points(int(count)))
-        except _calbench.CalbenchError as e:
-            _raise(e)
-            raise
+        return Robot(_call(self._inner.with_points, int(count)))
 
     def forward(self, q: Any, directions: Optional[Any] = None) -> np.ndarray:
         """Positions (m) of every measured point at each pose: ``q`` of shape
@@ -163,11 +155,7 @@ class Robot:
             da = _array("directions", directions, 2, f"{qa.shape}")
             if da.shape != qa.shape:
                 raise InputError(f"directions: shape {da.shape}, expected {qa.shape}")
-        try:
-            return self._inner.forward(qa, da)
-        except _calbench.CalbenchError as e:
-            _raise(e)
-            raise
+        return _call(self._inner.forward, qa, da)
 
     def write_toml(self, path: PathLike) -> None:
         """Writes the polygon-model TOML (``bench describe``)."""
@@ -241,10 +229,7 @@ class Calibration:
 
     def write(self, directory: PathLike) -> None:
         """Writes the output set into ``directory``, all or nothing."""
-        try:
-            self._inner.write(os.fspath(directory))
-        except _calbench.CalbenchError as e:
-            _raise(e)
+        _call(self._inner.write, os.fspath(directory))
 
     def __repr__(self) -> str:
         v = self.report.get("verification") or {}
@@ -341,13 +326,10 @@ def calibrate(
         plausible_mm=float(plausible_mm),
         rank_tolerance=float(rank_tolerance),
     )
-    try:
-        inner = _calbench.calibrate(
-            robot._inner, qa, pa, sa, vq, vp, json.dumps(settings), bool(allow_outside_limits), source
-        )
-    except _calbench.CalbenchError as e:
-        _raise(e)
-        raise
+    inner = _call(
+        _calbench.calibrate,
+        robot._inner, qa, pa, sa, vq, vp, json.dumps(settings), bool(allow_outside_limits), source,
+    )
     return Calibration(inner, json.loads(inner.report_json()))
 
 
@@ -362,11 +344,7 @@ def load_measurements(
     (n, count, 3) in m with NaN where a point was not measured, and n
     booleans (True where the ``split`` column says ``verif``). ``length_unit``
     (m, mm) and ``angle_unit`` (rad, deg) are the file's."""
-    try:
-        return _calbench.load_measurements(robot._inner, os.fspath(path), length_unit, angle_unit)
-    except _calbench.CalbenchError as e:
-        _raise(e)
-        raise
+    return _call(_calbench.load_measurements, robot._inner, os.fspath(path), length_unit, angle_unit)
 
 
 @dataclass
@@ -398,11 +376,7 @@ def simulate(
     robot, the instrument set up anew), with ``seed`` instead of the
     scenario's. The numbers are those of the CSV ``bench simulate`` writes
     (to 1e-12 rad / 1 nm). Runs without the GIL."""
-    try:
-        r, q, p, v, dropped, used = _calbench.simulate(
-            os.fspath(scenario), int(poses), int(verif), int(robot), int(session), seed
-        )
-    except _calbench.CalbenchError as e:
-        _raise(e)
-        raise
+    r, q, p, v, dropped, used = _call(
+        _calbench.simulate, os.fspath(scenario), int(poses), int(verif), int(robot), int(session), seed
+    )
     return Simulation(Robot(r), q, p, v, list(dropped), int(used))
