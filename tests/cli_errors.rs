@@ -286,6 +286,20 @@ fn bad_non_geometric_data() {
             format!("{body}\n[payload]\nmass = 0\ncog = [1, 0, 0.5]\n"),
             "key 'payload': mass must be positive",
         ),
+        (
+            "inertia.toml",
+            format!(
+                "{body}\n[payload]\nmass = 1\ncog = [1, 0, 0.5]\ninertia = [-0.1, 0.2, 0.2, 0, 0, 0]\n"
+            ),
+            "key 'payload': inertia [-0.1, 0.2, 0.2, 0.0, 0.0, 0.0] has a negative principal moment",
+        ),
+        (
+            "triangle.toml",
+            format!(
+                "{body}\n[payload]\nmass = 1\ncog = [1, 0, 0.5]\ninertia = [0.1, 0.1, 0.5, 0, 0, 0]\n"
+            ),
+            "break the triangle inequality",
+        ),
     ];
     for (name, text, want) in cases {
         let robot = write(d, name, &text);

@@ -16,9 +16,13 @@ struct Tmpfs(PathBuf);
 
 impl Tmpfs {
     fn mount(dir: &Path, kb: usize) -> Option<Tmpfs> {
+        Tmpfs::mount_with(dir, &format!("size={kb}k"))
+    }
+
+    fn mount_with(dir: &Path, options: &str) -> Option<Tmpfs> {
         std::fs::create_dir_all(dir).ok()?;
         let ok = std::process::Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={kb}k"), "tmpfs"])
+            .args(["-t", "tmpfs", "-o", options, "tmpfs"])
             .arg(dir)
             .status()
             .is_ok_and(|s| s.success());
@@ -173,4 +177,30 @@ fn two_runs_into_one_directory_do_not_mix() {
             "a temporary was left"
         );
     }
+}
+
+/// An output in a directory that cannot be written (a read-only mount, so
+/// the test holds for root too) is refused before any work, naming the
+/// output path and the directory.
+#[test]
+fn an_unwritable_output_directory_names_the_output() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mnt = tmp.path().join("ro");
+    let Some(_fs) = Tmpfs::mount_with(&mnt, "size=64k,ro") else {
+        eprintln!("SKIPPED: cannot mount a tmpfs here (needs root and mount rights)");
+        return;
+    };
+    let csv = tmp.path().join("d.csv");
+    let (ok, _, stderr) = simulate("30", &csv);
+    assert!(ok, "{stderr}");
+    let out = mnt.join("out");
+    let (ok, _, stderr) = calibrate(&csv, "00001", &out);
+    assert!(!ok, "{stderr}");
+    let want = format!(
+        "{}: cannot write the output here ({}:",
+        out.display(),
+        mnt.display()
+    );
+    assert!(stderr.contains(&want), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
 }

@@ -60,7 +60,15 @@ pub fn check_writable(target: &Path, dir: bool) -> Result<()> {
         }
     }
     let probe = unique_beside(target, "probe");
-    std::fs::create_dir(&probe).map_err(|e| io(&p, e))?;
+    std::fs::create_dir(&probe).map_err(|e| {
+        Error::io(
+            target.display().to_string(),
+            std::io::Error::new(
+                e.kind(),
+                format!("cannot write the output here ({}: {e})", p.display()),
+            ),
+        )
+    })?;
     std::fs::remove_dir(&probe).map_err(|e| io(&probe, e))
 }
 

@@ -418,7 +418,38 @@ fn check_body(b: &Body, key: &str, file: &str) -> Result<()> {
             format!("{key}: cog and inertia must be finite"),
         ));
     }
+    if let Some(m) = inertia_problem(&b.inertia) {
+        return Err(Error::description(
+            file,
+            format!("{key}: inertia {:?} {m}", b.inertia),
+        ));
+    }
     Ok(())
+}
+
+/// Why `[ixx, iyy, izz, ixy, ixz, iyz]` (kg·m²) is not a rigid body's
+/// inertia about its centre of gravity: the principal moments must be ≥ 0
+/// and satisfy the triangle inequalities `I_a + I_b ≥ I_c` (any mass
+/// distribution does; a point mass has all zero), to a relative 1e-9.
+fn inertia_problem(i: &[f64; 6]) -> Option<String> {
+    let [xx, yy, zz, xy, xz, yz] = *i;
+    let m = nalgebra::Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+    let tol = 1e-9 * (xx.abs() + yy.abs() + zz.abs()).max(f64::MIN_POSITIVE);
+    let mut e: Vec<f64> = m.symmetric_eigen().eigenvalues.iter().copied().collect();
+    e.sort_by(f64::total_cmp);
+    if e[0] < -tol {
+        return Some(format!(
+            "has a negative principal moment ({:.3e} kg·m²): not a body's inertia",
+            e[0]
+        ));
+    }
+    if e[0] + e[1] < e[2] - tol {
+        return Some(format!(
+            "has principal moments {:.3e}, {:.3e}, {:.3e} kg·m² that break the triangle inequality (the two smaller must sum to at least the largest): not a body's inertia",
+            e[0], e[1], e[2]
+        ));
+    }
+    None
 }
 
 #[cfg(test)]
