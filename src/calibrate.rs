@@ -359,11 +359,15 @@ fn fit_auto(
     opts: &CalibrateOptions,
 ) -> Result<Fitted> {
     let t0 = Instant::now();
-    let mut scores: Vec<EvidenceScore> = opts
-        .auto_groups
-        .iter()
-        .map(|&g| evidence_of(model, ident, g, opts))
-        .collect();
+    // The candidates' fits are independent: in parallel (each is
+    // deterministic, so the result does not depend on the thread count).
+    let mut scores: Vec<EvidenceScore> = {
+        use rayon::prelude::*;
+        opts.auto_groups
+            .par_iter()
+            .map(|&g| evidence_of(model, ident, g, opts))
+            .collect()
+    };
     let evidence_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut refused = Vec::new();
     for i in evidence_choice::order(&scores) {
@@ -652,6 +656,7 @@ pub fn calibrate(
     let parameters = parameter_reports(&model, &p, &std, &gn, &not_significant);
     let mut warnings = model_form_warnings(&model, &p);
     warnings.extend(no_mass_warning(&model, groups));
+    warnings.extend(mixed_residuals_warning(&pi, &p));
     warnings.extend(plausibility_warnings(
         &model,
         &p,
@@ -766,6 +771,26 @@ fn model_form_warnings(model: &KinematicModel, p: &[f64]) -> Vec<Warning> {
         .into_iter()
         .map(|m| Warning::new("model_form", m, json!({})))
         .collect()
+}
+
+/// Identification residuals that are not one noise population
+/// ([`crate::identify::population`]): named, with the ratio and what to look at.
+fn mixed_residuals_warning(pi: &CalibrationProblem, p: &[f64]) -> Option<Warning> {
+    use crate::identify::population::{MIXED_RATIO, scale_ratio};
+    let mut r = Vec::new();
+    pi.residuals_m(p, &mut r);
+    let (rms, robust, ratio) = scale_ratio(&r)?;
+    (ratio > MIXED_RATIO).then(|| {
+        Warning::new(
+            "mixed_residuals",
+            format!(
+                "the identification residuals are not one noise population: their RMS ({:.4} mm per coordinate) is {ratio:.2} times a robust scale (1.4826 · median |r| = {:.4} mm), where noise gives about 1 (0.97–1.21 on the bundled datasets): part of the data may be measured in another frame or with another tool, or hold gross errors the outlier analysis did not separate — look at residuals.csv before trusting this calibration",
+                rms * 1e3,
+                robust * 1e3
+            ),
+            json!({"rms_mm": rms * 1e3, "robust_mm": robust * 1e3, "ratio": ratio}),
+        )
+    })
 }
 
 /// Groups that act through the gravity load (joint and link elasticity,

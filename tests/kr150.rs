@@ -256,6 +256,42 @@ fn kr150_gross_error_is_flagged_and_rejected() {
     );
 }
 
+/// Half of the identification rows (every other one: no step in file order)
+/// moved by 20 mm along x, with `--outliers reject`: the fit is reported as
+/// not one noise population; the clean file is not.
+#[test]
+fn half_the_rows_in_another_frame_is_not_one_population() {
+    use calbench::identify::outliers::OutlierMode;
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let poly = load_robot(&dir.join("kr150_like.urdf"), None, None).unwrap();
+    let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
+    let (mut ident, verif) = (data.of(Split::Ident), data.of(Split::Verif));
+    let model = KinematicModel::from_polygon(poly);
+    let opts = CalibrateOptions {
+        outliers: OutlierMode::Reject,
+        ..CalibrateOptions::default()
+    };
+    let mixed = |r: &calbench::identify::report::Report| {
+        r.warnings
+            .iter()
+            .find(|w| w.kind == "mixed_residuals")
+            .map(|w| w.details["ratio"].as_f64().unwrap())
+    };
+    let clean = calibrate(model.clone(), &ident, &verif, &opts).unwrap();
+    assert_eq!(mixed(&clean.report), None);
+    for o in ident.iter_mut().step_by(2) {
+        if let Some(p) = o.points[0].as_mut() {
+            p.x += 0.020;
+        }
+    }
+    let r = calibrate(model, &ident, &verif, &opts).unwrap();
+    let ratio = mixed(&r.report).expect("mixed_residuals warning");
+    assert!(ratio > 2.5, "{ratio}");
+    assert!(!r.report.step.as_ref().is_some_and(|s| s.flagged));
+}
+
 /// `src` written to `path` with x + 5 mm on every row from line `from` on
 /// (the header is line 1), only on the identification rows if `ident_only`.
 fn with_step(src: &std::path::Path, path: &std::path::Path, from: usize, ident_only: bool) {

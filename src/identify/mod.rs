@@ -11,6 +11,7 @@ pub mod map;
 pub mod observability;
 pub mod outliers;
 pub mod plausibility;
+pub mod population;
 pub mod problem;
 pub mod registration;
 pub mod report;
