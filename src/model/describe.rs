@@ -191,10 +191,25 @@ fn body_of(b: &BodyToml) -> Body {
     }
 }
 
+/// A geometric value (m, rad, or a unit vector's component) as written:
+/// rounded to 1e-12 (a picometre, a picoradian), so that the rounding noise
+/// of the transforms it came through (`-2.2e-16` for a zero,
+/// `0.35000000000000003`) does not reach the file. The description is read
+/// back to 1e-12 of what was computed, far below any measured effect.
+fn geometric(v: f64) -> f64 {
+    let r = (v * 1e12).round() / 1e12;
+    if r == 0.0 { 0.0 } else { r }
+}
+
+/// [`geometric`] of every component.
+fn geometric3(v: [f64; 3]) -> [f64; 3] {
+    v.map(geometric)
+}
+
 fn body_toml(b: &Body, link: bool) -> BodyToml {
     BodyToml {
         mass: b.mass,
-        cog: b.cog.coords.into(),
+        cog: geometric3(b.cog.coords.into()),
         inertia: (b.inertia != [0.0; 6]).then_some(b.inertia),
         beam: (link && !b.beam).then_some(false),
         radius: if link { b.radius } else { None },
@@ -348,8 +363,8 @@ impl RobotToml {
             parallel_threshold_deg: Some(p.parallel_threshold.to_degrees()),
             root_link: p.links.first().cloned(),
             base: Some(BaseToml {
-                xyz: p.base.origin.coords.into(),
-                rpy: p.base.rpy(),
+                xyz: geometric3(p.base.origin.coords.into()),
+                rpy: geometric3(p.base.rpy()),
             }),
             joints: p
                 .joints
@@ -358,8 +373,8 @@ impl RobotToml {
                 .map(|(i, j)| JointToml {
                     name: j.name.clone(),
                     kind: j.kind,
-                    point: j.point.coords.into(),
-                    direction: j.direction.into(),
+                    point: geometric3(j.point.coords.into()),
+                    direction: geometric3(j.direction.into()),
                     limits: j.limits,
                     link: link(i),
                     ratio: (j.gear.ratio != 1.0).then_some(j.gear.ratio),
@@ -377,7 +392,7 @@ impl RobotToml {
                 .iter()
                 .map(|t| ToolToml {
                     name: t.name.clone(),
-                    point: t.point.coords.into(),
+                    point: geometric3(t.point.coords.into()),
                 })
                 .collect(),
             gravity: Some(p.gravity.into()),
@@ -461,6 +476,26 @@ pub fn load_robot(path: &Path, root: Option<&str>, tip: Option<&str>) -> Result<
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn geometry_is_written_without_rounding_noise() {
+        assert_eq!(geometric(-2.220446049250313e-16), 0.0);
+        assert!(geometric(-1e-14).is_sign_positive());
+        assert_eq!(geometric(0.35000000000000003), 0.35);
+        assert_eq!(geometric(4.8965888601467475e-12), 5e-12);
+        assert_eq!(geometric(2.055), 2.055);
+        let k =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
+        let p = load_robot(&k, None, None).unwrap();
+        let text = to_toml_string(&p, "t");
+        let again = parse_toml(&text, "again").unwrap();
+        for (a, b) in p.joints.iter().zip(&again.joints) {
+            assert!(
+                (a.point - b.point).norm() < 1e-12 && (a.direction - b.direction).norm() < 1e-12
+            );
+        }
+    }
+
     use super::*;
 
     use crate::test_support::RR as SMALL;
