@@ -206,10 +206,10 @@ fn geometric3(v: [f64; 3]) -> [f64; 3] {
     v.map(geometric)
 }
 
-fn body_toml(b: &Body, link: bool) -> BodyToml {
+fn body_toml(b: &Body, link: bool, g: fn([f64; 3]) -> [f64; 3]) -> BodyToml {
     BodyToml {
         mass: b.mass,
-        cog: geometric3(b.cog.coords.into()),
+        cog: g(b.cog.coords.into()),
         inertia: (b.inertia != [0.0; 6]).then_some(b.inertia),
         beam: (link && !b.beam).then_some(false),
         radius: if link { b.radius } else { None },
@@ -357,14 +357,24 @@ impl RobotToml {
 
     /// The TOML form of a polygon model.
     pub fn from_polygon(p: &Polygon) -> RobotToml {
+        RobotToml::from_polygon_with(p, geometric3)
+    }
+
+    /// The TOML form with every bit of the geometry (content hashes).
+    pub fn from_polygon_exact(p: &Polygon) -> RobotToml {
+        RobotToml::from_polygon_with(p, |v| v)
+    }
+
+    /// The TOML form, the geometry written through `g`.
+    fn from_polygon_with(p: &Polygon, g: fn([f64; 3]) -> [f64; 3]) -> RobotToml {
         let link = |i: usize| p.links.get(i + 1).cloned();
         RobotToml {
             name: p.name.clone(),
             parallel_threshold_deg: Some(p.parallel_threshold.to_degrees()),
             root_link: p.links.first().cloned(),
             base: Some(BaseToml {
-                xyz: geometric3(p.base.origin.coords.into()),
-                rpy: geometric3(p.base.rpy()),
+                xyz: g(p.base.origin.coords.into()),
+                rpy: g(p.base.rpy()),
             }),
             joints: p
                 .joints
@@ -373,8 +383,8 @@ impl RobotToml {
                 .map(|(i, j)| JointToml {
                     name: j.name.clone(),
                     kind: j.kind,
-                    point: geometric3(j.point.coords.into()),
-                    direction: geometric3(j.direction.into()),
+                    point: g(j.point.coords.into()),
+                    direction: g(j.direction.into()),
                     limits: j.limits,
                     link: link(i),
                     ratio: (j.gear.ratio != 1.0).then_some(j.gear.ratio),
@@ -384,7 +394,7 @@ impl RobotToml {
                     eccentricity: (j.gear.eccentricity != [0.0; 2]).then_some(j.gear.eccentricity),
                     backlash: (j.gear.backlash != 0.0).then_some(j.gear.backlash),
                     approach: (j.gear.approach != 0.0).then_some(j.gear.approach),
-                    body: j.body.as_ref().map(|b| body_toml(b, true)),
+                    body: j.body.as_ref().map(|b| body_toml(b, true, g)),
                 })
                 .collect(),
             tool: p
@@ -392,12 +402,12 @@ impl RobotToml {
                 .iter()
                 .map(|t| ToolToml {
                     name: t.name.clone(),
-                    point: geometric3(t.point.coords.into()),
+                    point: g(t.point.coords.into()),
                 })
                 .collect(),
             gravity: Some(p.gravity.into()),
             beam_min_length: Some(p.beam_min_length),
-            payload: p.payload.as_ref().map(|b| body_toml(b, false)),
+            payload: p.payload.as_ref().map(|b| body_toml(b, false, g)),
             coupling: p
                 .couplings
                 .iter()
@@ -440,7 +450,18 @@ pub fn parse_toml(text: &str, file: &str) -> Result<Polygon> {
 
 /// Writes a polygon model as robot TOML text.
 pub fn to_toml_string(p: &Polygon, header: &str) -> String {
-    let body = toml::to_string(&RobotToml::from_polygon(p)).unwrap_or_default();
+    with_header(&RobotToml::from_polygon(p), header)
+}
+
+/// The description's TOML with every bit of its geometry, for content
+/// hashes (a hash must change with any change of the robot, and stays the
+/// one the committed results carry).
+pub fn to_toml_string_exact(p: &Polygon) -> String {
+    with_header(&RobotToml::from_polygon_exact(p), "")
+}
+
+fn with_header(t: &RobotToml, header: &str) -> String {
+    let body = toml::to_string(t).unwrap_or_default();
     let mut s = String::new();
     for l in header.lines() {
         s.push_str("# ");

@@ -276,7 +276,7 @@ fn bench_scenario(t: ScenarioToml, sc: CellScenario) -> Result<Scenario> {
 /// a `payload_kg` override count, and the file's own path does not): shards
 /// and merges of one scenario must agree on it.
 pub fn content_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> String {
-    let robot = crate::model::describe::to_toml_string(nominal, "");
+    let robot = crate::model::describe::to_toml_string_exact(nominal);
     sha256_hex(&[text.as_bytes(), robot.as_bytes()])
 }
 
@@ -323,7 +323,7 @@ pub fn design_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> Stri
     } else {
         canon.push_str(text);
     }
-    let robot = crate::model::describe::to_toml_string(nominal, "");
+    let robot = crate::model::describe::to_toml_string_exact(nominal);
     sha256_hex(&[canon.as_bytes(), robot.as_bytes()])
 }
 
