@@ -196,16 +196,21 @@ fn calibrated_descriptions_round_trip_through_the_cli() {
 /// One measured coordinate of one identification pose corrupted by +50 mm
 /// (a mis-sighted instrument): `report` names its line; `reject` removes it
 /// and verifies within 5 % of the clean fit.
+/// The kr150 model and its identification and verification rows.
+fn kr150_rows(dir: &std::path::Path) -> (KinematicModel, Vec<Observation>, Vec<Observation>) {
+    let poly = load_robot(&dir.join("kr150_like.urdf"), None, None).unwrap();
+    let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
+    let (ident, verif) = (data.of(Split::Ident), data.of(Split::Verif));
+    (KinematicModel::from_polygon(poly), ident, verif)
+}
+
 #[test]
 fn kr150_gross_error_is_flagged_and_rejected() {
     use calbench::identify::outliers::OutlierMode;
     let Some(dir) = common::dataset("kr150_synthetic") else {
         return;
     };
-    let poly = load_robot(&dir.join("kr150_like.urdf"), None, None).unwrap();
-    let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
-    let (mut ident, verif) = (data.of(Split::Ident), data.of(Split::Verif));
-    let model = KinematicModel::from_polygon(poly);
+    let (model, mut ident, verif) = kr150_rows(&dir);
     let opts = CalibrateOptions {
         source: "six_axis_200.csv".into(),
         ..CalibrateOptions::default()
@@ -265,10 +270,7 @@ fn half_the_rows_in_another_frame_is_not_one_population() {
     let Some(dir) = common::dataset("kr150_synthetic") else {
         return;
     };
-    let poly = load_robot(&dir.join("kr150_like.urdf"), None, None).unwrap();
-    let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
-    let (mut ident, verif) = (data.of(Split::Ident), data.of(Split::Verif));
-    let model = KinematicModel::from_polygon(poly);
+    let (model, mut ident, verif) = kr150_rows(&dir);
     let opts = CalibrateOptions {
         outliers: OutlierMode::Reject,
         ..CalibrateOptions::default()
