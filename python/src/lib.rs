@@ -154,15 +154,8 @@ impl PyCalibration {
 /// The default settings of a calibration (JSON), the command line's.
 #[pyfunction]
 fn calibrate_defaults() -> PyResult<String> {
-    let d = CalibrateSettings::default();
-    let v = serde_json::json!({
-        "groups": d.groups, "auto_groups": d.auto_groups, "select": d.select,
-        "significance": d.significance, "sigma_mm": d.sigma_mm, "folds": d.folds,
-        "cv_groups": d.cv_groups, "approach": d.approach, "outliers": d.outliers,
-        "outlier_threshold": d.outlier_threshold, "plausible_deg": d.plausible_deg,
-        "plausible_mm": d.plausible_mm, "rank_tolerance": d.rank_tolerance,
-    });
-    Ok(v.to_string())
+    serde_json::to_string(&CalibrateSettings::default())
+        .map_err(|e| CalbenchError::new_err(("error", e.to_string())))
 }
 
 /// Measurements of arrays: `q` n × dof, `points` n × count × 3, `split`

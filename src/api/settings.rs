@@ -10,7 +10,7 @@ use crate::identify::gauss_newton::GnOptions;
 use crate::identify::outliers::OutlierMode;
 use crate::identify::significance::{DEFAULT_K, Plausible, Significance};
 use crate::model::params::{GroupSet, TCP_SCALE};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Default number of cross-validation folds.
 pub const DEFAULT_FOLDS: usize = 5;
@@ -23,7 +23,7 @@ pub const DEFAULT_PLAUSIBLE_MM: f64 = 10.0;
 
 /// How a setting is named in messages: a command-line flag
 /// (`--rank-tolerance`) or a keyword (`rank_tolerance`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Naming {
     /// `--rank-tolerance`.
@@ -35,7 +35,7 @@ pub enum Naming {
 
 /// The settings of one calibration, as given (README, "What `bench
 /// calibrate` does"; every field's default is the command line's).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CalibrateSettings {
     /// Groups: names, a bit code, `auto`, or (with `select = cv`) a list of

@@ -987,7 +987,6 @@ fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         }
         None => None,
     };
-    robot.with_points(data.points, &a.data[0].display().to_string())?;
     let cal = api::calibrate(&robot, &data, vd.as_ref(), &opts, limits)
         .with_context(|| format!("calibrating on {}", a.data[0].display()))?;
     api::write_calibration(&cal, &robot, &a.out)?;
