@@ -1,7 +1,8 @@
 //! `bench calibrate --data a.csv --data b.csv`: one robot measured in
 //! several sessions (`calbench::identify::sessions`).
 
-use super::{CalibrateArgs, calibrate_options, match_points, point_selection};
+use crate::calibrate::{CalibrateArgs, calibrate_options};
+use crate::common::{match_points, point_selection};
 use anyhow::{Context, Result, bail};
 use calbench::calibrate::Select;
 use calbench::identify::sessions::{Session, calibrate_sessions};

@@ -3,7 +3,7 @@
 //! nothing else fitted, and the drift test of every joint's zero offset
 //! (`calbench::verify`).
 
-use super::{RobotArgs, point_selection};
+use crate::common::{RobotArgs, point_selection};
 use anyhow::{Context, Result, bail};
 use calbench::identify::gauss_newton::GnOptions;
 use calbench::io::measurements::{Units, check_limits, read_csv};

@@ -3,7 +3,8 @@
 //! member merged as one run into `<out>/<member>`, and a campaign's table
 //! rebuilt in `<out>`. Everything is computed before anything is written.
 
-use super::{MergeArgs, report_problems};
+use crate::merge::MergeArgs;
+use crate::run_summary::report_problems;
 use anyhow::{Context, Result};
 use calbench::bench::merge_group::{Group, group as group_of};
 use calbench::bench::{campaign as campaign_table, merge, run};

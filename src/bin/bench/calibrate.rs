@@ -1,0 +1,229 @@
+//! `bench calibrate`: flags into the library's settings, one session.
+
+use crate::calibrate_summary::print_calibration;
+use crate::common::{RobotArgs, point_selection};
+use crate::sessions;
+use anyhow::{Context, Result, bail};
+use calbench::api::settings::{
+    DEFAULT_FOLDS, DEFAULT_OUTLIER_THRESHOLD, DEFAULT_PLAUSIBLE_DEG, DEFAULT_PLAUSIBLE_MM,
+};
+use calbench::api::{self, CalibrateSettings, Limits, Naming, Robot};
+use calbench::calibrate::CalibrateOptions;
+use calbench::identify::approach::ApproachMode;
+use calbench::identify::gauss_newton::GnOptions;
+use calbench::io::measurements::{Units, check_limits};
+use calbench::io::output_set::check_writable;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(crate) struct CalibrateArgs {
+    #[command(flatten)]
+    pub(crate) robot: RobotArgs,
+    /// Measurement CSV (rows with split = verif are verification poses).
+    /// Given several times: one measuring session per file (the robot
+    /// shared, each session with its own measuring frame and points).
+    #[arg(long, required = true)]
+    pub(crate) data: Vec<PathBuf>,
+    /// With several --data: the measured points are the same in every
+    /// session (markers not re-mounted); default: each session its own.
+    #[arg(long)]
+    pub(crate) shared_points: bool,
+    /// Split the one --data file at this line into two sessions (lines
+    /// count from the header's, 1): the rows before it and the rows from it
+    /// on, each with its own base frame and points (a step the report
+    /// names, the robot bumped or the instrument moved, then fits as two
+    /// set-ups).
+    #[arg(long)]
+    pub(crate) split_at: Option<usize>,
+    /// With sessions: `offsets` gives every session beyond the first its
+    /// own joint zero offsets (`s2.j3.theta`: a joint re-homed between the
+    /// sessions), identified with the shared parameters.
+    #[arg(long)]
+    pub(crate) per_session: Option<String>,
+    /// Extra verification CSV (all its rows are verification poses).
+    #[arg(long)]
+    pub(crate) verify: Option<PathBuf>,
+    /// Groups to identify: names (kinematic,joint_elasticity), a bit code
+    /// (00001), or auto: the code among --auto-groups with the highest
+    /// evidence of the identification data (ties within 1 nat to the
+    /// smaller model). Default: auto; kinematic with several sessions.
+    #[arg(long)]
+    pub(crate) groups: Option<String>,
+    /// Codes among which `--groups auto` chooses, comma-separated.
+    #[arg(long, default_value_t = calbench::identify::evidence_choice::DEFAULT_CANDIDATES.join(","))]
+    pub(crate) auto_groups: String,
+    /// Length unit of the CSV files: m or mm.
+    #[arg(long, default_value = "m")]
+    pub(crate) length_unit: String,
+    /// Angle unit of the CSV files: rad or deg.
+    #[arg(long, default_value = "rad")]
+    pub(crate) angle_unit: String,
+    /// Pseudo-rank tolerance on |R_jj| of the scaled Jacobian (µm per scale unit).
+    #[arg(long, default_value_t = GnOptions::default().rank_tolerance)]
+    pub(crate) rank_tolerance: f64,
+    /// Model selection: rank (numerical only), significance (statistically
+    /// supported rank), cv (cross-validated choice of groups and k) or map
+    /// (prior-informed, the prior's weight from the evidence).
+    #[arg(long, default_value = "significance")]
+    pub(crate) select: String,
+    /// Significance factor k of `--select significance`: keep a parameter if
+    /// a tolerance-sized error of it moves the residuals by k σ.
+    #[arg(long, default_value_t = calbench::identify::significance::DEFAULT_K)]
+    pub(crate) significance: f64,
+    /// Known noise of one measured coordinate (mm); default: estimated.
+    #[arg(long)]
+    pub(crate) sigma_mm: Option<f64>,
+    /// Cross-validation folds (`--select cv`).
+    #[arg(long, default_value_t = DEFAULT_FOLDS)]
+    pub(crate) folds: usize,
+    /// Codes among which `--select cv` chooses, comma-separated (default:
+    /// --groups, which may itself be such a list with --select cv).
+    #[arg(long)]
+    pub(crate) cv_groups: Option<String>,
+    /// Approach-direction (lost-motion) terms `q += h·d`, `d` the sign of the
+    /// joint's last move (from the rows' order, or `dir_<joint>` columns):
+    /// auto (joints chosen by a t test on the identification data), off,
+    /// all, or joint names joined by commas.
+    #[arg(long, default_value = "auto")]
+    pub(crate) approach: String,
+    /// Measured points to use, 1-based, comma-separated (e.g. `1,3`);
+    /// default: every point of the file.
+    #[arg(long)]
+    pub(crate) points: Option<String>,
+    /// Gross errors: report, reject or off.
+    #[arg(long, default_value = "report")]
+    pub(crate) outliers: String,
+    /// Studentized-residual threshold of the outlier analysis.
+    #[arg(long, default_value_t = DEFAULT_OUTLIER_THRESHOLD)]
+    pub(crate) outlier_threshold: f64,
+    /// Accept joint values outside the description's limits.
+    #[arg(long)]
+    pub(crate) allow_outside_limits: bool,
+    /// Largest plausible angular correction (deg): significance δ and warnings.
+    #[arg(long, default_value_t = DEFAULT_PLAUSIBLE_DEG)]
+    pub(crate) plausible_deg: f64,
+    /// Largest plausible length correction (mm): significance δ and warnings.
+    #[arg(long, default_value_t = DEFAULT_PLAUSIBLE_MM)]
+    pub(crate) plausible_mm: f64,
+    /// Output directory.
+    #[arg(long)]
+    pub(crate) out: PathBuf,
+}
+
+impl CalibrateArgs {
+    /// Several sessions (`--data` twice, or `--split-at`).
+    fn sessions(&self) -> bool {
+        self.data.len() > 1 || self.split_at.is_some()
+    }
+
+    /// `--groups`, or its default ([`CalibrateSettings::groups_or_default`]).
+    fn groups(&self) -> String {
+        self.settings()
+            .groups_or_default(self.sessions())
+            .to_string()
+    }
+
+    /// The settings as given, checked by the library.
+    fn settings(&self) -> CalibrateSettings {
+        CalibrateSettings {
+            groups: self.groups.clone(),
+            auto_groups: self.auto_groups.clone(),
+            select: self.select.clone(),
+            significance: self.significance,
+            sigma_mm: self.sigma_mm,
+            folds: self.folds,
+            cv_groups: self.cv_groups.clone(),
+            approach: self.approach.clone(),
+            outliers: self.outliers.clone(),
+            outlier_threshold: self.outlier_threshold,
+            plausible_deg: self.plausible_deg,
+            plausible_mm: self.plausible_mm,
+            rank_tolerance: self.rank_tolerance,
+            naming: Naming::Flags,
+        }
+    }
+}
+
+/// The calibration options of the command line, checked before any file is read.
+pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
+    Ok(a.settings()
+        .options(None, &a.data[0].display().to_string(), a.sessions())?)
+}
+
+pub(crate) fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
+    if a.sessions() {
+        if a.groups().trim() == "auto" {
+            bail!(
+                "--groups auto: with several sessions the evidence of the pooled fit is not computed; give a code (--groups 00101), chosen e.g. by `--groups auto` on one session"
+            );
+        }
+        return sessions::run_sessions(a);
+    }
+    if a.shared_points {
+        bail!("--shared-points needs several --data files (sessions)");
+    }
+    if a.per_session.is_some() {
+        bail!("--per-session needs several sessions (--data twice, or --split-at)");
+    }
+    let mut opts = calibrate_options(a)?;
+    let units = Units::parse(&a.length_unit, &a.angle_unit)?;
+    check_writable(&a.out, true)?;
+    let robot = Robot::load(
+        &a.robot.robot,
+        a.robot.root.as_deref(),
+        a.robot.tip.as_deref(),
+    )?;
+    opts.approach =
+        ApproachMode::parse(&a.approach, &robot.joint_names()).map_err(anyhow::Error::msg)?;
+    let mut data = api::load_measurements(&a.data[0], &robot, units)?;
+    let keep = a
+        .points
+        .as_deref()
+        .map(|s| point_selection(s, data.points, &a.data[0].display().to_string()))
+        .transpose()?;
+    if let Some(k) = &keep {
+        data.keep_points(k);
+    }
+    let limits = if a.allow_outside_limits {
+        Limits::Allow
+    } else {
+        Limits::Check
+    };
+    let vd = match &a.verify {
+        Some(v) => {
+            let mut vd = api::load_measurements(v, &robot, units)?;
+            if let Some(k) = &keep {
+                if let Some(&bad) = k.iter().find(|&&i| i >= vd.points) {
+                    bail!(
+                        "--points: {} has {} measured points per pose, no point {}",
+                        v.display(),
+                        vd.points,
+                        bad + 1
+                    );
+                }
+                vd.keep_points(k);
+            }
+            if limits == Limits::Check {
+                let all: Vec<_> = vd.rows.iter().map(|r| r.1.clone()).collect();
+                check_limits(&all, &robot.model.polygon, &v.display().to_string())?;
+            }
+            if vd.points != data.points {
+                bail!(
+                    "{}: {} measured points per pose, {} has {}",
+                    v.display(),
+                    vd.points,
+                    a.data[0].display(),
+                    data.points
+                );
+            }
+            Some(vd)
+        }
+        None => None,
+    };
+    let cal = api::calibrate(&robot, &data, vd.as_ref(), &opts, limits)
+        .with_context(|| format!("calibrating on {}", a.data[0].display()))?;
+    api::write_calibration(&cal, &robot, &a.out)?;
+    print_calibration(&cal.report)?;
+    out!("wrote {}", a.out.display());
+    Ok(())
+}

@@ -1,0 +1,39 @@
+//! `bench merge`: the shards of a run into the single-process outputs.
+
+use crate::run_summary::report_run;
+use anyhow::Result;
+use calbench::io::output_set::{check_writable, commit};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(crate) struct MergeArgs {
+    /// Shard directories (each written by `bench run --shard`); or the
+    /// shard roots of a campaign or of several scenarios (each holding one
+    /// shard directory per scenario), merged member by member, with the
+    /// campaign table rebuilt.
+    #[arg(required = true)]
+    pub(crate) dirs: Vec<PathBuf>,
+    /// Output directory (default: results/<scenario name>, or
+    /// results/<campaign name> for a campaign's shards).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+}
+
+pub(crate) fn run_merge(a: &MergeArgs) -> Result<()> {
+    use calbench::bench::{merge, merge_group, run};
+    if a.dirs.first().is_some_and(|d| merge_group::is_group(d)) {
+        return crate::merge_group::group(a);
+    }
+    let shards = merge::read(&a.dirs)?;
+    let sc = merge::scenario(&shards.manifests[0].1)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
+    check_writable(&out, true)?;
+    let r = merge::merge(&sc, shards);
+    let files = run::render(&sc, &r)?;
+    commit(&out, &files, &run::OUTPUTS)?;
+    report_run(&r, &out);
+    Ok(())
+}

@@ -1,0 +1,89 @@
+//! `bench study`: identifiability, pose count and noise before measuring.
+
+use crate::common::{plan_cache, robots, threads};
+use anyhow::{Context, Result, bail};
+use calbench::io::output_set::{check_writable, commit};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(crate) struct StudyArgs {
+    /// Scenario file (TOML).
+    pub(crate) scenario: PathBuf,
+    /// Output directory (default: results/<scenario name>/study).
+    #[arg(long)]
+    pub(crate) out: Option<PathBuf>,
+    /// Target mean verification error (mm) for the recommended pose count
+    /// (default: within 10 % of the best the sweep reaches).
+    #[arg(long)]
+    pub(crate) target_mm: Option<f64>,
+    /// Monte-Carlo robots of the sweeps.
+    #[arg(long, default_value_t = 4)]
+    pub(crate) robots: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// Select the poses again instead of reading the plan cache
+    /// (`$CALBENCH_PLAN_CACHE`, else `$XDG_CACHE_HOME/calbench/plans` or
+    /// `~/.cache/calbench/plans`; `CALBENCH_PLAN_CACHE=off` disables it).
+    #[arg(long)]
+    pub(crate) no_plan_cache: bool,
+}
+
+pub(crate) fn run_study(a: &StudyArgs) -> Result<()> {
+    let robots = robots(Some(a.robots), 4)?;
+    if let Some(t) = a.target_mm
+        && !(t.is_finite() && t > 0.0)
+    {
+        bail!("--target-mm must be a positive number of millimetres");
+    }
+    let threads = threads(a.threads)?;
+    plan_cache(a.no_plan_cache);
+    let sc = calbench::scenario::load(&a.scenario)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join("study"));
+    check_writable(&out, true)?;
+    let (s, files) = calbench::study::run::study(&sc, robots, a.target_mm, threads)
+        .with_context(|| format!("studying {}", a.scenario.display()))?;
+    commit(&out, &files, &calbench::study::run::OUTPUTS)?;
+    out!(
+        "{}: {}, {:.1} s on {}",
+        s.scenario,
+        calbench::io::count::count(s.robots, "robot", "robots"),
+        s.wall_s,
+        calbench::io::count::count(s.threads, "thread", "threads")
+    );
+    for c in &s.codes {
+        out!(
+            "code {}: rank {} of {}, condition {:.1}, O1 {:.3e}; unidentifiable: {}",
+            c.nominal.code,
+            c.nominal.rank,
+            c.nominal.parameters,
+            c.nominal.condition_number,
+            c.nominal.o1,
+            if c.nominal.unidentifiable.is_empty() {
+                "none".to_string()
+            } else {
+                c.nominal.unidentifiable.join(", ")
+            }
+        );
+    }
+    out!(
+        "recommended identification poses: {} (mean ≤ {:.3} mm, {})",
+        s.recommended_poses
+            .map_or("none reaches the target".to_string(), |n| n.to_string()),
+        s.target_mm,
+        s.target_from
+    );
+    out!(
+        "flagged joints: {}",
+        if s.flagged_joints.is_empty() {
+            "none".to_string()
+        } else {
+            s.flagged_joints.join(", ")
+        }
+    );
+    out!("wrote {}", out.display());
+    Ok(())
+}
