@@ -640,23 +640,15 @@ pub fn calibrate(
     let (gn, not_significant) = (f.supported.gn, f.supported.not_significant);
     let p = gn.p.clone();
     let pi = CalibrationProblem::new(&model, &used);
-    let pv = CalibrationProblem::new(&model, verif);
-
-    // Covariance of the identified parameters in scaled units.
     // µm per coordinate (the MAP fit's residuals include its prior rows: its
-    // own noise estimate).
+    // own noise estimate); the noise used is the known one, if given.
     let sigma_fit = map.as_ref().map_or_else(|| sigma_hat(&gn), |m| m.1);
     let sigma = sig.sigma.unwrap_or(sigma_fit);
+    // Covariance of the identified parameters in scaled units.
     let (std, correlations) = covariance(&model, &gn, sigma, opts.correlation_threshold);
-    let condition_number = condition(&gn)?;
-
-    let backlash_excluded = backlash_exclusions(&model, &pi, groups);
-    let purely_kinematic = purely_kinematic(&model, &p);
-    let (verification, verif_norms) = verification_report(&pv, &p_before, &p, verif.len());
+    let (verification, verif_norms) = verification_report(&model, verif, &p_before, &p);
     let parameters = parameter_reports(&model, &p, &std, &gn, &not_significant);
-    let mut warnings = model_form_warnings(&model, &p);
-    warnings.extend(no_mass_warning(&model, groups));
-    warnings.extend(mixed_residuals_warning(&pi, &p));
+    let mut warnings = model_warnings(&model, &p, groups, &pi);
     warnings.extend(plausibility_warnings(
         &model,
         &p,
@@ -668,13 +660,7 @@ pub fn calibrate(
         &verif_norms,
     ));
     warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
-    if let Some(s) = step.as_ref().filter(|s| s.flagged) {
-        warnings.push(Warning::new(
-            "step",
-            step_message(s, &opts.source),
-            json!({"line": s.line, "translation_mm": s.translation_mm, "rotation_deg": s.rotation_deg}),
-        ));
-    }
+    warnings.extend(step_warning(step.as_ref(), &opts.source));
     let diagnostics = residual_diagnostics(opts.diagnostics, &model, &p, &used, verif);
     warnings.extend(previous_move_warning(&diagnostics));
     timing.statistics_ms = t_stats.elapsed().as_secs_f64() * 1e3;
@@ -682,19 +668,11 @@ pub fn calibrate(
         version: env!("CARGO_PKG_VERSION").to_string(),
         robot: model.polygon.name.clone(),
         code: groups.code(),
-        groups: groups
-            .groups()
-            .iter()
-            .map(|g| g.name().to_string())
-            .collect(),
+        groups: group_names(groups),
         parameters,
         rank: gn.rank,
-        unidentifiable: gn
-            .unidentifiable
-            .iter()
-            .map(|&i| model.params.params[i].name.clone())
-            .collect(),
-        condition_number,
+        unidentifiable: model.params.names_of(&gn.unidentifiable),
+        condition_number: condition(&gn)?,
         rank_tolerance: opts.gn.rank_tolerance,
         rank_spectrum: rank_spectrum(&model, &gn),
         termination: gn.termination,
@@ -717,8 +695,8 @@ pub fn calibrate(
         outlier_threshold: opts.outlier_threshold,
         diagnostics,
         model_notes: model.notes.clone(),
-        backlash_excluded,
-        purely_kinematic,
+        backlash_excluded: backlash_exclusions(&model, &pi, groups),
+        purely_kinematic: purely_kinematic(&model, &p),
     };
     Ok(Calibration {
         model,
@@ -731,14 +709,52 @@ pub fn calibrate(
     })
 }
 
-/// The verification errors before and after (`None` without verification
-/// poses) and the after-norms they come from (m).
+/// The warnings on the model and the fit as a whole: the model's form, no
+/// masses for the groups that need them, residuals that are not one
+/// population.
+fn model_warnings(
+    model: &KinematicModel,
+    p: &[f64],
+    groups: GroupSet,
+    pi: &CalibrationProblem,
+) -> Vec<Warning> {
+    let mut w = model_form_warnings(model, p);
+    w.extend(no_mass_warning(model, groups));
+    w.extend(mixed_residuals_warning(pi, p));
+    w
+}
+
+/// The warning of a step in the data (a bumped robot, a moved instrument),
+/// when the step test flags one.
+fn step_warning(step: Option<&crate::identify::step::StepTest>, source: &str) -> Option<Warning> {
+    step.filter(|s| s.flagged).map(|s| {
+        Warning::new(
+            "step",
+            step_message(s, source),
+            json!({"line": s.line, "translation_mm": s.translation_mm, "rotation_deg": s.rotation_deg}),
+        )
+    })
+}
+
+/// The names of the groups of a code.
+fn group_names(groups: GroupSet) -> Vec<String> {
+    groups
+        .groups()
+        .iter()
+        .map(|g| g.name().to_string())
+        .collect()
+}
+
+/// The verification errors of `model` on `verif` before and after (`None`
+/// without verification poses) and the after-norms they come from (m).
 fn verification_report(
-    pv: &CalibrationProblem,
+    model: &KinematicModel,
+    verif: &[Observation],
     p_before: &[f64],
     p: &[f64],
-    n: usize,
 ) -> (Option<VerificationReport>, Vec<f64>) {
+    let pv = CalibrationProblem::new(model, verif);
+    let n = verif.len();
     let norms = pv.norms(p);
     if n == 0 {
         return (None, norms);

@@ -120,25 +120,48 @@ impl CalibrateSettings {
         source: &str,
         sessions: bool,
     ) -> Result<CalibrateOptions> {
-        fn bad<T>(m: String) -> Result<T> {
-            Err(Error::Option(m))
-        }
-        let groups_arg = self.groups_or_default(sessions);
-        // `select = cv, groups = 00001,00101,00111`: a list of bit codes is
-        // the set of codes cross-validation chooses among (names stay one
-        // group set).
-        let code_list: Vec<&str> = groups_arg.split(',').map(str::trim).collect();
+        let g = self.group_choice(sessions)?;
+        let (select, sigma, plausible) = self.checked_numbers()?;
+        let cv_groups = self.cv_choice(&g, select)?;
+        let approach = match joints {
+            Some(j) => ApproachMode::parse(&self.approach, j).map_err(Error::Option)?,
+            None => ApproachMode::Auto,
+        };
+        Ok(CalibrateOptions {
+            groups: g.groups,
+            gn: GnOptions {
+                rank_tolerance: self.rank_tolerance,
+                ..GnOptions::default()
+            },
+            select,
+            significance: Significance {
+                k: self.significance,
+                sigma,
+                plausible,
+            },
+            cv_groups,
+            auto_groups: g.auto_groups,
+            folds: self.folds,
+            outliers: OutlierMode::parse(&self.outliers)?,
+            outlier_threshold: self.outlier_threshold,
+            source: source.to_string(),
+            approach,
+            ..CalibrateOptions::default()
+        })
+    }
+
+    /// The groups setting read: `auto` (with its candidates), a list of bit
+    /// codes (`select = cv, groups = 00001,00101,00111`: the codes
+    /// cross-validation chooses among; names stay one group set), or one
+    /// group set.
+    fn group_choice(&self, sessions: bool) -> Result<GroupChoice<'_>> {
+        let arg = self.groups_or_default(sessions);
+        let code_list: Vec<&str> = arg.split(',').map(str::trim).collect();
         let is_code_list = code_list.len() > 1
             && code_list
                 .iter()
                 .all(|c| !c.is_empty() && c.chars().all(|ch| ch == '0' || ch == '1'));
-        let auto = groups_arg.trim() == "auto";
-        let parse_codes = |list: &str| -> Result<Vec<GroupSet>> {
-            list.split(',')
-                .map(|c| GroupSet::parse(c.trim()))
-                .collect::<Result<Vec<_>>>()
-                .map_err(|e| Error::Option(format!("codes '{list}': {e}")))
-        };
+        let auto = arg.trim() == "auto";
         let auto_groups = if auto {
             parse_codes(&self.auto_groups)
                 .map_err(|e| Error::Option(format!("{}: {e}", self.name("auto_groups"))))?
@@ -150,8 +173,20 @@ impl CalibrateSettings {
         } else if is_code_list {
             GroupSet::parse(code_list[0])?
         } else {
-            GroupSet::parse(groups_arg)?
+            GroupSet::parse(arg)?
         };
+        Ok(GroupChoice {
+            arg,
+            auto,
+            is_code_list,
+            groups,
+            auto_groups,
+        })
+    }
+
+    /// The numeric settings checked: the selection method, the known noise
+    /// (in TCP-scaled units) and the plausible corrections (SI).
+    fn checked_numbers(&self) -> Result<(Select, Option<f64>, Plausible)> {
         if !(self.rank_tolerance.is_finite() && self.rank_tolerance > 0.0) {
             return bad(format!(
                 "{} must be a positive number",
@@ -192,7 +227,14 @@ impl CalibrateSettings {
                 self.folds
             ));
         }
-        let cv_list = match (&self.cv_groups, is_code_list) {
+        Ok((select, sigma, plausible))
+    }
+
+    /// The codes cross-validation chooses among (empty unless `select =
+    /// cv`), given once — in `groups` or in `cv_groups` — and never with
+    /// `groups = auto`.
+    fn cv_choice(&self, g: &GroupChoice<'_>, select: Select) -> Result<Vec<GroupSet>> {
+        let cv_list = match (&self.cv_groups, g.is_code_list) {
             (Some(_), true) => {
                 return bad(format!(
                     "give the codes to choose among once: {} or {}",
@@ -201,14 +243,14 @@ impl CalibrateSettings {
                 ));
             }
             (Some(list), false) => Some(list.as_str()),
-            (None, true) => Some(groups_arg),
+            (None, true) => Some(g.arg),
             (None, false) => None,
         };
         let cv_groups = match cv_list {
             Some(list) => parse_codes(list)?,
             None => Vec::new(),
         };
-        if auto && select == Select::Cv {
+        if g.auto && select == Select::Cv {
             return bad(format!(
                 "{g} auto chooses the groups by the evidence and {s} cv by cross-validation: give {g} a code (and {c} the codes to choose among), or another {s}",
                 g = self.name("groups"),
@@ -216,10 +258,11 @@ impl CalibrateSettings {
                 c = self.name("cv_groups")
             ));
         }
-        if is_code_list && select != Select::Cv {
+        if g.is_code_list && select != Select::Cv {
             return bad(format!(
-                "{} '{groups_arg}': several codes need {} cv (one code, or group names joined by commas, otherwise)",
+                "{} '{}': several codes need {} cv (one code, or group names joined by commas, otherwise)",
                 self.name("groups"),
+                g.arg,
                 self.name("select")
             ));
         }
@@ -230,32 +273,33 @@ impl CalibrateSettings {
                 self.name("select")
             ));
         }
-        let approach = match joints {
-            Some(j) => ApproachMode::parse(&self.approach, j).map_err(Error::Option)?,
-            None => ApproachMode::Auto,
-        };
-        Ok(CalibrateOptions {
-            groups,
-            gn: GnOptions {
-                rank_tolerance: self.rank_tolerance,
-                ..GnOptions::default()
-            },
-            select,
-            significance: Significance {
-                k: self.significance,
-                sigma,
-                plausible,
-            },
-            cv_groups,
-            auto_groups,
-            folds: self.folds,
-            outliers: OutlierMode::parse(&self.outliers)?,
-            outlier_threshold: self.outlier_threshold,
-            source: source.to_string(),
-            approach,
-            ..CalibrateOptions::default()
-        })
+        Ok(cv_groups)
     }
+}
+
+/// The groups setting as read by [`CalibrateSettings::options`].
+struct GroupChoice<'a> {
+    /// The setting, or its default.
+    arg: &'a str,
+    auto: bool,
+    is_code_list: bool,
+    /// The code fitted first (the first candidate with `auto`).
+    groups: GroupSet,
+    /// The candidates of `auto`.
+    auto_groups: Vec<GroupSet>,
+}
+
+/// An option error.
+fn bad<T>(m: String) -> Result<T> {
+    Err(Error::Option(m))
+}
+
+/// Comma-separated bit codes.
+fn parse_codes(list: &str) -> Result<Vec<GroupSet>> {
+    list.split(',')
+        .map(|c| GroupSet::parse(c.trim()))
+        .collect::<Result<Vec<_>>>()
+        .map_err(|e| Error::Option(format!("codes '{list}': {e}")))
 }
 
 #[cfg(test)]

@@ -478,20 +478,7 @@ fn parse_row(
             }
         });
     }
-    let split = match split_col {
-        None => Split::Ident,
-        Some(c) => match cell(c).to_ascii_lowercase().as_str() {
-            "ident" => Split::Ident,
-            "verif" => Split::Verif,
-            o => {
-                return Err(Error::data(
-                    file,
-                    line,
-                    format!("column 'split': '{o}' is neither 'ident' nor 'verif'"),
-                ));
-            }
-        },
-    };
+    let split = split_of(split_col.map(cell), line, file)?;
     let approach = directions(rec, line, header, &cols.dirs, file)?;
     Ok((
         split,
@@ -502,6 +489,19 @@ fn parse_row(
             approach,
         },
     ))
+}
+
+/// The split of a row from its `split` cell (`ident` without the column).
+fn split_of(cell: Option<&str>, line: usize, file: &str) -> Result<Split> {
+    match cell.map(str::to_ascii_lowercase).as_deref() {
+        None | Some("ident") => Ok(Split::Ident),
+        Some("verif") => Ok(Split::Verif),
+        Some(o) => Err(Error::data(
+            file,
+            line,
+            format!("column 'split': '{o}' is neither 'ident' nor 'verif'"),
+        )),
+    }
 }
 
 /// The `dir_<joint>` cells of a row (−1, 0, 1), NaN for a joint without a

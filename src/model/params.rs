@@ -179,6 +179,13 @@ pub struct ParamSet {
 }
 
 impl ParamSet {
+    /// The names of the parameters at `indices`, in their order.
+    pub fn names_of(&self, indices: &[usize]) -> Vec<String> {
+        indices
+            .iter()
+            .map(|&i| self.params[i].name.clone())
+            .collect()
+    }
     /// Number of parameters.
     pub fn len(&self) -> usize {
         self.params.len()

@@ -339,8 +339,34 @@ fn figures(s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
     ])
 }
 
-/// `identifiability.csv`, `pose_sweep.csv`, `noise_sweep.csv`, `spread.csv`.
+/// `identifiability.csv`, `plan_sensitivity.csv`, `pose_sweep.csv`,
+/// `noise_sweep.csv`, `spread.csv`.
 fn csv_files(s: &Study) -> Vec<(String, String)> {
+    let (pose, noise) = sweep_tables(s);
+    let spread = spread_table(
+        s,
+        &[
+            "joint",
+            "campaigns_mm",
+            "parameters_mm",
+            "codes_mm",
+            "flagged",
+        ],
+        6,
+        &|f| f.to_string(),
+    );
+    vec![
+        ("identifiability.csv".into(), identifiability_table(s).csv()),
+        ("plan_sensitivity.csv".into(), plan_table(s).csv()),
+        ("pose_sweep.csv".into(), pose.csv()),
+        ("noise_sweep.csv".into(), noise.csv()),
+        ("spread.csv".into(), spread.csv()),
+    ]
+}
+
+/// The plan-sensitivity table: per code, the plans' means and the shares of
+/// the variance.
+fn plan_table(s: &Study) -> Table {
     let mut plans = Table::new(&[
         "code",
         "plans",
@@ -369,6 +395,13 @@ fn csv_files(s: &Study) -> Vec<(String, String)> {
             ]);
         }
     }
+    plans
+}
+
+/// The identifiability table: per code, rank, condition and the
+/// observability indices at the nominal robot, rank and condition over the
+/// Monte-Carlo robots.
+fn identifiability_table(s: &Study) -> Table {
     let mut ident = Table::new(&[
         "code",
         "parameters",
@@ -400,6 +433,11 @@ fn csv_files(s: &Study) -> Vec<(String, String)> {
             format!("{:.6e}", c.at_robots.condition_max),
         ]);
     }
+    ident
+}
+
+/// The pose-count and noise sweeps' tables.
+fn sweep_tables(s: &Study) -> (Table, Table) {
     let accuracy = |a: &crate::study::sweeps::Accuracy| {
         vec![
             format!("{:.6}", a.mean_mm),
@@ -440,25 +478,7 @@ fn csv_files(s: &Study) -> Vec<(String, String)> {
         ];
         noise.row([head, accuracy(&p.accuracy)].concat());
     }
-    let spread = spread_table(
-        s,
-        &[
-            "joint",
-            "campaigns_mm",
-            "parameters_mm",
-            "codes_mm",
-            "flagged",
-        ],
-        6,
-        &|f| f.to_string(),
-    );
-    vec![
-        ("identifiability.csv".into(), ident.csv()),
-        ("plan_sensitivity.csv".into(), plans.csv()),
-        ("pose_sweep.csv".into(), pose.csv()),
-        ("noise_sweep.csv".into(), noise.csv()),
-        ("spread.csv".into(), spread.csv()),
-    ]
+    (pose, noise)
 }
 
 /// `study.md`: the header, then one section per part of the study.

@@ -19,29 +19,11 @@ struct Merged {
     run: run::Run,
 }
 
+/// Merges the shard roots `a.dirs` member by member, and rebuilds a
+/// campaign's table.
 pub(crate) fn group(a: &MergeArgs) -> Result<()> {
     let g: Group = group_of(&a.dirs)?;
-    let campaign = match &g.campaign {
-        Some(c) => {
-            // The file as the shards were given it, if it still resolves to
-            // the same file from here (the tables then name the base
-            // scenario as the single-process run does), else the absolute
-            // path.
-            let given = std::path::Path::new(&c.campaign_file);
-            let same = std::path::absolute(given)
-                .is_ok_and(|p| p.display().to_string() == c.campaign_path);
-            let path = if same && given.is_file() {
-                given
-            } else {
-                std::path::Path::new(&c.campaign_path)
-            };
-            let mut camp = calbench::scenario::campaign::load(path)
-                .with_context(|| "the shards' campaign".to_string())?;
-            camp.file = PathBuf::from(&c.campaign_file);
-            Some(camp)
-        }
-        None => None,
-    };
+    let campaign = shards_campaign(&g)?;
     let out = match (&a.out, &campaign) {
         (Some(o), _) => o.clone(),
         (None, Some(c)) => PathBuf::from("results").join(&c.name),
@@ -126,4 +108,28 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The campaign the shards ran, when they are a campaign's: its file as the
+/// shards were given it, if that still resolves to the same file from here
+/// (the tables then name the base scenario as the single-process run does),
+/// else the absolute path.
+fn shards_campaign(g: &Group) -> Result<Option<calbench::scenario::campaign::Campaign>> {
+    Ok(match &g.campaign {
+        Some(c) => {
+            let given = std::path::Path::new(&c.campaign_file);
+            let same = std::path::absolute(given)
+                .is_ok_and(|p| p.display().to_string() == c.campaign_path);
+            let path = if same && given.is_file() {
+                given
+            } else {
+                std::path::Path::new(&c.campaign_path)
+            };
+            let mut camp = calbench::scenario::campaign::load(path)
+                .with_context(|| "the shards' campaign".to_string())?;
+            camp.file = PathBuf::from(&c.campaign_file);
+            Some(camp)
+        }
+        None => None,
+    })
 }
