@@ -10,8 +10,8 @@ use calbench::identify::problem::CalibrationProblem;
 use calbench::identify::significance::{Significance, fit_supported};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
 use calbench::model::params::GroupSet;
+use calbench::model::robot_toml::load_robot;
 use std::path::PathBuf;
 use std::time::Instant;
 

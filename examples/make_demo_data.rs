@@ -8,8 +8,8 @@
 //! `cargo run --release --example make_demo_data`
 
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
 use calbench::model::params::Quantity;
+use calbench::model::robot_toml::load_robot;
 use calbench::model::transform::Frame;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;

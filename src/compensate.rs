@@ -60,8 +60,8 @@ pub fn compensate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::describe::load_robot;
     use crate::model::params::Group;
+    use crate::model::robot_toml::load_robot;
 
     /// With a "calibrated" model that differs from the nominal one, the
     /// programmed position sent to the nominal controller gives back motor

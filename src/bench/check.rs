@@ -65,7 +65,7 @@ pub struct Tolerance {
 
 /// One compared cell.
 #[derive(Debug, Clone, Serialize)]
-pub struct Cell {
+pub struct CheckedCell {
     /// Row (`00101`, or `compensation`).
     pub row: String,
     /// Key (`mean_mm`, …).
@@ -110,7 +110,7 @@ pub struct Outcome {
     /// Family-wise false-alarm rate of the test.
     pub alpha: f64,
     /// Every compared cell.
-    pub cells: Vec<Cell>,
+    pub cells: Vec<CheckedCell>,
     /// Cells that regressed.
     pub regressions: usize,
     /// Remarks (missing standard errors, different scenario names).
@@ -273,10 +273,10 @@ fn compare(
     tol: Tolerance,
     ses: Option<((f64, f64), (f64, f64))>,
     notes: &mut Vec<String>,
-) -> Cell {
+) -> CheckedCell {
     let bv = b.and_then(|b| num(b, k));
     let rv = r.and_then(|r| num(r, k));
-    let mut cell = Cell {
+    let mut cell = CheckedCell {
         row: row.into(),
         cell: k.into(),
         baseline: bv,
@@ -321,7 +321,7 @@ fn compare(
 /// smallest of `m` gets `max_{j ≤ i} min(1, (m − j + 1) p_(j))`; a tested cell
 /// regresses when that is below `alpha` and it moved by more than its
 /// practical tolerance, which `allowed` then widens to Bonferroni's bound.
-fn holm(cells: &mut [Cell], tol: Tolerance) {
+fn holm(cells: &mut [CheckedCell], tol: Tolerance) {
     let mut tested: Vec<usize> = (0..cells.len())
         .filter(|&i| cells[i].p_value.is_some())
         .collect();
@@ -551,7 +551,7 @@ mod tests {
 
     #[test]
     fn holm_steps_down_and_keeps_the_adjusted_values_monotone() {
-        let mk = |p: f64| Cell {
+        let mk = |p: f64| CheckedCell {
             row: "r".into(),
             cell: "mean_mm".into(),
             baseline: Some(0.0),
@@ -565,7 +565,7 @@ mod tests {
             detectable: None,
             regression: false,
         };
-        let mut cells: Vec<Cell> = [0.04, 0.001, 0.03, 0.2].map(mk).into();
+        let mut cells: Vec<CheckedCell> = [0.04, 0.001, 0.03, 0.2].map(mk).into();
         holm(&mut cells, TOL);
         let adj: Vec<f64> = cells.iter().map(|c| c.p_holm.unwrap()).collect();
         // 0.001·4, then max(0.004, 0.03·3), max(0.09, 0.04·2), max(…, 0.2).

@@ -37,7 +37,7 @@ pub struct Member {
 
 /// The shard roots given to `bench merge`, grouped.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Group {
+pub struct ShardGroup {
     /// The campaign of the roots (`None`: several scenarios).
     pub campaign: Option<CampaignShard>,
     /// The members, in the campaign's cell order or by name.
@@ -80,7 +80,7 @@ fn read_campaign(dir: &Path) -> Result<Option<CampaignShard>> {
 /// Groups the shard roots `dirs`: every root must hold the same members
 /// (and, for a campaign, the same campaign and cells); one error names the
 /// root that differs and how.
-pub fn group(dirs: &[PathBuf]) -> Result<Group> {
+pub fn group(dirs: &[PathBuf]) -> Result<ShardGroup> {
     let first = dirs
         .first()
         .ok_or_else(|| Error::Option("bench merge: give the shard directories".into()))?;
@@ -158,7 +158,7 @@ pub fn group(dirs: &[PathBuf]) -> Result<Group> {
             }
         }
     }
-    Ok(Group {
+    Ok(ShardGroup {
         campaign,
         members: names
             .into_iter()

@@ -2,8 +2,8 @@
 //! planning, one task per true robot, identification of every code,
 //! verification, off-line compensation, tables and histograms.
 
-pub mod campaign;
 pub mod check;
+pub mod grid_table;
 pub mod histogram;
 pub mod jobs;
 pub mod merge;

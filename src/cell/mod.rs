@@ -10,7 +10,7 @@ pub mod dataset;
 
 use crate::error::Result;
 use crate::identify::problem::Observation;
-use crate::measure::campaign::{Campaign, MeasurementSpec};
+use crate::measure::setup::{MeasurementSpec, MeasuringSetup};
 use crate::model::polygon::Polygon;
 use crate::seeds;
 use crate::truth::sampler::{SimSettings, Tolerances, sample};
@@ -55,13 +55,13 @@ impl CellSpec {
     }
 
     /// The measuring campaign of robot `robot` (its own set-up error).
-    pub fn campaign(&self, robot: u64) -> Campaign {
-        Campaign::new(&self.measurement, self.seed, robot, self.radii())
+    pub fn campaign(&self, robot: u64) -> MeasuringSetup {
+        MeasuringSetup::new(&self.measurement, self.seed, robot, self.radii())
     }
 
     /// The measuring campaign of `robot`'s session `session` (1-based).
-    pub fn campaign_of_session(&self, robot: u64, session: u32) -> Campaign {
-        Campaign::for_session(&self.measurement, self.seed, robot, self.radii(), session)
+    pub fn campaign_of_session(&self, robot: u64, session: u32) -> MeasuringSetup {
+        MeasuringSetup::for_session(&self.measurement, self.seed, robot, self.radii(), session)
     }
 
     /// Motor values rounded to whole encoder counts (the servo holds
@@ -98,7 +98,7 @@ pub struct Cell<'a> {
     /// Monte-Carlo index of the robot.
     pub index: u64,
     sim: SimRobot,
-    campaign: Campaign,
+    campaign: MeasuringSetup,
     noise: ChaCha8Rng,
     simulated: usize,
     /// The last commanded motor values and every joint's last move sign.
@@ -146,7 +146,7 @@ impl<'a> Cell<'a> {
     }
 
     /// The measuring campaign.
-    pub fn campaign(&self) -> &Campaign {
+    pub fn campaign(&self) -> &MeasuringSetup {
         &self.campaign
     }
 

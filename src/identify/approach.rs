@@ -233,8 +233,8 @@ mod tests {
     use super::*;
     use crate::identify::problem::Observation;
     use crate::model::approach::sequence_signs;
-    use crate::model::describe::parse_toml;
     use crate::model::params::GroupSet;
+    use crate::model::robot_toml::parse_toml;
     use crate::test_support::six_r_masses;
     use nalgebra::Point3;
     use rand::{RngExt, SeedableRng};

@@ -274,7 +274,7 @@ fn joint_trend(eval: &[Observation], norms: &[f64], j: usize, name: &str) -> Joi
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::describe::load_robot;
+    use crate::model::robot_toml::load_robot;
     use nalgebra::Point3;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;

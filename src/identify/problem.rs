@@ -340,7 +340,7 @@ impl crate::identify::gauss_newton::LeastSquares for CalibrationProblem<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::describe::parse_toml;
+    use crate::model::robot_toml::parse_toml;
     use crate::model::transform::Frame;
     use crate::test_support::{MIXED, RRP, SCARA, SIX_R};
     use rand::{RngExt, SeedableRng};
@@ -581,6 +581,34 @@ mod tests {
             ] {
                 assert!(seen.contains(&g), "{g:?} has a checked, non-zero column");
             }
+        }
+    }
+
+    /// The prediction (`KinematicModel::points`) is the identification's residual against a point at
+    /// the origin, to the bit, for the full six-axis model.
+    #[test]
+    fn points_are_the_residual_model() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
+        let model = KinematicModel::from_polygon(
+            crate::model::robot_toml::load_robot(&path, None, None).unwrap(),
+        );
+        let mut p = model.params.nominal();
+        for (i, v) in p.iter_mut().enumerate() {
+            *v += 1e-4 * ((i as f64) * 0.7).sin();
+        }
+        let h = [0.3, -0.8, 0.6, 0.2, -0.4, 1.1];
+        let x = model.points(&p, &h);
+        let obs = [Observation {
+            q: h.to_vec(),
+            points: vec![Some(nalgebra::Point3::origin()); x.len()],
+            line: 0,
+            approach: Vec::new(),
+        }];
+        let mut r = Vec::new();
+        residuals(&model, &p, &obs, &mut r);
+        for (k, x) in x.iter().enumerate() {
+            assert_eq!([x.x, x.y, x.z], [r[3 * k], r[3 * k + 1], r[3 * k + 2]]);
         }
     }
 }

@@ -409,8 +409,8 @@ pub fn calibrate_sessions(
 mod tests {
     use super::*;
     use crate::identify::problem::residuals;
-    use crate::model::describe::parse_toml;
     use crate::model::params::Group;
+    use crate::model::robot_toml::parse_toml;
     use crate::test_support::SIX_R;
     use nalgebra::Point3;
     use rand::{RngExt, SeedableRng};

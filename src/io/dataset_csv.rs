@@ -48,7 +48,7 @@ pub fn to_csv(
 mod tests {
     use super::*;
     use crate::io::measurements::{Split, Units, parse_csv};
-    use crate::model::describe::parse_toml;
+    use crate::model::robot_toml::parse_toml;
     use nalgebra::Point3;
 
     /// What is written reads back to the same poses (to the digits written).

@@ -536,7 +536,7 @@ fn directions(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::describe::parse_toml;
+    use crate::model::robot_toml::parse_toml;
 
     /// A finite but absurd coordinate is an error naming the line.
     #[test]

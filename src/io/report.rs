@@ -13,7 +13,7 @@ use crate::io::calibration_yaml::calibration_yaml;
 use crate::io::plots::{Series, lines};
 use crate::io::table::Table;
 use crate::io::urdf_patch::patch_urdf;
-use crate::model::describe::to_toml_string;
+use crate::model::robot_toml::to_toml_string;
 use crate::model::urdf::to_urdf_string;
 use std::fmt::Write;
 

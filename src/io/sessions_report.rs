@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::identify::sessions::{SessionCalibration, SessionsReport};
 use crate::identify::stats::ErrorStats;
 use crate::io::table::Table;
-use crate::model::describe::to_toml_string;
+use crate::model::robot_toml::to_toml_string;
 use std::fmt::Write;
 
 /// Every file a several-session calibration writes.

@@ -784,7 +784,7 @@ impl KinematicModel {
 pub(crate) mod tests {
     use super::*;
     use crate::model::chain::PoseFrames;
-    use crate::model::describe::parse_toml;
+    use crate::model::robot_toml::parse_toml;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

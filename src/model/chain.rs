@@ -449,7 +449,7 @@ impl Prepared {
 #[cfg(test)]
 mod tests {
     use crate::model::KinematicModel;
-    use crate::model::describe::parse_toml;
+    use crate::model::robot_toml::parse_toml;
     use crate::model::transform::Frame;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;

@@ -135,7 +135,7 @@ fn check_limits(model: &KinematicModel, h: Vec<f64>) -> Result<Vec<f64>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::describe::load_robot;
+    use crate::model::robot_toml::load_robot;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -237,16 +237,16 @@ pub mod spherical_wrist {
     }
 
     /// The solver's data: axes at the zero position and the zero flange pose.
-    pub struct Solver {
+    pub struct SphericalWristSolver {
         z: [Vector3<f64>; 6],
         o: [Point3<f64>; 6],
         wrist: Point3<f64>,
         flange0: Frame,
     }
 
-    impl Solver {
+    impl SphericalWristSolver {
         /// Checks the structure and prepares the solver.
-        pub fn new(model: &KinematicModel, p: &[f64]) -> Result<Solver> {
+        pub fn new(model: &KinematicModel, p: &[f64]) -> Result<SphericalWristSolver> {
             let c = &model.chain;
             if c.dof() != 6 || c.joints.iter().any(|j| j.kind != JointKind::Revolute) {
                 return Err(Error::Simulation(
@@ -286,7 +286,7 @@ pub mod spherical_wrist {
                     "closed-form IK: not a spherical-wrist arm (axes 2 ∥ 3 ⟂ 1, axes 4, 5, 6 meeting, 4 ⟂ 5 ⟂ 6)".into(),
                 ));
             }
-            Ok(Solver {
+            Ok(SphericalWristSolver {
                 z,
                 o,
                 wrist,
@@ -348,7 +348,7 @@ pub mod spherical_wrist {
     #[cfg(test)]
     mod tests {
         use super::*;
-        use crate::model::describe::load_robot;
+        use crate::model::robot_toml::load_robot;
         use rand::{RngExt, SeedableRng};
         use rand_chacha::ChaCha8Rng;
 
@@ -360,7 +360,7 @@ pub mod spherical_wrist {
                 .join("scenarios/robots/six_axis.toml");
             let model = KinematicModel::new(load_robot(&path, None, None).unwrap(), "six").unwrap();
             let p = model.params.nominal();
-            let s = Solver::new(&model, &p).unwrap();
+            let s = SphericalWristSolver::new(&model, &p).unwrap();
             let mut rng = ChaCha8Rng::seed_from_u64(8);
             for _ in 0..20 {
                 let q: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
@@ -385,7 +385,7 @@ pub mod spherical_wrist {
                 .join("scenarios/robots/scara.toml");
             let scara =
                 KinematicModel::new(load_robot(&path, None, None).unwrap(), "scara").unwrap();
-            assert!(Solver::new(&scara, &scara.params.nominal()).is_err());
+            assert!(SphericalWristSolver::new(&scara, &scara.params.nominal()).is_err());
         }
     }
 }
@@ -404,15 +404,15 @@ pub mod scara {
     use nalgebra::{Point3, Vector3};
 
     /// The SCARA solver.
-    pub struct Solver {
+    pub struct ScaraSolver {
         z: [Vector3<f64>; 4],
         o: [Point3<f64>; 4],
         flange0: Frame,
     }
 
-    impl Solver {
+    impl ScaraSolver {
         /// Checks the structure (R R P R, all axes parallel) and prepares.
-        pub fn new(model: &KinematicModel, p: &[f64]) -> Result<Solver> {
+        pub fn new(model: &KinematicModel, p: &[f64]) -> Result<ScaraSolver> {
             let c = &model.chain;
             let kinds: Vec<JointKind> = c.joints.iter().map(|j| j.kind).collect();
             if kinds
@@ -436,7 +436,7 @@ pub mod scara {
                     "closed-form IK: the SCARA's axes are not parallel".into(),
                 ));
             }
-            Ok(Solver {
+            Ok(ScaraSolver {
                 z,
                 o,
                 flange0: pf.flange,
@@ -487,7 +487,7 @@ pub mod scara {
     #[cfg(test)]
     mod tests {
         use super::*;
-        use crate::model::describe::load_robot;
+        use crate::model::robot_toml::load_robot;
         use rand::{RngExt, SeedableRng};
         use rand_chacha::ChaCha8Rng;
 
@@ -498,7 +498,7 @@ pub mod scara {
             let model =
                 KinematicModel::new(load_robot(&path, None, None).unwrap(), "scara").unwrap();
             let p = model.params.nominal();
-            let s = Solver::new(&model, &p).unwrap();
+            let s = ScaraSolver::new(&model, &p).unwrap();
             let mut rng = ChaCha8Rng::seed_from_u64(12);
             for _ in 0..20 {
                 let q = vec![
@@ -545,7 +545,7 @@ pub fn inverse_pose_joints(
             .zip(q)
             .all(|(j, v)| j.limits.is_none_or(|[lo, hi]| (lo..=hi).contains(v)))
     };
-    if let Ok(s) = spherical_wrist::Solver::new(model, p) {
+    if let Ok(s) = spherical_wrist::SphericalWristSolver::new(model, p) {
         return s
             .solve(target, q0)
             .into_iter()
@@ -558,7 +558,7 @@ pub fn inverse_pose_joints(
                 )
             });
     }
-    if let Ok(s) = scara::Solver::new(model, p) {
+    if let Ok(s) = scara::ScaraSolver::new(model, p) {
         return s
             .solve(target, q0)
             .into_iter()
@@ -597,7 +597,7 @@ pub fn inverse_pose_joints(
 #[cfg(test)]
 mod pose_tests {
     use super::*;
-    use crate::model::describe::load_robot;
+    use crate::model::robot_toml::load_robot;
 
     /// Closed form for the bundled arms, numerical fallback for the others.
     #[test]
@@ -633,9 +633,11 @@ mod pose_tests {
         )
         .unwrap()
         .replace("point = [1.68, 0.0, 2.055]", "point = [1.68, 0.05, 2.055]");
-        let poly = crate::model::describe::parse_toml(&text, "k.toml").unwrap();
+        let poly = crate::model::robot_toml::parse_toml(&text, "k.toml").unwrap();
         let model = KinematicModel::new(poly, "k.toml").unwrap();
-        assert!(spherical_wrist::Solver::new(&model, &model.params.nominal()).is_err());
+        assert!(
+            spherical_wrist::SphericalWristSolver::new(&model, &model.params.nominal()).is_err()
+        );
         let p = model.params.nominal();
         let q = [0.2, -0.6, 0.4, 0.3, -0.5, 0.1];
         let target = model.chain.flange(&p, &q);

@@ -72,37 +72,3 @@ impl KinematicModel {
         self.points(p, h)[k]
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use crate::identify::problem::{Observation, residuals};
-    use crate::model::KinematicModel;
-    use crate::model::describe::load_robot;
-    use nalgebra::Point3;
-
-    /// The prediction is the identification's residual against a point at
-    /// the origin, to the bit, for the full six-axis model.
-    #[test]
-    fn points_are_the_residual_model() {
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
-        let model = KinematicModel::from_polygon(load_robot(&path, None, None).unwrap());
-        let mut p = model.params.nominal();
-        for (i, v) in p.iter_mut().enumerate() {
-            *v += 1e-4 * ((i as f64) * 0.7).sin();
-        }
-        let h = [0.3, -0.8, 0.6, 0.2, -0.4, 1.1];
-        let x = model.points(&p, &h);
-        let obs = [Observation {
-            q: h.to_vec(),
-            points: vec![Some(Point3::origin()); x.len()],
-            line: 0,
-            approach: Vec::new(),
-        }];
-        let mut r = Vec::new();
-        residuals(&model, &p, &obs, &mut r);
-        for (k, x) in x.iter().enumerate() {
-            assert_eq!([x.x, x.y, x.z], [r[3 * k], r[3 * k + 1], r[3 * k + 2]]);
-        }
-    }
-}

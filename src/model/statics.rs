@@ -233,8 +233,8 @@ impl KinematicModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::describe::parse_toml;
     use crate::model::polygon::{PolyTool, Polygon};
+    use crate::model::robot_toml::parse_toml;
     use crate::test_support::{scara_masses, six_r_masses};
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;

@@ -16,7 +16,7 @@
 //! recomputed.
 
 use crate::error::Result;
-use crate::scenario::{Scenario, Selection};
+use crate::scenario::{PoseSelection, Scenario};
 use std::path::{Path, PathBuf};
 use std::sync::RwLock;
 
@@ -94,7 +94,7 @@ fn binary() -> Option<String> {
 }
 
 /// The key of a selection of `count` poses of `sc`.
-fn key(sc: &Scenario, selection: Selection, count: usize, bin: &str) -> String {
+fn key(sc: &Scenario, selection: PoseSelection, count: usize, bin: &str) -> String {
     crate::scenario::sha256_hex(&[
         FORMAT.as_bytes(),
         env!("CARGO_PKG_VERSION").as_bytes(),
@@ -113,7 +113,7 @@ fn key(sc: &Scenario, selection: Selection, count: usize, bin: &str) -> String {
 /// result, only whether it is recomputed.
 pub fn selection(
     sc: &Scenario,
-    selection: Selection,
+    selection: PoseSelection,
     count: usize,
     pool: usize,
     compute: impl FnOnce() -> Result<Vec<usize>>,

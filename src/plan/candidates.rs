@@ -190,7 +190,7 @@ fn candidate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::describe::load_robot;
+    use crate::model::robot_toml::load_robot;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 

@@ -411,8 +411,8 @@ pub fn select_d_optimal(
 mod tests {
     use super::*;
     use crate::identify::observability::Observability;
-    use crate::model::describe::load_robot;
     use crate::model::params::GroupSet;
+    use crate::model::robot_toml::load_robot;
     use nalgebra::Point3;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;

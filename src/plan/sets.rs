@@ -9,12 +9,12 @@ use crate::identify::hfti::hfti;
 use crate::identify::observability::Observability;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::measure::Capsule;
-use crate::measure::campaign::Campaign;
+use crate::measure::setup::MeasuringSetup;
 use crate::model::configuration::random_configuration;
 use crate::model::params::Group;
 use crate::plan::candidates::{CandidateRules, candidates, collides, link_capsules};
 use crate::plan::select::select_d_optimal;
-use crate::scenario::{Scenario, Selection};
+use crate::scenario::{PoseSelection, Scenario};
 use crate::seeds;
 use nalgebra::Point3;
 
@@ -114,17 +114,17 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
 pub fn select(
     sc: &Scenario,
     pools: &Pools,
-    selection: Selection,
+    selection: PoseSelection,
     count: usize,
 ) -> Result<Vec<usize>> {
     let p = sc.model.params.nominal();
     match selection {
-        Selection::DOptimal => {
+        PoseSelection::DOptimal => {
             crate::plan::cache::selection(sc, selection, count, pools.identification.len(), || {
                 select_d_optimal(&sc.model, &p, &pools.identification, &pools.cols, count)
             })
         }
-        Selection::Random => {
+        PoseSelection::Random => {
             if count > pools.identification.len() {
                 return Err(Error::Identification(format!(
                     "pose selection: {count} poses wanted from {} candidates",
@@ -225,7 +225,7 @@ pub fn plan_from(sc: &Scenario, pools: &Pools) -> Result<(PoseSets, Vec<usize>)>
 
 /// Every station must see some of the robot's points in collision-free poses
 /// (a station that sees nothing is a mistake in the scenario).
-fn check_stations(sc: &Scenario, campaign: &Campaign) -> Result<()> {
+fn check_stations(sc: &Scenario, campaign: &MeasuringSetup) -> Result<()> {
     if campaign.tracker.is_some() {
         return Ok(());
     }

@@ -6,13 +6,15 @@
 //! Every value is checked before any work starts; every error names the
 //! file and the key.
 
-pub mod bench;
-pub mod campaign;
 pub mod check;
+pub mod grid;
+pub mod procedure;
 pub mod schema;
+#[cfg(test)]
+mod truth_tests;
 pub mod world;
 
-pub use bench::{Identify, MAX_CANDIDATES, MAX_POSES, MAX_ROBOTS, Poses, Selection};
+pub use procedure::{Identify, MAX_CANDIDATES, MAX_POSES, MAX_ROBOTS, PoseSelection, Poses};
 
 use crate::calibrate::{CalibrateOptions, Select};
 use crate::cell::CellSpec;
@@ -21,9 +23,9 @@ use crate::identify::gauss_newton::GnOptions;
 use crate::identify::outliers::OutlierMode;
 use crate::identify::significance::Significance;
 use crate::model::KinematicModel;
-use crate::model::describe::{load_robot, toml_error};
 use crate::model::params::GroupSet;
 use crate::model::polygon::Polygon;
+use crate::model::robot_toml::{load_robot, toml_error};
 use check::{bad, non_negative};
 use schema::ScenarioToml;
 use std::path::{Path, PathBuf};
@@ -132,7 +134,7 @@ impl Scenario {
 fn nominal_robot(path: &Path, file: &str, robot: &Path) -> Result<Polygon> {
     // Lexically, so a campaign cell's path resolves before its directory
     // exists.
-    let resolved = campaign::normalise(&path.parent().unwrap_or(Path::new(".")).join(robot));
+    let resolved = grid::normalise(&path.parent().unwrap_or(Path::new(".")).join(robot));
     load_robot(&resolved, None, None).map_err(|e| match e {
         Error::Io { error, .. } => bad(
             file,
@@ -238,8 +240,8 @@ fn bench_parts(sc: &CellScenario, t: &ScenarioToml) -> Result<(Poses, Identify)>
     };
     let i = t.identify.as_ref().ok_or_else(|| missing("identify"))?;
     let p = t.poses.as_ref().ok_or_else(|| missing("poses"))?;
-    let id = bench::identify(&file, i, &t.monte_carlo)?;
-    let poses = bench::poses(&file, p, &id, &sc.model, sc.cell.seed)?;
+    let id = procedure::identify(&file, i, &t.monte_carlo)?;
+    let poses = procedure::poses(&file, p, &id, &sc.model, sc.cell.seed)?;
     Ok((poses, id))
 }
 
@@ -276,7 +278,7 @@ fn bench_scenario(t: ScenarioToml, sc: CellScenario) -> Result<Scenario> {
 /// a `payload_kg` override count, and the file's own path does not): shards
 /// and merges of one scenario must agree on it.
 pub fn content_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> String {
-    let robot = crate::model::describe::to_toml_string_exact(nominal);
+    let robot = crate::model::robot_toml::to_toml_string_exact(nominal);
     sha256_hex(&[text.as_bytes(), robot.as_bytes()])
 }
 
@@ -323,7 +325,7 @@ pub fn design_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> Stri
     } else {
         canon.push_str(text);
     }
-    let robot = crate::model::describe::to_toml_string_exact(nominal);
+    let robot = crate::model::robot_toml::to_toml_string_exact(nominal);
     sha256_hex(&[canon.as_bytes(), robot.as_bytes()])
 }
 
@@ -343,7 +345,7 @@ pub fn sha256_hex(parts: &[&[u8]]) -> String {
 #[cfg(test)]
 mod tests {
     use super::schema::{
-        BaseToml, IdentifyToml, MeasurementToml, MonteCarloToml, PosesToml, ScenarioToml,
+        BaseDegToml, IdentifyToml, MeasurementToml, MonteCarloToml, PosesToml, ScenarioToml,
         SimulationToml, StationToml, TrackerToml, TruthToml, WrongRatio, keys,
     };
     use std::collections::BTreeSet;
@@ -412,7 +414,7 @@ mod tests {
         let text = include_str!("../../README.md");
         for (key, fields) in [
             ("truth.wrong_ratio", keys::of::<WrongRatio>()),
-            ("measurement.base", keys::of::<BaseToml>()),
+            ("measurement.base", keys::of::<BaseDegToml>()),
             ("measurement.stations", keys::of::<StationToml>()),
             ("measurement.tracker", keys::of::<TrackerToml>()),
         ] {

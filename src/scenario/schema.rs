@@ -62,7 +62,7 @@ pub struct StationToml {
 /// The robot base in the measuring frame.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct BaseToml {
+pub struct BaseDegToml {
     pub(crate) xyz: [f64; 3],
     #[serde(default)]
     pub(crate) rpy_deg: [f64; 3],
@@ -88,7 +88,7 @@ pub struct MeasurementToml {
     #[serde(default)]
     pub(crate) setup_error_arcsec: f64,
     pub(crate) link_radius: Option<f64>,
-    pub(crate) base: Option<BaseToml>,
+    pub(crate) base: Option<BaseDegToml>,
     #[serde(default)]
     pub(crate) stations: Vec<StationToml>,
     pub(crate) tracker: Option<TrackerToml>,

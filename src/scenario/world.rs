@@ -4,7 +4,7 @@
 //! file and the key.
 
 use crate::error::Result;
-use crate::measure::campaign::{MeasurementSpec, StationSpec, TrackerSpec};
+use crate::measure::setup::{MeasurementSpec, StationSpec, TrackerSpec};
 use crate::model::polygon::Polygon;
 use crate::model::transform::Frame;
 use crate::scenario::check::{bad, finite, finite3, inside, non_negative, positive};

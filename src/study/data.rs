@@ -8,7 +8,7 @@
 use crate::cell::{Cell, TruePose};
 use crate::error::Result;
 use crate::identify::problem::Observation;
-use crate::measure::campaign::Campaign;
+use crate::measure::setup::MeasuringSetup;
 use crate::plan::sets::Pools;
 use crate::scenario::Scenario;
 use rand::Rng;
@@ -53,7 +53,7 @@ pub fn simulate_robot(
 /// Measures every stored state once (`None` where not settled or not
 /// measured), so subsets share the same measurement noise.
 pub fn measure_all(
-    campaign: &Campaign,
+    campaign: &MeasuringSetup,
     states: &[Option<TruePose>],
     rng: &mut impl Rng,
 ) -> Vec<Option<Observation>> {

@@ -6,11 +6,11 @@ use crate::calibrate::calibrate;
 use crate::error::Result;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::identify::stats::percentile;
-use crate::measure::campaign::Campaign;
+use crate::measure::setup::MeasuringSetup;
 use crate::measure::tracker::LaserTracker;
 use crate::model::params::GroupSet;
 use crate::plan::sets::{Pools, o1, select};
-use crate::scenario::{Scenario, Selection};
+use crate::scenario::{PoseSelection, Scenario};
 use crate::seeds;
 use crate::study::data::{RobotStates, measure_all, subset};
 use rayon::prelude::*;
@@ -72,7 +72,7 @@ pub struct Measured {
 pub fn measure_robot(
     sc: &Scenario,
     states: &RobotStates,
-    campaign: &Campaign,
+    campaign: &MeasuringSetup,
     purpose: &str,
 ) -> Measured {
     let mut rng = seeds::rng(sc.cell.seed, states.index, purpose);
@@ -145,7 +145,7 @@ pub fn pose_counts(sc: &Scenario, pools: &Pools) -> Vec<usize> {
 /// The pose-count sweep with the final (compensation) code.
 pub fn pose_sweep(sc: &Scenario, pools: &Pools, measured: &[Measured]) -> Result<Vec<PosePoint>> {
     let mut out = Vec::new();
-    for sel in [Selection::DOptimal, Selection::Random] {
+    for sel in [PoseSelection::DOptimal, PoseSelection::Random] {
         for n in pose_counts(sc, pools) {
             let idx = select(sc, pools, sel, n)?;
             out.push(PosePoint {

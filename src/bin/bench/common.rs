@@ -2,8 +2,8 @@
 
 use crate::calibrate::CalibrateArgs;
 use anyhow::{Context, Result, bail};
-use calbench::model::describe::load_robot;
 use calbench::model::polygon::PolyTool;
+use calbench::model::robot_toml::load_robot;
 use std::path::PathBuf;
 
 /// Worker threads: `--threads` capped at the machine's cores (more only

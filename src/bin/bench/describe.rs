@@ -4,7 +4,7 @@ use crate::common::RobotArgs;
 use anyhow::Result;
 use calbench::io::output_set::{check_writable, write_file};
 use calbench::model::KinematicModel;
-use calbench::model::describe::to_toml_string;
+use calbench::model::robot_toml::to_toml_string;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

@@ -6,8 +6,8 @@
 use crate::merge::MergeArgs;
 use crate::run_summary::report_problems;
 use anyhow::{Context, Result};
-use calbench::bench::merge_group::{Group, group as group_of};
-use calbench::bench::{campaign as campaign_table, merge, run};
+use calbench::bench::merge_group::{ShardGroup, group as group_of};
+use calbench::bench::{grid_table as campaign_table, merge, run};
 use calbench::io::output_set::{check_writable, commit};
 use std::path::PathBuf;
 
@@ -22,7 +22,7 @@ struct Merged {
 /// Merges the shard roots `a.dirs` member by member, and rebuilds a
 /// campaign's table.
 pub(crate) fn group(a: &MergeArgs) -> Result<()> {
-    let g: Group = group_of(&a.dirs)?;
+    let g: ShardGroup = group_of(&a.dirs)?;
     let campaign = shards_campaign(&g)?;
     let out = match (&a.out, &campaign) {
         (Some(o), _) => o.clone(),
@@ -114,7 +114,7 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
 /// shards were given it, if that still resolves to the same file from here
 /// (the tables then name the base scenario as the single-process run does),
 /// else the absolute path.
-fn shards_campaign(g: &Group) -> Result<Option<calbench::scenario::campaign::Campaign>> {
+fn shards_campaign(g: &ShardGroup) -> Result<Option<calbench::scenario::grid::Grid>> {
     Ok(match &g.campaign {
         Some(c) => {
             let given = std::path::Path::new(&c.campaign_file);
@@ -125,7 +125,7 @@ fn shards_campaign(g: &Group) -> Result<Option<calbench::scenario::campaign::Cam
             } else {
                 std::path::Path::new(&c.campaign_path)
             };
-            let mut camp = calbench::scenario::campaign::load(path)
+            let mut camp = calbench::scenario::grid::load(path)
                 .with_context(|| "the shards' campaign".to_string())?;
             camp.file = PathBuf::from(&c.campaign_file);
             Some(camp)

@@ -60,8 +60,8 @@ pub(crate) struct RunArgs {
 /// A campaign of a `bench run`, with the cells it expanded to (their jobs
 /// are `jobs[first..first + cells.len()]`).
 pub(crate) struct CampaignRun {
-    pub(crate) campaign: calbench::scenario::campaign::Campaign,
-    pub(crate) cells: Vec<calbench::scenario::campaign::Cell>,
+    pub(crate) campaign: calbench::scenario::grid::Grid,
+    pub(crate) cells: Vec<calbench::scenario::grid::GridCell>,
     pub(crate) out: PathBuf,
     pub(crate) first: usize,
 }
@@ -70,7 +70,7 @@ pub(crate) struct CampaignRun {
 /// every campaign, each with its output directory.
 pub(crate) fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, Vec<CampaignRun>)> {
     use calbench::bench::jobs::Job;
-    use calbench::scenario::campaign;
+    use calbench::scenario::grid;
     let several = a.scenarios.len() > 1;
     let mut jobs: Vec<Job> = Vec::new();
     let mut campaigns = Vec::new();
@@ -106,8 +106,8 @@ pub(crate) fn run_jobs(a: &RunArgs) -> Result<(Vec<calbench::bench::jobs::Job>, 
     };
     for path in &a.scenarios {
         let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
-        if campaign::is_campaign(&text) {
-            let c = campaign::load(path)?;
+        if grid::is_campaign(&text) {
+            let c = grid::load(path)?;
             let out = out_dir(&c.name);
             let cells = c.expand(&out)?;
             let first = jobs.len();
@@ -254,8 +254,8 @@ pub(crate) fn run_bench(a: &RunArgs) -> Result<()> {
                 Done::Shard(_) => None,
             })
             .collect();
-        let files = calbench::bench::campaign::render(&c.campaign, &cells)?;
-        commit(&c.out, &files, &calbench::bench::campaign::OUTPUTS)?;
+        let files = calbench::bench::grid_table::render(&c.campaign, &cells)?;
+        commit(&c.out, &files, &calbench::bench::grid_table::OUTPUTS)?;
         out!(
             "campaign {}: {} cells; wrote {}",
             c.campaign.name,

@@ -10,7 +10,7 @@ use calbench::io::measurements::{Units, check_limits, read_csv};
 use calbench::io::output_set::{check_writable, commit};
 use calbench::io::verify_report::{VERIFY_OUTPUTS, render_verification};
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
+use calbench::model::robot_toml::load_robot;
 use calbench::verify::verify;
 use std::path::PathBuf;
 

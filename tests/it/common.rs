@@ -1,7 +1,11 @@
 //! Shared helpers of the integration tests.
-#![allow(dead_code)]
 
 use std::path::PathBuf;
+
+/// The repository root (the crate's manifest directory).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
 
 /// `../shared/data/<name>` beside the crate, or `None` (with a message) if
 /// absent. Under `CI=true` an absent dataset is a failure, not a skip.

@@ -8,7 +8,7 @@
 use crate::bench::table::Summary;
 use crate::error::{Error, Result};
 use crate::io::table::Table;
-use crate::scenario::campaign::{Campaign, Cell};
+use crate::scenario::grid::{Grid, GridCell};
 use plotters::prelude::*;
 
 /// Every file a campaign writes into its directory (besides the cells').
@@ -32,7 +32,7 @@ fn final_row(s: &Summary) -> Option<&crate::bench::table::Row> {
 }
 
 /// The campaign table (one row per cell).
-fn table(c: &Campaign, cells: &[(Cell, Summary)]) -> Table {
+fn table(c: &Grid, cells: &[(GridCell, Summary)]) -> Table {
     let mut head: Vec<String> = vec!["cell".into()];
     head.extend(c.grid.iter().map(|(k, _)| k.clone()));
     head.extend(
@@ -76,7 +76,7 @@ fn table(c: &Campaign, cells: &[(Cell, Summary)]) -> Table {
 }
 
 /// `campaign.md`, `campaign.csv`, `campaign.svg`.
-pub fn render(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<Vec<(String, String)>> {
+pub fn render(c: &Grid, cells: &[(GridCell, Summary)]) -> Result<Vec<(String, String)>> {
     let t = table(c, cells);
     let mut md = format!(
         "# Campaign {} — {} cells\n\n`bench run {}`: base scenario `{}`, grid {}. Per cell the final code's mean verification error over every robot's points, its standard error over the robots (± SE) and bootstrap 95 % interval; the cells' own tables are in their directories, with the scenario that reproduces each alone (`scenario.toml`). Cells with the same seed share their true robots (common random numbers), so the difference between two such cells is known far better than either cell's SE suggests.\n\n",
@@ -104,7 +104,7 @@ pub fn render(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<Vec<(String, St
 /// The plotted lines: cells sharing the values of keys 1.. (cells are in
 /// grid order, the first key slowest, so line `k` holds cells k, k + m, …),
 /// named by the keys that take more than one value.
-fn series(c: &Campaign, cells: &[(Cell, Summary)], m: usize) -> Vec<(String, Vec<Point>)> {
+fn series(c: &Grid, cells: &[(GridCell, Summary)], m: usize) -> Vec<(String, Vec<Point>)> {
     let nx = c.grid[0].1.len();
     (0..m)
         .map(|k| {
@@ -134,7 +134,7 @@ type Point = (usize, f64, [f64; 2]);
 
 /// The final mean against the first grid key, one line per combination of
 /// the other keys, with the bootstrap 95 % intervals as bars.
-fn svg(c: &Campaign, cells: &[(Cell, Summary)]) -> Result<String> {
+fn svg(c: &Grid, cells: &[(GridCell, Summary)]) -> Result<String> {
     let (key0, xs) = &c.grid[0];
     let nx = xs.len();
     let m = cells.len() / nx.max(1);

@@ -23,19 +23,19 @@ pub const DEFAULT_PLANS: usize = 1;
 
 /// How identification poses are chosen from the candidates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Selection {
+pub enum PoseSelection {
     /// Greedy + exchange maximising `det(J_sᵀ J_s)` (docs/DESIGN.md §3).
     DOptimal,
     /// The first candidates drawn.
     Random,
 }
 
-impl Selection {
+impl PoseSelection {
     /// The scenario-file name.
     pub fn name(self) -> &'static str {
         match self {
-            Selection::DOptimal => "d-optimal",
-            Selection::Random => "random",
+            PoseSelection::DOptimal => "d-optimal",
+            PoseSelection::Random => "random",
         }
     }
 }
@@ -47,8 +47,8 @@ pub struct Poses {
     pub identification: usize,
     /// Verification poses per robot.
     pub verification: usize,
-    /// Selection method.
-    pub selection: Selection,
+    /// Pose selection method.
+    pub selection: PoseSelection,
     /// Random configurations drawn for each candidate pool.
     pub candidates: usize,
     /// Floor height in the robot frame (m).
@@ -230,8 +230,8 @@ pub fn poses(
         "poses",
     )?;
     let selection = match p.selection.as_deref().unwrap_or("d-optimal") {
-        "d-optimal" => Selection::DOptimal,
-        "random" => Selection::Random,
+        "d-optimal" => PoseSelection::DOptimal,
+        "random" => PoseSelection::Random,
         other => {
             return Err(bad(
                 file,

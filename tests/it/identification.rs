@@ -2,13 +2,13 @@
 //! itself: exact recovery without noise, statistically consistent standard
 //! deviations with noise, and rank deficiency reported by name.
 
-mod common;
+use crate::common;
 
 use calbench::calibrate::{CalibrateOptions, calibrate};
 use calbench::identify::problem::Observation;
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
 use calbench::model::params::Quantity;
+use calbench::model::robot_toml::load_robot;
 use calbench::model::transform::Frame;
 use nalgebra::Point3;
 use rand::{RngExt, SeedableRng};

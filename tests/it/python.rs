@@ -5,12 +5,9 @@
 //! `venv` module or the package index is missing; under `CI=true` those fail
 //! instead.
 
+use crate::common::root;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// Skips (or, under CI, fails) with `why`.
 fn unavailable(why: &str) {

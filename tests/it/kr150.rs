@@ -6,13 +6,13 @@
 //! parameters found unidentifiable stay at the same values), which gives the
 //! true value of every identified parameter in calbench's parameterisation.
 
-mod common;
+use crate::common;
 
 use calbench::calibrate::{CalibrateOptions, calibrate};
 use calbench::identify::problem::{Observation, error_norms};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
+use calbench::model::robot_toml::load_robot;
 use calbench::model::transform::{Axis, Elementary, Frame};
 use nalgebra::Point3;
 use serde_json::Value;

@@ -4,7 +4,7 @@
 //! project's chain code), on kr150 (known truth) and TIAGo (56 links, meshes,
 //! fixed joints along the chain).
 
-mod common;
+use crate::common;
 
 use calbench::calibrate::{CalibrateOptions, calibrate};
 use calbench::identify::approach::ApproachMode;
@@ -12,8 +12,8 @@ use calbench::identify::problem::{CalibrationProblem, Observation};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::io::report::{UrdfSource, render};
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
 use calbench::model::params::{Group, Quantity};
+use calbench::model::robot_toml::load_robot;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::Path;

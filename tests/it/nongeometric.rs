@@ -3,14 +3,14 @@
 //! with realistic magnitudes and measurement noise; identifiability across
 //! groups.
 
-mod common;
+use crate::common;
 
 use calbench::calibrate::{CalibrateOptions, Calibration, calibrate};
 use calbench::identify::problem::{CalibrationProblem, Observation, error_norms};
 use calbench::model::KinematicModel;
-use calbench::model::describe::load_robot;
 use calbench::model::params::{Group, GroupSet};
 use calbench::model::polygon::JointKind;
+use calbench::model::robot_toml::load_robot;
 use calbench::model::transform::Frame;
 use nalgebra::Point3;
 use rand::{RngExt, SeedableRng};

@@ -4,13 +4,10 @@
 //! side in campaign.md / .csv / .svg; bad campaigns are one-line errors
 //! before any work.
 
-mod common;
+use crate::common;
+use crate::common::root;
 use common::{assert_same_outputs as same, bench, run_ok as run, s};
 use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// The SCARA scenario with another seed (same name), robot path absolute.
 fn other_scara(dir: &Path) -> PathBuf {

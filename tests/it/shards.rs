@@ -4,7 +4,7 @@
 //! threads and shard bookkeeping aside); shards that are not one whole run
 //! are refused naming the robots and shards.
 
-mod common;
+use crate::common;
 use common::{assert_same_outputs, bench, kill_after_robots, run_ok as run, s};
 use std::path::{Path, PathBuf};
 

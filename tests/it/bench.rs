@@ -3,14 +3,11 @@
 //! file, and a reduced Monte-Carlo of both bundled scenarios reproduces the
 //! paper's accuracy ratios within the bands of docs/DESIGN.md §10.
 
-mod common;
+use crate::common;
+use crate::common::root;
 
 use common::bench;
-use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+use std::path::Path;
 
 /// The bundled scenario `name` with its robot path made absolute and the
 /// `(from, to)` line edits applied, written into `dir`.

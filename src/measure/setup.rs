@@ -104,7 +104,7 @@ pub fn theodolites_set_up(
 }
 
 /// One measuring campaign of one robot.
-pub struct Campaign {
+pub struct MeasuringSetup {
     /// The theodolites (no stations with a tracker).
     pub system: TheodoliteSystem,
     /// The laser tracker, if the scenario measures with one.
@@ -115,14 +115,14 @@ pub struct Campaign {
     pub radii: Vec<f64>,
 }
 
-impl Campaign {
+impl MeasuringSetup {
     /// The campaign of robot `robot` of a run with seed `seed`; `radii` are
     /// the links' capsule radii (`body.radius`, else the scenario's).
-    pub fn new(m: &MeasurementSpec, seed: u64, robot: u64, radii: Vec<f64>) -> Campaign {
-        Campaign::for_session(m, seed, robot, radii, 1)
+    pub fn new(m: &MeasurementSpec, seed: u64, robot: u64, radii: Vec<f64>) -> MeasuringSetup {
+        MeasuringSetup::for_session(m, seed, robot, radii, 1)
     }
 
-    /// [`Campaign::new`] for measuring session `session` (1-based; the
+    /// [`MeasuringSetup::new`] for measuring session `session` (1-based; the
     /// instrument set up anew for every session).
     pub fn for_session(
         m: &MeasurementSpec,
@@ -130,8 +130,8 @@ impl Campaign {
         robot: u64,
         radii: Vec<f64>,
         session: u32,
-    ) -> Campaign {
-        Campaign {
+    ) -> MeasuringSetup {
+        MeasuringSetup {
             system: theodolites_set_up(m, seed, robot, session),
             tracker: m.tracker.as_ref().map(|t| LaserTracker {
                 position: t.position,

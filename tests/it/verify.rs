@@ -1,7 +1,7 @@
 //! `bench verify`: a calibrated robot checked on other data with the base
 //! frame and points re-registered, and the drift test of the joint offsets.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

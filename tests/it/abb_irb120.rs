@@ -2,7 +2,7 @@
 //! tracker): identify on poses 0–199 with all three reflectors, verify on
 //! 200–999, through the `bench calibrate` command line.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -37,7 +37,7 @@ use std::path::Path;
 /// The robot base frame in the measuring frame.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct BaseToml {
+pub struct BaseFrameToml {
     /// Translation (m).
     pub xyz: [f64; 3],
     /// Roll, pitch, yaw (rad), `R = Rz(yaw) Ry(pitch) Rx(roll)`.
@@ -159,7 +159,7 @@ pub struct RobotToml {
     pub root_link: Option<String>,
     /// Base frame in the measuring frame.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub base: Option<BaseToml>,
+    pub base: Option<BaseFrameToml>,
     /// Gravity in the robot frame (m/s²), default `[0, 0, -9.80665]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity: Option<[f64; 3]>,
@@ -372,7 +372,7 @@ impl RobotToml {
             name: p.name.clone(),
             parallel_threshold_deg: Some(p.parallel_threshold.to_degrees()),
             root_link: p.links.first().cloned(),
-            base: Some(BaseToml {
+            base: Some(BaseFrameToml {
                 xyz: g(p.base.origin.coords.into()),
                 rpy: g(p.base.rpy()),
             }),

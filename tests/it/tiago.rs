@@ -2,7 +2,7 @@
 //! URDF with a prismatic torso and 7 revolute joints, 4 markers): identify on
 //! the training file, verify on the validation file.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! calibrates through `bench calibrate`; the same seed gives the same bits
 //! for any thread count.
 
-mod common;
+use crate::common;
 
 use calbench::cell::Cell;
 use calbench::cell::dataset::simulate;

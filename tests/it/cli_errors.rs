@@ -1,7 +1,7 @@
 //! Bad input to `bench calibrate`: a one-line error naming the file and the
 //! line/column or key, a non-zero exit code, no panic, no partial output.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! robot's stick-slip joint 2 and nothing else, and nothing without the
 //! stick-slip; the CLI writes the documented outputs.
 
-mod common;
+use crate::common;
 
 use calbench::plan::sets::plan;
 use calbench::scenario;

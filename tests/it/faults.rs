@@ -3,13 +3,10 @@
 //! set intact and no temporary file; a directory where an output file was
 //! is replaced with the rest of the set.
 
-mod common;
+use crate::common;
+use crate::common::root;
 
 use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 /// A tmpfs of `kb` KiB mounted at `dir`, unmounted on drop.
 struct Tmpfs(PathBuf);

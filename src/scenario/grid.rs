@@ -26,7 +26,7 @@ pub const MAX_CELLS: usize = 10_000;
 
 /// A read campaign.
 #[derive(Debug, Clone)]
-pub struct Campaign {
+pub struct Grid {
     /// Name (`name`, else the file stem): `results/<name>/`.
     pub name: String,
     /// The campaign file.
@@ -39,7 +39,7 @@ pub struct Campaign {
 
 /// One cell of a campaign.
 #[derive(Debug, Clone)]
-pub struct Cell {
+pub struct GridCell {
     /// Name: `c<k>_<key>-<value>_…` (the last segment of each key that
     /// takes more than one value).
     pub name: String,
@@ -61,11 +61,11 @@ fn desc(file: &str, m: impl Into<String>) -> Error {
 }
 
 /// Reads a campaign file.
-pub fn load(path: &Path) -> Result<Campaign> {
+pub fn load(path: &Path) -> Result<Grid> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
-    let t: toml::Table =
-        toml::from_str(&text).map_err(|e| crate::model::describe::toml_error(&text, &file, &e))?;
+    let t: toml::Table = toml::from_str(&text)
+        .map_err(|e| crate::model::robot_toml::toml_error(&text, &file, &e))?;
     for k in t.keys() {
         if !["name", "base", "grid"].contains(&k.as_str()) {
             return Err(bad(
@@ -137,7 +137,7 @@ pub fn load(path: &Path) -> Result<Campaign> {
             format!("expands to {cells} cells, more than {MAX_CELLS}"),
         ));
     }
-    Ok(Campaign {
+    Ok(Grid {
         name,
         file: path.to_path_buf(),
         base,
@@ -244,14 +244,14 @@ fn relative(target: &Path, from: &Path) -> PathBuf {
     out
 }
 
-impl Campaign {
+impl Grid {
     /// The cells of the campaign, whose results go to `out/<cell name>/`.
-    pub fn expand(&self, out: &Path) -> Result<Vec<Cell>> {
+    pub fn expand(&self, out: &Path) -> Result<Vec<GridCell>> {
         let file = self.file.display().to_string();
         let bfile = self.base.display().to_string();
         let text = std::fs::read_to_string(&self.base).map_err(|e| Error::io(&bfile, e))?;
         let base: toml::Table = toml::from_str(&text)
-            .map_err(|e| crate::model::describe::toml_error(&text, &bfile, &e))?;
+            .map_err(|e| crate::model::robot_toml::toml_error(&text, &bfile, &e))?;
         let robot = match base.get("robot") {
             Some(toml::Value::String(r)) => {
                 let p = self.base.parent().unwrap_or(Path::new(".")).join(r);
@@ -329,7 +329,7 @@ impl Campaign {
                     format!("cell {name}: cannot write its scenario: {e}"),
                 )
             })?;
-            cells.push(Cell {
+            cells.push(GridCell {
                 name,
                 values,
                 text: header + &body,

@@ -3,7 +3,7 @@
 //! the same outputs; a damaged entry is reported and recomputed; the
 //! opt-out flag leaves no entry; without the cache the outputs are the same.
 
-mod common;
+use crate::common;
 use common::{assert_same_outputs, s};
 use std::path::Path;
 

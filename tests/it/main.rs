@@ -1,0 +1,22 @@
+//! The integration tests: one test binary, a module per theme, the shared
+//! helpers and fixtures in `common`.
+
+mod abb_irb120;
+mod bench;
+mod campaign;
+mod cli_errors;
+mod common;
+mod faults;
+mod identification;
+mod kr150;
+mod layers;
+mod nongeometric;
+mod plan_cache;
+mod python;
+mod shards;
+mod simulate;
+mod slurm;
+mod study;
+mod tiago;
+mod urdf_patch;
+mod verify;
