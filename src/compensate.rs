@@ -31,9 +31,10 @@ pub fn controller_motors(
 ) -> Result<Vec<f64>> {
     let q0 = nominal.0.nominal_joint_values(h0);
     let q = inverse_pose_joints(nominal.0, nominal.1, program, &q0)?;
-    nominal.0.nominal_motor_values(&q).ok_or_else(|| {
-        Error::Simulation("compensation: the nominal gear matrix is singular".into())
-    })
+    nominal
+        .0
+        .nominal_motor_values(&q)
+        .ok_or_else(|| Error::Compensation("the nominal gear matrix is singular".into()))
 }
 
 /// Compensates `target` of point `k`: `nominal` with `p_nom` is the

@@ -58,6 +58,20 @@ pub enum Error {
     /// The simulated robot diverged or did not settle.
     #[error("simulation: {0}")]
     Simulation(String),
+    /// The model cannot do what was asked of it: an inverse kinematics
+    /// without a solution, a closed form that does not apply, a singular
+    /// gear matrix (the message says which).
+    #[error("model: {0}")]
+    Model(String),
+    /// Off-line compensation failed.
+    #[error("compensation: {0}")]
+    Compensation(String),
+    /// An output (JSON, SVG) could not be rendered.
+    #[error("output: {0}")]
+    Output(String),
+    /// The worker threads could not be started.
+    #[error("thread pool: {0}")]
+    Threads(String),
     /// A numerical kernel failed (e.g. an SVD did not converge).
     #[error("numerics: {0}")]
     Numerics(String),
@@ -111,6 +125,10 @@ impl Error {
                 message: format!("{what}: {message}"),
             },
             Error::Simulation(m) => Error::Simulation(format!("{what}: {m}")),
+            Error::Model(m) => Error::Model(format!("{what}: {m}")),
+            Error::Compensation(m) => Error::Compensation(format!("{what}: {m}")),
+            Error::Output(m) => Error::Output(format!("{what}: {m}")),
+            Error::Threads(m) => Error::Threads(format!("{what}: {m}")),
             Error::Numerics(m) => Error::Numerics(format!("{what}: {m}")),
         }
     }

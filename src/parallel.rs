@@ -8,5 +8,5 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| Error::Simulation(format!("thread pool: {e}")))
+        .map_err(|e| Error::Threads(e.to_string()))
 }

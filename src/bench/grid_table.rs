@@ -151,7 +151,7 @@ fn svg(c: &Grid, cells: &[(GridCell, Summary)]) -> Result<String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (800, 480)).into_drawing_area();
-        let err = |e: String| Error::Numerics(format!("campaign SVG: {e}"));
+        let err = |e: String| Error::Output(format!("campaign SVG: {e}"));
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
         let labels: Vec<String> = xs.iter().map(value).collect();
         let mut chart = ChartBuilder::on(&root)

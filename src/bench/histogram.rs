@@ -65,7 +65,7 @@ pub fn svg(title: &str, values: &[f64], width: f64) -> Result<String> {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (800, 480)).into_drawing_area();
-        let err = |e: String| Error::Numerics(format!("histogram SVG: {e}"));
+        let err = |e: String| Error::Output(format!("histogram SVG: {e}"));
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 18))

@@ -197,7 +197,7 @@ pub fn write_shard(
 
 /// One robot as one JSON line.
 pub fn line(r: &RobotResult) -> Result<String> {
-    serde_json::to_string(r).map_err(|e| Error::Numerics(format!("robot {}: JSON: {e}", r.index)))
+    serde_json::to_string(r).map_err(|e| Error::Output(format!("robot {}: JSON: {e}", r.index)))
 }
 
 /// Reads a shard directory: its manifest and raw rows (checked against the

@@ -45,9 +45,9 @@ pub fn simulate_session(
     verif: usize,
     session: u32,
 ) -> Result<Dataset> {
-    let total = poses.checked_add(verif).ok_or_else(|| {
-        Error::Simulation(format!("{poses} + {verif} poses overflow the pose count"))
-    })?;
+    let total = poses
+        .checked_add(verif)
+        .ok_or_else(|| Error::Option(format!("{poses} + {verif} poses overflow the pose count")))?;
     let mut cell = Cell::for_session(spec, robot, session)?;
     let purpose = if session <= 1 {
         "poses".to_string()
@@ -64,7 +64,7 @@ pub fn simulate_session(
         let q = random_configuration(spec.nominal.joints.iter().map(|j| j.limits), &mut rng);
         let h = model
             .nominal_motor_values(&q)
-            .ok_or_else(|| Error::Simulation("the nominal gear matrix is singular".into()))?;
+            .ok_or_else(|| Error::Model("the nominal gear matrix is singular".into()))?;
         match cell.measure(&h, p + 1) {
             Ok(Some(o)) if p < poses => out.identification.push(o),
             Ok(Some(o)) => out.verification.push(o),

@@ -7,5 +7,5 @@ use serde::Serialize;
 pub fn json<T: Serialize>(v: &T) -> Result<String> {
     serde_json::to_string_pretty(v)
         .map(|s| s + "\n")
-        .map_err(|e| Error::Numerics(format!("JSON: {e}")))
+        .map_err(|e| Error::Output(format!("JSON: {e}")))
 }

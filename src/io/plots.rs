@@ -5,7 +5,7 @@ use crate::error::{Error, Result};
 use plotters::prelude::*;
 
 fn err(e: impl std::fmt::Display) -> Error {
-    Error::Numerics(format!("SVG: {e}"))
+    Error::Output(format!("SVG: {e}"))
 }
 
 /// One line of a plot: a label and its `(x, y)` points.

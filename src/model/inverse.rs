@@ -86,9 +86,7 @@ fn levenberg_marquardt(
             let a = j.transpose() * &j + DMatrix::identity(n, n) * (lambda + mu);
             let g = j.transpose() * &e + &reg * mu;
             let Some(step) = a.lu().solve(&(-g)) else {
-                return Err(Error::Simulation(
-                    "inverse kinematics: singular system".into(),
-                ));
+                return Err(Error::Model("inverse kinematics: singular system".into()));
             };
             let trial: Vec<f64> = x.iter().zip(step.iter()).map(|(a, b)| a + b).collect();
             let et = err(&trial);
@@ -100,7 +98,7 @@ fn levenberg_marquardt(
             }
             lambda *= 10.0;
             if lambda > 1e8 {
-                return Err(Error::Simulation(format!(
+                return Err(Error::Model(format!(
                     "inverse kinematics did not converge: {:.3e} from the target",
                     e.norm()
                 )));
@@ -110,7 +108,7 @@ fn levenberg_marquardt(
     if e.norm() < opts.tolerance {
         return Ok(x);
     }
-    Err(Error::Simulation(format!(
+    Err(Error::Model(format!(
         "inverse kinematics: {} iterations, still {:.3e} from the target",
         opts.max_iterations,
         e.norm()
@@ -123,7 +121,7 @@ fn check_limits(model: &KinematicModel, h: Vec<f64>) -> Result<Vec<f64>> {
         if let Some([lo, hi]) = j.limits
             && !(lo..=hi).contains(v)
         {
-            return Err(Error::Simulation(format!(
+            return Err(Error::Model(format!(
                 "inverse kinematics: joint '{}' at {v:.6} outside its limits [{lo}, {hi}]",
                 j.name
             )));
@@ -249,9 +247,7 @@ pub mod spherical_wrist {
         pub fn new(model: &KinematicModel, p: &[f64]) -> Result<SphericalWristSolver> {
             let c = &model.chain;
             if c.dof() != 6 || c.joints.iter().any(|j| j.kind != JointKind::Revolute) {
-                return Err(Error::Simulation(
-                    "closed-form IK: a 6R arm is needed".into(),
-                ));
+                return Err(Error::Model("closed-form IK: a 6R arm is needed".into()));
             }
             let mut pf = PoseFrames::default();
             c.frames_into(p, &[0.0; 6], &mut pf);
@@ -264,7 +260,7 @@ pub mod spherical_wrist {
             let (b, d, e) = (z[3].dot(&z[4]), z[3].dot(&w0), z[4].dot(&w0));
             let den = 1.0 - b * b;
             if den < 1e-12 {
-                return Err(Error::Simulation(
+                return Err(Error::Model(
                     "closed-form IK: wrist axes 4 and 5 are parallel".into(),
                 ));
             }
@@ -282,7 +278,7 @@ pub mod spherical_wrist {
                 && on(4)
                 && on(5))
             {
-                return Err(Error::Simulation(
+                return Err(Error::Model(
                     "closed-form IK: not a spherical-wrist arm (axes 2 ∥ 3 ⟂ 1, axes 4, 5, 6 meeting, 4 ⟂ 5 ⟂ 6)".into(),
                 ));
             }
@@ -423,7 +419,7 @@ pub mod scara {
                     JointKind::Revolute,
                 ]
             {
-                return Err(Error::Simulation(
+                return Err(Error::Model(
                     "closed-form IK: a RRPR SCARA is needed".into(),
                 ));
             }
@@ -432,7 +428,7 @@ pub mod scara {
             let z: [Vector3<f64>; 4] = std::array::from_fn(|i| pf.joint_frames[i].axis(Axis::Z));
             let o: [Point3<f64>; 4] = std::array::from_fn(|i| pf.joint_frames[i].origin);
             if z.iter().any(|a| 1.0 - a.dot(&z[0]).abs() > 1e-9) {
-                return Err(Error::Simulation(
+                return Err(Error::Model(
                     "closed-form IK: the SCARA's axes are not parallel".into(),
                 ));
             }
@@ -552,7 +548,7 @@ pub fn inverse_pose_joints(
             .map(|q| q.to_vec())
             .find(|q| within(q))
             .ok_or_else(|| {
-                Error::Simulation(
+                Error::Model(
                     "inverse kinematics: the pose is out of reach or outside the joint limits"
                         .into(),
                 )
@@ -565,7 +561,7 @@ pub fn inverse_pose_joints(
             .map(|q| q.to_vec())
             .find(|q| within(q))
             .ok_or_else(|| {
-                Error::Simulation(
+                Error::Model(
                     "inverse kinematics: the pose is out of reach or outside the joint limits"
                         .into(),
                 )
@@ -588,7 +584,7 @@ pub fn inverse_pose_joints(
     if within(&q) {
         Ok(q)
     } else {
-        Err(Error::Simulation(
+        Err(Error::Model(
             "inverse kinematics: the solution is outside the joint limits".into(),
         ))
     }
@@ -598,6 +594,23 @@ pub fn inverse_pose_joints(
 mod pose_tests {
     use super::*;
     use crate::model::robot_toml::load_robot;
+
+    /// A pose out of reach is the model's error, labelled so (not
+    /// "simulation", which is the true robot's).
+    #[test]
+    fn an_unreachable_pose_is_a_model_error() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/robots/six_axis.toml");
+        let model = KinematicModel::new(load_robot(&path, None, None).unwrap(), "six").unwrap();
+        let p = model.params.nominal();
+        let q = vec![0.2; 6];
+        let mut target = model.chain.flange(&p, &q);
+        target.origin.x += 100.0;
+        let e = inverse_pose_joints(&model, &p, &target, &q).unwrap_err();
+        assert!(matches!(e, crate::error::Error::Model(_)), "{e:?}");
+        let m = e.to_string();
+        assert!(m.starts_with("model: inverse kinematics"), "{m}");
+    }
 
     /// Closed form for the bundled arms, numerical fallback for the others.
     #[test]
