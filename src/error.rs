@@ -75,6 +75,16 @@ pub enum Error {
     /// A numerical kernel failed (e.g. an SVD did not converge).
     #[error("numerics: {0}")]
     Numerics(String),
+    /// An error of one part of a larger input (a campaign's cell): `what:
+    /// the error`.
+    #[error("{what}: {inner}")]
+    Within {
+        /// The part (e.g. `campaign F cell c0`).
+        what: String,
+        /// The part's error (printed in this one's message, not as a
+        /// separate cause, so it is printed once).
+        inner: Box<Error>,
+    },
 }
 
 /// Result alias for calbench.
@@ -130,6 +140,27 @@ impl Error {
             Error::Output(m) => Error::Output(format!("{what}: {m}")),
             Error::Threads(m) => Error::Threads(format!("{what}: {m}")),
             Error::Numerics(m) => Error::Numerics(format!("{what}: {m}")),
+            Error::Within { what: w, inner } => Error::Within {
+                what: format!("{what}: {w}"),
+                inner,
+            },
+        }
+    }
+
+    /// `e` as the error of part `what` of a larger input.
+    pub fn within(what: impl Into<String>, e: Error) -> Self {
+        Error::Within {
+            what: what.into(),
+            inner: Box::new(e),
+        }
+    }
+
+    /// The innermost error (through [`Error::Within`]): what kind of error
+    /// it is.
+    pub fn innermost(&self) -> &Error {
+        match self {
+            Error::Within { inner, .. } => inner.innermost(),
+            e => e,
         }
     }
 

@@ -27,7 +27,7 @@ create_exception!(
 /// `io`, `calibration` (the identification refused), `error` (the rest).
 fn py_err(e: calbench::Error) -> PyErr {
     use calbench::Error as E;
-    let kind = match &e {
+    let kind = match e.innermost() {
         E::Description { .. } | E::Data { .. } | E::Option(_) | E::Input(_) => "input",
         E::Io { error, .. } if error.kind() == std::io::ErrorKind::NotFound => "missing_file",
         E::Io { .. } => "io",

@@ -31,11 +31,13 @@ use crate::model::urdf::to_urdf_string;
 use nalgebra::Point3;
 use std::path::Path;
 
+pub mod run;
 pub mod settings;
 pub mod simulate;
 
 pub use crate::calibrate::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
+pub use run::{RunOutcome, RunSettings, run};
 pub use settings::{CalibrateSettings, Naming};
 pub use simulate::{Simulation, simulate};
 

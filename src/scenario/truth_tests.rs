@@ -65,7 +65,7 @@ fn compliant_links_have_no_memory() {
 /// joints, backlash, compliant links, eccentricity, true gear) right after
 /// a move at dt = 10 ms lands within 1e-8 m of time stepping at
 /// dt = 0.25 ms settled below 1e-11 rad/s (measured: ≤ 2e-12 m over 40
-/// poses, `examples/settle_check --no-friction --static 1e9 --ref-dt 0.00025`);
+/// poses, `benches/programs/settle_check --no-friction --static 1e9 --ref-dt 0.00025`);
 /// with stick-slip, the static settle right after the move gives the same
 /// at both steps wherever the friction joint ends the move clearly
 /// sliding (on the bench's planned poses 286 of 301 to the bit; the rest

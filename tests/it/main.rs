@@ -5,6 +5,7 @@ mod abb_irb120;
 mod bench;
 mod campaign;
 mod cli_errors;
+mod examples;
 mod common;
 mod faults;
 mod identification;

@@ -6,29 +6,9 @@ use calbench::model::polygon::PolyTool;
 use calbench::model::robot_toml::load_robot;
 use std::path::PathBuf;
 
-/// Worker threads: `--threads` capped at the machine's cores (more only
-/// slow the run down), with a warning; all cores by default.
+/// Worker threads ([`calbench::api::run::threads`]), the warning on stderr.
 pub(crate) fn threads(requested: Option<usize>) -> Result<usize> {
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    match requested {
-        Some(0) => bail!("--threads must be at least 1"),
-        Some(t) if t > cores => {
-            say!("warning: --threads {t}: capped at the {cores} cores of this machine");
-            Ok(cores)
-        }
-        Some(t) => Ok(t),
-        None => Ok(cores),
-    }
-}
-
-/// `--robots`, else the scenario's, within the scenario bound.
-pub(crate) fn robots(requested: Option<usize>, default: usize) -> Result<usize> {
-    use calbench::scenario::MAX_ROBOTS;
-    let r = requested.unwrap_or(default);
-    if r == 0 || r > MAX_ROBOTS {
-        bail!("--robots must be 1 to {MAX_ROBOTS}, got {r}");
-    }
-    Ok(r)
+    Ok(calbench::api::run::threads(requested, &|m| say!("{m}"))?)
 }
 
 /// Turns the plan cache on (from the environment) unless `off`.

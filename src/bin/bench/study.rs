@@ -1,7 +1,8 @@
 //! `bench study`: identifiability, pose count and noise before measuring.
 
-use crate::common::{plan_cache, robots, threads};
+use crate::common::{plan_cache, threads};
 use anyhow::{Context, Result, bail};
+use calbench::api::run::robots;
 use calbench::io::output_set::{check_writable, commit};
 use std::path::PathBuf;
 
