@@ -2,9 +2,9 @@
 //! forward kinematics + scaled Jacobian, HFTI, one identification, one full
 //! calibration. Needs `../shared/data/kr150_synthetic`; skips otherwise.
 
-use calbench::calibrate::{CalibrateOptions, calibrate};
 use calbench::identify::gauss_newton::{GnOptions, LeastSquares, identify};
 use calbench::identify::hfti::hfti;
+use calbench::identify::pipeline::{CalibrateOptions, calibrate};
 use calbench::identify::problem::{CalibrationProblem, Observation};
 use calbench::identify::registration::register;
 use calbench::io::measurements::{Split, Units, read_csv};

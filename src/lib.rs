@@ -3,16 +3,14 @@
 
 pub mod api;
 pub mod bench;
-pub mod calibrate;
 pub mod cell;
-pub mod compensate;
 pub(crate) mod dot;
 pub mod error;
+pub mod helpers;
 pub mod identify;
 pub mod io;
 pub mod measure;
 pub mod model;
-pub mod parallel;
 pub mod plan;
 pub mod scenario;
 pub mod seeds;
@@ -21,7 +19,6 @@ pub mod study;
 #[cfg(test)]
 pub(crate) mod test_support;
 pub mod truth;
-pub mod verify;
 
 pub use api::{Robot, calibrate as calibrate_robot};
 pub use error::{Error, Result};

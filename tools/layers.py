@@ -18,10 +18,9 @@ from pathlib import Path
 # a lower layer, or of its own layer when `BESIDE` allows it.
 LAYERS = [
     ["error"],
-    ["seeds", "student_t", "dot", "parallel", "test_support"],
+    ["seeds", "student_t", "dot", "helpers", "test_support"],
     ["model"],
     ["identify", "truth", "measure"],
-    ["calibrate", "verify", "compensate"],
     ["io"],
     ["cell"],
     ["scenario"],
@@ -32,8 +31,6 @@ LAYERS = [
 # Same-layer imports that are allowed: (from, to).
 BESIDE = {
     ("measure", "truth"),  # instruments see the true robot's points
-    ("verify", "calibrate"),
-    ("compensate", "calibrate"),
     ("bench", "study"),
 }
 # `test_support` is test-only: anything may use it, it may use anything.

@@ -35,7 +35,7 @@ pub mod run;
 pub mod settings;
 pub mod simulate;
 
-pub use crate::calibrate::{CalibrateOptions, Calibration, Select};
+pub use crate::identify::pipeline::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
 pub use run::{RunOutcome, RunSettings, run};
 pub use settings::{CalibrateSettings, Naming};
@@ -361,7 +361,7 @@ pub fn calibrate(
         verif.extend(v.rows.iter().map(|(_, o)| o.clone()));
     }
     let r = robot.with_points(data.points, &opts.source)?;
-    crate::calibrate::calibrate(r.model, &ident, &verif, opts)
+    crate::identify::pipeline::calibrate(r.model, &ident, &verif, opts)
 }
 
 /// The output files of a calibration (file name, contents; README, "What

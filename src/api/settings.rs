@@ -2,12 +2,12 @@
 //! calibrate`, the keywords of the Python `calibrate` — with their defaults
 //! defined once, checked and turned into [`CalibrateOptions`].
 
-use crate::calibrate::{CalibrateOptions, Select};
 use crate::error::{Error, Result};
 use crate::identify::approach::ApproachMode;
 use crate::identify::evidence_choice::DEFAULT_CANDIDATES;
 use crate::identify::gauss_newton::GnOptions;
 use crate::identify::outliers::OutlierMode;
+use crate::identify::pipeline::{CalibrateOptions, Select};
 use crate::identify::significance::{DEFAULT_K, Plausible, Significance};
 use crate::model::params::{GroupSet, TCP_SCALE};
 use serde::{Deserialize, Serialize};

@@ -10,10 +10,11 @@
 use crate::bench::progress::{Progress, Resumed, remaining};
 use crate::bench::raw::{Identity, Manifest, Planning, write_shard};
 use crate::bench::robot::RobotResult;
-use crate::bench::run::{self, Run, RunOptions, thread_pool};
+use crate::bench::run::{self, Run, RunOptions};
 use crate::bench::shard::Shard;
 use crate::bench::table;
 use crate::error::Result;
+use crate::helpers::thread_pool;
 use crate::io::output_set::commit;
 use crate::plan::sets::PoseSets;
 use crate::scenario::Scenario;
@@ -164,7 +165,7 @@ fn write(
                 .unwrap_or_else(|_| job.sc.file.clone())
                 .display()
                 .to_string(),
-            git_commit: run::git_commit(),
+            git_commit: crate::helpers::git_commit(),
             shard: Some(s.clone()),
             shard_robots: p.owned,
             planning,

@@ -78,7 +78,7 @@ impl Progress {
             std::fs::remove_dir_all(&dir).map_err(|e| io(&dir, e))?;
         }
         std::fs::create_dir_all(&dir).map_err(|e| io(&dir, e))?;
-        write_file(&kpath, &crate::io::json::json(&key)?)?;
+        write_file(&kpath, &crate::helpers::json(&key)?)?;
         let resumed = Resumed {
             robots: Vec::new(),
             plan: None,
@@ -130,10 +130,7 @@ impl Progress {
 
     /// Keeps the planned poses (every plan of the run, in plan order).
     pub fn save_plan(&self, plans: &[PoseSets]) -> Result<()> {
-        write_file(
-            &self.dir.join("plans.json"),
-            &crate::io::json::json(&plans)?,
-        )
+        write_file(&self.dir.join("plans.json"), &crate::helpers::json(&plans)?)
     }
 
     /// Keeps a finished robot.

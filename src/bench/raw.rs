@@ -186,7 +186,7 @@ pub fn write_shard(
         ..manifest.clone()
     };
     let mut files = vec![
-        (MANIFEST.to_string(), crate::io::json::json(&manifest)?),
+        (MANIFEST.to_string(), crate::helpers::json(&manifest)?),
         (ROBOTS.to_string(), lines),
     ];
     files.extend(extra.iter().cloned());

@@ -5,11 +5,11 @@
 //! simulator and to measure the positioning error; the calibration sees the
 //! measurements alone.
 
-use crate::calibrate::{Calibration, calibrate};
 use crate::cell::Cell;
-use crate::compensate::{compensate, controller_motors};
 use crate::error::Result;
+use crate::identify::pipeline::{Calibration, calibrate};
 use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::model::compensate::{compensate, controller_motors};
 use crate::model::params::GroupSet;
 use crate::plan::sets::PoseSets;
 use crate::scenario::Scenario;

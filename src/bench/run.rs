@@ -8,6 +8,7 @@ use crate::bench::raw::Planning;
 use crate::bench::robot::{RobotResult, run_robot};
 use crate::bench::table::{self, Summary};
 use crate::error::Result;
+use crate::helpers::{git_commit, json};
 use crate::plan::sets::{PoseSets, plans};
 use crate::scenario::Scenario;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -175,41 +176,6 @@ pub struct Metadata {
     pub shards: Option<ShardsMeta>,
 }
 
-/// The git commit of the source tree calbench was built from, `-dirty` if
-/// its sources differ from it, `unknown` without git.
-pub fn git_commit() -> String {
-    let dir = env!("CARGO_MANIFEST_DIR");
-    let out = |args: &[&str]| {
-        std::process::Command::new("git")
-            .arg("-C")
-            .arg(dir)
-            .args(args)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match out(&["rev-parse", "HEAD"]) {
-        Some(c) => {
-            // Dirty if the inputs of a run differ from the commit (the
-            // results directory itself does not count).
-            let dirty = out(&[
-                "status",
-                "--porcelain",
-                "--untracked-files=no",
-                "--",
-                "src",
-                "scenarios",
-                "Cargo.toml",
-                "Cargo.lock",
-            ])
-            .is_some_and(|s| !s.is_empty());
-            if dirty { format!("{c}-dirty") } else { c }
-        }
-        None => "unknown".into(),
-    }
-}
-
 /// The files of a run: `table.md`, `table.csv`, `summary.json`,
 /// `histogram.txt`, `histogram.svg`, `robots.csv`, `metadata.json`.
 pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
@@ -371,6 +337,3 @@ fn metadata(sc: &Scenario, run: &Run) -> Metadata {
         shards: run.shards.clone(),
     }
 }
-
-pub use crate::io::json::json;
-pub use crate::parallel::thread_pool;

@@ -3,7 +3,6 @@
 pub mod calibration_yaml;
 pub mod count;
 pub mod dataset_csv;
-pub mod json;
 pub mod measurements;
 pub mod output_lock;
 pub mod output_set;

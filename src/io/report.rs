@@ -3,8 +3,8 @@
 //! Everything is rendered in memory first, so that a failure leaves no
 //! partial output.
 
-use crate::calibrate::Calibration;
 use crate::error::Result;
+use crate::identify::pipeline::Calibration;
 use crate::identify::problem::CalibrationProblem;
 use crate::identify::report::Report;
 use crate::identify::select::Selection;
@@ -35,7 +35,7 @@ pub struct UrdfSource {
 /// geometry folded into its joint origins (any code: the geometry part);
 /// without it, a bare chain, for purely kinematic models only.
 pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(String, String)>> {
-    let json = crate::io::json::json(&cal.report)?;
+    let json = crate::helpers::json(&cal.report)?;
     let poly = cal.model.to_polygon(&cal.p);
     let header = format!(
         "Calibrated by calbench {} (code {}, groups {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame;\n[base] is the robot frame in the measuring frame.",

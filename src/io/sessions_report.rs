@@ -19,7 +19,7 @@ pub fn render_sessions(
     report: &SessionsReport,
     code: &str,
 ) -> Result<Vec<(String, String)>> {
-    let json = crate::io::json::json(report)?;
+    let json = crate::helpers::json(report)?;
     let (m, p) = cal.stack.session(0, &cal.fit.gn.p);
     let header = format!(
         "Calibrated by calbench {} (code {code}) on {} sessions.\nUnits: m, rad; joint axes and points at the zero position in the robot frame;\n[base] is the robot frame in the first session's measuring frame ({}).",

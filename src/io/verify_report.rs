@@ -5,8 +5,8 @@
 
 use crate::error::Result;
 use crate::identify::stats::ErrorStats;
+use crate::identify::verify::{Verification, VerifyReport};
 use crate::io::table::Table;
-use crate::verify::{Verification, VerifyReport};
 use std::fmt::Write;
 
 /// Every file `bench verify` writes.
@@ -14,7 +14,7 @@ pub const VERIFY_OUTPUTS: [&str; 3] = ["report.json", "report.md", "residuals.cs
 
 /// The output files of a verification: (file name, contents).
 pub fn render_verification(v: &Verification) -> Result<Vec<(String, String)>> {
-    let json = crate::io::json::json(&v.report)?;
+    let json = crate::helpers::json(&v.report)?;
     Ok(vec![
         ("report.json".into(), json),
         ("report.md".into(), markdown(&v.report)),

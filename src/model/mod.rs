@@ -3,6 +3,7 @@
 pub mod approach;
 pub mod build;
 pub mod chain;
+pub mod compensate;
 pub mod configuration;
 pub mod gear;
 pub mod inverse;

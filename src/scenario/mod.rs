@@ -16,11 +16,11 @@ pub mod world;
 
 pub use procedure::{Identify, MAX_CANDIDATES, MAX_POSES, MAX_ROBOTS, PoseSelection, Poses};
 
-use crate::calibrate::{CalibrateOptions, Select};
 use crate::cell::CellSpec;
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::GnOptions;
 use crate::identify::outliers::OutlierMode;
+use crate::identify::pipeline::{CalibrateOptions, Select};
 use crate::identify::significance::Significance;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;

@@ -1,8 +1,8 @@
 //! `[poses]`, `[identify]` and `[monte_carlo]`: what a bench run plans,
 //! identifies and repeats. Checked before any work starts.
 
-use crate::calibrate::Select;
 use crate::error::Result;
+use crate::identify::pipeline::Select;
 use crate::identify::significance::SCENARIO_DEFAULT_K;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;

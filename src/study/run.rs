@@ -2,8 +2,8 @@
 //! sweeps on reused simulated states, and the parameter-spread diagnosis;
 //! `study.json`, a Markdown report with the SVG figures, and CSVs.
 
-use crate::calibrate::calibrate;
 use crate::error::Result;
+use crate::identify::pipeline::calibrate;
 use crate::identify::problem::Observation;
 use crate::io::plots::{Series, heat_map, lines};
 use crate::io::table::Table;
@@ -94,7 +94,7 @@ pub fn study(
     threads: usize,
 ) -> Result<(Study, Vec<(String, String)>)> {
     let t0 = Instant::now();
-    crate::parallel::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0))
+    crate::helpers::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0))
 }
 
 fn run(
@@ -250,7 +250,7 @@ fn recommend(pose: &[PosePoint], target_mm: Option<f64>) -> (Option<usize>, f64,
 }
 
 fn render(sc: &Scenario, s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
-    let json = crate::io::json::json(s)?;
+    let json = crate::helpers::json(s)?;
     let mut files = vec![
         ("study.md".to_string(), markdown(sc, s)),
         ("study.json".to_string(), json),

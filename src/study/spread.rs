@@ -9,10 +9,10 @@
 //! ~0.1 mm level; a joint far above it carries an unmodelled or stochastic
 //! error (the paper found joint 2's stick-slip this way) and is flagged.
 
-use crate::calibrate::{Calibration, calibrate};
 use crate::cell::Cell;
 use crate::error::Result;
 use crate::identify::gauss_newton::GnOptions;
+use crate::identify::pipeline::{Calibration, calibrate};
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::model::params::GroupSet;
 use crate::plan::sets::PoseSets;

@@ -2,8 +2,8 @@
 //! O1 against the number of identification poses (optimised and random
 //! selection), and accuracy against the measuring system's noise.
 
-use crate::calibrate::calibrate;
 use crate::error::Result;
+use crate::identify::pipeline::calibrate;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::identify::stats::percentile;
 use crate::measure::setup::MeasuringSetup;

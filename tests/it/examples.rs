@@ -11,7 +11,14 @@ use std::process::Command;
 fn example(name: &str) -> String {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
-        .args(["run", "--release", "--quiet", "--example", name, "--manifest-path"])
+        .args([
+            "run",
+            "--release",
+            "--quiet",
+            "--example",
+            name,
+            "--manifest-path",
+        ])
         .arg(root().join("Cargo.toml"))
         .output()
         .unwrap();

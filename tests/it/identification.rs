@@ -4,7 +4,7 @@
 
 use crate::common;
 
-use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::identify::pipeline::{CalibrateOptions, calibrate};
 use calbench::identify::problem::Observation;
 use calbench::model::KinematicModel;
 use calbench::model::params::Quantity;

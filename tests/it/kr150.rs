@@ -8,7 +8,7 @@
 
 use crate::common;
 
-use calbench::calibrate::{CalibrateOptions, calibrate};
+use calbench::identify::pipeline::{CalibrateOptions, calibrate};
 use calbench::identify::problem::{Observation, error_norms};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;

@@ -5,7 +5,7 @@
 
 use crate::common;
 
-use calbench::calibrate::{CalibrateOptions, Calibration, calibrate};
+use calbench::identify::pipeline::{CalibrateOptions, Calibration, calibrate};
 use calbench::identify::problem::{CalibrationProblem, Observation, error_norms};
 use calbench::model::KinematicModel;
 use calbench::model::params::{Group, GroupSet};

@@ -6,8 +6,8 @@
 
 use crate::common;
 
-use calbench::calibrate::{CalibrateOptions, calibrate};
 use calbench::identify::approach::ApproachMode;
+use calbench::identify::pipeline::{CalibrateOptions, calibrate};
 use calbench::identify::problem::{CalibrationProblem, Observation};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::io::report::{UrdfSource, render};
@@ -118,7 +118,7 @@ fn fk(js: &[J], root: &str, link: &str, q: &HashMap<String, f64>) -> Isometry3<f
 }
 
 struct Case {
-    cal: calbench::calibrate::Calibration,
+    cal: calbench::identify::pipeline::Calibration,
     text: String,
     patched: String,
     names: Vec<String>,

@@ -8,9 +8,9 @@ use calbench::api::settings::{
     DEFAULT_FOLDS, DEFAULT_OUTLIER_THRESHOLD, DEFAULT_PLAUSIBLE_DEG, DEFAULT_PLAUSIBLE_MM,
 };
 use calbench::api::{self, CalibrateSettings, Limits, Naming, Robot};
-use calbench::calibrate::CalibrateOptions;
 use calbench::identify::approach::ApproachMode;
 use calbench::identify::gauss_newton::GnOptions;
+use calbench::identify::pipeline::CalibrateOptions;
 use calbench::io::measurements::{Units, check_limits};
 use calbench::io::output_set::check_writable;
 use std::path::PathBuf;

@@ -80,7 +80,7 @@ pub(crate) fn run_check(a: &CheckArgs) -> Result<bool> {
     )
     .with_context(|| format!("{} against {}", rfile.display(), bfile.display()))?;
     if a.json {
-        out!("{}", calbench::bench::run::json(&o)?.trim_end());
+        out!("{}", calbench::helpers::json(&o)?.trim_end());
     } else {
         out!("{}", markdown(&o).trim_end());
     }

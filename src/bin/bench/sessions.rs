@@ -4,7 +4,7 @@
 use crate::calibrate::{CalibrateArgs, calibrate_options};
 use crate::common::{match_points, point_selection};
 use anyhow::{Context, Result, bail};
-use calbench::calibrate::Select;
+use calbench::identify::pipeline::Select;
 use calbench::identify::sessions::{Session, calibrate_sessions};
 use calbench::io::measurements::{Split, Units, check_limits, read_csv};
 use calbench::io::output_set::{check_writable, commit};

@@ -1,17 +1,17 @@
 //! `bench verify`: a calibrated robot checked on new data (another day,
 //! the instrument set up anew): base frame and points re-registered,
 //! nothing else fitted, and the drift test of every joint's zero offset
-//! (`calbench::verify`).
+//! (`calbench::identify::verify`).
 
 use crate::common::{RobotArgs, point_selection};
 use anyhow::{Context, Result, bail};
 use calbench::identify::gauss_newton::GnOptions;
+use calbench::identify::verify::verify;
 use calbench::io::measurements::{Units, check_limits, read_csv};
 use calbench::io::output_set::{check_writable, commit};
 use calbench::io::verify_report::{VERIFY_OUTPUTS, render_verification};
 use calbench::model::KinematicModel;
 use calbench::model::robot_toml::load_robot;
-use calbench::verify::verify;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
