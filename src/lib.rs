@@ -12,6 +12,7 @@ pub mod io;
 pub mod measure;
 pub mod model;
 pub mod plan;
+pub mod report;
 pub mod scenario;
 pub mod seeds;
 pub mod student_t;

@@ -26,6 +26,7 @@ LAYERS = [
     ["scenario"],
     ["plan"],
     ["study", "bench"],
+    ["report"],
     ["api"],
 ]
 # Same-layer imports that are allowed: (from, to).

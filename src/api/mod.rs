@@ -22,24 +22,28 @@ use crate::error::{Error, Result};
 use crate::identify::problem::Observation;
 use crate::io::measurements::{check_limits, parse_csv, read_csv};
 use crate::io::output_set::{check_writable, commit};
-use crate::io::report::{CALIBRATE_OUTPUTS, UrdfSource, render};
 use crate::model::KinematicModel;
 use crate::model::approach::sequence_signs;
 use crate::model::polygon::PolyTool;
 use crate::model::robot_toml::{load_robot, to_toml_string};
 use crate::model::urdf::to_urdf_string;
+use crate::report::calibration::{CALIBRATE_OUTPUTS, UrdfSource, render};
 use nalgebra::Point3;
 use std::path::Path;
 
+pub mod merge;
 pub mod run;
 pub mod settings;
 pub mod simulate;
+pub mod study;
 
 pub use crate::identify::pipeline::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
+pub use merge::{merge_shards, run_outputs, write_run};
 pub use run::{RunOutcome, RunSettings, run};
 pub use settings::{CalibrateSettings, Naming};
 pub use simulate::{Simulation, simulate};
+pub use study::{Study, study, study_outputs, write_study};
 
 /// A robot: its calibration model and parameter values (the description's
 /// nominal values, or a calibration's), and the URDF it came from, if any.

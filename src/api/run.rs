@@ -4,7 +4,6 @@
 //! lives beside it for a resume), and the campaign tables (or a campaign
 //! shard's marker) after all of them.
 
-use crate::bench::grid_table;
 use crate::bench::jobs::{Done, Job, Options, execute};
 use crate::bench::merge_group::{CAMPAIGN_SHARD, CampaignShard};
 use crate::bench::shard::Shard;
@@ -13,6 +12,7 @@ use crate::helpers::json;
 use crate::identify::pipeline::Select;
 use crate::io::output_lock::{OutputLock, lock_output};
 use crate::io::output_set::{check_writable, commit};
+use crate::report::{grid_table, run_files};
 use crate::scenario::grid::{self, Grid, GridCell};
 use crate::scenario::{MAX_ROBOTS, Scenario};
 use std::collections::BTreeSet;
@@ -204,6 +204,8 @@ pub fn run(
         quiet: s.quiet,
         shard: s.shard.as_ref(),
         resume: s.resume,
+        render: &run_files::render,
+        outputs: &run_files::OUTPUTS,
     };
     let done = execute(&jobs, &opts, note)?;
     if s.shard.is_some() {

@@ -29,7 +29,6 @@ use crate::error::{Error, Result};
 use crate::student_t;
 use serde::Serialize;
 use serde_json::Value;
-use std::fmt::Write as _;
 
 /// Relative equality of the same sample.
 pub const SAME_SAMPLE_REL: f64 = 1e-9;
@@ -350,92 +349,14 @@ fn holm(cells: &mut [CheckedCell], tol: Tolerance) {
     }
 }
 
-/// What another sample can find: the range, over the `mean_mm` cells and
-/// the compensated mean, of the 95 %-power shift relative to the baseline.
-fn power_line(o: &Outcome) -> Option<String> {
-    let rel: Vec<f64> = o
-        .cells
-        .iter()
-        .filter(|c| c.cell == "mean_mm" || c.cell == "after_mean_mm")
-        .filter_map(|c| Some(c.detectable? / c.baseline?.abs()))
-        .filter(|v| v.is_finite())
-        .collect();
-    let lo = rel.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = rel.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    (!rel.is_empty()).then(|| {
-        format!(
-            "With 95 % power this check finds shifts of the mean errors of {:.0}–{:.0} % of the baseline (per cell: `detectable`); smaller regressions of code need the same sample (rerun the baseline's seeds).",
-            100.0 * lo,
-            100.0 * hi
-        )
-    })
-}
-
-fn fmt(v: Option<f64>) -> String {
-    v.map_or("—".into(), |v| format!("{v:.6}"))
-}
-
-/// The outcome as Markdown: a line, then the table of every compared cell
-/// (the regressions marked).
-pub fn markdown(o: &Outcome) -> String {
-    let mut t = String::new();
-    let _ = writeln!(
-        t,
-        "{} of {} cells moved beyond their allowance ({}).\n",
-        o.regressions,
-        o.cells.len(),
-        if o.same_sample {
-            "the same sample (scenario, seeds and counts): equal within 1e-9 relative".to_string()
-        } else {
-            format!(
-                "another sample ({}): Welch t tests, Holm-adjusted to a family-wise α = {}, and the practical tolerance",
-                o.differences.join("; "),
-                o.alpha
-            )
-        }
-    );
-    if let Some(line) = power_line(o) {
-        let _ = writeln!(t, "{line}\n");
-    }
-    let _ = writeln!(
-        t,
-        "| row | cell | baseline | run | change | combined SE | t | p (Holm) | allowed | detectable (95 % power) | |"
-    );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
-    for c in &o.cells {
-        let change = c.baseline.zip(c.run).map(|(b, r)| r - b);
-        let _ = writeln!(
-            t,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} | {} |",
-            c.row,
-            c.cell,
-            fmt(c.baseline),
-            fmt(c.run),
-            change.map_or("—".into(), |d| if d == 0.0 {
-                "0".into()
-            } else {
-                format!("{d:+.3e}")
-            }),
-            c.combined_se.map_or("—".into(), |v| format!("{v:.3e}")),
-            c.statistic.map_or("—".into(), |v| format!("{v:+.2}")),
-            c.p_holm.map_or("—".into(), |v| format!("{v:.3}")),
-            c.allowed,
-            c.detectable.map_or("—".into(), |v| format!("{v:.3e}")),
-            if c.regression { "**moved**" } else { "ok" }
-        );
-    }
-    for n in &o.notes {
-        let _ = writeln!(t, "\nnote: {n}");
-    }
-    t
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use serde_json::json;
 
-    fn summary(seed: u64, robots: u64, mean: f64, se: f64) -> Value {
+    /// A one-code summary of `robots` robots with the final mean `mean` and
+    /// its standard error `se` (mm).
+    pub(crate) fn summary(seed: u64, robots: u64, mean: f64, se: f64) -> Value {
         json!({
             "scenario": "s", "seed": seed, "robots": robots,
             "rows": [{
@@ -448,7 +369,7 @@ mod tests {
         })
     }
 
-    const TOL: Tolerance = Tolerance {
+    pub(crate) const TOL: Tolerance = Tolerance {
         mm: 0.005,
         rel: 0.01,
         alpha: DEFAULT_ALPHA,
@@ -462,8 +383,7 @@ mod tests {
         let moved = summary(1, 20, 0.4 * (1.0 + 1e-7), 0.02);
         let o = check(&moved, &b, TOL).unwrap();
         // mean, ratio and compensation moved; nothing else did.
-        assert_eq!(o.regressions, 3, "{}", markdown(&o));
-        assert!(markdown(&o).contains("| 00001 | mean_mm |"));
+        assert_eq!(o.regressions, 3, "{o:?}");
     }
 
     /// A shift of the `detectable` size is found in about 95 % of sample
@@ -501,7 +421,6 @@ mod tests {
         assert!((0.92..=0.99).contains(&full), "power at d: {full}");
         assert!(half < 0.5, "power at d/2: {half}");
         assert!(none <= 0.02, "false alarms: {none}");
-        assert!(markdown(&o).contains("With 95 % power this check finds shifts"));
     }
 
     #[test]
@@ -512,7 +431,7 @@ mod tests {
         // six are tested.
         let near = summary(2, 8, 0.48, 0.02);
         let o = check(&near, &b, TOL).unwrap();
-        assert_eq!(o.regressions, 0, "{}", markdown(&o));
+        assert_eq!(o.regressions, 0, "{o:?}");
         let c = &o.cells[0];
         assert!((c.df.unwrap() - 20.46).abs() < 0.01, "{c:?}");
         assert!((c.statistic.unwrap() - 0.08 / 0.02 / 2f64.sqrt()).abs() < 1e-9);
@@ -596,7 +515,7 @@ mod tests {
         let mut r = b.clone();
         r["rows"][0]["code"] = json!("00011");
         let o = check(&r, &b, TOL).unwrap();
-        assert_eq!(o.regressions, 10, "{}", markdown(&o));
+        assert_eq!(o.regressions, 10, "{o:?}");
         assert!(check(&json!({"x": 1}), &b, TOL).is_err());
     }
 }

@@ -36,6 +36,10 @@ pub struct Job {
     pub extra: Vec<(String, String)>,
 }
 
+/// The files of a finished run (file name, contents): the rendering the
+/// caller chooses ([`crate::report::run_files::render`] for `bench run`).
+pub type Render = dyn Fn(&Scenario, &Run) -> Result<Vec<(String, String)>> + Sync;
+
 /// How the jobs run.
 pub struct Options<'a> {
     /// Worker threads of the one pool.
@@ -46,6 +50,10 @@ pub struct Options<'a> {
     pub shard: Option<&'a Shard>,
     /// Resume interrupted jobs from their progress.
     pub resume: bool,
+    /// Renders a finished run's files.
+    pub render: &'a Render,
+    /// The files a run owns in its directory (replaced by a new run).
+    pub outputs: &'a [&'a str],
 }
 
 /// What a job produced.
@@ -182,9 +190,9 @@ fn write(
             planning,
             shards: None,
         };
-        let mut files = run::render(&job.sc, &r)?;
+        let mut files = (o.render)(&job.sc, &r)?;
         files.extend(job.extra.iter().cloned());
-        let mut owned: Vec<&str> = run::OUTPUTS.to_vec();
+        let mut owned: Vec<&str> = o.outputs.to_vec();
         owned.extend(job.extra.iter().map(|(n, _)| n.as_str()));
         commit(&job.out, &files, &owned)?;
         Done::Run(Box::new(r))

@@ -1,10 +1,8 @@
 //! The bench (`bench run`): Monte-Carlo accuracy tables of a scenario — pose
 //! planning, one task per true robot, identification of every code,
-//! verification, off-line compensation, tables and histograms.
+//! verification, off-line compensation, the summary (rendered in `report/`).
 
 pub mod check;
-pub mod grid_table;
-pub mod histogram;
 pub mod jobs;
 pub mod merge;
 pub mod merge_group;

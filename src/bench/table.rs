@@ -11,7 +11,6 @@ use crate::model::params::GroupSet;
 use crate::scenario::Scenario;
 use crate::seeds;
 use serde::Serialize;
-use std::fmt::Write;
 
 /// One row of the table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -282,78 +281,6 @@ pub fn groups(code: GroupSet) -> Vec<String> {
     } else {
         g
     }
-}
-
-/// The table in the paper's layout (code, mean, standard deviation) plus the
-/// bench's columns, as Markdown.
-pub fn markdown(s: &Summary) -> String {
-    let mut t = String::new();
-    let _ = writeln!(
-        t,
-        "| code | groups | mean (mm) | std (mm) | max (mm) | p95 (mm) | < 0.5 mm | < 1 mm | ratio | robot means (mm) | rank |"
-    );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
-    for r in &s.rows {
-        let _ = writeln!(
-            t,
-            "| `{}` | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.1} % | {:.1} % | {:.3} | {:.3}–{:.3} | {}{} |",
-            r.code,
-            r.groups.join(" + "),
-            r.mean_mm,
-            r.std_mm,
-            r.max_mm,
-            r.p95_mm,
-            100.0 * r.frac_below_0_5mm,
-            100.0 * r.frac_below_1mm,
-            r.ratio_to_uncalibrated,
-            r.robot_mean_mm_min,
-            r.robot_mean_mm_max,
-            if r.rank_min == r.rank_max {
-                r.rank_min.to_string()
-            } else {
-                format!("{}–{}", r.rank_min, r.rank_max)
-            },
-            if r.failed_robots > 0 || r.unconverged_robots > 0 {
-                format!(
-                    " ({} failed, {} not converged)",
-                    r.failed_robots, r.unconverged_robots
-                )
-            } else {
-                String::new()
-            }
-        );
-    }
-    t
-}
-
-/// The table as CSV (one row per code, the `summary.json` row keys).
-pub fn csv(s: &Summary) -> String {
-    let mut t = String::from(
-        "code,groups,mean_mm,std_mm,max_mm,p95_mm,frac_below_0_5mm,frac_below_1mm,ratio_to_uncalibrated,robot_mean_mm_min,robot_mean_mm_max,points,failed_robots,unconverged_robots,rank_min,rank_max\n",
-    );
-    for r in &s.rows {
-        let _ = writeln!(
-            t,
-            "{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{}",
-            r.code,
-            r.groups.join("+"),
-            r.mean_mm,
-            r.std_mm,
-            r.max_mm,
-            r.p95_mm,
-            r.frac_below_0_5mm,
-            r.frac_below_1mm,
-            r.ratio_to_uncalibrated,
-            r.robot_mean_mm_min,
-            r.robot_mean_mm_max,
-            r.points,
-            r.failed_robots,
-            r.unconverged_robots,
-            r.rank_min,
-            r.rank_max
-        );
-    }
-    t
 }
 
 /// The norms of the row of `code`, pooled over the robots (for histograms).

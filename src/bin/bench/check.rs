@@ -49,7 +49,8 @@ pub(crate) fn read_summary(p: &std::path::Path) -> Result<(PathBuf, serde_json::
 
 /// `bench check`: `Ok(true)` when no cell regressed.
 pub(crate) fn run_check(a: &CheckArgs) -> Result<bool> {
-    use calbench::bench::check::{Tolerance, check, markdown, other_scenario};
+    use calbench::bench::check::{Tolerance, check, other_scenario};
+    use calbench::report::check_table::markdown;
     for (k, v) in [("--tol-mm", a.tol_mm), ("--tol-rel", a.tol_rel)] {
         if !(v.is_finite() && v >= 0.0) {
             bail!("{k} must be a finite value ≥ 0, got {v}");

@@ -2,7 +2,6 @@
 
 use crate::run_summary::report_run;
 use anyhow::Result;
-use calbench::io::output_set::{check_writable, commit};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -20,20 +19,16 @@ pub(crate) struct MergeArgs {
 }
 
 pub(crate) fn run_merge(a: &MergeArgs) -> Result<()> {
-    use calbench::bench::{merge, merge_group, run};
+    use calbench::bench::merge_group;
     if a.dirs.first().is_some_and(|d| merge_group::is_group(d)) {
         return crate::merge_group::group(a);
     }
-    let shards = merge::read(&a.dirs)?;
-    let sc = merge::scenario(&shards.manifests[0].1)?;
+    let (sc, r) = calbench::api::merge_shards(&a.dirs)?;
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name));
-    check_writable(&out, true)?;
-    let r = merge::merge(&sc, shards);
-    let files = run::render(&sc, &r)?;
-    commit(&out, &files, &run::OUTPUTS)?;
+    calbench::api::write_run(&sc, &r, &out)?;
     report_run(&r, &out);
     Ok(())
 }

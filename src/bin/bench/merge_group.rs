@@ -7,8 +7,9 @@ use crate::merge::MergeArgs;
 use crate::run_summary::report_problems;
 use anyhow::{Context, Result};
 use calbench::bench::merge_group::{ShardGroup, group as group_of};
-use calbench::bench::{grid_table as campaign_table, merge, run};
+use calbench::bench::{merge, run};
 use calbench::io::output_set::{check_writable, commit};
+use calbench::report::grid_table as campaign_table;
 use std::path::PathBuf;
 
 /// One merged member: its directory, files and the files it owns.
@@ -61,8 +62,8 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
         }
         check_writable(&dir, true)?;
         let r = merge::merge(&sc, shards);
-        let mut files = run::render(&sc, &r)?;
-        let mut owned: Vec<&'static str> = run::OUTPUTS.to_vec();
+        let mut files = calbench::report::run_files::render(&sc, &r)?;
+        let mut owned: Vec<&'static str> = calbench::report::run_files::OUTPUTS.to_vec();
         if !extra.is_empty() {
             owned.push("scenario.toml");
         }

@@ -76,7 +76,7 @@ pub(crate) fn report_table(r: &calbench::bench::run::Run, out: &std::path::Path)
         s.uncalibrated.mean_mm,
         s.uncalibrated.std_mm
     );
-    print!("{}", calbench::bench::table::markdown(s));
+    print!("{}", calbench::report::run_table::markdown(s));
     let c = &s.compensation;
     out!(
         "compensation ({}): positioning {:.3} mm before, {:.3} mm after (max {:.3}); prediction {:.3} mm",

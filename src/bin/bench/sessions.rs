@@ -8,8 +8,8 @@ use calbench::identify::pipeline::Select;
 use calbench::identify::sessions::{Session, calibrate_sessions};
 use calbench::io::measurements::{Split, Units, check_limits, read_csv};
 use calbench::io::output_set::{check_writable, commit};
-use calbench::io::sessions_report::{SESSIONS_OUTPUTS, render_sessions};
 use calbench::model::KinematicModel;
+use calbench::report::sessions::{SESSIONS_OUTPUTS, render_sessions};
 
 /// The sessions' measurements with their names: one per --data file, or
 /// the one file split at --split-at into the rows before the line and the

@@ -1,9 +1,10 @@
 //! `bench study`: identifiability, pose count and noise before measuring.
 
 use crate::common::{plan_cache, threads};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use calbench::api::run::robots;
-use calbench::io::output_set::{check_writable, commit};
+use calbench::api::{self, study::DEFAULT_STUDY_ROBOTS};
+use calbench::io::output_set::check_writable;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -18,7 +19,7 @@ pub(crate) struct StudyArgs {
     #[arg(long)]
     pub(crate) target_mm: Option<f64>,
     /// Monte-Carlo robots of the sweeps.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = DEFAULT_STUDY_ROBOTS)]
     pub(crate) robots: usize,
     /// Worker threads (default: all cores).
     #[arg(long)]
@@ -31,12 +32,8 @@ pub(crate) struct StudyArgs {
 }
 
 pub(crate) fn run_study(a: &StudyArgs) -> Result<()> {
-    let robots = robots(Some(a.robots), 4)?;
-    if let Some(t) = a.target_mm
-        && !(t.is_finite() && t > 0.0)
-    {
-        bail!("--target-mm must be a positive number of millimetres");
-    }
+    let robots = robots(Some(a.robots), DEFAULT_STUDY_ROBOTS)?;
+    api::study::check_target(a.target_mm)?;
     let threads = threads(a.threads)?;
     plan_cache(a.no_plan_cache);
     let sc = calbench::scenario::load(&a.scenario)?;
@@ -45,9 +42,9 @@ pub(crate) fn run_study(a: &StudyArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join("study"));
     check_writable(&out, true)?;
-    let (s, files) = calbench::study::run::study(&sc, robots, a.target_mm, threads)
+    let s = api::study(&sc, robots, a.target_mm, threads)
         .with_context(|| format!("studying {}", a.scenario.display()))?;
-    commit(&out, &files, &calbench::study::run::OUTPUTS)?;
+    api::write_study(&sc, &s, &out)?;
     out!(
         "{}: {}, {:.1} s on {}",
         s.scenario,

@@ -9,9 +9,9 @@ use calbench::identify::gauss_newton::GnOptions;
 use calbench::identify::verify::verify;
 use calbench::io::measurements::{Units, check_limits, read_csv};
 use calbench::io::output_set::{check_writable, commit};
-use calbench::io::verify_report::{VERIFY_OUTPUTS, render_verification};
 use calbench::model::KinematicModel;
 use calbench::model::robot_toml::load_robot;
+use calbench::report::verification::{VERIFY_OUTPUTS, render_verification};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]

@@ -9,12 +9,12 @@ use crate::identify::problem::CalibrationProblem;
 use crate::identify::report::Report;
 use crate::identify::select::Selection;
 use crate::identify::stats::ErrorStats;
-use crate::io::calibration_yaml::calibration_yaml;
-use crate::io::plots::{Series, lines};
-use crate::io::table::Table;
-use crate::io::urdf_patch::patch_urdf;
 use crate::model::robot_toml::to_toml_string;
 use crate::model::urdf::to_urdf_string;
+use crate::report::calibration_yaml::calibration_yaml;
+use crate::report::plots::{Series, lines};
+use crate::report::table::Table;
+use crate::report::urdf_patch::patch_urdf;
 use std::fmt::Write;
 
 /// The URDF a calibration's model was built from, to be patched.

@@ -6,8 +6,8 @@
 use crate::error::Result;
 use crate::identify::sessions::{SessionCalibration, SessionsReport};
 use crate::identify::stats::ErrorStats;
-use crate::io::table::Table;
 use crate::model::robot_toml::to_toml_string;
+use crate::report::table::Table;
 use std::fmt::Write;
 
 /// Every file a several-session calibration writes.

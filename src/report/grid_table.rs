@@ -7,7 +7,7 @@
 
 use crate::bench::table::Summary;
 use crate::error::{Error, Result};
-use crate::io::table::Table;
+use crate::report::table::Table;
 use crate::scenario::grid::{Grid, GridCell};
 use plotters::prelude::*;
 

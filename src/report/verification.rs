@@ -6,7 +6,7 @@
 use crate::error::Result;
 use crate::identify::stats::ErrorStats;
 use crate::identify::verify::{Verification, VerifyReport};
-use crate::io::table::Table;
+use crate::report::table::Table;
 use std::fmt::Write;
 
 /// Every file `bench verify` writes.
