@@ -40,6 +40,14 @@ pub const SAME_SAMPLE_REL: f64 = 1e-9;
 /// `results/check_calibration/`).
 pub const DEFAULT_ALPHA: f64 = 0.01;
 
+/// Practical tolerance of a cell (mm) for another sample, when none is
+/// given (`bench check --tol-mm`).
+pub const DEFAULT_TOL_MM: f64 = 0.005;
+
+/// Practical tolerance of a cell relative to the baseline value for another
+/// sample, when none is given (`bench check --tol-rel`).
+pub const DEFAULT_TOL_REL: f64 = 0.01;
+
 /// The identity of a sample: equal in both summaries for the exact
 /// comparison.
 pub const IDENTITY: [&str; 6] = [

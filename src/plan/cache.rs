@@ -16,7 +16,8 @@
 //! recomputed.
 
 use crate::error::Result;
-use crate::scenario::{PoseSelection, Scenario};
+use crate::plan::spec::PlanSpec;
+use crate::scenario::PoseSelection;
 use std::path::{Path, PathBuf};
 use std::sync::RwLock;
 
@@ -94,7 +95,7 @@ fn binary() -> Option<String> {
 }
 
 /// The key of a selection of `count` poses of `sc`.
-fn key(sc: &Scenario, selection: PoseSelection, count: usize, bin: &str) -> String {
+fn key(sc: &PlanSpec, selection: PoseSelection, count: usize, bin: &str) -> String {
     crate::scenario::sha256_hex(&[
         FORMAT.as_bytes(),
         env!("CARGO_PKG_VERSION").as_bytes(),
@@ -112,7 +113,7 @@ fn key(sc: &Scenario, selection: PoseSelection, count: usize, bin: &str) -> Stri
 /// written is reported on stderr and bypassed: the cache never changes a
 /// result, only whether it is recomputed.
 pub fn selection(
-    sc: &Scenario,
+    sc: &PlanSpec,
     selection: PoseSelection,
     count: usize,
     pool: usize,
@@ -136,7 +137,7 @@ pub fn selection(
     let entry = Entry {
         checksum: checksum(&key, count, pool, &chosen),
         key,
-        scenario: sc.name.clone(),
+        scenario: sc.name.to_string(),
         count,
         pool,
         chosen,

@@ -5,3 +5,4 @@ pub mod cache;
 pub mod candidates;
 pub mod select;
 pub mod sets;
+pub mod spec;

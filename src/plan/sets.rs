@@ -14,7 +14,8 @@ use crate::model::configuration::random_configuration;
 use crate::model::params::Group;
 use crate::plan::candidates::{CandidateRules, candidates, collides, link_capsules};
 use crate::plan::select::select_d_optimal;
-use crate::scenario::{PoseSelection, Scenario};
+use crate::plan::spec::PlanSpec;
+use crate::scenario::PoseSelection;
 use crate::seeds;
 use nalgebra::Point3;
 
@@ -49,8 +50,9 @@ pub struct Pools {
 }
 
 /// Draws the candidate pools of `sc` (checks the stations first).
-pub fn pools(sc: &Scenario) -> Result<Pools> {
-    let model = &sc.model;
+pub fn pools<'a>(spec: impl Into<PlanSpec<'a>>) -> Result<Pools> {
+    let sc = &spec.into();
+    let model = sc.model;
     let p = model.params.nominal();
     let file = sc.file.display().to_string();
     // The planner sees the instrument as surveyed (no set-up error).
@@ -100,7 +102,7 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
     let mut jac = faer::Mat::zeros(0, 0);
     let mut res = Vec::new();
     pb.jacobian(&p, &all, &mut jac, &mut res);
-    let h = hfti(jac.as_ref(), &res, sc.identify.rank_tolerance)?;
+    let h = hfti(jac.as_ref(), &res, sc.rank_tolerance)?;
     let cols: Vec<usize> = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
     Ok(Pools {
         identification: pool,
@@ -111,17 +113,18 @@ pub fn pools(sc: &Scenario) -> Result<Pools> {
 
 /// `count` identification poses from the pool (indices into it); a
 /// D-optimal selection goes through the plan cache ([`crate::plan::cache`]).
-pub fn select(
-    sc: &Scenario,
+pub fn select<'a>(
+    spec: impl Into<PlanSpec<'a>>,
     pools: &Pools,
     selection: PoseSelection,
     count: usize,
 ) -> Result<Vec<usize>> {
+    let sc = &spec.into();
     let p = sc.model.params.nominal();
     match selection {
         PoseSelection::DOptimal => {
             crate::plan::cache::selection(sc, selection, count, pools.identification.len(), || {
-                select_d_optimal(&sc.model, &p, &pools.identification, &pools.cols, count)
+                select_d_optimal(sc.model, &p, &pools.identification, &pools.cols, count)
             })
         }
         PoseSelection::Random => {
@@ -137,13 +140,14 @@ pub fn select(
 }
 
 /// O1 of the pool poses `idx` for the pool's parameters, at the nominal model.
-pub fn o1(sc: &Scenario, pools: &Pools, idx: &[usize]) -> Result<f64> {
+pub fn o1<'a>(spec: impl Into<PlanSpec<'a>>, pools: &Pools, idx: &[usize]) -> Result<f64> {
+    let sc = &spec.into();
     let p = sc.model.params.nominal();
     let set: Vec<Observation> = idx
         .iter()
         .map(|&i| pools.identification[i].clone())
         .collect();
-    let pb = CalibrationProblem::new(&sc.model, &set);
+    let pb = CalibrationProblem::new(sc.model, &set);
     let mut jac = faer::Mat::zeros(0, 0);
     let mut res = Vec::new();
     pb.jacobian(&p, &pools.cols, &mut jac, &mut res);
@@ -179,7 +183,8 @@ pub fn visiting_order(pool: &[Observation], idx: &[usize]) -> Vec<Vec<f64>> {
 }
 
 /// Plans the identification and verification poses of `sc`.
-pub fn plan(sc: &Scenario) -> Result<PoseSets> {
+pub fn plan<'a>(spec: impl Into<PlanSpec<'a>>) -> Result<PoseSets> {
+    let sc = &spec.into();
     plan_from(sc, &pools(sc)?).map(|(p, _)| p)
 }
 
@@ -187,12 +192,13 @@ pub fn plan(sc: &Scenario) -> Result<PoseSets> {
 /// level above the robots, `[monte_carlo] plans`): plan `k` is planned
 /// with the planning seed [`crate::seeds::plan_seed`]`(poses.seed, k)`, so
 /// plan 0 is [`plan`]`(sc)`. Planned in parallel, returned in plan order.
-pub fn plans(sc: &Scenario, count: usize) -> Result<Vec<PoseSets>> {
+pub fn plans<'a>(spec: impl Into<PlanSpec<'a>>, count: usize) -> Result<Vec<PoseSets>> {
+    let sc = &spec.into();
     use rayon::prelude::*;
     (0..count)
         .into_par_iter()
         .map(|k| {
-            plan(&sc.for_plan(k)).map_err(|e| {
+            plan(sc.for_plan(k)).map_err(|e| {
                 if count > 1 {
                     e.context(&format!("plan {k}"))
                 } else {
@@ -204,7 +210,11 @@ pub fn plans(sc: &Scenario, count: usize) -> Result<Vec<PoseSets>> {
 }
 
 /// The pose sets from drawn pools, and the selected pool indices.
-pub fn plan_from(sc: &Scenario, pools: &Pools) -> Result<(PoseSets, Vec<usize>)> {
+pub fn plan_from<'a>(
+    spec: impl Into<PlanSpec<'a>>,
+    pools: &Pools,
+) -> Result<(PoseSets, Vec<usize>)> {
+    let sc = &spec.into();
     let chosen = select(sc, pools, sc.poses.selection, sc.poses.identification)?;
     let o1_sel = o1(sc, pools, &chosen)?;
     let o1_random = o1(sc, pools, &(0..sc.poses.identification).collect::<Vec<_>>())?;
@@ -225,11 +235,11 @@ pub fn plan_from(sc: &Scenario, pools: &Pools) -> Result<(PoseSets, Vec<usize>)>
 
 /// Every station must see some of the robot's points in collision-free poses
 /// (a station that sees nothing is a mistake in the scenario).
-fn check_stations(sc: &Scenario, campaign: &MeasuringSetup) -> Result<()> {
+fn check_stations(sc: &PlanSpec, campaign: &MeasuringSetup) -> Result<()> {
     if campaign.tracker.is_some() {
         return Ok(());
     }
-    let model = &sc.model;
+    let model = sc.model;
     let p = model.params.nominal();
     let radius = sc.cell.measurement.link_radius;
     let mut rng = seeds::rng(sc.poses.seed, 0, "plan.stations");

@@ -4,12 +4,8 @@ use crate::calibrate_summary::print_calibration;
 use crate::common::{RobotArgs, point_selection};
 use crate::sessions;
 use anyhow::{Context, Result, bail};
-use calbench::api::settings::{
-    DEFAULT_FOLDS, DEFAULT_OUTLIER_THRESHOLD, DEFAULT_PLAUSIBLE_DEG, DEFAULT_PLAUSIBLE_MM,
-};
 use calbench::api::{self, CalibrateSettings, Limits, Naming, Robot};
 use calbench::identify::approach::ApproachMode;
-use calbench::identify::gauss_newton::GnOptions;
 use calbench::identify::pipeline::CalibrateOptions;
 use calbench::io::measurements::{Units, check_limits};
 use calbench::io::output_set::check_writable;
@@ -50,7 +46,7 @@ pub(crate) struct CalibrateArgs {
     #[arg(long)]
     pub(crate) groups: Option<String>,
     /// Codes among which `--groups auto` chooses, comma-separated.
-    #[arg(long, default_value_t = calbench::identify::evidence_choice::DEFAULT_CANDIDATES.join(","))]
+    #[arg(long, default_value_t = CalibrateSettings::default().auto_groups)]
     pub(crate) auto_groups: String,
     /// Length unit of the CSV files: m or mm.
     #[arg(long, default_value = "m")]
@@ -59,22 +55,22 @@ pub(crate) struct CalibrateArgs {
     #[arg(long, default_value = "rad")]
     pub(crate) angle_unit: String,
     /// Pseudo-rank tolerance on |R_jj| of the scaled Jacobian (µm per scale unit).
-    #[arg(long, default_value_t = GnOptions::default().rank_tolerance)]
+    #[arg(long, default_value_t = CalibrateSettings::default().rank_tolerance)]
     pub(crate) rank_tolerance: f64,
     /// Model selection: rank (numerical only), significance (statistically
     /// supported rank), cv (cross-validated choice of groups and k) or map
     /// (prior-informed, the prior's weight from the evidence).
-    #[arg(long, default_value = "significance")]
+    #[arg(long, default_value_t = CalibrateSettings::default().select)]
     pub(crate) select: String,
     /// Significance factor k of `--select significance`: keep a parameter if
     /// a tolerance-sized error of it moves the residuals by k σ.
-    #[arg(long, default_value_t = calbench::identify::significance::DEFAULT_K)]
+    #[arg(long, default_value_t = CalibrateSettings::default().significance)]
     pub(crate) significance: f64,
     /// Known noise of one measured coordinate (mm); default: estimated.
     #[arg(long)]
     pub(crate) sigma_mm: Option<f64>,
     /// Cross-validation folds (`--select cv`).
-    #[arg(long, default_value_t = DEFAULT_FOLDS)]
+    #[arg(long, default_value_t = CalibrateSettings::default().folds)]
     pub(crate) folds: usize,
     /// Codes among which `--select cv` chooses, comma-separated (default:
     /// --groups, which may itself be such a list with --select cv).
@@ -84,26 +80,26 @@ pub(crate) struct CalibrateArgs {
     /// joint's last move (from the rows' order, or `dir_<joint>` columns):
     /// auto (joints chosen by a t test on the identification data), off,
     /// all, or joint names joined by commas.
-    #[arg(long, default_value = "auto")]
+    #[arg(long, default_value_t = CalibrateSettings::default().approach)]
     pub(crate) approach: String,
     /// Measured points to use, 1-based, comma-separated (e.g. `1,3`);
     /// default: every point of the file.
     #[arg(long)]
     pub(crate) points: Option<String>,
     /// Gross errors: report, reject or off.
-    #[arg(long, default_value = "report")]
+    #[arg(long, default_value_t = CalibrateSettings::default().outliers)]
     pub(crate) outliers: String,
     /// Studentized-residual threshold of the outlier analysis.
-    #[arg(long, default_value_t = DEFAULT_OUTLIER_THRESHOLD)]
+    #[arg(long, default_value_t = CalibrateSettings::default().outlier_threshold)]
     pub(crate) outlier_threshold: f64,
     /// Accept joint values outside the description's limits.
     #[arg(long)]
     pub(crate) allow_outside_limits: bool,
     /// Largest plausible angular correction (deg): significance δ and warnings.
-    #[arg(long, default_value_t = DEFAULT_PLAUSIBLE_DEG)]
+    #[arg(long, default_value_t = CalibrateSettings::default().plausible_deg)]
     pub(crate) plausible_deg: f64,
     /// Largest plausible length correction (mm): significance δ and warnings.
-    #[arg(long, default_value_t = DEFAULT_PLAUSIBLE_MM)]
+    #[arg(long, default_value_t = CalibrateSettings::default().plausible_mm)]
     pub(crate) plausible_mm: f64,
     /// Output directory.
     #[arg(long)]

@@ -13,11 +13,11 @@ pub(crate) struct CheckArgs {
     pub(crate) baseline: PathBuf,
     /// Practical tolerance of cells in mm, for a different seed or robot
     /// count.
-    #[arg(long, default_value_t = 0.005)]
+    #[arg(long, default_value_t = calbench::bench::check::DEFAULT_TOL_MM)]
     pub(crate) tol_mm: f64,
     /// Practical tolerance relative to the baseline value, for a different
     /// seed or robot count.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = calbench::bench::check::DEFAULT_TOL_REL)]
     pub(crate) tol_rel: f64,
     /// Family-wise false-alarm rate of the cell tests of another sample
     /// (Welch t tests, Holm-adjusted over all cells).
