@@ -19,7 +19,6 @@
 //! (an implausible correction) gives way to the next, and the report says
 //! so.
 
-use crate::model::params::GroupSet;
 use serde::Serialize;
 
 /// The codes `--groups auto` chooses among by default: the paper's model
@@ -151,14 +150,6 @@ fn runner_up(scores: &[EvidenceScore], chosen: usize) -> Option<usize> {
         .max_by(|&a, &b| ev(a).total_cmp(&ev(b)))
 }
 
-/// The default candidates, parsed.
-pub fn default_candidates() -> Vec<GroupSet> {
-    DEFAULT_CANDIDATES
-        .iter()
-        .map(|c| GroupSet::parse(c).expect("a valid built-in code"))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -213,6 +204,10 @@ mod tests {
     #[test]
     fn nothing_to_choose_without_evidence() {
         assert!(order(&[s("00001", None, 27)]).is_empty());
-        assert_eq!(default_candidates().len(), DEFAULT_CANDIDATES.len());
+        assert!(
+            DEFAULT_CANDIDATES
+                .iter()
+                .all(|c| crate::model::params::GroupSet::parse(c).is_ok())
+        );
     }
 }

@@ -3,7 +3,7 @@
 //! files say is rendered in `report/`).
 
 pub mod count;
-pub mod dataset_csv;
+pub(crate) mod dataset_csv;
 pub mod measurements;
-pub mod output_lock;
+pub(crate) mod output_lock;
 pub mod output_set;

@@ -1,18 +1,18 @@
 //! The calibration model: what the identification fits (docs/DESIGN.md §2).
 
-pub mod approach;
-pub mod build;
-pub mod chain;
-pub mod compensate;
-pub mod configuration;
-pub mod gear;
-pub mod inverse;
+pub(crate) mod approach;
+pub(crate) mod build;
+pub(crate) mod chain;
+pub(crate) mod compensate;
+pub(crate) mod configuration;
+pub(crate) mod gear;
+pub(crate) mod inverse;
 pub mod params;
 pub mod polygon;
-pub mod predict;
+pub(crate) mod predict;
 pub mod robot_toml;
-pub mod statics;
+pub(crate) mod statics;
 pub mod transform;
-pub mod urdf;
+pub(crate) mod urdf;
 
 pub use build::KinematicModel;

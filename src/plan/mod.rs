@@ -2,7 +2,7 @@
 //! the pose sets of a scenario, and the cache of selections.
 
 pub mod cache;
-pub mod candidates;
-pub mod select;
+pub(crate) mod candidates;
+pub(crate) mod select;
 pub mod sets;
 pub mod spec;

@@ -2,9 +2,9 @@
 //! many poses and how good a measuring system it needs, and what the spread
 //! of identified parameters says about the robot (the seed paper's §5.2).
 
-pub mod data;
-pub mod identifiability;
-pub mod plan_sensitivity;
+pub(crate) mod data;
+pub(crate) mod identifiability;
+pub(crate) mod plan_sensitivity;
 pub mod run;
 pub mod spread;
-pub mod sweeps;
+pub(crate) mod sweeps;

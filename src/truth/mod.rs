@@ -2,6 +2,6 @@
 //! settles under gravity with compliant gears, backlash and stick-slip. It
 //! never calls the calibration model to decide where it is.
 
-pub mod equilibrium;
+pub(crate) mod equilibrium;
 pub mod sampler;
 pub mod sim;
