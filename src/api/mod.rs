@@ -31,19 +31,23 @@ use crate::report::calibration::{CALIBRATE_OUTPUTS, UrdfSource, render};
 use nalgebra::Point3;
 use std::path::Path;
 
+pub mod check;
 pub mod merge;
 pub mod run;
 pub mod settings;
 pub mod simulate;
 pub mod study;
+pub mod verify;
 
 pub use crate::identify::pipeline::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
+pub use check::{CheckSettings, Checked, check};
 pub use merge::{merge_shards, run_outputs, write_run};
 pub use run::{RunOutcome, RunSettings, run};
 pub use settings::{CalibrateSettings, Naming};
 pub use simulate::{Simulation, simulate};
 pub use study::{Study, study, study_outputs, write_study};
+pub use verify::{Verification, verify, write_verification};
 
 /// A robot: its calibration model and parameter values (the description's
 /// nominal values, or a calibration's), and the URDF it came from, if any.
@@ -214,14 +218,16 @@ impl Robot {
         Ok(out)
     }
 
-    /// The polygon-model TOML of the robot (`bench describe`).
+    /// The polygon-model TOML of the robot at its parameter values (`bench
+    /// describe` for a loaded robot; a calibrated robot's `calibrated.toml`
+    /// geometry).
     pub fn toml_string(&self) -> String {
         let header = format!(
             "Polygon model of {} (calbench {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame.",
             self.source,
             env!("CARGO_PKG_VERSION")
         );
-        to_toml_string(&self.model.polygon, &header)
+        to_toml_string(&self.model.to_polygon(&self.p), &header)
     }
 
     /// A URDF of the robot's geometry at its parameter values.

@@ -1,6 +1,7 @@
 //! `bench check`: a run's summary against a baseline.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
+use calbench::api::{self, CheckSettings};
 use calbench::io::output_set::write_file;
 use std::path::PathBuf;
 
@@ -36,50 +37,17 @@ pub(crate) struct CheckArgs {
     pub(crate) allow_other_scenario: bool,
 }
 
-pub(crate) fn read_summary(p: &std::path::Path) -> Result<(PathBuf, serde_json::Value)> {
-    let file = if p.is_dir() {
-        p.join("summary.json")
-    } else {
-        p.to_path_buf()
-    };
-    let text = std::fs::read_to_string(&file).with_context(|| format!("{}", file.display()))?;
-    let v = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", file.display()))?;
-    Ok((file, v))
-}
-
 /// `bench check`: `Ok(true)` when no cell regressed.
 pub(crate) fn run_check(a: &CheckArgs) -> Result<bool> {
-    use calbench::bench::check::{Tolerance, check, other_scenario};
     use calbench::report::check_table::markdown;
-    for (k, v) in [("--tol-mm", a.tol_mm), ("--tol-rel", a.tol_rel)] {
-        if !(v.is_finite() && v >= 0.0) {
-            bail!("{k} must be a finite value ≥ 0, got {v}");
-        }
-    }
-    if !(a.alpha > 0.0 && a.alpha < 1.0) {
-        bail!("--alpha must be in (0, 1), got {}", a.alpha);
-    }
-    let (rfile, run) = read_summary(&a.run)?;
-    let (bfile, base) = read_summary(&a.baseline)?;
-    if let Some(why) = other_scenario(&run, &base)
-        && !a.allow_other_scenario
-    {
-        bail!(
-            "{} against {}: {why} (--allow-other-scenario compares anyway)",
-            rfile.display(),
-            bfile.display()
-        );
-    }
-    let o = check(
-        &run,
-        &base,
-        Tolerance {
-            mm: a.tol_mm,
-            rel: a.tol_rel,
-            alpha: a.alpha,
-        },
-    )
-    .with_context(|| format!("{} against {}", rfile.display(), bfile.display()))?;
+    let settings = CheckSettings {
+        tol_mm: a.tol_mm,
+        tol_rel: a.tol_rel,
+        alpha: a.alpha,
+        allow_other_scenario: a.allow_other_scenario,
+    };
+    let c = api::check(&a.run, &a.baseline, &settings)?;
+    let (o, rfile, bfile) = (c.outcome, c.run_file, c.baseline_file);
     if a.json {
         out!("{}", calbench::helpers::json(&o)?.trim_end());
     } else {

@@ -3,15 +3,11 @@
 //! nothing else fitted, and the drift test of every joint's zero offset
 //! (`calbench::identify::verify`).
 
-use crate::common::{RobotArgs, point_selection};
-use anyhow::{Context, Result, bail};
-use calbench::identify::gauss_newton::GnOptions;
-use calbench::identify::verify::verify;
-use calbench::io::measurements::{Units, check_limits, read_csv};
-use calbench::io::output_set::{check_writable, commit};
-use calbench::model::KinematicModel;
-use calbench::model::robot_toml::load_robot;
-use calbench::report::verification::{VERIFY_OUTPUTS, render_verification};
+use crate::common::point_selection;
+use anyhow::Result;
+use calbench::api::{self, Limits, Robot};
+use calbench::io::measurements::Units;
+use calbench::io::output_set::check_writable;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -57,55 +53,24 @@ pub(crate) fn run_verify(a: &VerifyArgs) -> Result<()> {
     } else {
         a.calibrated.clone()
     };
-    let poly = load_robot(&cal_file, None, None)?;
-    let mut data = read_csv(&a.data, &poly, units)?;
+    let robot = Robot::load(&cal_file, None, None)?;
+    let mut data = api::load_measurements(&a.data, &robot, units)?;
     let file = a.data.display().to_string();
     if let Some(s) = &a.points {
         data.keep_points(&point_selection(s, data.points, &file)?);
     }
-    if data.points != poly.tools.len() {
-        bail!(
-            "{file}: {} measured points per pose, {} describes {} (choose them with --points)",
-            data.points,
-            cal_file.display(),
-            poly.tools.len()
-        );
-    }
-    let obs: Vec<_> = data.rows.into_iter().map(|r| r.1).collect();
-    if !a.allow_outside_limits {
-        check_limits(&obs, &poly, &file)?;
-    }
-    let model = KinematicModel::new(poly, &cal_file.display().to_string())?;
-    let nominal = match &a.nominal {
-        Some(n) => {
-            let mut np = RobotArgs {
-                robot: n.clone(),
-                root: a.root.clone(),
-                tip: a.tip.clone(),
-            }
-            .load()?;
-            let names = |p: &calbench::model::polygon::Polygon| -> Vec<String> {
-                p.joints.iter().map(|j| j.name.clone()).collect()
-            };
-            if names(&np) != names(&model.polygon) {
-                bail!(
-                    "{}: joints {:?}, the calibrated robot has {:?}",
-                    n.display(),
-                    names(&np),
-                    names(&model.polygon)
-                );
-            }
-            if np.tools.len() == 1 && data.points > 1 {
-                np.tools = model.polygon.tools.clone();
-            }
-            Some(KinematicModel::new(np, &n.display().to_string())?)
-        }
-        None => None,
+    let nominal = a
+        .nominal
+        .as_ref()
+        .map(|n| Robot::load(n, a.root.as_deref(), a.tip.as_deref()))
+        .transpose()?;
+    let limits = if a.allow_outside_limits {
+        Limits::Allow
+    } else {
+        Limits::Check
     };
-    let v = verify(&model, nominal.as_ref(), &obs, &file, &GnOptions::default())
-        .with_context(|| format!("verifying {}", cal_file.display()))?;
-    let files = render_verification(&v)?;
-    commit(&a.out, &files, &VERIFY_OUTPUTS)?;
+    let v = api::verify(&robot, nominal.as_ref(), &data, &file, limits)?;
+    api::write_verification(&v, &a.out)?;
     let r = &v.report;
     let c = &r.calibrated;
     out!(

@@ -1,0 +1,108 @@
+//! `bench check` as a library call: a run's `summary.json` against a
+//! baseline's, every cell tested (the same sample to 1e-9; another sample
+//! by Holm-adjusted Welch tests with practical tolerances), as data.
+
+use crate::bench::check::{DEFAULT_ALPHA, DEFAULT_TOL_MM, DEFAULT_TOL_REL, Outcome, Tolerance};
+use crate::error::{Error, Result};
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+/// How a check judges: the tolerances and whether a baseline of another
+/// scenario may be compared with.
+#[derive(Debug, Clone, Copy)]
+pub struct CheckSettings {
+    /// Practical tolerance of a cell (mm), for another sample.
+    pub tol_mm: f64,
+    /// Practical tolerance relative to the baseline value, for another sample.
+    pub tol_rel: f64,
+    /// Family-wise false-alarm rate of the cell tests of another sample.
+    pub alpha: f64,
+    /// Compare with a baseline of another scenario instead of refusing.
+    pub allow_other_scenario: bool,
+}
+
+impl Default for CheckSettings {
+    fn default() -> Self {
+        CheckSettings {
+            tol_mm: DEFAULT_TOL_MM,
+            tol_rel: DEFAULT_TOL_REL,
+            alpha: DEFAULT_ALPHA,
+            allow_other_scenario: false,
+        }
+    }
+}
+
+impl CheckSettings {
+    /// The settings checked: tolerances finite and ≥ 0, `alpha` in (0, 1).
+    pub fn checked(&self) -> Result<Tolerance> {
+        for (k, v) in [("--tol-mm", self.tol_mm), ("--tol-rel", self.tol_rel)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::Option(format!(
+                    "{k} must be a finite value ≥ 0, got {v}"
+                )));
+            }
+        }
+        if !(self.alpha > 0.0 && self.alpha < 1.0) {
+            return Err(Error::Option(format!(
+                "--alpha must be in (0, 1), got {}",
+                self.alpha
+            )));
+        }
+        Ok(Tolerance {
+            mm: self.tol_mm,
+            rel: self.tol_rel,
+            alpha: self.alpha,
+        })
+    }
+}
+
+/// A summary read: its file (`<dir>/summary.json` for a run directory) and
+/// its JSON.
+pub fn read_summary(p: &Path) -> Result<(PathBuf, Value)> {
+    let file = if p.is_dir() {
+        p.join("summary.json")
+    } else {
+        p.to_path_buf()
+    };
+    let text = std::fs::read_to_string(&file).map_err(|error| Error::Io {
+        file: file.display().to_string(),
+        error,
+    })?;
+    let v = serde_json::from_str(&text)
+        .map_err(|e| Error::run(file.display(), format!("not JSON: {e}")))?;
+    Ok((file, v))
+}
+
+/// A check's outcome with the two summary files it compared.
+pub struct Checked {
+    /// The outcome, cell by cell.
+    pub outcome: Outcome,
+    /// The run's summary file.
+    pub run_file: PathBuf,
+    /// The baseline's summary file.
+    pub baseline_file: PathBuf,
+}
+
+/// Checks the run at `run` (its directory or `summary.json`) against the
+/// baseline `baseline`; refuses a baseline of another scenario (another
+/// name or design) unless `s.allow_other_scenario`. Nothing is written.
+pub fn check(run: &Path, baseline: &Path, s: &CheckSettings) -> Result<Checked> {
+    let tol = s.checked()?;
+    let (rfile, r) = read_summary(run)?;
+    let (bfile, b) = read_summary(baseline)?;
+    let pair = || format!("{} against {}", rfile.display(), bfile.display());
+    if let Some(why) = crate::bench::check::other_scenario(&r, &b)
+        && !s.allow_other_scenario
+    {
+        return Err(Error::Option(format!(
+            "{}: {why} (--allow-other-scenario compares anyway)",
+            pair()
+        )));
+    }
+    let outcome = crate::bench::check::check(&r, &b, tol).map_err(|e| Error::within(pair(), e))?;
+    Ok(Checked {
+        outcome,
+        run_file: rfile,
+        baseline_file: bfile,
+    })
+}

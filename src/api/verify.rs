@@ -1,0 +1,173 @@
+//! `bench verify` as a library call: a calibrated robot checked on new
+//! measurements (base frame and points re-registered, nothing else
+//! fitted), with the drift test of every joint's zero offset; the nominal
+//! robot, if given, measured the same way for comparison.
+
+use crate::api::{Limits, Measurements, Robot};
+use crate::error::{Error, Result};
+use crate::identify::gauss_newton::GnOptions;
+use crate::io::measurements::check_limits;
+use crate::io::output_set::{check_writable, commit};
+use crate::model::KinematicModel;
+use crate::report::verification::{VERIFY_OUTPUTS, render_verification};
+use std::path::Path;
+
+pub use crate::identify::verify::Verification;
+
+/// The model of a robot at its parameter values (a loaded description is
+/// at its nominal values already).
+fn model_at_values(r: &Robot) -> Result<KinematicModel> {
+    if r.p == r.model.params.nominal() {
+        Ok(r.model.clone())
+    } else {
+        KinematicModel::new(r.model.to_polygon(&r.p), &r.source)
+    }
+}
+
+/// Verifies `calibrated` on every row of `data` (named `source` in
+/// messages), the data's points being the robot's measured points; the
+/// `nominal` robot (same joints; its single point stands for the
+/// calibrated robot's points) is re-registered on the same data for
+/// comparison. Nothing is written ([`write_verification`]).
+pub fn verify(
+    calibrated: &Robot,
+    nominal: Option<&Robot>,
+    data: &Measurements,
+    source: &str,
+    limits: Limits,
+) -> Result<Verification> {
+    let model = model_at_values(calibrated)?;
+    let poly = &model.polygon;
+    if data.points != poly.tools.len() {
+        return Err(Error::Input(format!(
+            "{source}: {} measured points per pose, {} describes {} (choose them with --points)",
+            data.points,
+            calibrated.source,
+            poly.tools.len()
+        )));
+    }
+    let obs: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
+    if limits == Limits::Check {
+        check_limits(&obs, poly, source)?;
+    }
+    let nominal = match nominal {
+        Some(n) => {
+            let names = |p: &crate::model::polygon::Polygon| -> Vec<String> {
+                p.joints.iter().map(|j| j.name.clone()).collect()
+            };
+            let mut np = if n.p == n.model.params.nominal() {
+                n.model.polygon.clone()
+            } else {
+                n.model.to_polygon(&n.p)
+            };
+            if names(&np) != names(poly) {
+                return Err(Error::Input(format!(
+                    "{}: joints {:?}, the calibrated robot has {:?}",
+                    n.source,
+                    names(&np),
+                    names(poly)
+                )));
+            }
+            if np.tools.len() == 1 && data.points > 1 {
+                np.tools = poly.tools.clone();
+            }
+            Some(KinematicModel::new(np, &n.source)?)
+        }
+        None => None,
+    };
+    crate::identify::verify::verify(
+        &model,
+        nominal.as_ref(),
+        &obs,
+        source,
+        &GnOptions::default(),
+    )
+    .map_err(|e| Error::within(format!("verifying {}", calibrated.source), e))
+}
+
+/// Writes a verification's files (`report.json`, `report.md`,
+/// `residuals.csv`) into `dir`, all or nothing.
+pub fn write_verification(v: &Verification, dir: &Path) -> Result<()> {
+    check_writable(dir, true)?;
+    let files = render_verification(v)?;
+    commit(dir, &files, &VERIFY_OUTPUTS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::api::{self, CalibrateSettings, Split};
+
+    /// A calibrated robot verifies the same whether it is the calibration's
+    /// own (`Robot::calibrated`, parameters off the nominal) or its
+    /// `toml_string` written and loaded again — so that TOML holds the
+    /// calibrated geometry, not the nominal one. (On the kinematic
+    /// description: with masses, the TOML of a changed geometry moves the
+    /// points by µm — 6 µm here with the masses of `six_axis.toml` — a
+    /// known limit of the statics' round trip, not of this call.)
+    #[test]
+    fn a_calibrated_robot_and_its_toml_verify_alike() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let nominal = Robot::load(
+            &root.join("scenarios/robots/six_axis_kinematic.toml"),
+            None,
+            None,
+        )
+        .unwrap();
+        // The measured robot: the nominal one with its parameters moved by
+        // up to 0.1 mm / 0.1 mrad; 80 poses, the last 30 for verification.
+        let mut truth = nominal.clone();
+        for (i, v) in truth.p.iter_mut().enumerate() {
+            *v += 1e-4 * ((i as f64) * 0.7).sin();
+        }
+        let n = nominal.dof();
+        let q: Vec<f64> = (0..80 * n)
+            .map(|k| 1.2 * ((k as f64) * 1.37).sin())
+            .collect();
+        let points = truth.forward(&q, None).unwrap();
+        let split: Vec<Split> = (0..80)
+            .map(|i| if i < 50 { Split::Ident } else { Split::Verif })
+            .collect();
+        let count = points.len() / 3 / 80;
+        let data =
+            api::measurements_from_arrays(&nominal, &q, &points, count, Some(&split)).unwrap();
+        let settings = CalibrateSettings {
+            groups: Some("kinematic".into()),
+            approach: "off".into(),
+            sigma_mm: Some(1e-3),
+            ..CalibrateSettings::default()
+        };
+        let opts = settings
+            .options(Some(&nominal.joint_names()), "arrays", false)
+            .unwrap();
+        let cal = api::calibrate(&nominal, &data, None, &opts, Limits::Allow).unwrap();
+        let calibrated = Robot::calibrated(&cal, &nominal);
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("calibrated.toml");
+        std::fs::write(&file, calibrated.toml_string()).unwrap();
+        let reloaded = Robot::load(&file, None, None).unwrap();
+        let (a, b) = (
+            calibrated.forward(&q, None).unwrap(),
+            reloaded.forward(&q, None).unwrap(),
+        );
+        let before = nominal.forward(&q, None).unwrap();
+        let gap = |u: &[f64], w: &[f64]| {
+            u.iter()
+                .zip(w)
+                .map(|(x, y)| (x - y).abs())
+                .fold(0.0, f64::max)
+        };
+        assert!(gap(&a, &b) < 1e-9, "TOML round trip: {:e} m", gap(&a, &b));
+        assert!(gap(&a, &before) > 1e-5, "the calibration moved nothing");
+        let mut verif = data.clone();
+        verif.rows.retain(|r| r.0 == Split::Verif);
+        let v1 = verify(&calibrated, None, &verif, "verif", Limits::Allow).unwrap();
+        let v2 = verify(&reloaded, Some(&nominal), &verif, "verif", Limits::Allow).unwrap();
+        let (r1, r2) = (v1.report.calibrated.rms_mm, v2.report.calibrated.rms_mm);
+        assert!((r1 - r2).abs() < 1e-6, "{r1} vs {r2}");
+        let nom = v2.report.nominal.as_ref().unwrap().rms_mm;
+        // Measured: 0.050 mm calibrated, 0.245 mm nominal (the significance
+        // rule keeps only the parameters the data support at σ = 1 µm).
+        assert!(r2 < 0.5 * nom, "calibrated {r2} mm, nominal {nom} mm");
+    }
+}
