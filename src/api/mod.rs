@@ -41,6 +41,7 @@ pub mod verify;
 
 pub use crate::identify::pipeline::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
+pub use crate::scenario::{Scenario, load as load_scenario};
 pub use check::{CheckSettings, Checked, check};
 pub use merge::{merge_shards, run_outputs, write_run};
 pub use run::{RunOutcome, RunSettings, run};
