@@ -320,6 +320,73 @@ fn simulate<'py>(
     Ok((PyRobot { inner: sim.robot }, q, p, s, sim.dropped, sim.seed))
 }
 
+/// `bench run` (quiet): every scenario or campaign file of `scenarios` on
+/// one pool, each job's outputs written into its directory; returns per job
+/// (scenario name, output directory, `summary.json` text). Runs without the
+/// GIL.
+#[pyfunction]
+#[pyo3(signature = (scenarios, robots, plans, threads, out, select))]
+fn run(
+    py: Python<'_>,
+    scenarios: Vec<PathBuf>,
+    robots: Option<usize>,
+    plans: Option<usize>,
+    threads: Option<usize>,
+    out: Option<PathBuf>,
+    select: Option<String>,
+) -> PyResult<Vec<(String, String, String)>> {
+    let settings = api::RunSettings {
+        robots,
+        plans,
+        threads,
+        out,
+        quiet: true,
+        select,
+        ..api::RunSettings::default()
+    };
+    let r = py
+        .detach(|| api::run(&scenarios, &settings, &|_| ()))
+        .map_err(py_err)?;
+    let mut v = Vec::with_capacity(r.jobs.len());
+    for (job, d) in r.jobs.iter().zip(&r.done) {
+        if let calbench::bench::jobs::Done::Run(run) = d {
+            let json = calbench::helpers::json(&run.summary).map_err(py_err)?;
+            v.push((job.sc.name.clone(), job.out.display().to_string(), json));
+        }
+    }
+    Ok(v)
+}
+
+/// `bench check`: (outcome JSON, Markdown table) of the run at `run`
+/// against `baseline`.
+#[pyfunction]
+#[pyo3(signature = (run, baseline, tol_mm, tol_rel, alpha, allow_other_scenario))]
+fn check(
+    run: PathBuf,
+    baseline: PathBuf,
+    tol_mm: f64,
+    tol_rel: f64,
+    alpha: f64,
+    allow_other_scenario: bool,
+) -> PyResult<(String, String)> {
+    let settings = api::CheckSettings {
+        tol_mm,
+        tol_rel,
+        alpha,
+        allow_other_scenario,
+    };
+    let c = api::check(&run, &baseline, &settings).map_err(py_err)?;
+    let json = calbench::helpers::json(&c.outcome).map_err(py_err)?;
+    Ok((json, calbench::report::check_table::markdown(&c.outcome)))
+}
+
+/// The default settings of a check (JSON).
+#[pyfunction]
+fn check_defaults() -> (f64, f64, f64) {
+    let d = api::CheckSettings::default();
+    (d.tol_mm, d.tol_rel, d.alpha)
+}
+
 /// The extension module.
 #[pymodule]
 fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -330,6 +397,9 @@ fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(calibrate_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(load_measurements, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(check_defaults, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -230,3 +230,55 @@ def test_simulate_is_bench_simulate_and_calibrates_as_the_cli(tmp_path):
         calbench.simulate(scen, session=0)
     with pytest.raises(calbench.MissingFileError):
         calbench.simulate(tmp_path / "none.toml")
+
+
+def test_run_writes_what_bench_run_writes_and_releases_the_gil(tmp_path):
+    """`calbench.run` is `bench run`: the same table.csv and summary rows
+    (wall time aside); a Python thread advances while it works."""
+    if not BENCH.is_file():
+        pytest.fail(f"{BENCH} missing: build it with cargo build --release (or set CALBENCH_BIN)")
+    scen = ROOT / "scenarios" / "scara.toml"
+    r = subprocess.run([str(BENCH), "run", str(scen), "--robots", "2", "--quiet",
+                        "--out", str(tmp_path / "cli")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    ticks = []
+    stop = threading.Event()
+
+    def tick():
+        while not stop.is_set():
+            ticks.append(time.monotonic())
+            time.sleep(0.01)
+
+    t = threading.Thread(target=tick)
+    t.start()
+    try:
+        time.sleep(0.05)
+        t0 = time.monotonic()
+        (res,) = calbench.run(scen, robots=2, out=tmp_path / "py")
+        t1 = time.monotonic()
+    finally:
+        stop.set()
+        t.join()
+    during = [x for x in ticks if t0 < x < t1]
+    # A thread sleeping 10 ms between ticks ticks ~100 times a second; with
+    # the GIL held through the run it could not tick at all.
+    expected = (t1 - t0) / 0.01
+    assert len(during) >= max(3, 0.3 * expected), f"{len(during)} ticks in {t1 - t0:.2f} s: the GIL was held"
+    assert res.scenario == "scara" and res.out == tmp_path / "py"
+    assert (tmp_path / "py" / "table.csv").read_text() == (tmp_path / "cli" / "table.csv").read_text()
+    cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    assert res.summary["rows"] == cli_summary["rows"]
+    assert [row["code"] for row in res.table] == [row["code"] for row in cli_summary["rows"]]
+    # check: the run against itself is the same sample, no regression;
+    # against a doctored baseline it finds one.
+    same = calbench.check(res.out, tmp_path / "cli")
+    assert same.regressions == 0, same.markdown
+    doctored = dict(cli_summary)
+    doctored["rows"] = [dict(row, mean_mm=row["mean_mm"] * 0.5) for row in cli_summary["rows"]]
+    (tmp_path / "base.json").write_text(json.dumps(doctored))
+    moved = calbench.check(res.out, tmp_path / "base.json")
+    assert moved.regressions > 0 and "mean_mm" in moved.markdown
+    with pytest.raises(calbench.MissingFileError):
+        calbench.check(tmp_path / "nowhere", tmp_path / "cli")
+    with pytest.raises(calbench.InputError, match="--alpha"):
+        calbench.check(res.out, tmp_path / "cli", alpha=2.0)

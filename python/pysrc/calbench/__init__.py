@@ -25,6 +25,7 @@ import io
 import json
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -38,6 +39,10 @@ __all__ = [
     "load_measurements",
     "simulate",
     "Simulation",
+    "run",
+    "BenchResult",
+    "check",
+    "CheckResult",
     "Error",
     "InputError",
     "MissingFileError",
@@ -380,3 +385,82 @@ def simulate(
         _calbench.simulate, os.fspath(scenario), int(poses), int(verif), int(robot), int(session), seed
     )
     return Simulation(Robot(r), q, p, v, list(dropped), int(used))
+
+
+class BenchResult:
+    """One scenario of a ``run`` (``bench run``): its ``scenario`` name, the
+    directory ``out`` its outputs were written into, its ``summary`` (the
+    dict of ``summary.json``) and ``table``, the accuracy table as a list of
+    row dicts (``pandas.DataFrame(r.table)`` works), in mm."""
+
+    def __init__(self, scenario: str, out: str, summary: dict) -> None:
+        self.scenario = scenario
+        self.out = Path(out)
+        self.summary = summary
+        self.table = list(summary["rows"])
+
+    def __repr__(self) -> str:
+        return f"BenchResult({self.scenario!r}, {len(self.table)} codes, out={str(self.out)!r})"
+
+
+def run(
+    scenarios: Any,
+    robots: Optional[int] = None,
+    plans: Optional[int] = None,
+    threads: Optional[int] = None,
+    out: Optional[PathLike] = None,
+    select: Optional[str] = None,
+) -> list:
+    """Runs bench scenarios or campaign files (``bench run``; one path or a
+    list) on one pool and writes each one's outputs as the command does
+    (``out``, default ``results/<name>``; with several inputs, the
+    directory that holds one per input). ``robots``, ``plans`` and
+    ``select`` override the scenario's; ``threads`` defaults to all cores.
+    Returns a :class:`BenchResult` per scenario (a campaign's cells in
+    order). Runs without the GIL, quietly (no progress is shown yet)."""
+    if isinstance(scenarios, (str, os.PathLike)):
+        scenarios = [scenarios]
+    paths = [os.fspath(p) for p in scenarios]
+    done = _call(
+        _calbench.run, paths, robots, plans, threads,
+        None if out is None else os.fspath(out), select,
+    )
+    return [BenchResult(name, d, json.loads(summary)) for name, d, summary in done]
+
+
+class CheckResult:
+    """The outcome of ``check`` (``bench check``): ``regressions`` (cells
+    moved beyond their allowance), ``outcome`` (the dict ``bench check
+    --json`` prints) and ``markdown`` (its table)."""
+
+    def __init__(self, outcome: dict, markdown: str) -> None:
+        self.outcome = outcome
+        self.markdown = markdown
+        self.regressions = int(outcome["regressions"])
+
+    def __repr__(self) -> str:
+        return f"CheckResult(regressions={self.regressions})"
+
+
+_TOL_MM, _TOL_REL, _ALPHA = _calbench.check_defaults()
+
+
+def check(
+    run: PathLike,
+    baseline: PathLike,
+    tol_mm: float = _TOL_MM,
+    tol_rel: float = _TOL_REL,
+    alpha: float = _ALPHA,
+    allow_other_scenario: bool = False,
+) -> CheckResult:
+    """Compares the run at ``run`` (its directory or ``summary.json``) with
+    ``baseline`` (``bench check``; the same defaults): the same sample must
+    agree to 1e-9, another sample is tested cell by cell (Holm-adjusted Welch
+    tests at family-wise ``alpha``, practical tolerances ``tol_mm`` mm and
+    ``tol_rel``). Nothing is written."""
+    outcome, md = _call(
+        _calbench.check, os.fspath(run), os.fspath(baseline),
+        float(tol_mm), float(tol_rel), float(alpha), bool(allow_other_scenario),
+    )
+    return CheckResult(json.loads(outcome), md)
+

@@ -55,3 +55,16 @@ def simulate(
     list[str],
     int,
 ]: ...
+def run(
+    scenarios: list[str],
+    robots: Optional[int],
+    plans: Optional[int],
+    threads: Optional[int],
+    out: Optional[str],
+    select: Optional[str],
+) -> list[tuple[str, str, str]]: ...
+def check(
+    run: str, baseline: str, tol_mm: float, tol_rel: float, alpha: float, allow_other_scenario: bool
+) -> tuple[str, str]: ...
+def check_defaults() -> tuple[float, float, float]: ...
+
