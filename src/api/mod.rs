@@ -24,7 +24,7 @@ use crate::io::measurements::{check_limits, parse_csv, read_csv};
 use crate::io::output_set::{check_writable, commit};
 use crate::model::KinematicModel;
 use crate::model::approach::sequence_signs;
-use crate::model::polygon::PolyTool;
+use crate::model::polygon::{PolyTool, Polygon};
 use crate::model::robot_toml::{load_robot, to_toml_string};
 use crate::model::urdf::to_urdf_string;
 use crate::report::calibration::{CALIBRATE_OUTPUTS, UrdfSource, render};
@@ -219,16 +219,26 @@ impl Robot {
         Ok(out)
     }
 
-    /// The polygon-model TOML of the robot at its parameter values (`bench
-    /// describe` for a loaded robot; a calibrated robot's `calibrated.toml`
-    /// geometry).
+    /// The robot's polygon model at its parameter values: the description
+    /// as loaded while they are its nominal values, else the model's
+    /// polygon at them (a calibrated robot's `calibrated.toml` geometry).
+    pub fn polygon(&self) -> Polygon {
+        if self.p == self.model.params.nominal() {
+            self.model.polygon.clone()
+        } else {
+            self.model.to_polygon(&self.p)
+        }
+    }
+
+    /// The polygon-model TOML of [`Robot::polygon`] (`bench describe`'s
+    /// output for a loaded robot).
     pub fn toml_string(&self) -> String {
         let header = format!(
             "Polygon model of {} (calbench {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame.",
             self.source,
             env!("CARGO_PKG_VERSION")
         );
-        to_toml_string(&self.model.to_polygon(&self.p), &header)
+        to_toml_string(&self.polygon(), &header)
     }
 
     /// A URDF of the robot's geometry at its parameter values.

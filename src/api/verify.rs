@@ -14,16 +14,6 @@ use std::path::Path;
 
 pub use crate::identify::verify::Verification;
 
-/// The model of a robot at its parameter values (a loaded description is
-/// at its nominal values already).
-fn model_at_values(r: &Robot) -> Result<KinematicModel> {
-    if r.p == r.model.params.nominal() {
-        Ok(r.model.clone())
-    } else {
-        KinematicModel::new(r.model.to_polygon(&r.p), &r.source)
-    }
-}
-
 /// Verifies `calibrated` on every row of `data` (named `source` in
 /// messages), the data's points being the robot's measured points; the
 /// `nominal` robot (same joints; its single point stands for the
@@ -36,7 +26,11 @@ pub fn verify(
     source: &str,
     limits: Limits,
 ) -> Result<Verification> {
-    let model = model_at_values(calibrated)?;
+    let model = if calibrated.p == calibrated.model.params.nominal() {
+        calibrated.model.clone()
+    } else {
+        KinematicModel::new(calibrated.polygon(), &calibrated.source)?
+    };
     let poly = &model.polygon;
     if data.points != poly.tools.len() {
         return Err(Error::Input(format!(
@@ -55,11 +49,7 @@ pub fn verify(
             let names = |p: &crate::model::polygon::Polygon| -> Vec<String> {
                 p.joints.iter().map(|j| j.name.clone()).collect()
             };
-            let mut np = if n.p == n.model.params.nominal() {
-                n.model.polygon.clone()
-            } else {
-                n.model.to_polygon(&n.p)
-            };
+            let mut np = n.polygon();
             if names(&np) != names(poly) {
                 return Err(Error::Input(format!(
                     "{}: joints {:?}, the calibrated robot has {:?}",

@@ -2,9 +2,8 @@
 
 use crate::common::RobotArgs;
 use anyhow::Result;
+use calbench::api::Robot;
 use calbench::io::output_set::{check_writable, write_file};
-use calbench::model::KinematicModel;
-use calbench::model::robot_toml::to_toml_string;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -18,15 +17,13 @@ pub(crate) struct DescribeArgs {
 
 pub(crate) fn run_describe(a: &DescribeArgs) -> Result<()> {
     check_writable(&a.out, false)?;
-    let poly = a.robot.load()?;
-    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
-    let header = format!(
-        "Polygon model of {} (calbench {}).\nUnits: m, rad; joint axes and points at the zero position in the robot frame.",
-        a.robot.robot.display(),
-        env!("CARGO_PKG_VERSION")
-    );
-    let text = to_toml_string(&model.polygon, &header);
-    write_file(&a.out, &text)?;
+    let robot = Robot::load(
+        &a.robot.robot,
+        a.robot.root.as_deref(),
+        a.robot.tip.as_deref(),
+    )?;
+    write_file(&a.out, &robot.toml_string())?;
+    let model = &robot.model;
     out!(
         "{}: {}, {}, {}; wrote {}",
         model.polygon.name,
