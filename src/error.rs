@@ -75,6 +75,10 @@ pub enum Error {
     /// A numerical kernel failed (e.g. an SVD did not converge).
     #[error("numerics: {0}")]
     Numerics(String),
+    /// The caller asked the work to stop ([`crate::watch::Watch::cancelled`]):
+    /// it stopped between two units of work, nothing was written.
+    #[error("interrupted: {0}")]
+    Cancelled(String),
     /// An error of one part of a larger input (a campaign's cell): `what:
     /// the error`.
     #[error("{what}: {inner}")]
@@ -140,6 +144,7 @@ impl Error {
             Error::Output(m) => Error::Output(format!("{what}: {m}")),
             Error::Threads(m) => Error::Threads(format!("{what}: {m}")),
             Error::Numerics(m) => Error::Numerics(format!("{what}: {m}")),
+            Error::Cancelled(m) => Error::Cancelled(format!("{what}: {m}")),
             Error::Within { what: w, inner } => Error::Within {
                 what: format!("{what}: {w}"),
                 inner,

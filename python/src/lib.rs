@@ -14,6 +14,10 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{RecvTimeoutError, Sender, channel};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 create_exception!(
     _calbench,
@@ -32,6 +36,7 @@ fn py_err(e: calbench::Error) -> PyErr {
         E::Io { error, .. } if error.kind() == std::io::ErrorKind::NotFound => "missing_file",
         E::Io { .. } => "io",
         E::Identification(_) => "calibration",
+        E::Cancelled(_) => "cancelled",
         _ => "error",
     };
     CalbenchError::new_err((kind, e.to_string()))
@@ -320,12 +325,161 @@ fn simulate<'py>(
     Ok((PyRobot { inner: sim.robot }, q, p, s, sim.dropped, sim.seed))
 }
 
+/// What the work thread of a watched call tells the Python thread.
+enum Event {
+    /// A finished unit of work: (job, stage, done, total).
+    Step(String, String, usize, usize),
+    /// A line worth telling the user (capped threads, discarded progress).
+    Note(String),
+}
+
+/// The [`api::Watch`] of a watched call: sends every step to the Python
+/// thread, stops when that thread says so.
+struct ChannelWatch {
+    tx: Sender<Event>,
+    cancel: Arc<AtomicBool>,
+}
+
+impl api::Watch for ChannelWatch {
+    fn step(&self, s: api::Step<'_>) {
+        let _ = self.tx.send(Event::Step(
+            s.job.to_string(),
+            s.stage.to_string(),
+            s.done,
+            s.total,
+        ));
+    }
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+}
+
+/// Runs `work` on its own thread while this (Python) thread, holding the
+/// GIL only between waits, passes each step to `progress(job, stage, done,
+/// total)`, writes notes to `sys.stderr` and checks for signals. Ctrl-C
+/// (`KeyboardInterrupt`) or an exception from `progress` asks the work to
+/// stop between two units; the work then returns `Cancelled` having written
+/// nothing, and the exception is raised.
+fn watched<T: Send + 'static>(
+    py: Python<'_>,
+    progress: Option<Py<PyAny>>,
+    work: impl FnOnce(&dyn api::Watch, &(dyn Fn(String) + Sync)) -> calbench::Result<T> + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = channel();
+    // Receiver is not Sync: the wait without the GIL borrows it through a lock.
+    let rx = Mutex::new(rx);
+    let cancel = Arc::new(AtomicBool::new(false));
+    let watch = ChannelWatch {
+        tx: tx.clone(),
+        cancel: cancel.clone(),
+    };
+    let handle = std::thread::spawn(move || {
+        let notes = Mutex::new(tx);
+        let note = move |line: String| {
+            if let Ok(tx) = notes.lock() {
+                let _ = tx.send(Event::Note(line));
+            }
+        };
+        work(&watch, &note)
+    });
+    let mut stop: Option<PyErr> = None;
+    loop {
+        let event = py.detach(|| match rx.lock() {
+            Ok(rx) => rx.recv_timeout(Duration::from_millis(50)),
+            Err(_) => Err(RecvTimeoutError::Disconnected),
+        });
+        let outcome = match event {
+            Ok(Event::Step(job, stage, done, total)) => match (&progress, &stop) {
+                (Some(f), None) => f.call1(py, (job, stage, done, total)).map(|_| ()),
+                _ => Ok(()),
+            },
+            Ok(Event::Note(line)) => py
+                .import("sys")
+                .and_then(|sys| sys.getattr("stderr"))
+                .and_then(|err| err.call_method1("write", (format!("{line}\n"),)))
+                .map(|_| ()),
+            Err(RecvTimeoutError::Timeout) => Ok(()),
+            Err(RecvTimeoutError::Disconnected) => break,
+        };
+        let outcome = outcome.and_then(|_| py.check_signals());
+        if let (Err(e), None) = (outcome, &stop) {
+            cancel.store(true, Ordering::Relaxed);
+            stop = Some(e);
+        }
+    }
+    let result = py
+        .detach(|| handle.join())
+        .map_err(|_| CalbenchError::new_err(("error", "the work thread panicked".to_string())))?;
+    match stop {
+        Some(e) => Err(e),
+        None => result.map_err(py_err),
+    }
+}
+
+/// A finished run of one scenario (`bench run`, or `bench merge` of its
+/// shards): its scenario and results, rendered or written on demand.
+#[pyclass(name = "Run", module = "calbench._calbench", frozen)]
+struct PyRun {
+    sc: api::Scenario,
+    run: calbench::bench::run::Run,
+    out: Option<PathBuf>,
+}
+
+#[pymethods]
+impl PyRun {
+    /// The scenario's name.
+    #[getter]
+    fn scenario(&self) -> String {
+        self.sc.name.clone()
+    }
+
+    /// The directory the outputs were written into (`None`: not written).
+    #[getter]
+    fn out(&self) -> Option<String> {
+        self.out.as_ref().map(|p| p.display().to_string())
+    }
+
+    /// `summary.json` as text.
+    fn summary_json(&self) -> PyResult<String> {
+        calbench::helpers::json(&self.run.summary).map_err(py_err)
+    }
+
+    /// The run's files (file name → text), as `bench run` writes them.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let files = api::run_outputs(&self.sc, &self.run).map_err(py_err)?;
+        let d = PyDict::new(py);
+        for (name, text) in files {
+            d.set_item(name, text)?;
+        }
+        Ok(d)
+    }
+
+    /// Writes the run's files into `dir`, all or nothing.
+    fn write(&self, py: Python<'_>, dir: PathBuf) -> PyResult<()> {
+        py.detach(|| api::write_run(&self.sc, &self.run, &dir))
+            .map_err(py_err)
+    }
+}
+
+/// Turns the plan cache on as the command line does (`$CALBENCH_PLAN_CACHE`,
+/// else the user's cache directory), or off.
+fn plan_cache(on: bool) {
+    calbench::plan::cache::enable(if on {
+        calbench::plan::cache::dir_from_env(|k| std::env::var(k).ok())
+    } else {
+        None
+    });
+}
+
 /// `bench run` (quiet): every scenario or campaign file of `scenarios` on
-/// one pool, each job's outputs written into its directory; returns per job
-/// (scenario name, output directory, `summary.json` text). Runs without the
-/// GIL.
+/// one pool, each job's outputs written into its directory; returns a
+/// `Run` per job (none for a shard, which writes its raw rows for
+/// `merge`). Runs on its own thread without the GIL; `progress`
+/// hears each finished robot, Ctrl-C stops it between robots (nothing
+/// written).
 #[pyfunction]
-#[pyo3(signature = (scenarios, robots, plans, threads, out, select))]
+#[pyo3(signature = (scenarios, robots, plans, threads, out, select, shard, resume, use_plan_cache, progress))]
+#[allow(clippy::too_many_arguments)]
 fn run(
     py: Python<'_>,
     scenarios: Vec<PathBuf>,
@@ -334,27 +488,117 @@ fn run(
     threads: Option<usize>,
     out: Option<PathBuf>,
     select: Option<String>,
-) -> PyResult<Vec<(String, String, String)>> {
+    shard: Option<String>,
+    resume: bool,
+    use_plan_cache: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Vec<PyRun>> {
+    let shard = shard
+        .as_deref()
+        .map(calbench::bench::shard::Shard::parse)
+        .transpose()
+        .map_err(py_err)?;
     let settings = api::RunSettings {
+        shard,
         robots,
         plans,
         threads,
         out,
         quiet: true,
         select,
-        ..api::RunSettings::default()
+        resume,
     };
-    let r = py
-        .detach(|| api::run(&scenarios, &settings, &|_| ()))
-        .map_err(py_err)?;
+    plan_cache(use_plan_cache);
+    let r = watched(py, progress, move |watch, note| {
+        api::run_watched(&scenarios, &settings, note, watch)
+    })?;
     let mut v = Vec::with_capacity(r.jobs.len());
-    for (job, d) in r.jobs.iter().zip(&r.done) {
+    for (job, d) in r.jobs.into_iter().zip(r.done) {
         if let calbench::bench::jobs::Done::Run(run) = d {
-            let json = calbench::helpers::json(&run.summary).map_err(py_err)?;
-            v.push((job.sc.name.clone(), job.out.display().to_string(), json));
+            v.push(PyRun {
+                sc: job.sc,
+                run: *run,
+                out: Some(job.out),
+            });
         }
     }
     Ok(v)
+}
+
+/// `bench merge` of one scenario's shard directories: the merged `Run`,
+/// written into `out` when given.
+#[pyfunction]
+#[pyo3(signature = (dirs, out))]
+fn merge(py: Python<'_>, dirs: Vec<PathBuf>, out: Option<PathBuf>) -> PyResult<PyRun> {
+    py.detach(|| {
+        let (sc, run) = api::merge_shards(&dirs)?;
+        if let Some(o) = &out {
+            api::write_run(&sc, &run, o)?;
+        }
+        Ok(PyRun { sc, run, out })
+    })
+    .map_err(py_err)
+}
+
+/// A study of a scenario (`bench study`), rendered or written on demand.
+#[pyclass(name = "Study", module = "calbench._calbench", frozen)]
+struct PyStudy {
+    sc: api::Scenario,
+    study: api::Study,
+}
+
+#[pymethods]
+impl PyStudy {
+    /// The study's files (file name → text), as `bench study` writes them.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let files = api::study_outputs(&self.sc, &self.study).map_err(py_err)?;
+        let d = PyDict::new(py);
+        for (name, text) in files {
+            d.set_item(name, text)?;
+        }
+        Ok(d)
+    }
+
+    /// Writes the study's files into `dir`, all or nothing.
+    fn write(&self, py: Python<'_>, dir: PathBuf) -> PyResult<()> {
+        py.detach(|| api::write_study(&self.sc, &self.study, &dir))
+            .map_err(py_err)
+    }
+}
+
+/// `bench study` of `scenario` with `robots` robots: computed on its own
+/// thread without the GIL (`progress` hears each stage and simulated robot,
+/// Ctrl-C stops it between them), nothing written.
+#[pyfunction]
+#[pyo3(signature = (scenario, robots, target_mm, threads, use_plan_cache, progress))]
+fn study(
+    py: Python<'_>,
+    scenario: PathBuf,
+    robots: usize,
+    target_mm: Option<f64>,
+    threads: Option<usize>,
+    use_plan_cache: bool,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<PyStudy> {
+    plan_cache(use_plan_cache);
+    watched(py, progress, move |watch, note| {
+        let threads = api::run::threads(threads, note)?;
+        let sc = api::load_scenario(&scenario)?;
+        let study = api::study_watched(&sc, robots, target_mm, threads, watch)?;
+        Ok(PyStudy { sc, study })
+    })
+}
+
+/// The stages of a study, in order.
+#[pyfunction]
+fn study_stages() -> Vec<&'static str> {
+    api::study::STAGES.to_vec()
+}
+
+/// The robots of a study when none are asked for.
+#[pyfunction]
+fn study_default_robots() -> usize {
+    api::study::DEFAULT_STUDY_ROBOTS
 }
 
 /// `bench check`: (outcome JSON, Markdown table) of the run at `run`
@@ -393,11 +637,17 @@ fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CalbenchError", m.py().get_type::<CalbenchError>())?;
     m.add_class::<PyRobot>()?;
     m.add_class::<PyCalibration>()?;
+    m.add_class::<PyRun>()?;
+    m.add_class::<PyStudy>()?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(load_measurements, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(merge, m)?)?;
+    m.add_function(wrap_pyfunction!(study, m)?)?;
+    m.add_function(wrap_pyfunction!(study_stages, m)?)?;
+    m.add_function(wrap_pyfunction!(study_default_robots, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(check_defaults, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

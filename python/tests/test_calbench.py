@@ -2,8 +2,11 @@
 calibrate` bit for bit on the three datasets, forward kinematics that
 reproduce the report, clear errors, the GIL released."""
 
+import _thread
 import json
 import os
+import shutil
+import signal
 import subprocess
 import threading
 import time
@@ -282,3 +285,173 @@ def test_run_writes_what_bench_run_writes_and_releases_the_gil(tmp_path):
         calbench.check(tmp_path / "nowhere", tmp_path / "cli")
     with pytest.raises(calbench.InputError, match="--alpha"):
         calbench.check(res.out, tmp_path / "cli", alpha=2.0)
+
+
+def test_run_reports_progress_and_stops_on_ctrl_c_with_nothing_written(tmp_path):
+    """A progress callback hears every robot; Ctrl-C (a real SIGINT to the
+    main thread) or an exception from the callback stops the run before the
+    next robot, the exception is raised, and nothing is written: no output
+    directory, no progress, no lock."""
+    scen = ROOT / "scenarios" / "scara.toml"
+    steps = []
+    (res,) = calbench.run(scen, robots=3, out=tmp_path / "whole", threads=1,
+                          progress=lambda *s: steps.append(s))
+    assert sorted(steps) == [("scara", "robots", k, 3) for k in (1, 2, 3)]
+    # write(dir): the same files again elsewhere.
+    res.write(tmp_path / "again")
+    assert (tmp_path / "again" / "table.csv").read_text() == (tmp_path / "whole" / "table.csv").read_text()
+    assert res.outputs()["table.csv"] == (tmp_path / "whole" / "table.csv").read_text()
+
+    def left(d):
+        return sorted(p.name for p in d.iterdir())
+
+    # Ctrl-C: SIGINT arrives at the main thread after the first robot.
+    work = tmp_path / "int"
+    work.mkdir()
+    first = threading.Event()
+
+    def interrupt():
+        first.wait(60)
+        _thread.interrupt_main(signal.SIGINT)
+
+    def interrupted(**kw):
+        first.clear()
+        t = threading.Thread(target=interrupt)
+        t.start()
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                calbench.run(scen, robots=40, threads=1, out=work / "run",
+                             progress=lambda *s: first.set(), **kw)
+        finally:
+            first.set()
+            t.join()
+
+    # With resume the finished robots stay: one thread stopped after the
+    # robot it had started, not after forty; no output was written.
+    interrupted(resume=True)
+    assert left(work) == ["run.partial"], left(work)
+    kept = [p.name for p in (work / "run.partial").glob("robot-*.json")]
+    assert 1 <= len(kept) <= 2, kept
+    shutil.rmtree(work / "run.partial")
+    # Without it nothing at all is left.
+    interrupted()
+    assert left(work) == [], left(work)
+    # An exception from the callback stops the run the same way.
+    class Enough(Exception):
+        pass
+
+    def fail(*s):
+        raise Enough()
+
+    with pytest.raises(Enough):
+        calbench.run(scen, robots=40, threads=1, out=work / "run", progress=fail)
+    assert left(work) == [], left(work)
+    with pytest.raises(calbench.InputError, match="progress"):
+        calbench.run(scen, robots=1, out=work / "run", progress="yes")
+
+
+def test_shards_merge_to_the_whole_run(tmp_path):
+    """Two shards through `run(shard=…)` merged by `merge` are the whole
+    run: the same table.csv as one process running every robot."""
+    scen = ROOT / "scenarios" / "scara.toml"
+    (whole,) = calbench.run(scen, robots=3, out=tmp_path / "whole", progress=False)
+    assert calbench.run(scen, robots=3, out=tmp_path / "s0", shard="0/2", progress=False) == []
+    assert calbench.run(scen, robots=3, out=tmp_path / "s1", shard="1/2", progress=False) == []
+    merged = calbench.merge([tmp_path / "s0", tmp_path / "s1"], out=tmp_path / "merged")
+    assert merged.out == tmp_path / "merged"
+    assert (tmp_path / "merged" / "table.csv").read_text() == (tmp_path / "whole" / "table.csv").read_text()
+    assert merged.table == whole.table
+    assert calbench.merge([tmp_path / "s0", tmp_path / "s1"]).out is None
+    with pytest.raises(calbench.InputError, match="--shard"):
+        calbench.run(scen, robots=3, out=tmp_path / "bad", shard="2/2")
+    with pytest.raises(calbench.Error):
+        calbench.merge([tmp_path / "s0"])
+
+
+def test_study_is_bench_study_with_progress_and_ctrl_c(tmp_path):
+    """`study` computes what `bench study` writes (its study.json, wall time
+    aside), reports every stage in order, and a Ctrl-C stops it between
+    stages with nothing written."""
+    if not BENCH.is_file():
+        pytest.fail(f"{BENCH} missing: build it with cargo build --release (or set CALBENCH_BIN)")
+    scen = ROOT / "scenarios" / "scara.toml"
+    r = subprocess.run([str(BENCH), "study", str(scen), "--robots", "2", "--quiet",
+                        "--out", str(tmp_path / "cli")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr == "", r.stderr
+    steps = []
+    s = calbench.study(scen, robots=2, out=tmp_path / "py", progress=lambda *a: steps.append(a))
+    stages = [st for _, st, done, total in steps if done == total]
+    assert stages == list(calbench.STUDY_STAGES), stages
+    assert [a for a in steps if a[1] == "robots simulated"][-1][2:] in [(2, 2), (1, 2)]
+    cli_json = json.loads((tmp_path / "cli" / "study.json").read_text())
+    for d in (cli_json, s.data):
+        d.pop("wall_s")
+    assert s.data == cli_json
+    assert s.recommended_poses == cli_json["recommended_poses"]
+    py_files = sorted(p.name for p in (tmp_path / "py").iterdir())
+    assert py_files == sorted(p.name for p in (tmp_path / "cli").iterdir())
+    for name in py_files:
+        if name.endswith(".csv"):
+            assert (tmp_path / "py" / name).read_text() == (tmp_path / "cli" / name).read_text(), name
+
+    def stop_at_sweep(job, stage, done, total):
+        if stage == "identifiability at the robots":
+            _thread.interrupt_main(signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        calbench.study(scen, robots=2, out=tmp_path / "stopped", progress=stop_at_sweep)
+    assert not (tmp_path / "stopped").exists()
+    with pytest.raises(calbench.InputError, match="--robots"):
+        calbench.study(scen, robots=0)
+
+
+def pinocchio_or_skip():
+    """pinocchio (PyPI `pin`), or a skip saying why: it is an optional
+    comparison (the CI installs it when pip can; not having it is no
+    failure, under CI=true too)."""
+    try:
+        import pinocchio
+    except ImportError as e:
+        pytest.skip(f"pinocchio not importable ({e}): `pip install pin` runs this comparison")
+    return pinocchio
+
+
+@pytest.mark.parametrize("name", ["kr150", "tiago"])
+def test_forward_agrees_with_pinocchio_on_the_calibrated_urdf(tmp_path, name):
+    """The calibrated URDF, loaded by Pinocchio (an independent URDF parser
+    and forward kinematics), puts every measured point where
+    `cal.robot.forward` does (1e-9 m): a purely kinematic calibration
+    without approach terms is all geometry, and the URDF carries all of
+    it, Hayati parallel-axis terms and the registered base included."""
+    pin = pinocchio_or_skip()
+    if name == "kr150":
+        d = dataset("kr150_synthetic")
+        robot = calbench.Robot.from_urdf(d / "kr150_like.urdf")
+        q, p, _ = calbench.load_measurements(robot, d / "six_axis_200.csv")
+    else:
+        d = dataset("tiago_mocap")
+        robot = calbench.Robot.from_urdf(d / "tiago_48_schunk.urdf", tip="wrist_ft_tool_link")
+        q, p, _ = calbench.load_measurements(robot, d / "qualisys_2021-11-30_static_postures.csv")
+    cal = calbench.calibrate(robot, q, p, groups="00001", approach="off")
+    moved = max(abs(x["value"] - x["nominal"]) for x in cal.parameters)
+    assert moved > 1e-4, "the calibration moved nothing: the comparison would prove nothing"
+    cal.write(tmp_path / "out")
+    model = pin.buildModelFromUrdf(str(tmp_path / "out" / "calibrated.urdf"))
+    data = model.createData()
+    frames = [model.getFrameId(f"{n}_measured") for n in cal.robot.point_names]
+    assert all(f < model.nframes for f in frames)
+    pred = cal.robot.forward(q)
+    worst = 0.0
+    for i in range(q.shape[0]):
+        x = pin.neutral(model)
+        for j, joint in enumerate(robot.joint_names):
+            jm = model.joints[model.getJointId(joint)]
+            if jm.nq == 2:  # continuous: (cos, sin)
+                x[jm.idx_q:jm.idx_q + 2] = (np.cos(q[i, j]), np.sin(q[i, j]))
+            else:
+                x[jm.idx_q] = q[i, j]
+        pin.framesForwardKinematics(model, data, x)
+        for k, f in enumerate(frames):
+            worst = max(worst, float(np.linalg.norm(data.oMf[f].translation - pred[i, k])))
+    assert worst < 1e-9, f"{name}: Pinocchio and calbench differ by {worst:.3e} m"

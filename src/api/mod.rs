@@ -42,12 +42,13 @@ pub mod verify;
 pub use crate::identify::pipeline::{CalibrateOptions, Calibration, Select};
 pub use crate::io::measurements::{Measurements, Split, Units};
 pub use crate::scenario::{Scenario, load as load_scenario};
+pub use crate::watch::{Step, Watch};
 pub use check::{CheckSettings, Checked, check};
 pub use merge::{merge_shards, run_outputs, write_run};
-pub use run::{RunOutcome, RunSettings, run};
+pub use run::{RunOutcome, RunSettings, run, run_watched};
 pub use settings::{CalibrateSettings, Naming};
 pub use simulate::{Simulation, simulate};
-pub use study::{Study, study, study_outputs, write_study};
+pub use study::{Study, study, study_outputs, study_watched, write_study};
 pub use verify::{Verification, verify, write_verification};
 
 /// A robot: its calibration model and parameter values (the description's

@@ -15,6 +15,7 @@ use crate::io::output_set::{check_writable, commit};
 use crate::report::{grid_table, run_files};
 use crate::scenario::grid::{self, Grid, GridCell};
 use crate::scenario::{MAX_ROBOTS, Scenario};
+use crate::watch::{Unwatched, Watch};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
@@ -196,6 +197,19 @@ pub fn run(
     s: &RunSettings,
     note: &(dyn Fn(String) + Sync),
 ) -> Result<RunOutcome> {
+    run_watched(inputs, s, note, &Unwatched)
+}
+
+/// [`run`] with `watch` hearing every finished robot: when it asks to stop
+/// (checked before each robot), the run returns
+/// [`Error::Cancelled`] with no output written (nor its progress, unless
+/// `resume`).
+pub fn run_watched(
+    inputs: &[PathBuf],
+    s: &RunSettings,
+    note: &(dyn Fn(String) + Sync),
+    watch: &dyn Watch,
+) -> Result<RunOutcome> {
     let threads = threads(s.threads, note)?;
     let (jobs, grids) = plan_run(inputs, s)?;
     let _locks = lock_outputs(&jobs, &grids)?;
@@ -206,6 +220,7 @@ pub fn run(
         resume: s.resume,
         render: &run_files::render,
         outputs: &run_files::OUTPUTS,
+        watch,
     };
     let done = execute(&jobs, &opts, note)?;
     if s.shard.is_some() {

@@ -5,7 +5,8 @@ use crate::error::{Error, Result};
 use crate::io::output_set::{check_writable, commit};
 use crate::report::study_files;
 use crate::scenario::Scenario;
-pub use crate::study::run::Study;
+pub use crate::study::run::{STAGES, Study};
+use crate::watch::{Unwatched, Watch};
 
 /// Robots of a study's sweeps when none are asked for (`bench study
 /// --robots`).
@@ -22,9 +23,22 @@ pub fn study(
     target_mm: Option<f64>,
     threads: usize,
 ) -> Result<Study> {
+    study_watched(sc, robots, target_mm, threads, &Unwatched)
+}
+
+/// [`study`] with `watch` hearing each stage ([`STAGES`]) and each
+/// simulated robot; when it asks to stop (between stages and before each
+/// robot), the study returns [`Error::Cancelled`].
+pub fn study_watched(
+    sc: &Scenario,
+    robots: usize,
+    target_mm: Option<f64>,
+    threads: usize,
+    watch: &dyn Watch,
+) -> Result<Study> {
     check_target(target_mm)?;
     let robots = crate::api::run::robots(Some(robots), DEFAULT_STUDY_ROBOTS)?;
-    crate::study::run::study(sc, robots, target_mm, threads)
+    crate::study::run::study(sc, robots, target_mm, threads, watch)
 }
 
 /// A study's target mean error (mm), if given, is a positive number.

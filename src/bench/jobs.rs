@@ -18,6 +18,7 @@ use crate::helpers::thread_pool;
 use crate::io::output_set::commit;
 use crate::plan::sets::PoseSets;
 use crate::scenario::Scenario;
+use crate::watch::Watch;
 use rayon::prelude::*;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -54,6 +55,10 @@ pub struct Options<'a> {
     pub render: &'a Render,
     /// The files a run owns in its directory (replaced by a new run).
     pub outputs: &'a [&'a str],
+    /// Hears every finished robot and may stop the run between robots:
+    /// then no output is written, and the progress goes too unless
+    /// `resume`.
+    pub watch: &'a dyn Watch,
 }
 
 /// What a job produced.
@@ -122,6 +127,7 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
                     quiet: o.quiet,
                     progress: Some(&p.progress),
                     plan: p.plan.take(),
+                    watch: o.watch,
                 };
                 run::run_units(&p.job.sc, p.job.robots, &p.todo, &opts, single)
                     .map(|(r, poses)| (r, poses, t0.elapsed().as_secs_f64()))
@@ -129,10 +135,17 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
             })
             .collect()
     });
+    let cancelled = results
+        .iter()
+        .any(|r| matches!(r, Err(e) if matches!(e.innermost(), crate::error::Error::Cancelled(_))));
     let mut first_error = None;
     let mut finished = Vec::new();
     for (p, r) in prepared.into_iter().zip(results) {
         match r {
+            // A cancelled run leaves nothing (with `resume`, its finished
+            // robots stay for the next resume).
+            _ if cancelled && !o.resume => p.progress.discard(),
+            _ if cancelled => p.progress.abandon(),
             Ok(v) => finished.push((p, v)),
             Err(e) => {
                 // Finished robots stay for --resume; an empty progress goes.
@@ -140,6 +153,11 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
                 first_error.get_or_insert(e);
             }
         }
+    }
+    if cancelled {
+        return Err(crate::error::Error::Cancelled(
+            "the run stopped between robots; nothing was written".into(),
+        ));
     }
     // The other jobs' robots are kept too: `--resume` does not redo them.
     if let Some(e) = first_error {

@@ -145,6 +145,12 @@ impl Progress {
         std::fs::remove_dir_all(&self.dir).map_err(|e| io(&self.dir, e))
     }
 
+    /// Removes the progress directory, finished robots and all (a run
+    /// cancelled by its caller leaves nothing behind).
+    pub fn discard(self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+
     /// Removes the progress directory if no robot was finished (a run that
     /// failed before, e.g. in planning, leaves nothing behind).
     pub fn abandon(self) {

@@ -9,6 +9,7 @@ use crate::bench::table::Summary;
 use crate::error::Result;
 use crate::plan::sets::{PoseSets, plans};
 use crate::scenario::Scenario;
+use crate::watch::{Step, Watch, go_on};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -49,6 +50,9 @@ pub struct RunOptions<'a> {
     pub progress: Option<&'a Progress>,
     /// The plans of an interrupted run, if it got that far.
     pub plan: Option<Vec<PoseSets>>,
+    /// Hears every finished robot; asked before planning and before each
+    /// robot whether to stop.
+    pub watch: &'a dyn Watch,
 }
 
 /// Plans the poses (unless `opts.plan` has them: [`crate::plan::sets::plans`],
@@ -58,7 +62,8 @@ pub struct RunOptions<'a> {
 /// its scenarios on one pool); the results come back in the order of
 /// `which`, whatever the thread count. Every finished robot is kept in
 /// `opts.progress`. A progress bar only if `bar`, else a line per finished
-/// robot unless `opts.quiet`.
+/// robot unless `opts.quiet`. Stops with [`crate::error::Error::Cancelled`]
+/// when `opts.watch` asks, before planning or before a robot.
 pub fn run_units(
     sc: &Scenario,
     robots: usize,
@@ -67,6 +72,7 @@ pub fn run_units(
     bar: bool,
 ) -> Result<(Vec<RobotResult>, Vec<PoseSets>)> {
     let count = sc.plans_for(robots);
+    go_on(opts.watch, &format!("{}: planning", sc.name))?;
     let poses = match &opts.plan {
         Some(p) if p.len() == count => p.clone(),
         // The pose selection scans its candidates in parallel, on the same pool.
@@ -81,9 +87,11 @@ pub fn run_units(
     // Without a terminal the bar is silent; a line per finished robot instead.
     let log = !opts.quiet && (!bar || !std::io::stderr().is_terminal());
     let bar = progress_bar(sc, which.len(), opts.quiet || !bar);
+    let finished = std::sync::atomic::AtomicUsize::new(0);
     let results: Vec<Result<RobotResult>> = which
         .par_iter()
         .map(|&r| {
+            go_on(opts.watch, &format!("{}: robot {r}", sc.name))?;
             let out = run_robot(sc, &poses[r as usize % count], r)
                 .map_err(|e| e.context(&format!("robot {r}")))
                 .and_then(|res| match opts.progress {
@@ -91,6 +99,15 @@ pub fn run_units(
                     None => Ok(res),
                 });
             bar.inc(1);
+            if out.is_ok() {
+                let done = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                opts.watch.step(Step {
+                    job: &sc.name,
+                    stage: "robots",
+                    done,
+                    total: which.len(),
+                });
+            }
             if log && out.is_ok() {
                 use std::io::Write as _;
                 let _ = writeln!(std::io::stderr().lock(), "{}: robot {r} done", sc.name);

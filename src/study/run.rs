@@ -15,6 +15,7 @@ use crate::study::spread::{Spread, diagnose};
 use crate::study::sweeps::{
     Measured, NoisePoint, PosePoint, measure_robot, noise_sweep, pose_sweep,
 };
+use crate::watch::{Step, Watch, go_on};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::time::Instant;
@@ -72,16 +73,31 @@ pub struct Study {
     pub final_correlations: Correlations,
 }
 
-/// Runs the study of `sc` with `robots` robots on `threads` threads.
+/// Runs the study of `sc` with `robots` robots on `threads` threads;
+/// `watch` hears each stage and each simulated robot, and may stop the study
+/// between them ([`crate::error::Error::Cancelled`]).
 pub fn study(
     sc: &Scenario,
     robots: usize,
     target_mm: Option<f64>,
     threads: usize,
+    watch: &dyn Watch,
 ) -> Result<Study> {
     let t0 = Instant::now();
-    crate::helpers::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0))
+    crate::helpers::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0, watch))
 }
+
+/// The stages of a study, in order (the `stage` of its [`Step`]s).
+pub const STAGES: [&str; 8] = [
+    "pose plan",
+    "identifiability at the nominal model",
+    "robots simulated",
+    "identifiability at the robots",
+    "pose sweep",
+    "noise sweep",
+    "plan sensitivity",
+    "spread diagnosis",
+];
 
 fn run(
     sc: &Scenario,
@@ -89,9 +105,25 @@ fn run(
     target_mm: Option<f64>,
     threads: usize,
     t0: Instant,
+    watch: &dyn Watch,
 ) -> Result<Study> {
+    // Stage `i` done (one unit), then ask whether to go on.
+    let stage = |i: usize| -> Result<()> {
+        watch.step(Step {
+            job: &sc.name,
+            stage: STAGES[i],
+            done: 1,
+            total: 1,
+        });
+        match STAGES.get(i + 1) {
+            Some(next) => go_on(watch, &format!("{}: {next}", sc.name)),
+            None => Ok(()),
+        }
+    };
+    go_on(watch, &format!("{}: {}", sc.name, STAGES[0]))?;
     let pools = pools(sc)?;
     let (poses, chosen) = plan_from(sc, &pools)?;
+    stage(0)?;
     // 1. Identifiability at the nominal model.
     let nominal_obs: Vec<Observation> = chosen
         .iter()
@@ -99,22 +131,41 @@ fn run(
         .collect();
     let sigma = measuring_sigma_um(sc, &nominal_obs);
     let (nominal, final_corr) = nominal_identifiability(sc, &nominal_obs, sigma)?;
+    stage(1)?;
     // 2. The robots' settled states, once.
+    let simulated = std::sync::atomic::AtomicUsize::new(0);
     let states: Vec<RobotStates> = (0..robots as u64)
         .into_par_iter()
-        .map(|r| simulate_robot(sc, &pools, sc.poses.verification, r))
+        .map(|r| {
+            go_on(watch, &format!("{}: robot {r}", sc.name))?;
+            let st = simulate_robot(sc, &pools, sc.poses.verification, r)?;
+            let done = simulated.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            watch.step(Step {
+                job: &sc.name,
+                stage: STAGES[2],
+                done,
+                total: robots,
+            });
+            Ok(st)
+        })
         .collect::<Result<_>>()?;
+    go_on(watch, &format!("{}: {}", sc.name, STAGES[3]))?;
     let measured: Vec<Measured> = states
         .par_iter()
         .map(|st| measure_robot(sc, st, &sc.cell.campaign(st.index), "study.noise.default"))
         .collect();
     // 3. Identifiability at the identified parameters of each robot.
     let codes = robots_identifiability(sc, &measured, &chosen, nominal, sigma);
+    stage(3)?;
     // 4. Sweeps and 5. the spread diagnosis.
     let pose = pose_sweep(sc, &pools, &measured)?;
+    stage(4)?;
     let noise = noise_sweep(sc, &states, &chosen);
+    stage(5)?;
     let plans = crate::study::plan_sensitivity::plan_sensitivity(sc, &pools, &measured)?;
+    stage(6)?;
     let spread = diagnose(sc, &poses, 0)?;
+    stage(7)?;
     let (recommended, target, from) = recommend(&pose, target_mm);
     let s = Study {
         scenario: sc.name.clone(),

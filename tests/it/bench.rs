@@ -720,3 +720,75 @@ fn a_second_run_into_the_same_output_is_refused() {
     let _ = first.wait();
     assert!(!out.exists(), "the refused run wrote {out:?}");
 }
+
+/// Stops after `after` finished robots, counting what it hears.
+struct StopAfter {
+    after: usize,
+    heard: std::sync::atomic::AtomicUsize,
+}
+
+impl calbench::api::Watch for StopAfter {
+    fn step(&self, s: calbench::api::Step<'_>) {
+        assert_eq!((s.job, s.stage), ("scara", "robots"));
+        self.heard.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    }
+    fn cancelled(&self) -> bool {
+        self.heard.load(std::sync::atomic::Ordering::SeqCst) >= self.after
+    }
+}
+
+#[test]
+fn a_watched_run_hears_every_robot_and_a_cancelled_one_writes_nothing() {
+    use calbench::api::{RunSettings, run_watched};
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = vec![root().join("scenarios/scara.toml")];
+    let settings = |out: &str, resume| RunSettings {
+        robots: Some(12),
+        threads: Some(1),
+        out: Some(tmp.path().join(out)),
+        quiet: true,
+        resume,
+        ..RunSettings::default()
+    };
+    // Heard: every robot once.
+    let all = StopAfter {
+        after: usize::MAX,
+        heard: 0.into(),
+    };
+    run_watched(&scen, &settings("whole", false), &|_| (), &all).unwrap();
+    assert_eq!(all.heard.into_inner(), 12);
+    // Cancelled after two robots: Cancelled, no output, no progress.
+    let stop = StopAfter {
+        after: 2,
+        heard: 0.into(),
+    };
+    let e = run_watched(&scen, &settings("cut", false), &|_| (), &stop)
+        .err()
+        .expect("a cancelled run is an error");
+    assert!(
+        matches!(e, calbench::Error::Cancelled(_)),
+        "{e}: not Cancelled"
+    );
+    assert_eq!(stop.heard.into_inner(), 2, "one thread stops at once");
+    let left: Vec<_> = std::fs::read_dir(tmp.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(left, ["whole"], "a cancelled run leaves nothing");
+    // With resume its two robots stay, and the resumed run is the whole one.
+    let stop = StopAfter {
+        after: 2,
+        heard: 0.into(),
+    };
+    assert!(run_watched(&scen, &settings("cut", true), &|_| (), &stop).is_err());
+    let kept = std::fs::read_dir(tmp.path().join("cut.partial"))
+        .unwrap()
+        .filter(|e| {
+            let n = e.as_ref().unwrap().file_name();
+            n.to_string_lossy().starts_with("robot-")
+        })
+        .count();
+    assert_eq!(kept, 2);
+    calbench::api::run(&scen, &settings("cut", true), &|_| ()).unwrap();
+    common::assert_same_outputs(&tmp.path().join("whole"), &tmp.path().join("cut"));
+}

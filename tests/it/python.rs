@@ -1,7 +1,8 @@
 //! The Python package (`python/`): builds its wheel with maturin into the
 //! same target directory (the library compiled once for both), installs it
-//! into a virtual environment (`target/python-venv`, with numpy and pytest)
-//! and runs `python/tests` with pytest. Skips, saying why, when Python, its
+//! into a virtual environment (`target/python-venv`, with numpy and pytest,
+//! and Pinocchio when pip can install it) and runs `python/tests` with
+//! pytest (skip reasons shown). Skips, saying why, when Python, its
 //! `venv` module or the package index is missing; under `CI=true` those fail
 //! instead.
 
@@ -58,6 +59,20 @@ fn venv(dir: &Path) -> Result<PathBuf, String> {
             "pip install maturin numpy pytest",
         )?;
     }
+    // Pinocchio (PyPI `pin`, ~480 MB installed, ~17 s here) for the optional
+    // comparison of the calibrated URDF; without it that test skips, saying why.
+    let has_pin = Command::new(&py)
+        .args(["-c", "import pinocchio"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_pin {
+        if let Err(e) = run(
+            Command::new(&py).args(["-m", "pip", "install", "-q", "pin"]),
+            "pip install pin",
+        ) {
+            eprintln!("optional: {e}");
+        }
+    }
     Ok(py)
 }
 
@@ -105,7 +120,7 @@ fn python_package() {
     .unwrap();
     let bench = PathBuf::from(env!("CARGO_BIN_EXE_bench"));
     let out = Command::new(&py)
-        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider"])
+        .args(["-m", "pytest", "-q", "-rs", "-p", "no:cacheprovider"])
         .arg(root.join("python/tests"))
         .env("CALBENCH_BIN", &bench)
         .current_dir(std::env::temp_dir())

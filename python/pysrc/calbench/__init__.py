@@ -24,9 +24,10 @@ import csv
 import io
 import json
 import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional, Sequence, Tuple, Union
+from typing import Any, Callable, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -41,6 +42,10 @@ __all__ = [
     "Simulation",
     "run",
     "BenchResult",
+    "merge",
+    "study",
+    "StudyResult",
+    "STUDY_STAGES",
     "check",
     "CheckResult",
     "Error",
@@ -387,20 +392,86 @@ def simulate(
     return Simulation(Robot(r), q, p, v, list(dropped), int(used))
 
 
-class BenchResult:
-    """One scenario of a ``run`` (``bench run``): its ``scenario`` name, the
-    directory ``out`` its outputs were written into, its ``summary`` (the
-    dict of ``summary.json``) and ``table``, the accuracy table as a list of
-    row dicts (``pandas.DataFrame(r.table)`` works), in mm."""
+class _Progress:
+    """The default progress display: a tqdm bar per job (its robots, or the
+    last stage finished) when tqdm is installed, else one line per step on
+    stderr when it is a terminal (nothing otherwise)."""
 
-    def __init__(self, scenario: str, out: str, summary: dict) -> None:
-        self.scenario = scenario
-        self.out = Path(out)
-        self.summary = summary
-        self.table = list(summary["rows"])
+    def __init__(self) -> None:
+        try:
+            from tqdm.auto import tqdm  # type: ignore[import-not-found]
+        except ImportError:
+            tqdm = None
+        self._tqdm = tqdm
+        self._bars: dict = {}
+
+    def __call__(self, job: str, stage: str, done: int, total: int) -> None:
+        if self._tqdm is not None:
+            bar = self._bars.get(job)
+            if bar is None:
+                bar = self._bars[job] = self._tqdm(total=total, desc=job, leave=False)
+            if total > 1:
+                bar.total = total
+                bar.n = done
+                bar.set_description(f"{job}: {stage}", refresh=False)
+                bar.refresh()
+            else:
+                bar.set_description(f"{job}: {stage} done")
+        elif sys.stderr.isatty():
+            end = "\n" if done >= total else ""
+            sys.stderr.write(f"\r{job}: {stage} {done}/{total}{end}")
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        for bar in self._bars.values():
+            bar.close()
+
+
+ProgressCallback = Callable[[str, str, int, int], Any]
+
+
+def _watch(progress: Union[bool, None, ProgressCallback], f: Any, *args: Any) -> Any:
+    """``f(*args, callback)``: the long call with the progress display the
+    ``progress`` argument asks for (True: tqdm or stderr lines, False/None:
+    none, a callable: it), closed however the call ends."""
+    if progress is True:
+        shown = _Progress()
+        try:
+            return _call(f, *args, shown)
+        finally:
+            shown.close()
+    if progress is None or progress is False:
+        return _call(f, *args, None)
+    if not callable(progress):
+        raise InputError(f"progress: expected True, False or a callable, got {type(progress).__name__}")
+    return _call(f, *args, progress)
+
+
+class BenchResult:
+    """One scenario of a ``run`` (``bench run``) or a ``merge``: its
+    ``scenario`` name, the directory ``out`` its outputs were written into
+    (None if not written), its ``summary`` (the dict of ``summary.json``)
+    and ``table``, the accuracy table as a list of row dicts
+    (``pandas.DataFrame(r.table)`` works), in mm."""
+
+    def __init__(self, inner: Any) -> None:
+        self._inner = inner
+        self.scenario: str = inner.scenario
+        self.out: Optional[Path] = None if inner.out is None else Path(inner.out)
+        self.summary: dict = json.loads(inner.summary_json())
+        self.table: list = list(self.summary["rows"])
+
+    def outputs(self) -> dict[str, str]:
+        """The run's files (file name → text), as ``bench run`` writes them."""
+        return dict(_call(self._inner.outputs))
+
+    def write(self, directory: PathLike) -> None:
+        """Writes the run's files into ``directory``, all or nothing."""
+        _call(self._inner.write, os.fspath(directory))
 
     def __repr__(self) -> str:
-        return f"BenchResult({self.scenario!r}, {len(self.table)} codes, out={str(self.out)!r})"
+        out = None if self.out is None else str(self.out)
+        return f"BenchResult({self.scenario!r}, {len(self.table)} codes, out={out!r})"
 
 
 def run(
@@ -410,22 +481,116 @@ def run(
     threads: Optional[int] = None,
     out: Optional[PathLike] = None,
     select: Optional[str] = None,
+    *,
+    shard: Optional[str] = None,
+    resume: bool = False,
+    plan_cache: bool = True,
+    progress: Union[bool, None, ProgressCallback] = True,
 ) -> list:
     """Runs bench scenarios or campaign files (``bench run``; one path or a
     list) on one pool and writes each one's outputs as the command does
     (``out``, default ``results/<name>``; with several inputs, the
     directory that holds one per input). ``robots``, ``plans`` and
-    ``select`` override the scenario's; ``threads`` defaults to all cores.
+    ``select`` override the scenario's; ``threads`` defaults to all cores;
+    ``shard="I/N"`` runs only robots r with r mod N = I and writes their raw
+    rows for :func:`merge` (``--shard``; nothing is returned for it);
+    ``resume`` continues an interrupted run (``--resume``); ``plan_cache``
+    reads and keeps the pose plans as the command does (``--no-plan-cache``
+    is ``plan_cache=False``).
+
+    ``progress``: True (default) shows a tqdm bar when tqdm is installed
+    (else a line on a terminal's stderr); False shows nothing; a callable
+    ``progress(job, stage, done, total)`` is called after each robot.
+
+    Runs on a worker thread without the GIL. Ctrl-C (or an exception from
+    ``progress``) stops it before the next robot: the exception is raised
+    and nothing is written — no output, no progress (with ``resume``, the
+    finished robots stay for the next resume).
+
     Returns a :class:`BenchResult` per scenario (a campaign's cells in
-    order). Runs without the GIL, quietly (no progress is shown yet)."""
+    order; none for a shard)."""
     if isinstance(scenarios, (str, os.PathLike)):
         scenarios = [scenarios]
     paths = [os.fspath(p) for p in scenarios]
-    done = _call(
-        _calbench.run, paths, robots, plans, threads,
-        None if out is None else os.fspath(out), select,
+    done = _watch(
+        progress, _calbench.run, paths, robots, plans, threads,
+        None if out is None else os.fspath(out), select, shard, bool(resume), bool(plan_cache),
     )
-    return [BenchResult(name, d, json.loads(summary)) for name, d, summary in done]
+    return [BenchResult(r) for r in done]
+
+
+def merge(dirs: Sequence[PathLike], out: Optional[PathLike] = None) -> BenchResult:
+    """Merges the shard directories of one scenario's sharded run (``bench
+    merge``): the same results as one process running every robot; written
+    into ``out`` when given (all or nothing)."""
+    if isinstance(dirs, (str, os.PathLike)):
+        dirs = [dirs]
+    paths = [os.fspath(d) for d in dirs]
+    return BenchResult(_call(_calbench.merge, paths, None if out is None else os.fspath(out)))
+
+
+STUDY_STAGES: Tuple[str, ...] = tuple(_calbench.study_stages())
+"""The stages of a study, in order (the ``stage`` its progress reports)."""
+
+
+class StudyResult:
+    """A study of a scenario (``bench study``): ``data`` is ``study.json``
+    as a dict (identifiability per code, the pose and noise sweeps, the
+    recommended pose count, the spread diagnosis; lengths in mm or µm as
+    named); ``outputs()`` every file; ``write(dir)`` writes them."""
+
+    def __init__(self, inner: Any) -> None:
+        self._inner = inner
+        self.data: dict = json.loads(inner.outputs()["study.json"])
+
+    @property
+    def recommended_poses(self) -> Optional[int]:
+        """The smallest D-optimal pose count that reaches the target."""
+        return self.data["recommended_poses"]
+
+    def outputs(self) -> dict[str, str]:
+        """The study's files (file name → text), as ``bench study`` writes them."""
+        return dict(_call(self._inner.outputs))
+
+    def write(self, directory: PathLike) -> None:
+        """Writes the study's files into ``directory``, all or nothing."""
+        _call(self._inner.write, os.fspath(directory))
+
+    def __repr__(self) -> str:
+        return (
+            f"StudyResult({self.data['scenario']!r}, robots={self.data['robots']}, "
+            f"recommended_poses={self.recommended_poses})"
+        )
+
+
+def study(
+    scenario: PathLike,
+    robots: int = _calbench.study_default_robots(),
+    target_mm: Optional[float] = None,
+    threads: Optional[int] = None,
+    out: Optional[PathLike] = None,
+    *,
+    plan_cache: bool = True,
+    progress: Union[bool, None, ProgressCallback] = True,
+) -> StudyResult:
+    """Studies a scenario before measuring (``bench study``, the same
+    defaults): identifiability of every code at the nominal model and at
+    ``robots`` simulated robots, the pose and noise sweeps, plan
+    sensitivity, the spread diagnosis and the recommended pose count (the
+    smallest whose mean error is within ``target_mm``, default 1.1 × the
+    sweep's best). Written into ``out`` when given (all or nothing).
+
+    ``progress`` as in :func:`run`, called after each stage
+    (:data:`STUDY_STAGES`) and each simulated robot. Runs on a worker thread
+    without the GIL; Ctrl-C stops it between stages or robots, raising
+    ``KeyboardInterrupt`` with nothing written."""
+    r = StudyResult(_watch(
+        progress, _calbench.study, os.fspath(scenario), int(robots),
+        None if target_mm is None else float(target_mm), threads, bool(plan_cache),
+    ))
+    if out is not None:
+        r.write(out)
+    return r
 
 
 class CheckResult:

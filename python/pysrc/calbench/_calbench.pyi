@@ -1,5 +1,7 @@
 """Type stubs of the extension module (the package's __init__ wraps it)."""
-from typing import Optional, Tuple
+from typing import Any, Callable, Optional, Tuple
+
+Progress = Optional[Callable[[str, str, int, int], Any]]
 
 import numpy as np
 import numpy.typing as npt
@@ -55,6 +57,19 @@ def simulate(
     list[str],
     int,
 ]: ...
+class Run:
+    @property
+    def scenario(self) -> str: ...
+    @property
+    def out(self) -> Optional[str]: ...
+    def summary_json(self) -> str: ...
+    def outputs(self) -> dict[str, str]: ...
+    def write(self, dir: str) -> None: ...
+
+class Study:
+    def outputs(self) -> dict[str, str]: ...
+    def write(self, dir: str) -> None: ...
+
 def run(
     scenarios: list[str],
     robots: Optional[int],
@@ -62,7 +77,22 @@ def run(
     threads: Optional[int],
     out: Optional[str],
     select: Optional[str],
-) -> list[tuple[str, str, str]]: ...
+    shard: Optional[str],
+    resume: bool,
+    use_plan_cache: bool,
+    progress: Progress,
+) -> list[Run]: ...
+def merge(dirs: list[str], out: Optional[str]) -> Run: ...
+def study(
+    scenario: str,
+    robots: int,
+    target_mm: Optional[float],
+    threads: Optional[int],
+    use_plan_cache: bool,
+    progress: Progress,
+) -> Study: ...
+def study_stages() -> list[str]: ...
+def study_default_robots() -> int: ...
 def check(
     run: str, baseline: str, tol_mm: float, tol_rel: float, alpha: float, allow_other_scenario: bool
 ) -> tuple[str, str]: ...

@@ -29,6 +29,29 @@ pub(crate) struct StudyArgs {
     /// `~/.cache/calbench/plans`; `CALBENCH_PLAN_CACHE=off` disables it).
     #[arg(long)]
     pub(crate) no_plan_cache: bool,
+    /// No progress lines (each finished stage and simulated robot) on
+    /// stderr.
+    #[arg(long)]
+    pub(crate) quiet: bool,
+}
+
+/// A line on stderr per finished stage and simulated robot of a study,
+/// with the time since the start.
+struct StageLines {
+    t0: std::time::Instant,
+}
+
+impl calbench::api::Watch for StageLines {
+    fn step(&self, s: calbench::api::Step<'_>) {
+        use std::io::Write as _;
+        let t = self.t0.elapsed().as_secs_f64();
+        let what = if s.total > 1 {
+            format!("{} {}/{}", s.stage, s.done, s.total)
+        } else {
+            format!("{} done", s.stage)
+        };
+        let _ = writeln!(std::io::stderr().lock(), "{}: {what} ({t:.1} s)", s.job);
+    }
 }
 
 pub(crate) fn run_study(a: &StudyArgs) -> Result<()> {
@@ -42,7 +65,15 @@ pub(crate) fn run_study(a: &StudyArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&sc.name).join("study"));
     check_writable(&out, true)?;
-    let s = api::study(&sc, robots, a.target_mm, threads)
+    let lines = StageLines {
+        t0: std::time::Instant::now(),
+    };
+    let watch: &dyn calbench::api::Watch = if a.quiet {
+        &calbench::watch::Unwatched
+    } else {
+        &lines
+    };
+    let s = api::study_watched(&sc, robots, a.target_mm, threads, watch)
         .with_context(|| format!("studying {}", a.scenario.display()))?;
     api::write_study(&sc, &s, &out)?;
     out!(
