@@ -589,6 +589,12 @@ fn study(
     })
 }
 
+/// Identification poses of a simulation when none are asked for.
+#[pyfunction]
+fn simulate_default_poses() -> usize {
+    api::simulate::DEFAULT_POSES
+}
+
 /// The stages of a study, in order.
 #[pyfunction]
 fn study_stages() -> Vec<&'static str> {
@@ -647,6 +653,7 @@ fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(study, m)?)?;
     m.add_function(wrap_pyfunction!(study_stages, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_default_poses, m)?)?;
     m.add_function(wrap_pyfunction!(study_default_robots, m)?)?;
     m.add_function(wrap_pyfunction!(check, m)?)?;
     m.add_function(wrap_pyfunction!(check_defaults, m)?)?;

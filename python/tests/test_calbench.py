@@ -8,6 +8,7 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -184,6 +185,18 @@ def test_write_is_the_cli_output_set(tmp_path):
     again = calbench.Robot.from_toml(tmp_path / "r.toml")
     assert again.joint_names == robot.joint_names
     assert np.allclose(again.forward(q[:3]), robot.forward(q[:3]), atol=1e-12)
+    # The calibrated robot written as TOML and as URDF, read back, predicts
+    # what it predicts (kr150's code is kinematic: all of it is geometry).
+    assert cal.report["code"] == "00001"
+    cal.robot.write_toml(tmp_path / "cal.toml")
+    cal.robot.write_urdf(tmp_path / "cal.urdf")
+    want = cal.robot.forward(q)
+    for back in (calbench.Robot.from_toml(tmp_path / "cal.toml"),
+                 calbench.Robot.from_urdf(tmp_path / "cal.urdf")):
+        assert back.joint_names == robot.joint_names
+        assert np.abs(back.forward(q) - want).max() < 1e-9
+    four = robot.with_points(4)
+    assert len(four.point_names) == 4 and four.forward(q[:2]).shape == (2, 4, 3)
 
 
 def test_the_gil_is_released_while_calibrating():
@@ -455,3 +468,25 @@ def test_forward_agrees_with_pinocchio_on_the_calibrated_urdf(tmp_path, name):
         for k, f in enumerate(frames):
             worst = max(worst, float(np.linalg.norm(data.oMf[f].translation - pred[i, k])))
     assert worst < 1e-9, f"{name}: Pinocchio and calbench differ by {worst:.3e} m"
+
+
+def test_the_readme_example_and_the_tiago_example_run(tmp_path):
+    """The README's Python example runs as printed (from a directory with
+    `../shared` beside it, as in a clone), and python/examples/tiago.py
+    runs on the TIAGo data."""
+    dataset("kr150_synthetic")
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("## Python: `import calbench`"):]
+    code = section[section.index("```python\n") + len("```python\n"):]
+    code = code[:code.index("```")]
+    work = tmp_path / "clone"
+    work.mkdir()
+    (tmp_path / "shared").symlink_to(DATA.parent)
+    r = subprocess.run([sys.executable, "-c", code], cwd=work, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert (work / "out" / "report.json").is_file()
+    t = dataset("tiago_mocap")
+    r = subprocess.run([sys.executable, str(ROOT / "python/examples/tiago.py"), str(t)],
+                       cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "validation RMS" in r.stdout, r.stdout

@@ -8,6 +8,10 @@ use crate::error::{Error, Result};
 use crate::scenario::{MAX_POSES, load_cell};
 use std::path::Path;
 
+/// Identification poses of a simulation when none are asked for (`bench
+/// simulate --poses`).
+pub const DEFAULT_POSES: usize = 200;
+
 /// A simulated data set.
 #[derive(Debug, Clone)]
 pub struct Simulation {

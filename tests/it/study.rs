@@ -63,6 +63,11 @@ fn study_cli_writes_the_report() {
     ]);
     assert!(ok, "{err}");
     assert!(stdout.contains("flagged joints:"), "{stdout}");
+    // Progress on stderr: a line per stage and per simulated robot.
+    for stage in calbench::api::study::STAGES {
+        assert!(err.contains(&format!("scara: {stage}")), "{stage}: {err}");
+    }
+    assert!(err.contains("robots simulated 2/2"), "{err}");
     for f in [
         "study.md",
         "study.json",

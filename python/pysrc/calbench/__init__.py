@@ -374,7 +374,7 @@ class Simulation:
 
 def simulate(
     scenario: PathLike,
-    poses: int = 200,
+    poses: int = _calbench.simulate_default_poses(),
     verif: int = 0,
     robot: int = 0,
     session: int = 1,

@@ -11,7 +11,7 @@ pub(crate) struct SimulateArgs {
     /// are not needed.
     pub(crate) scenario: PathBuf,
     /// Identification poses.
-    #[arg(long, default_value_t = 200)]
+    #[arg(long, default_value_t = calbench::api::simulate::DEFAULT_POSES)]
     pub(crate) poses: usize,
     /// Verification poses (rows with split = verif).
     #[arg(long, default_value_t = 0)]
