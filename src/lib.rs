@@ -20,6 +20,7 @@ pub mod study;
 #[cfg(test)]
 pub(crate) mod test_support;
 pub mod truth;
+pub mod units;
 pub mod watch;
 
 pub use api::{Robot, calibrate as calibrate_robot};

@@ -18,7 +18,7 @@ from pathlib import Path
 # a lower layer, or of its own layer when `BESIDE` allows it.
 LAYERS = [
     ["error"],
-    ["seeds", "student_t", "dot", "helpers", "watch", "test_support"],
+    ["seeds", "student_t", "dot", "helpers", "units", "watch", "test_support"],
     ["model"],
     ["identify", "truth", "measure"],
     ["io"],

@@ -193,7 +193,7 @@ fn measurements(
 
 /// Calibrates `robot` (the package's `calibrate` documents the arguments).
 #[pyfunction]
-#[pyo3(signature = (robot, q, points, split, verify_q, verify_points, settings, allow_outside_limits, source))]
+#[pyo3(signature = (robot, q, points, split, verify_q, verify_points, settings, allow_outside_limits, source, verify_source, length_unit, angle_unit))]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
     py: Python<'py>,
@@ -206,7 +206,11 @@ fn calibrate<'py>(
     settings: &str,
     allow_outside_limits: bool,
     source: String,
+    verify_source: String,
+    length_unit: &str,
+    angle_unit: &str,
 ) -> PyResult<PyCalibration> {
+    let units = Units::parse(length_unit, angle_unit).map_err(py_err)?;
     let mut s: CalibrateSettings = serde_json::from_str(settings)
         .map_err(|e| CalbenchError::new_err(("input", format!("settings: {e}"))))?;
     s.naming = Naming::Keywords;
@@ -214,9 +218,14 @@ fn calibrate<'py>(
     let opts = s
         .options(Some(&r.joint_names()), &source, false)
         .map_err(py_err)?;
-    let data = measurements(r, &q, &points, split.as_ref())?;
+    let mut data = measurements(r, &q, &points, split.as_ref())?;
+    (data.file, data.units) = (source.clone(), units);
     let verify = match (&verify_q, &verify_points) {
-        (Some(vq), Some(vp)) => Some(measurements(r, vq, vp, None)?),
+        (Some(vq), Some(vp)) => {
+            let mut v = measurements(r, vq, vp, None)?;
+            (v.file, v.units) = (verify_source, units);
+            Some(v)
+        }
         (None, None) => None,
         _ => {
             return Err(CalbenchError::new_err((

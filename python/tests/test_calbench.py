@@ -97,10 +97,16 @@ def test_abb_bit_for_bit_from_mm_and_degrees(tmp_path):
     abb_csv(d, csv)
     robot = calbench.Robot.from_urdf(d / "irb120.urdf")
     q, p, verif = calbench.load_measurements(robot, csv, length_unit="mm", angle_unit="deg")
-    cal = calbench.calibrate(robot, q, p, split=verif, groups="00001", source=str(csv))
+    cal = calbench.calibrate(robot, q, p, split=verif, groups="00001", source=str(csv),
+                             length_unit="mm", angle_unit="deg")
     rep, _ = cli(tmp_path, "--robot", d / "irb120.urdf", "--data", csv, "--length-unit", "mm",
                  "--angle-unit", "deg", "--groups", "00001")
     same_report(cal.report, rep)
+    # Warnings quote the file's units and name file:line.
+    worst = next(w for w in cal.warnings if w["kind"] == "worst_points")
+    assert worst["points"][0]["file"] == str(csv)
+    assert worst["points"][0]["in_file"]["units"] == ["deg"] * 6
+    assert f"{csv}:" in worst["message"]
 
 
 def test_tiago_bit_for_bit_with_verification(tmp_path):
@@ -110,7 +116,7 @@ def test_tiago_bit_for_bit_with_verification(tmp_path):
     robot = calbench.Robot.from_urdf(t / "tiago_48_schunk.urdf", tip="wrist_ft_tool_link")
     q, p, _ = calbench.load_measurements(robot, train)
     vq, vp, _ = calbench.load_measurements(robot, valid)
-    cal = calbench.calibrate(robot, q, p, verify=(vq, vp), source=str(train))
+    cal = calbench.calibrate(robot, q, p, verify=(vq, vp), source=str(train), verify_source=str(valid))
     rep, _ = cli(tmp_path, "--robot", t / "tiago_48_schunk.urdf", "--tip", "wrist_ft_tool_link",
                  "--data", train, "--verify", valid)
     same_report(cal.report, rep)

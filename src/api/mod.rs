@@ -346,6 +346,8 @@ pub fn measurements_from_arrays(
         rows,
         points: count,
         has_split: split.is_some(),
+        file: "arrays".into(),
+        units: Units::default(),
     })
 }
 
@@ -369,11 +371,17 @@ pub fn calibrate(
         let all: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
         check_limits(&all, poly, &opts.source)?;
     }
+    // Where each verification observation came from, in order, and the
+    // units the messages quote joint values in.
+    let mut opts = opts.clone();
+    opts.units = data.units;
+    opts.verify_files = vec![(verif.len(), opts.source.clone())];
     if let Some(v) = verify {
         if limits == Limits::Check {
             let all: Vec<_> = v.rows.iter().map(|r| r.1.clone()).collect();
-            check_limits(&all, poly, "verification data")?;
+            check_limits(&all, poly, &v.file)?;
         }
+        opts.verify_files.push((v.rows.len(), v.file.clone()));
         if v.points != data.points {
             return Err(Error::Input(format!(
                 "the verification data have {} measured points per pose, the identification data {}",
@@ -383,7 +391,7 @@ pub fn calibrate(
         verif.extend(v.rows.iter().map(|(_, o)| o.clone()));
     }
     let r = robot.with_points(data.points, &opts.source)?;
-    crate::identify::pipeline::calibrate(r.model, &ident, &verif, opts)
+    crate::identify::pipeline::calibrate(r.model, &ident, &verif, &opts)
 }
 
 /// The output files of a calibration (file name, contents; README, "What

@@ -91,6 +91,11 @@ pub struct CalibrateOptions {
     pub outlier_threshold: f64,
     /// Name of the identification data (outlier listings).
     pub source: String,
+    /// Where the verification observations came from, in order: runs of
+    /// (count, file name); observations beyond them are from `source`.
+    pub verify_files: Vec<(usize, String)>,
+    /// Units of the data files: warnings quote joint values in them.
+    pub units: crate::units::Units,
     /// Whether to compute the residual diagnostics.
     pub diagnostics: bool,
     /// Which joints get an approach-direction (lost-motion) term, unless the
@@ -114,6 +119,8 @@ impl Default for CalibrateOptions {
             outliers: OutlierMode::Report,
             outlier_threshold: 4.0,
             source: "data".into(),
+            verify_files: Vec::new(),
+            units: crate::units::Units::default(),
             diagnostics: true,
             approach: ApproachMode::Auto,
         }
@@ -658,6 +665,7 @@ pub fn calibrate(
         &used,
         verif,
         &verif_norms,
+        opts,
     ));
     warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
     warnings.extend(step_warning(step.as_ref(), &opts.source));
@@ -964,6 +972,7 @@ fn plausibility_warnings(
     used: &[Observation],
     verif: &[Observation],
     verif_norms: &[f64],
+    opts: &CalibrateOptions,
 ) -> Vec<Warning> {
     let mut w = Vec::new();
     w.extend(warnings::large_corrections(
@@ -982,10 +991,37 @@ fn plausibility_warnings(
         })
         .collect();
     w.extend(warnings::weak_parameters(&weak));
-    let joint_names: Vec<String> = model.chain.joints.iter().map(|j| j.name.clone()).collect();
-    w.extend(warnings::extrapolation(&joint_names, used, verif));
-    w.extend(warnings::worst_points(verif, verif_norms));
+    let joints: Vec<warnings::JointUnit> = model
+        .chain
+        .joints
+        .iter()
+        .map(|j| warnings::JointUnit {
+            name: j.name.clone(),
+            prismatic: j.kind == crate::model::polygon::JointKind::Prismatic,
+        })
+        .collect();
+    let files = verification_files(verif.len(), opts);
+    let at = warnings::Origin {
+        files: &files,
+        units: opts.units,
+        joints: &joints,
+    };
+    w.extend(warnings::extrapolation(&at, used, verif));
+    w.extend(warnings::worst_points(&at, verif, verif_norms));
     w
+}
+
+/// The file of each of `n` verification observations: the runs of
+/// `opts.verify_files` in order, then `opts.source`.
+fn verification_files(n: usize, opts: &CalibrateOptions) -> Vec<&str> {
+    let mut files: Vec<&str> = opts
+        .verify_files
+        .iter()
+        .flat_map(|(count, f)| std::iter::repeat_n(f.as_str(), *count))
+        .take(n)
+        .collect();
+    files.resize(n, opts.source.as_str());
+    files
 }
 
 /// What a flagged step says: where, how large, what to do.

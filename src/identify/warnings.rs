@@ -4,6 +4,7 @@
 use crate::identify::problem::Observation;
 use crate::identify::significance::Plausible;
 use crate::model::params::Param;
+use crate::units::Units;
 use serde::Serialize;
 use serde_json::{Value, json};
 
@@ -97,14 +98,40 @@ pub fn weak_parameters(weak: &[(String, f64)]) -> Option<Warning> {
     ))
 }
 
+/// A joint as the warnings name it: its name and whether its value is a
+/// length.
+#[derive(Debug, Clone)]
+pub struct JointUnit {
+    /// The joint's name.
+    pub name: String,
+    /// Prismatic (a length), else revolute (an angle).
+    pub prismatic: bool,
+}
+
+/// Where verification observations came from: one file name per
+/// observation, the files' units, the joints.
+pub struct Origin<'a> {
+    /// The file of each verification observation.
+    pub files: &'a [&'a str],
+    /// The units of the files (joint values are quoted in them).
+    pub units: Units,
+    /// The joints, in the model's order.
+    pub joints: &'a [JointUnit],
+}
+
+impl Origin<'_> {
+    /// Joint `j`'s value `v` (SI) in the file's unit, with its name.
+    fn value(&self, j: usize, v: f64) -> (f64, &'static str) {
+        self.units.joint(self.joints[j].prismatic, v)
+    }
+}
+
 /// Verification poses with a joint value outside the identification poses'
-/// range of that joint.
-pub fn extrapolation(
-    joints: &[String],
-    ident: &[Observation],
-    verif: &[Observation],
-) -> Option<Warning> {
-    let n = joints.len();
+/// range of that joint: `file:line joint = value unit outside [lo, hi] unit`,
+/// in the units of the data file; the JSON has the SI values (`value`,
+/// `range`) and the file's (`in_file`).
+pub fn extrapolation(at: &Origin, ident: &[Observation], verif: &[Observation]) -> Option<Warning> {
+    let n = at.joints.len();
     let mut lo = vec![f64::INFINITY; n];
     let mut hi = vec![f64::NEG_INFINITY; n];
     for o in ident {
@@ -114,53 +141,54 @@ pub fn extrapolation(
         }
     }
     let mut out = Vec::new();
-    for o in verif {
+    let mut text = Vec::new();
+    let mut poses = std::collections::BTreeSet::new();
+    for (o, file) in verif.iter().zip(at.files) {
         for j in 0..n {
             if o.q[j] < lo[j] || o.q[j] > hi[j] {
-                out.push(json!({"line": o.line, "joint": joints[j], "value": o.q[j], "range": [lo[j], hi[j]]}));
+                let (v, unit) = at.value(j, o.q[j]);
+                let (a, b) = (at.value(j, lo[j]).0, at.value(j, hi[j]).0);
+                let name = &at.joints[j].name;
+                poses.insert((file.to_string(), o.line));
+                if text.len() < 6 {
+                    text.push(format!(
+                        "{file}:{} {name} = {v:.4} {unit} outside [{a:.4}, {b:.4}] {unit}",
+                        o.line
+                    ));
+                }
+                out.push(
+                    json!({"file": file, "line": o.line, "joint": name, "value": o.q[j],
+                                "range": [lo[j], hi[j]],
+                                "in_file": {"value": v, "range": [a, b], "unit": unit}}),
+                );
             }
         }
     }
     if out.is_empty() {
         return None;
     }
-    let lines: std::collections::BTreeSet<u64> =
-        out.iter().filter_map(|v| v["line"].as_u64()).collect();
-    let first: Vec<String> = out
-        .iter()
-        .take(6)
-        .map(|v| {
-            format!(
-                "line {} {} = {:.4} outside [{:.4}, {:.4}]",
-                v["line"],
-                v["joint"].as_str().unwrap_or(""),
-                v["value"].as_f64().unwrap_or(0.0),
-                v["range"][0].as_f64().unwrap_or(0.0),
-                v["range"][1].as_f64().unwrap_or(0.0)
-            )
-        })
-        .collect();
     Some(Warning::new(
         "extrapolation",
         format!(
             "{} verification pose(s) have joint values outside the identification poses' range (the model extrapolates there): {}{}",
-            lines.len(),
-            first.join("; "),
-            if out.len() > first.len() { "; …" } else { "" }
+            poses.len(),
+            text.join("; "),
+            if out.len() > text.len() { "; …" } else { "" }
         ),
         json!({ "poses": out }),
     ))
 }
 
-/// The [`WORST_POINTS`] verification points predicted worst, with their
-/// joint values. `norms` (m) in point order of `verif`.
-pub fn worst_points(verif: &[Observation], norms: &[f64]) -> Option<Warning> {
+/// The [`WORST_POINTS`] verification points predicted worst (`file:line
+/// point k e mm`), with their joint values (SI, and in the file's units).
+/// `norms` (m) in point order of `verif`.
+pub fn worst_points(at: &Origin, verif: &[Observation], norms: &[f64]) -> Option<Warning> {
     let mut pts = Vec::new();
     let mut k = 0;
-    for o in verif {
+    for (o, file) in verif.iter().zip(at.files) {
         for (pi, m) in o.points.iter().enumerate() {
             if m.is_some() {
-                pts.push((norms[k], o.line, pi + 1, &o.q));
+                pts.push((norms[k], *file, o.line, pi + 1, &o.q));
                 k += 1;
             }
         }
@@ -172,9 +200,16 @@ pub fn worst_points(verif: &[Observation], norms: &[f64]) -> Option<Warning> {
     let worst: Vec<Value> = pts
         .iter()
         .take(WORST_POINTS)
-        .map(
-            |(e, line, pt, q)| json!({"line": line, "point": pt, "error_mm": e * 1e3, "joints": q}),
-        )
+        .map(|(e, file, line, pt, q)| {
+            let in_file: Vec<f64> = q
+                .iter()
+                .enumerate()
+                .map(|(j, &v)| at.value(j, v).0)
+                .collect();
+            let units: Vec<&str> = (0..q.len()).map(|j| at.value(j, 0.0).1).collect();
+            json!({"file": file, "line": line, "point": pt, "error_mm": e * 1e3, "joints": q,
+                   "in_file": {"joints": in_file, "units": units}})
+        })
         .collect();
     Some(Warning::new(
         "worst_points",
@@ -182,7 +217,7 @@ pub fn worst_points(verif: &[Observation], norms: &[f64]) -> Option<Warning> {
             "worst predicted verification points: {}",
             pts.iter()
                 .take(WORST_POINTS)
-                .map(|(e, line, pt, _)| format!("line {line} point {pt} {:.3} mm", e * 1e3))
+                .map(|(e, file, line, pt, _)| format!("{file}:{line} point {pt} {:.3} mm", e * 1e3))
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -253,36 +288,92 @@ mod tests {
         assert!(w.message.contains("j7.alpha (+1.40)"), "{}", w.message);
     }
 
+    fn joints(names: &[(&str, bool)]) -> Vec<JointUnit> {
+        names
+            .iter()
+            .map(|&(n, prismatic)| JointUnit {
+                name: n.into(),
+                prismatic,
+            })
+            .collect()
+    }
+
     #[test]
-    fn extrapolation_names_pose_joint_value_and_range() {
-        let joints = vec!["a".to_string(), "b".to_string()];
-        let ident = [obs(&[0.0, -1.0], 2), obs(&[1.0, 1.0], 3)];
-        assert!(extrapolation(&joints, &ident, &[obs(&[0.5, 0.0], 9)]).is_none());
+    fn extrapolation_names_file_line_joint_and_value_in_the_file_units() {
+        let joints = joints(&[("a", false), ("b", false), ("c", true)]);
+        let units = Units::parse("mm", "deg").unwrap();
+        let files = ["data.csv", "verify.csv"];
+        let at = Origin {
+            files: &files,
+            units,
+            joints: &joints,
+        };
+        let ident = [obs(&[0.0, -1.0, 0.1], 2), obs(&[1.0, 1.0, 0.2], 3)];
+        assert!(extrapolation(&at, &ident, &[obs(&[0.5, 0.0, 0.15], 9)]).is_none());
         let w = extrapolation(
-            &joints,
+            &at,
             &ident,
-            &[obs(&[0.5, 0.0], 9), obs(&[0.5, 1.5], 10)],
+            &[obs(&[0.5, 0.0, 0.15], 9), obs(&[0.5, 1.5, 0.25], 10)],
         )
         .unwrap();
         assert_eq!(w.kind, "extrapolation");
         let poses = w.details["poses"].as_array().unwrap();
-        assert_eq!(poses.len(), 1);
+        assert_eq!(poses.len(), 2);
+        assert_eq!(poses[0]["file"], "verify.csv");
         assert_eq!(poses[0]["line"], 10);
         assert_eq!(poses[0]["joint"], "b");
         assert_eq!(poses[0]["value"], 1.5);
         assert_eq!(poses[0]["range"], json!([-1.0, 1.0]));
+        let deg = poses[0]["in_file"]["value"].as_f64().unwrap();
+        assert!((deg - 1.5f64.to_degrees()).abs() < 1e-12);
+        assert_eq!(poses[0]["in_file"]["unit"], "deg");
+        assert_eq!(poses[1]["in_file"]["unit"], "mm");
+        assert!(
+            w.message
+                .contains("verify.csv:10 b = 85.9437 deg outside [-57.2958, 57.2958] deg"),
+            "{}",
+            w.message
+        );
+        assert!(
+            w.message
+                .contains("verify.csv:10 c = 250.0000 mm outside [100.0000, 200.0000] mm"),
+            "{}",
+            w.message
+        );
+        assert!(
+            w.message.starts_with("1 verification pose(s)"),
+            "{}",
+            w.message
+        );
     }
 
     #[test]
-    fn worst_points_are_the_five_largest_with_joints() {
+    fn worst_points_are_the_five_largest_with_file_line_and_joints() {
         let verif: Vec<Observation> = (0..7).map(|i| obs(&[i as f64], 10 + i)).collect();
         let norms = [1e-3, 7e-3, 2e-3, 6e-3, 3e-3, 5e-3, 4e-3];
-        let w = worst_points(&verif, &norms).unwrap();
+        let joints = joints(&[("a", false)]);
+        let files = [
+            "d.csv", "d.csv", "d.csv", "d.csv", "v.csv", "v.csv", "v.csv",
+        ];
+        let at = Origin {
+            files: &files,
+            units: Units::parse("m", "deg").unwrap(),
+            joints: &joints,
+        };
+        let w = worst_points(&at, &verif, &norms).unwrap();
         let pts = w.details["points"].as_array().unwrap();
         let lines: Vec<u64> = pts.iter().map(|p| p["line"].as_u64().unwrap()).collect();
         assert_eq!(lines, [11, 13, 15, 16, 14]);
         assert_eq!(pts[0]["joints"], json!([1.0]));
+        assert_eq!(pts[0]["file"], "d.csv");
+        assert_eq!(pts[2]["file"], "v.csv");
+        assert_eq!(pts[0]["in_file"]["units"], json!(["deg"]));
         assert!((pts[0]["error_mm"].as_f64().unwrap() - 7.0).abs() < 1e-12);
-        assert!(worst_points(&[], &[]).is_none());
+        assert!(
+            w.message.contains("d.csv:11 point 1 7.000 mm, d.csv:13"),
+            "{}",
+            w.message
+        );
+        assert!(worst_points(&at, &[], &[]).is_none());
     }
 }

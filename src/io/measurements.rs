@@ -17,44 +17,7 @@ use crate::model::polygon::{JointKind, Polygon};
 use nalgebra::Point3;
 use std::path::Path;
 
-/// Units of a measurement file: factors to metres and radians.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Units {
-    /// Metres per length unit (1 for m, 1e-3 for mm).
-    pub length: f64,
-    /// Radians per angle unit (1 for rad, π/180 for deg).
-    pub angle: f64,
-}
-
-impl Default for Units {
-    fn default() -> Self {
-        Units {
-            length: 1.0,
-            angle: 1.0,
-        }
-    }
-}
-
-impl Units {
-    /// Parses `m`/`mm` and `rad`/`deg`.
-    pub fn parse(length: &str, angle: &str) -> Result<Units> {
-        let length = match length {
-            "m" => 1.0,
-            "mm" => 1e-3,
-            o => {
-                return Err(Error::Option(format!("--length-unit '{o}': use m or mm")));
-            }
-        };
-        let angle = match angle {
-            "rad" => 1.0,
-            "deg" => std::f64::consts::PI / 180.0,
-            o => {
-                return Err(Error::Option(format!("--angle-unit '{o}': use rad or deg")));
-            }
-        };
-        Ok(Units { length, angle })
-    }
-}
+pub use crate::units::Units;
 
 /// Which set a row belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,6 +37,10 @@ pub struct Measurements {
     pub points: usize,
     /// Whether the file has a `split` column.
     pub has_split: bool,
+    /// The file's name as given (or what the rows came from), for messages.
+    pub file: String,
+    /// The file's units (messages quote joint values in them).
+    pub units: Units,
 }
 
 impl Measurements {
@@ -253,6 +220,8 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
         rows,
         points: cols.points.len(),
         has_split: cols.split.is_some(),
+        file: file.to_string(),
+        units,
     })
 }
 

@@ -281,3 +281,101 @@ fn irb120_joint_elasticity_reaches_the_reference() {
     );
     eprintln!("irb120 00101: verification RMS {after:.4} mm; reloaded {before:.4} mm");
 }
+
+/// Warnings quote joint values in the file's units and name `file:line`:
+/// the ABB set in degrees and mm, identified on one file and verified on
+/// another, extrapolates (joint 5 beyond the identification range) and
+/// lists its worst points — on stderr and in `report.json`.
+#[test]
+fn warnings_quote_the_file_units_and_name_file_and_line() {
+    let Some(dir) = common::dataset("abb_irb120_laser_tracker") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let all = tmp.path().join("all.csv");
+    write_csv(&dir, "measured_joints.txt", &all);
+    let text = std::fs::read_to_string(&all).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap().trim_end_matches(",split");
+    let (mut ident, mut verif) = (format!("{head}\n"), format!("{head}\n"));
+    for l in lines {
+        let (row, split) = l.rsplit_once(',').unwrap();
+        let f = if split == "ident" {
+            &mut ident
+        } else {
+            &mut verif
+        };
+        f.push_str(row);
+        f.push('\n');
+    }
+    let (data, check) = (tmp.path().join("ident.csv"), tmp.path().join("check.csv"));
+    std::fs::write(&data, ident).unwrap();
+    std::fs::write(&check, verif).unwrap();
+    let out = tmp.path().join("out");
+    let urdf = dir.join("irb120.urdf");
+    let (ok, _, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        common::s(&urdf),
+        "--groups",
+        "00001",
+        "--data",
+        common::s(&data),
+        "--verify",
+        common::s(&check),
+        "--length-unit",
+        "mm",
+        "--angle-unit",
+        "deg",
+        "--out",
+        common::s(&out),
+    ]);
+    assert!(ok, "{stderr}");
+    let check_name = common::s(&check).to_string();
+    // stderr: file:line and degrees.
+    let extrapolation = stderr
+        .lines()
+        .find(|l| l.contains("outside the identification poses' range"))
+        .unwrap_or_else(|| panic!("no extrapolation warning: {stderr}"));
+    assert!(
+        extrapolation.contains(&format!("{check_name}:"))
+            && extrapolation.contains(" deg outside ["),
+        "{extrapolation}"
+    );
+    assert!(
+        stderr.contains(&format!(
+            "worst predicted verification points: {check_name}:"
+        )),
+        "{stderr}"
+    );
+    // report.json: the file of every pose, the value in the file's unit.
+    let r = common::report(&out);
+    let w = r["warnings"].as_array().unwrap();
+    let ex = w.iter().find(|x| x["kind"] == "extrapolation").unwrap();
+    for pose in ex["poses"].as_array().unwrap() {
+        assert_eq!(pose["file"], check_name.as_str());
+        assert_eq!(pose["in_file"]["unit"], "deg");
+        let (si, deg) = (
+            pose["value"].as_f64().unwrap(),
+            pose["in_file"]["value"].as_f64().unwrap(),
+        );
+        assert!(
+            (si.to_degrees() - deg).abs() < 1e-9,
+            "{si} rad vs {deg} deg"
+        );
+        // The value is the one in the CSV at that line (degrees).
+        let line = pose["line"].as_u64().unwrap() as usize;
+        let row = std::fs::read_to_string(&check).unwrap();
+        let row = row.lines().nth(line - 1).unwrap();
+        let joint: usize = pose["joint"].as_str().unwrap()["joint".len()..]
+            .parse()
+            .unwrap();
+        let csv_value: f64 = row.split(',').nth(joint - 1).unwrap().parse().unwrap();
+        assert!(
+            (csv_value - deg).abs() < 1e-9,
+            "line {line}: {csv_value} vs {deg}"
+        );
+    }
+    let worst = w.iter().find(|x| x["kind"] == "worst_points").unwrap();
+    assert_eq!(worst["points"][0]["file"], check_name.as_str());
+}

@@ -276,6 +276,9 @@ def calibrate(
     rank_tolerance: float = _DEFAULTS["rank_tolerance"],
     allow_outside_limits: bool = False,
     source: str = "arrays",
+    verify_source: str = "verification arrays",
+    length_unit: str = "m",
+    angle_unit: str = "rad",
 ) -> Calibration:
     """Calibrates ``robot`` on measured points — ``bench calibrate`` from
     arrays, with the same options and defaults.
@@ -295,7 +298,12 @@ def calibrate(
     rank_tolerance (µm per scale unit), allow_outside_limits: as the
     ``bench calibrate`` flags of the same names (``--help``).
     source: the data's name in messages (rows are numbered as the lines of
-        a CSV with a header: row i is line i + 2).
+        a CSV with a header: row i is line i + 2); verify_source: the
+        verification arrays' name.
+    length_unit (m, mm), angle_unit (rad, deg): the units of the file the
+        arrays were read from — the arrays themselves are SI; warnings
+        quote joint values in these units (``bench calibrate
+        --length-unit/--angle-unit``).
 
     Returns a Calibration; raises InputError for bad input, CalibrationError
     when the identification refuses. Runs without the GIL.
@@ -339,6 +347,7 @@ def calibrate(
     inner = _call(
         _calbench.calibrate,
         robot._inner, qa, pa, sa, vq, vp, json.dumps(settings), bool(allow_outside_limits), source,
+        verify_source, length_unit, angle_unit,
     )
     return Calibration(inner, json.loads(inner.report_json()))
 

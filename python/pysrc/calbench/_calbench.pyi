@@ -43,6 +43,9 @@ def calibrate(
     settings: str,
     allow_outside_limits: bool,
     source: str,
+    verify_source: str,
+    length_unit: str,
+    angle_unit: str,
 ) -> Calibration: ...
 def load_measurements(
     robot: Robot, path: str, length_unit: str, angle_unit: str

@@ -47,6 +47,8 @@ fn inputs(
         rows,
         points: m.points,
         has_split: m.has_split,
+        file: m.file.clone(),
+        units: m.units,
     };
     Ok(vec![
         (format!("{file}:2-{}", line - 1), part(before)),
