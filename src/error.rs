@@ -37,6 +37,11 @@ pub enum Error {
     /// The identification cannot be run on this input.
     #[error("identification: {0}")]
     Identification(String),
+    /// The identification ran and its result was refused as implausible (a
+    /// correction far beyond what a tolerance explains): a failed
+    /// calibration, reported as such (`report.json` marked failed).
+    #[error("identification: {0}")]
+    Refused(String),
     /// Reading or writing a file failed. The OS error is part of the
     /// message, not a separate cause, so it is printed once.
     #[error("{file}: {error}")]
@@ -130,6 +135,7 @@ impl Error {
             Error::Option(m) => Error::Option(format!("{what}: {m}")),
             Error::Input(m) => Error::Input(format!("{what}: {m}")),
             Error::Identification(m) => Error::Identification(format!("{what}: {m}")),
+            Error::Refused(m) => Error::Refused(format!("{what}: {m}")),
             Error::Io { file, error } => Error::Io {
                 file: format!("{what}: {file}"),
                 error,

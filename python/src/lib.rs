@@ -35,7 +35,7 @@ fn py_err(e: calbench::Error) -> PyErr {
         E::Description { .. } | E::Data { .. } | E::Option(_) | E::Input(_) => "input",
         E::Io { error, .. } if error.kind() == std::io::ErrorKind::NotFound => "missing_file",
         E::Io { .. } => "io",
-        E::Identification(_) => "calibration",
+        E::Identification(_) | E::Refused(_) => "calibration",
         E::Cancelled(_) => "cancelled",
         _ => "error",
     };

@@ -28,6 +28,7 @@ use crate::model::polygon::{PolyTool, Polygon};
 use crate::model::robot_toml::{load_robot, to_toml_string};
 use crate::model::urdf::to_urdf_string;
 use crate::report::calibration::{CALIBRATE_OUTPUTS, UrdfSource, render};
+pub use crate::report::failed_calibration::FailedCalibration;
 use nalgebra::Point3;
 use std::path::Path;
 
@@ -392,6 +393,45 @@ pub fn calibrate(
     }
     let r = robot.with_points(data.points, &opts.source)?;
     crate::identify::pipeline::calibrate(r.model, &ident, &verif, &opts)
+}
+
+/// The report of a calibration that `error` refused (README, "What `bench
+/// calibrate` does"): the robot, the data and the options it was asked
+/// with, and why it stopped.
+pub fn failed_calibration(
+    robot: &Robot,
+    data: &Measurements,
+    verify: Option<&Measurements>,
+    opts: &CalibrateOptions,
+    error: &Error,
+) -> FailedCalibration {
+    let groups = if opts.auto_groups.is_empty() {
+        opts.groups.code()
+    } else {
+        let codes: Vec<String> = opts.auto_groups.iter().map(|g| g.code()).collect();
+        format!("auto (the evidence's choice among {})", codes.join(", "))
+    };
+    FailedCalibration {
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        status: "failed",
+        robot: robot.source.clone(),
+        data: data.file.clone(),
+        verify: verify.map(|v| v.file.clone()),
+        identification_poses: data.of(Split::Ident).len(),
+        verification_poses: data.of(Split::Verif).len() + verify.map_or(0, |v| v.rows.len()),
+        groups,
+        select: opts.select.name().to_string(),
+        error: error.to_string(),
+    }
+}
+
+/// Writes a refused calibration's report (`report.json` marked failed,
+/// `report.md`) into `dir`, all or nothing; every other file of an earlier
+/// calibration there goes, so no calibrated description is left beside it.
+pub fn write_failed_calibration(f: &FailedCalibration, dir: &Path) -> Result<()> {
+    check_writable(dir, true)?;
+    let files = crate::report::failed_calibration::render(f)?;
+    commit(dir, &files, &CALIBRATE_OUTPUTS)
 }
 
 /// The output files of a calibration (file name, contents; README, "What

@@ -377,6 +377,9 @@ fn fit_auto(
     };
     let evidence_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut refused = Vec::new();
+    // Whether a candidate's fit was made and refused (then the whole is a
+    // refused calibration, not bad input).
+    let mut any_refused = false;
     for i in evidence_choice::order(&scores) {
         let o = CalibrateOptions {
             groups: opts.auto_groups[i],
@@ -399,6 +402,11 @@ fn fit_auto(
                 refused.push(format!("{}: {m}", o.groups.code()));
                 scores[i].failed = Some(m);
             }
+            Err(Error::Refused(m)) => {
+                any_refused = true;
+                refused.push(format!("{}: {m}", o.groups.code()));
+                scores[i].failed = Some(m);
+            }
             Err(e) => return Err(e),
         }
     }
@@ -414,10 +422,15 @@ fn fit_auto(
         })
         .chain(refused)
         .collect();
-    Err(Error::Identification(format!(
+    let message = format!(
         "--groups auto: no candidate code gave an accepted fit ({})",
         failed.join("; ")
-    )))
+    );
+    Err(if any_refused {
+        Error::Refused(message)
+    } else {
+        Error::Identification(message)
+    })
 }
 
 /// One candidate code's log evidence (its MAP fit, with the approach terms
@@ -495,6 +508,11 @@ fn fit_checked(
     let flagged = step.as_ref().filter(|s| s.flagged);
     let with_step = |e: Error| match (flagged, e) {
         (Some(s), Error::Identification(m)) => Error::Identification(format!(
+            "{} — but first: {}",
+            m,
+            step_message(s, &opts.source)
+        )),
+        (Some(s), Error::Refused(m)) => Error::Refused(format!(
             "{} — but first: {}",
             m,
             step_message(s, &opts.source)

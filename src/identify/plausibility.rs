@@ -43,8 +43,9 @@ pub fn check_corrections(
             r(a).total_cmp(&r(b))
         });
     if let Some((i, q)) = worst {
-        return Err(Error::Identification(format!(
-            "the fit moves {} by {:.6} (SI) from its nominal {:.6}, more than {} times a plausible correction ({:.1}°, {:.0} mm): not a calibration — {}; --plausible-deg/--plausible-mm raise the bound",
+        let unit = unit_of(model, q);
+        return Err(Error::Refused(format!(
+            "the fit moves {} by {:.6} {unit} from its nominal {:.6} {unit}, more than {} times a plausible correction ({:.1}°, {:.0} mm): not a calibration — {}; --plausible-deg/--plausible-mm raise the bound",
             q.name,
             p[i] - q.nominal,
             q.nominal,
@@ -55,6 +56,32 @@ pub fn check_corrections(
         )));
     }
     Ok(())
+}
+
+/// The SI unit of parameter `q` for messages: rad or m by its quantity; a
+/// joint compliance rad/(N·m) (m/N on a prismatic joint); a gear ratio
+/// correction is a ratio; a beam compliance (mixed load terms) is `SI`.
+pub fn unit_of(model: &KinematicModel, q: &crate::model::params::Param) -> &'static str {
+    use crate::model::params::Quantity;
+    let field = q.name.rsplit('.').next().unwrap_or("");
+    let prismatic = || {
+        q.name
+            .strip_prefix('j')
+            .and_then(|r| r.split('.').next())
+            .and_then(|n| n.parse::<usize>().ok())
+            .and_then(|n| model.chain.joints.get(n.wrapping_sub(1)))
+            .is_some_and(|j| j.kind == crate::model::polygon::JointKind::Prismatic)
+    };
+    match field {
+        "ratio" => "(ratio)",
+        "compliance" if prismatic() => "m/N",
+        "compliance" => "rad/(N·m)",
+        "k_xy" | "k_z" => "(SI)",
+        _ => match q.quantity {
+            Quantity::Angle => "rad",
+            Quantity::Length => "m",
+        },
+    }
 }
 
 /// What to check when parameter `q` moves implausibly far, by its kind.

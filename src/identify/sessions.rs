@@ -160,6 +160,7 @@ impl SessionModel {
 fn at_session(s: usize, e: Error) -> Error {
     match e {
         Error::Identification(m) => Error::Identification(format!("session {}: {m}", s + 1)),
+        Error::Refused(m) => Error::Refused(format!("session {}: {m}", s + 1)),
         e => e,
     }
 }

@@ -9,6 +9,7 @@
 pub mod calibration;
 pub mod calibration_yaml;
 pub mod check_table;
+pub mod failed_calibration;
 pub mod grid_table;
 pub mod histogram;
 pub mod plots;

@@ -555,12 +555,47 @@ fn an_absurd_correction_is_a_failed_calibration() {
         &ROBOT.replacen("point = [0.6, 0, 0.5]", "point = [0.75, 0, 0.5]", 1),
     );
     let data = write(d, "d.csv", &good_csv(40));
-    let e = fails(d, &wrong, &data, &[]);
+    // Refused: exit ≠ 0, the reason on stderr, and a report to diagnose
+    // with — report.json marked failed, report.md — but no calibrated
+    // description (a stale one from an earlier run goes too).
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("calibrated.toml"), "stale").unwrap();
+    let (ok, _, e) = common::bench(&[
+        "calibrate",
+        "--robot",
+        &wrong,
+        "--data",
+        &data,
+        "--out",
+        common::s(&out),
+    ]);
+    assert!(!ok && !e.contains("panicked"), "{e}");
     assert!(
         e.contains("more than 10 times a plausible correction")
-            && e.contains("check that parameter's joint"),
+            && e.contains("check that parameter's joint")
+            && e.contains(" m from its nominal"),
         "{e}"
     );
+    assert!(e.contains("calibration failed: wrote"), "{e}");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|f| f.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["report.json", "report.md"]);
+    let r = common::report(&out);
+    assert_eq!(r["status"], "failed");
+    assert_eq!(r["data"], data.as_str());
+    assert_eq!(r["identification_poses"], 40);
+    assert!(
+        r["error"]
+            .as_str()
+            .unwrap()
+            .contains("plausible correction")
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.starts_with("# Calibration failed") && md.contains("No calibrated description"));
     // The bound follows the plausible sizes: with 20 mm the same fit passes.
     let out = d.join("ok");
     let (_, stderr) = calibrates(&wrong, &data, &out, &["--plausible-mm", "20"]);

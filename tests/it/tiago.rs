@@ -307,3 +307,50 @@ fn tiago_kinematic_calibration() {
         rc["selection"]["chosen"]
     );
 }
+
+/// The refusal the new user met (issue 25 item 3): TIAGo with code 00111
+/// and every numerically identifiable parameter stops on `j6.compliance`
+/// with the advice of an elasticity (masses, payload, stiffness units — not
+/// the geometry's), in its SI unit, and writes a report marked failed for
+/// the diagnosis, without a calibrated description.
+#[test]
+fn a_refused_elasticity_gets_elasticity_advice_and_a_failed_report() {
+    let Some(dir) = common::dataset("tiago_mocap") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let urdf = dir.join("tiago_48_schunk.urdf");
+    let data = dir.join("qualisys_2021-11-30_static_postures.csv");
+    let (ok, _, stderr) = common::bench(&[
+        "calibrate",
+        "--robot",
+        common::s(&urdf),
+        "--tip",
+        "wrist_ft_tool_link",
+        "--data",
+        common::s(&data),
+        "--groups",
+        "00111",
+        "--select",
+        "rank",
+        "--out",
+        common::s(&out),
+    ]);
+    assert!(!ok, "{stderr}");
+    assert!(
+        stderr.contains("j6.compliance by") && stderr.contains("rad/(N·m)"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("masses") && stderr.contains("stiffness units"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("axis direction"), "{stderr}");
+    let r = common::report(&out);
+    assert_eq!(r["status"], "failed");
+    assert_eq!(r["groups"], "00111");
+    assert_eq!(r["select"], "rank");
+    assert!(r["error"].as_str().unwrap().contains("j6.compliance"));
+    assert!(!out.join("calibrated.toml").exists() && !out.join("calibrated.urdf").exists());
+}

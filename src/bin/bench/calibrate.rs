@@ -3,7 +3,7 @@
 use crate::calibrate_summary::print_calibration;
 use crate::common::{RobotArgs, point_selection};
 use crate::sessions;
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use calbench::api::{self, CalibrateSettings, Limits, Naming, Robot};
 use calbench::identify::approach::ApproachMode;
 use calbench::identify::pipeline::CalibrateOptions;
@@ -216,8 +216,23 @@ pub(crate) fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
         }
         None => None,
     };
-    let cal = api::calibrate(&robot, &data, vd.as_ref(), &opts, limits)
-        .with_context(|| format!("calibrating on {}", a.data[0].display()))?;
+    let cal = match api::calibrate(&robot, &data, vd.as_ref(), &opts, limits) {
+        Ok(c) => c,
+        Err(e) => {
+            // A refused identification still reports, for the diagnosis.
+            if matches!(e.innermost(), calbench::Error::Refused(_)) {
+                let f = api::failed_calibration(&robot, &data, vd.as_ref(), &opts, &e);
+                api::write_failed_calibration(&f, &a.out)?;
+                eprintln!(
+                    "calibration failed: wrote {} (report.json marked failed, report.md; no calibrated description)",
+                    a.out.display()
+                );
+            }
+            return Err(
+                anyhow::Error::new(e).context(format!("calibrating on {}", a.data[0].display()))
+            );
+        }
+    };
     api::write_calibration(&cal, &robot, &a.out)?;
     print_calibration(&cal.report)?;
     out!("wrote {}", a.out.display());
