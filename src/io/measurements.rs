@@ -65,12 +65,21 @@ impl Measurements {
 /// Joint values outside the description's limits (beyond a margin of 2 % of
 /// the range, for read-back noise) are an error naming the file, line and
 /// joint: a value there is a unit or column mistake, or a pose the robot
-/// cannot reach. Encoder values are compared through the nominal ratio.
+/// cannot reach. Encoder values are compared through the nominal gear:
+/// `q_j = ratio_j · h_j + Σ coupling · h_motor` (a SCARA's ball-screw
+/// spline moves joint 3 with motor 4, so its encoder column alone may leave
+/// the joint's range while the joint does not).
 pub fn check_limits(obs: &[Observation], robot: &Polygon, file: &str) -> Result<()> {
     for o in obs {
         for (j, (v, jt)) in o.q.iter().zip(&robot.joints).enumerate() {
             let Some([lo, hi]) = jt.limits else { continue };
-            let q = v * jt.gear.ratio;
+            let coupled: f64 = robot
+                .couplings
+                .iter()
+                .filter(|c| c.joint == j)
+                .filter_map(|c| o.q.get(c.motor).map(|h| c.value * h))
+                .sum();
+            let q = v * jt.gear.ratio + coupled;
             let margin = 0.02 * (hi - lo);
             if q < lo - margin || q > hi + margin {
                 return Err(Error::data(

@@ -255,3 +255,69 @@ fn sessions_of_one_robot() {
         "pooled {p} mm, alone {a} mm (means over the sessions)"
     );
 }
+
+/// Robots drawn from the bundled scenarios' tolerances, simulated and
+/// calibrated with `bench calibrate`'s defaults (the README's simulate →
+/// calibrate), never get a `large_correction` warning on a non-geometric
+/// parameter: its plausible size covers what the tolerances draw. (A
+/// geometric one can: SCARA's σ 0.8° zero offsets draw beyond the 1°
+/// default bound now and then — robot 1 here, 1.41° — as a real SCARA
+/// homed that badly would.) SCARA's simulated data also pass the limit
+/// check: its joint-3 encoder column includes the ball-screw coupling.
+#[test]
+fn bundled_robots_trip_no_non_geometric_plausibility_warning() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    for name in ["six_axis", "scara"] {
+        for r in 0..4 {
+            let csv = tmp.path().join(format!("{name}_{r}.csv"));
+            let sc = root.join(format!("scenarios/{name}.toml"));
+            let r_s = r.to_string();
+            let (ok, _, stderr) = common::bench(&[
+                "simulate",
+                common::s(&sc),
+                "--robot",
+                &r_s,
+                "--verif",
+                "50",
+                "--out",
+                common::s(&csv),
+            ]);
+            assert!(ok, "{stderr}");
+            let out = tmp.path().join(format!("{name}_{r}"));
+            let robot = root.join(format!("scenarios/robots/{name}.toml"));
+            let (ok, _, stderr) = common::bench(&[
+                "calibrate",
+                "--robot",
+                common::s(&robot),
+                "--data",
+                common::s(&csv),
+                "--out",
+                common::s(&out),
+            ]);
+            assert!(ok, "{name} robot {r}: {stderr}");
+            let rep = common::report(&out);
+            let groups: std::collections::HashMap<String, String> = rep["parameters"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| {
+                    let s = |k: &str| p[k].as_str().unwrap().to_string();
+                    (s("name"), s("group"))
+                })
+                .collect();
+            for w in rep["warnings"].as_array().unwrap() {
+                if w["kind"] != "large_correction" {
+                    continue;
+                }
+                for p in w["parameters"].as_array().unwrap() {
+                    let g = &groups[p["parameter"].as_str().unwrap()];
+                    assert_eq!(
+                        g, "kinematic",
+                        "{name} robot {r}: a non-geometric large correction: {w}"
+                    );
+                }
+            }
+        }
+    }
+}
