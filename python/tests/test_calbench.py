@@ -236,8 +236,8 @@ def test_simulate_is_bench_simulate_and_calibrates_as_the_cli(tmp_path):
     assert sim.q.shape == (sim.points.shape[0], 6) and sim.seed == 1991
     assert sim.verification.sum() <= 20 and sim.robot.dof == 6
     csv = tmp_path / "sim.csv"
-    r = subprocess.run([str(BENCH), "simulate", str(scen), "--poses", "60", "--verif", "20",
-                        "--robot", "1", "--out", str(csv)], capture_output=True, text=True)
+    r = subprocess.run([str(BENCH), "simulate", str(scen), "--poses", "60", "--verify-poses", "20",
+                        "--robot-index", "1", "--out", str(csv)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     q, p, v = calbench.load_measurements(sim.robot, csv)
     assert np.array_equal(q, sim.q) and np.array_equal(v, sim.verification)

@@ -26,7 +26,7 @@ echo "| robot | code | session | alone | pooled |"
 echo "|---|---|---|---|---|"
 for r in 0 1 2 3; do
   for s in 1 2 3; do
-    "$B" simulate scenarios/six_axis.toml --robot $r --session $s --poses 40 --verif 100 --out "$T/r${r}s$s.csv" >/dev/null 2>&1
+    "$B" simulate scenarios/six_axis.toml --robot-index $r --session $s --poses 40 --verify-poses 100 --out "$T/r${r}s$s.csv" >/dev/null 2>&1
   done
   for g in 00001 00101; do
     "$B" calibrate --robot $R --groups $g --approach off --data "$T/r${r}s1.csv" --data "$T/r${r}s2.csv" --data "$T/r${r}s3.csv" --out "$T/p" >/dev/null 2>&1

@@ -38,7 +38,7 @@ pub fn simulate(
     session: u32,
     seed: Option<u64>,
 ) -> Result<Simulation> {
-    for (what, v) in [("poses", poses), ("verif", verif)] {
+    for (what, v) in [("poses", poses), ("verify-poses", verif)] {
         if v > MAX_POSES {
             return Err(Error::Option(format!(
                 "--{what} {v}: at most {MAX_POSES} poses"

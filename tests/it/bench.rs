@@ -577,8 +577,8 @@ fn paths_counts_and_threads_are_checked_first() {
     for (args, want) in [
         (vec!["--poses", "18446744073709551615"], "--poses"),
         (
-            vec!["--poses", "3", "--verif", "18446744073709551615"],
-            "--verif",
+            vec!["--poses", "3", "--verify-poses", "18446744073709551615"],
+            "--verify-poses",
         ),
         (vec!["--poses", "0"], "--poses"),
     ] {

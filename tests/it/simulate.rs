@@ -26,9 +26,9 @@ fn simulate_then_calibrate() {
         sc.to_str().unwrap(),
         "--poses",
         "60",
-        "--verif",
+        "--verify-poses",
         "20",
-        "--robot",
+        "--robot-index",
         "3",
         "--out",
         csv.to_str().unwrap(),
@@ -64,7 +64,7 @@ fn simulate_then_calibrate() {
         sc.to_str().unwrap(),
         "--poses",
         "3",
-        "--robot",
+        "--robot-index",
         "3",
         "--seed",
         "7",
@@ -194,7 +194,7 @@ fn sessions_of_one_robot() {
             sc.to_str().unwrap(),
             "--poses",
             "40",
-            "--verif",
+            "--verify-poses",
             "100",
             "--session",
             session,
@@ -276,9 +276,9 @@ fn bundled_robots_trip_no_non_geometric_plausibility_warning() {
             let (ok, _, stderr) = common::bench(&[
                 "simulate",
                 common::s(&sc),
-                "--robot",
+                "--robot-index",
                 &r_s,
-                "--verif",
+                "--verify-poses",
                 "50",
                 "--out",
                 common::s(&csv),
@@ -319,5 +319,34 @@ fn bundled_robots_trip_no_non_geometric_plausibility_warning() {
                 }
             }
         }
+    }
+}
+
+/// One meaning per flag name: `simulate --robot N` and `--verif N` (the old
+/// spellings, which name a description file and a CSV file elsewhere) are
+/// refused with a hint to `--robot-index` and `--verify-poses`.
+#[test]
+fn old_simulate_spellings_are_refused_with_a_hint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = tmp.path().join("x.csv");
+    let sc = scenario();
+    for (flag, hint) in [
+        ("--robot", "--robot-index 3"),
+        ("--verif", "--verify-poses 3"),
+    ] {
+        let (ok, _, err) = common::bench(&[
+            "simulate",
+            common::s(&sc),
+            flag,
+            "3",
+            "--out",
+            common::s(&csv),
+        ]);
+        assert!(
+            !ok && err.contains(hint) && !err.contains("panicked"),
+            "{err}"
+        );
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(!csv.exists());
     }
 }

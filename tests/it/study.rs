@@ -154,3 +154,42 @@ fn study_cli_writes_the_report() {
     );
     assert!(last["mean_mm"].as_f64().unwrap() >= first["mean_mm"].as_f64().unwrap());
 }
+
+/// `bench study` takes `--select` as `bench run` does and `--quiet`
+/// silences its progress; a bad selection stops before any work, naming
+/// the flag, with nothing written.
+#[test]
+fn study_select_and_quiet() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = scenario_path("scara");
+    let out = tmp.path().join("rank");
+    let (ok, stdout, err) = common::bench(&[
+        "study",
+        sc.to_str().unwrap(),
+        "--robots",
+        "1",
+        "--select",
+        "rank",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(err.is_empty(), "--quiet: {err}");
+    assert!(
+        stdout.contains("recommended identification poses"),
+        "{stdout}"
+    );
+    assert!(out.join("study.json").is_file());
+    let bad = tmp.path().join("bad");
+    let (ok, _, err) = common::bench(&[
+        "study",
+        sc.to_str().unwrap(),
+        "--select",
+        "magic",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!ok && err.contains("--select: selection 'magic'"), "{err}");
+    assert!(!bad.exists());
+}

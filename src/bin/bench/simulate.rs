@@ -1,6 +1,6 @@
 //! `bench simulate`: a simulated robot measured by theodolites, as a CSV.
 
-use anyhow::Result;
+use anyhow::{Result, bail};
 use calbench::api;
 use calbench::io::output_set::{check_writable, write_file};
 use std::path::PathBuf;
@@ -15,10 +15,19 @@ pub(crate) struct SimulateArgs {
     pub(crate) poses: usize,
     /// Verification poses (rows with split = verif).
     #[arg(long, default_value_t = 0)]
-    pub(crate) verif: usize,
-    /// Which Monte-Carlo robot of the seed to simulate.
+    pub(crate) verify_poses: usize,
+    /// Which Monte-Carlo robot of the seed to simulate (robot r of `bench
+    /// run`).
     #[arg(long, default_value_t = 0)]
-    pub(crate) robot: u64,
+    pub(crate) robot_index: u64,
+    /// Old spelling of --robot-index (refused: --robot names a description
+    /// file elsewhere).
+    #[arg(long = "robot", hide = true)]
+    pub(crate) old_robot: Option<String>,
+    /// Old spelling of --verify-poses (refused: --verify names a CSV file
+    /// elsewhere).
+    #[arg(long = "verif", hide = true)]
+    pub(crate) old_verif: Option<String>,
     /// Measuring session (1-based): the same robot, the instrument set up
     /// anew, other poses and noise (for `bench calibrate --data` per session).
     #[arg(long, default_value_t = 1)]
@@ -32,8 +41,25 @@ pub(crate) struct SimulateArgs {
 }
 
 pub(crate) fn run_simulate(a: &SimulateArgs) -> Result<()> {
+    if let Some(v) = &a.old_robot {
+        bail!(
+            "--robot {v}: simulate's robot is --robot-index {v} (--robot names a description file in calibrate and describe)"
+        );
+    }
+    if let Some(v) = &a.old_verif {
+        bail!(
+            "--verif {v}: the verification pose count is --verify-poses {v} (--verify names a CSV file in calibrate and verify)"
+        );
+    }
     check_writable(&a.out, false)?;
-    let d = api::simulate(&a.scenario, a.poses, a.verif, a.robot, a.session, a.seed)?;
+    let d = api::simulate(
+        &a.scenario,
+        a.poses,
+        a.verify_poses,
+        a.robot_index,
+        a.session,
+        a.seed,
+    )?;
     for m in &d.dropped {
         say!("warning: {m}: not used as a measurement");
     }
@@ -42,7 +68,7 @@ pub(crate) fn run_simulate(a: &SimulateArgs) -> Result<()> {
     out!(
         "{} (robot {}, seed {}): {} poses measured ({} dropped); wrote {}",
         a.scenario.display(),
-        a.robot,
+        a.robot_index,
         d.seed,
         written,
         d.dropped.len(),

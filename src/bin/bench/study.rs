@@ -29,6 +29,10 @@ pub(crate) struct StudyArgs {
     /// `~/.cache/calbench/plans`; `CALBENCH_PLAN_CACHE=off` disables it).
     #[arg(long)]
     pub(crate) no_plan_cache: bool,
+    /// Model selection, overriding the scenario's `identify.select`: rank,
+    /// significance or cv (as `bench run --select`).
+    #[arg(long)]
+    pub(crate) select: Option<String>,
     /// No progress lines (each finished stage and simulated robot) on
     /// stderr.
     #[arg(long)]
@@ -59,7 +63,10 @@ pub(crate) fn run_study(a: &StudyArgs) -> Result<()> {
     api::study::check_target(a.target_mm)?;
     let threads = threads(a.threads)?;
     plan_cache(a.no_plan_cache);
-    let sc = calbench::scenario::load(&a.scenario)?;
+    let mut sc = calbench::scenario::load(&a.scenario)?;
+    if let Some(sel) = &a.select {
+        sc.set_select(api::Select::parse(sel).map_err(|e| anyhow::anyhow!("--select: {e}"))?);
+    }
     let out = a
         .out
         .clone()
