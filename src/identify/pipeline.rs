@@ -191,8 +191,11 @@ fn check_inputs(
     let rows = residual_count(ident);
     if rows < free.len() {
         return Err(Error::Identification(format!(
-            "{rows} residuals ({} measured points) for {} parameters: at least as many residuals as parameters are needed",
-            rows / 3,
+            "{rows} residuals ({}) for {} parameters: at least as many residuals as parameters are needed",
+            match rows / 3 {
+                1 => "1 measured point".to_string(),
+                n => format!("{n} measured points"),
+            },
             free.len()
         )));
     }

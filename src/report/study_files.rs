@@ -394,10 +394,21 @@ fn md_identifiability(md: &mut String, sc: &Scenario, s: &Study) {
         worst.sort_by(|a, b| b.tcp_mm.total_cmp(&a.tcp_mm));
         let _ = writeln!(
             md,
-            "\nLargest predicted standard deviations (TCP effect):\n"
+            "\nLargest predicted standard deviations (in the parameter's SI unit, and their TCP effect):\n"
         );
         for p in worst.iter().take(8) {
-            let _ = writeln!(md, "- `{}`: {:.3e} ({:.4} mm)", p.name, p.std, p.tcp_mm);
+            let unit = sc
+                .model
+                .params
+                .params
+                .iter()
+                .find(|q| q.name == p.name)
+                .map_or("(SI)", |q| crate::identify::plausibility::unit_of(&sc.model, q));
+            let _ = writeln!(
+                md,
+                "- `{}`: {:.3e} {unit} ({:.4} mm)",
+                p.name, p.std, p.tcp_mm
+            );
         }
     }
     let _ = writeln!(md, "\n![correlations](correlation.svg)\n");

@@ -92,7 +92,9 @@ pub fn load(path: &Path) -> Result<Grid> {
     let Some(toml::Value::String(b)) = t.get("base") else {
         return Err(bad(&file, "base", "must be the path of the base scenario"));
     };
-    let base = path.parent().unwrap_or(Path::new(".")).join(b);
+    // Lexically normalised, so the campaign's table names
+    // `scenarios/scara.toml`, not `scenarios/campaigns/../scara.toml`.
+    let base = normalise(&path.parent().unwrap_or(Path::new(".")).join(b));
     if !base.is_file() {
         return Err(bad(
             &file,

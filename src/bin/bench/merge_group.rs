@@ -91,10 +91,14 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
         report_problems(&m.run);
         let s = &m.run.summary;
         out!(
-            "{}: {} robots from {} shards, compensated {:.3} mm; wrote {}",
+            "{}: {} from {}, compensated {:.3} mm; wrote {}",
             s.scenario,
-            s.robots,
-            m.run.shards.as_ref().map_or(1, |x| x.count),
+            calbench::io::count::count(s.robots, "robot", "robots"),
+            calbench::io::count::count(
+                m.run.shards.as_ref().map_or(1, |x| x.count),
+                "shard",
+                "shards"
+            ),
             s.compensation.after_mean_mm,
             m.dir.display()
         );
