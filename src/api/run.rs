@@ -13,7 +13,7 @@ use crate::identify::pipeline::Select;
 use crate::io::output_lock::{OutputLock, lock_output};
 use crate::io::output_set::{check_writable, commit};
 use crate::report::{grid_table, run_files};
-use crate::scenario::grid::{self, Grid, GridCell};
+use crate::scenario::grid::{self, Grid, GridCell, Overrides};
 use crate::scenario::{MAX_ROBOTS, Scenario};
 use crate::watch::{Unwatched, Watch};
 use std::collections::BTreeSet;
@@ -39,6 +39,17 @@ pub struct RunSettings {
     pub shard: Option<Shard>,
     /// Resume interrupted jobs from their progress (`<out>.partial`).
     pub resume: bool,
+}
+
+impl RunSettings {
+    /// The settings that override every cell of a campaign.
+    pub fn overrides(&self) -> Overrides {
+        Overrides {
+            robots: self.robots,
+            plans: self.plans,
+            select: self.select.clone(),
+        }
+    }
 }
 
 /// A campaign of a run, with the cells it expanded to (their jobs are
@@ -139,7 +150,7 @@ pub fn plan_run(inputs: &[PathBuf], s: &RunSettings) -> Result<(Vec<Job>, Vec<Gr
         if grid::is_campaign(&text) {
             let c = grid::load(path)?;
             let out = out_dir(&c.name);
-            let cells = c.expand(&out)?;
+            let cells = c.expand(&out, &s.overrides())?;
             let first = jobs.len();
             for cell in &cells {
                 let dir = out.join(&cell.name);
@@ -225,11 +236,11 @@ pub fn run_watched(
     let done = execute(&jobs, &opts, note)?;
     if s.shard.is_some() {
         for c in &grids {
-            write_grid_shard(c, note)?;
+            write_grid_shard(c, &s.overrides(), note)?;
         }
     } else {
         for c in &grids {
-            write_grid_table(c, &done)?;
+            write_grid_table(c, &done, &s.overrides())?;
         }
     }
     Ok(RunOutcome {
@@ -243,7 +254,7 @@ pub fn run_watched(
 
 /// A campaign's shard root names its campaign, so that `bench merge` of the
 /// roots rebuilds the campaign table too.
-fn write_grid_shard(c: &GridRun, note: &dyn Fn(String)) -> Result<()> {
+fn write_grid_shard(c: &GridRun, overrides: &Overrides, note: &dyn Fn(String)) -> Result<()> {
     let m = CampaignShard {
         campaign_file: c.grid.file.display().to_string(),
         campaign_path: std::path::absolute(&c.grid.file)
@@ -251,6 +262,7 @@ fn write_grid_shard(c: &GridRun, note: &dyn Fn(String)) -> Result<()> {
             .display()
             .to_string(),
         cells: c.cells.iter().map(|x| x.name.clone()).collect(),
+        overrides: overrides.clone(),
     };
     commit(
         &c.out,
@@ -266,7 +278,7 @@ fn write_grid_shard(c: &GridRun, note: &dyn Fn(String)) -> Result<()> {
 }
 
 /// A campaign's table from its cells' summaries.
-fn write_grid_table(c: &GridRun, done: &[Done]) -> Result<()> {
+fn write_grid_table(c: &GridRun, done: &[Done], overrides: &Overrides) -> Result<()> {
     let cells: Vec<_> = c
         .cells
         .iter()
@@ -277,6 +289,6 @@ fn write_grid_table(c: &GridRun, done: &[Done]) -> Result<()> {
             Done::Shard(_) => None,
         })
         .collect();
-    let files = grid_table::render(&c.grid, &cells)?;
+    let files = grid_table::render(&c.grid, &cells, &overrides.flags())?;
     commit(&c.out, &files, &grid_table::OUTPUTS)
 }

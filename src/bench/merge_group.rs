@@ -23,6 +23,10 @@ pub struct CampaignShard {
     pub campaign_path: String,
     /// Its cells, in grid order (the member directories).
     pub cells: Vec<String>,
+    /// The run's command-line overrides of every cell (absent in markers
+    /// of older runs: none).
+    #[serde(default)]
+    pub overrides: crate::scenario::grid::Overrides,
 }
 
 /// One member of a group: its name (directory) and its shard directories,

@@ -76,10 +76,16 @@ fn table(c: &Grid, cells: &[(GridCell, Summary)]) -> Table {
 }
 
 /// `campaign.md`, `campaign.csv`, `campaign.svg`.
-pub fn render(c: &Grid, cells: &[(GridCell, Summary)]) -> Result<Vec<(String, String)>> {
+/// `flags` are the command line's overrides (` --robots 2`), part of the
+/// reproduction command.
+pub fn render(
+    c: &Grid,
+    cells: &[(GridCell, Summary)],
+    flags: &str,
+) -> Result<Vec<(String, String)>> {
     let t = table(c, cells);
     let mut md = format!(
-        "# Campaign {} — {} cells\n\n`bench run {}`: base scenario `{}`, grid {}. Per cell the final code's mean verification error over every robot's points, its standard error over the robots (± SE) and bootstrap 95 % interval; the cells' own tables are in their directories, with the scenario that reproduces each alone (`scenario.toml`). Cells with the same seed share their true robots (common random numbers), so the difference between two such cells is known far better than either cell's SE suggests.\n\n",
+        "# Campaign {} — {} cells\n\n`bench run {}{flags}`: base scenario `{}`, grid {}. Per cell the final code's mean verification error over every robot's points, its standard error over the robots (± SE) and bootstrap 95 % interval; the cells' own tables are in their directories, with the scenario that reproduces each alone (`scenario.toml`). Cells with the same seed share their true robots (common random numbers), so the difference between two such cells is known far better than either cell's SE suggests.\n\n",
         c.name,
         cells.len(),
         c.file.display(),

@@ -268,8 +268,15 @@ fn markdown(sc: &Scenario, s: &Study) -> String {
     );
     let _ = writeln!(
         md,
-        "`bench study {}`: {} Monte-Carlo robots (seed {}), final code `{}`, predicted measuring noise {:.1} µm per coordinate; wall time {:.1} s on {}.\n",
+        "`bench study {} --robots {}{} --select {}`: {} Monte-Carlo robots (seed {}), final code `{}`, predicted measuring noise {:.1} µm per coordinate; wall time {:.1} s on {}.\n",
         sc.file.display(),
+        s.robots,
+        if s.target_from == "--target-mm" {
+            format!(" --target-mm {}", s.target_mm)
+        } else {
+            String::new()
+        },
+        sc.identify.select.name(),
         s.robots,
         s.seed,
         s.final_code,
@@ -403,7 +410,9 @@ fn md_identifiability(md: &mut String, sc: &Scenario, s: &Study) {
                 .params
                 .iter()
                 .find(|q| q.name == p.name)
-                .map_or("(SI)", |q| crate::identify::plausibility::unit_of(&sc.model, q));
+                .map_or("(SI)", |q| {
+                    crate::identify::plausibility::unit_of(&sc.model, q)
+                });
             let _ = writeln!(
                 md,
                 "- `{}`: {:.3e} {unit} ({:.4} mm)",

@@ -19,6 +19,7 @@
 
 use crate::error::{Error, Result};
 use crate::scenario::check::bad;
+use serde::{Deserialize, Serialize};
 use std::path::{Component, Path, PathBuf};
 
 /// The most cells a campaign may expand to.
@@ -248,7 +249,7 @@ fn relative(target: &Path, from: &Path) -> PathBuf {
 
 impl Grid {
     /// The cells of the campaign, whose results go to `out/<cell name>/`.
-    pub fn expand(&self, out: &Path) -> Result<Vec<GridCell>> {
+    pub fn expand(&self, out: &Path, overrides: &Overrides) -> Result<Vec<GridCell>> {
         let file = self.file.display().to_string();
         let bfile = self.base.display().to_string();
         let text = std::fs::read_to_string(&self.base).map_err(|e| Error::io(&bfile, e))?;
@@ -308,22 +309,33 @@ impl Grid {
                 set(&mut t, key, v.clone())
                     .map_err(|m| bad(&file, &format!("grid.\"{key}\""), m))?;
             }
+            let forced = overrides.keys();
+            for (key, v) in &forced {
+                set(&mut t, key, v.clone()).map_err(|m| bad(&file, key, m))?;
+            }
             t.insert("name".into(), toml::Value::String(name.clone()));
             let rel = relative(&robot, &out_abs.join(&name));
             t.insert(
                 "robot".into(),
                 toml::Value::String(rel.display().to_string()),
             );
-            let header = format!(
-                "# Cell {k} of campaign '{}' ({}): {} with {}.\n",
-                self.name,
-                self.file.display(),
-                self.base.display(),
-                values
-                    .iter()
+            let pairs = |kv: &[(String, toml::Value)]| {
+                kv.iter()
                     .map(|(k, v)| format!("{k} = {v}"))
                     .collect::<Vec<_>>()
                     .join(", ")
+            };
+            let run_with = if forced.is_empty() {
+                String::new()
+            } else {
+                format!("; run with{} ({})", overrides.flags(), pairs(&forced))
+            };
+            let header = format!(
+                "# Cell {k} of campaign '{}' ({}): {} with {}{run_with}.\n",
+                self.name,
+                self.file.display(),
+                self.base.display(),
+                pairs(&values)
             );
             let body = toml::to_string(&t).map_err(|e| {
                 desc(
@@ -338,6 +350,52 @@ impl Grid {
             });
         }
         Ok(cells)
+    }
+}
+
+/// The command line's overrides of every cell of a run (`bench run
+/// --robots/--plans/--select`): written into each cell's `scenario.toml`
+/// (so it reproduces what ran) and into the campaign's reproduction
+/// command.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Overrides {
+    /// `--robots`: `monte_carlo.robots`.
+    pub robots: Option<usize>,
+    /// `--plans`: `monte_carlo.plans`.
+    pub plans: Option<usize>,
+    /// `--select`: `identify.select`.
+    pub select: Option<String>,
+}
+
+impl Overrides {
+    /// The scenario keys the overrides set, with their values.
+    pub fn keys(&self) -> Vec<(String, toml::Value)> {
+        let mut v = Vec::new();
+        if let Some(r) = self.robots {
+            v.push(("monte_carlo.robots".into(), toml::Value::Integer(r as i64)));
+        }
+        if let Some(p) = self.plans {
+            v.push(("monte_carlo.plans".into(), toml::Value::Integer(p as i64)));
+        }
+        if let Some(s) = &self.select {
+            v.push(("identify.select".into(), toml::Value::String(s.clone())));
+        }
+        v
+    }
+
+    /// The flags as typed (` --robots 2 --select rank`; empty without).
+    pub fn flags(&self) -> String {
+        let mut f = String::new();
+        if let Some(r) = self.robots {
+            f.push_str(&format!(" --robots {r}"));
+        }
+        if let Some(p) = self.plans {
+            f.push_str(&format!(" --plans {p}"));
+        }
+        if let Some(s) = &self.select {
+            f.push_str(&format!(" --select {s}"));
+        }
+        f
     }
 }
 

@@ -93,12 +93,22 @@ fn a_campaign_expands_into_cells_that_reproduce_alone() {
         text.contains("sigma_arcsec = 4.0") && text.contains("identification = 40"),
         "{text}"
     );
+    // It says what ran: the --robots 3 of the command line is in the cell's
+    // scenario (and its header) and in the campaign's reproduction command,
+    // so the cell reproduces alone without the flag.
+    assert!(
+        text.contains("\nrobots = 3\n")
+            && text.lines().next().unwrap().contains("run with --robots 3"),
+        "{text}"
+    );
+    assert!(
+        md.contains(&format!("`bench run {} --robots 3`", s(&c))),
+        "{md}"
+    );
     let alone = tmp.path().join("alone");
     run(&[
         "run",
         s(&cell.join("scenario.toml")),
-        "--robots",
-        "3",
         "--quiet",
         "--out",
         s(&alone),

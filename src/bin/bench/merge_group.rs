@@ -25,6 +25,12 @@ struct Merged {
 pub(crate) fn group(a: &MergeArgs) -> Result<()> {
     let g: ShardGroup = group_of(&a.dirs)?;
     let campaign = shards_campaign(&g)?;
+    // The flags the shards ran with (every cell's overrides).
+    let overrides = g
+        .campaign
+        .as_ref()
+        .map(|c| c.overrides.clone())
+        .unwrap_or_default();
     let out = match (&a.out, &campaign) {
         (Some(o), _) => o.clone(),
         (None, Some(c)) => PathBuf::from("results").join(&c.name),
@@ -33,7 +39,7 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
     // The campaign's cells as they would be written under `out`.
     let cells = match &campaign {
         Some(c) => {
-            let cells = c.expand(&out)?;
+            let cells = c.expand(&out, &overrides)?;
             let want: Vec<&str> = cells.iter().map(|x| x.name.as_str()).collect();
             let have: Vec<&str> = g.members.iter().map(|m| m.name.as_str()).collect();
             if want != have {
@@ -82,7 +88,7 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
                 .zip(&merged)
                 .map(|(cell, m)| (cell, m.run.summary.clone()))
                 .collect();
-            Some(campaign_table::render(c, &pairs)?)
+            Some(campaign_table::render(c, &pairs, &overrides.flags())?)
         }
         _ => None,
     };
