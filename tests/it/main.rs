@@ -5,6 +5,7 @@ mod abb_irb120;
 mod bench;
 mod campaign;
 mod cli_errors;
+mod committed;
 mod common;
 mod examples;
 mod faults;
