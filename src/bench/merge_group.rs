@@ -214,6 +214,10 @@ mod tests {
             campaign_file: "c.toml".into(),
             campaign_path: "/x/c.toml".into(),
             cells: vec!["c0".into(), "c1".into()],
+            overrides: crate::scenario::grid::Overrides {
+                robots: Some(2),
+                ..Default::default()
+            },
         };
         for r in [&a, &b] {
             shard(r, "c0");
@@ -222,6 +226,11 @@ mod tests {
         }
         let g = group(&[a.clone(), b.clone()]).unwrap();
         assert_eq!(g.campaign.as_ref(), Some(&c));
+        // A marker of an older run (no overrides) still reads: none.
+        let old: CampaignShard =
+            serde_json::from_str(r#"{"campaign_file":"c","campaign_path":"/c","cells":[]}"#)
+                .unwrap();
+        assert_eq!(old.overrides, Default::default());
         assert_eq!(g.members[0].name, "c0");
         let other = CampaignShard {
             campaign_path: "/y/d.toml".into(),

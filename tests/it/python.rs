@@ -65,13 +65,13 @@ fn venv(dir: &Path) -> Result<PathBuf, String> {
         .args(["-c", "import pinocchio"])
         .output()
         .is_ok_and(|o| o.status.success());
-    if !has_pin {
-        if let Err(e) = run(
+    if !has_pin
+        && let Err(e) = run(
             Command::new(&py).args(["-m", "pip", "install", "-q", "pin"]),
             "pip install pin",
-        ) {
-            eprintln!("optional: {e}");
-        }
+        )
+    {
+        eprintln!("optional: {e}");
     }
     Ok(py)
 }
