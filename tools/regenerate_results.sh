@@ -34,7 +34,7 @@ done
 for sel in rank significance cv; do
     run run scenarios/six_axis_30.toml --select "$sel" --quiet --out "results/six_axis_30/$sel"
 done
-if grep -rl -- '-dirty"' results --include=metadata.json; then
+if grep -rl --include=metadata.json -e '-dirty"' results; then
     echo "regenerate_results: a metadata.json above names a dirty commit" >&2
     exit 1
 fi
