@@ -696,6 +696,7 @@ pub fn calibrate(
     let report = Report {
         version: env!("CARGO_PKG_VERSION").to_string(),
         robot: model.polygon.name.clone(),
+        data: opts.source.clone(),
         code: groups.code(),
         groups: group_names(groups),
         parameters,

@@ -151,6 +151,9 @@ pub struct Report {
     pub version: String,
     /// Robot name.
     pub robot: String,
+    /// The identification data's name (its file, or what the rows came
+    /// from).
+    pub data: String,
     /// Table code of the identified groups (e.g. `00001`).
     pub code: String,
     /// Names of the identified groups.

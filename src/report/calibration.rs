@@ -12,7 +12,7 @@ use crate::identify::stats::ErrorStats;
 use crate::model::robot_toml::to_toml_string;
 use crate::model::urdf::to_urdf_string;
 use crate::report::calibration_yaml::calibration_yaml;
-use crate::report::plots::{Series, lines};
+use crate::report::plots::{Panel, Series, lines, small_multiples};
 use crate::report::table::Table;
 use crate::report::urdf_patch::patch_urdf;
 use std::fmt::Write;
@@ -55,10 +55,13 @@ pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(Strin
     let sel = &cal.report.selection;
     if !sel.candidates.is_empty() {
         files.push(("selection.csv".to_string(), selection_csv(sel)));
-        files.push(("selection.svg".to_string(), selection_svg(sel)?));
+        files.push((
+            "selection.svg".to_string(),
+            selection_svg(sel, file_name(&cal.report.data))?,
+        ));
     }
     if !cal.report.diagnostics.joint_trend.is_empty() {
-        files.push(("joint_trend.svg".to_string(), joint_trend_svg(&cal.report)?));
+        files.push(("joint_trend.svg".to_string(), joint_trend_svg(cal)?));
     }
     // A URDF holds geometry only; the rest goes to calibration.yaml.
     if let Some(u) = urdf {
@@ -104,62 +107,107 @@ pub fn selection_csv(sel: &Selection) -> String {
     s
 }
 
-/// `selection.svg`: cross-validated RMS (and its mean + one standard error)
-/// against the significance factor, one pair of lines per group code.
-fn selection_svg(sel: &Selection) -> Result<String> {
+/// The last component of a data file's name (figure titles).
+fn file_name(data: &str) -> &str {
+    std::path::Path::new(data)
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or(data)
+}
+
+/// `selection.svg`: cross-validated RMS (and, dashed in its colour, its
+/// mean + one standard error) against the significance factor, one pair of
+/// lines per group code; k = 0 (the numerical rank only) is drawn at a
+/// stand-in position left of the others and labelled `0`.
+fn selection_svg(sel: &Selection, data: &str) -> Result<String> {
     let mut series = Vec::new();
     let mut codes: Vec<&str> = sel.candidates.iter().map(|c| c.groups.as_str()).collect();
     codes.dedup();
+    let smallest = sel
+        .candidates
+        .iter()
+        .map(|c| c.k)
+        .filter(|&k| k > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    let zero_at = if smallest.is_finite() {
+        smallest / 4.0
+    } else {
+        0.1
+    };
     for code in codes {
         let of: Vec<_> = sel.candidates.iter().filter(|c| c.groups == code).collect();
-        // k = 0 (numerical rank only) drawn at k = 0.1 on the log axis.
-        let x = |k: f64| if k > 0.0 { k } else { 0.1 };
+        let x = |k: f64| if k > 0.0 { k } else { zero_at };
+        series.push(Series::new(
+            format!("{code} CV RMS"),
+            of.iter().map(|c| (x(c.k), c.cv_rms_mm)).collect(),
+        ));
         series.push(Series {
-            label: format!("{code} CV RMS"),
-            points: of.iter().map(|c| (x(c.k), c.cv_rms_mm)).collect(),
-        });
-        series.push(Series {
-            label: format!("{code} + 1 SE"),
-            points: of
-                .iter()
-                .map(|c| (x(c.k), c.cv_rms_mm + c.cv_se_mm))
-                .collect(),
+            paired: true,
+            ..Series::new(
+                format!("{code} + 1 SE"),
+                of.iter()
+                    .map(|c| (x(c.k), c.cv_rms_mm + c.cv_se_mm))
+                    .collect(),
+            )
         });
     }
     lines(
-        &format!("Cross-validation: chosen {}", sel.chosen),
-        "significance factor k (0.1 = numerical rank only)",
+        &format!("Cross-validation on {data}: chosen {}", sel.chosen),
+        "significance factor k (0: numerical rank only)",
         "held-out prediction RMS (mm)",
         true,
         &series,
+        &[(zero_at, "0")],
     )
 }
 
-/// `joint_trend.svg`: mean error norm against every joint's value.
-fn joint_trend_svg(r: &Report) -> Result<String> {
-    let series: Vec<Series> = r
+/// `joint_trend.svg`: the error norm against every joint's value, one panel
+/// per joint in its own unit (rad or m), the identification poses' range
+/// shaded, each bin's point count above it.
+fn joint_trend_svg(cal: &Calibration) -> Result<String> {
+    let r = &cal.report;
+    let joints = &cal.model.chain.joints;
+    let panels: Vec<Panel> = r
         .diagnostics
         .joint_trend
         .iter()
-        .map(|t| Series {
-            label: t.joint.clone(),
-            points: t
-                .bins
-                .iter()
-                .filter(|b| b.n > 0)
-                .map(|b| (0.5 * (b.from + b.to), b.mean_mm))
-                .collect(),
+        .map(|t| {
+            let j = joints.iter().position(|j| j.name == t.joint);
+            let prismatic =
+                j.is_some_and(|j| joints[j].kind == crate::model::polygon::JointKind::Prismatic);
+            let shade = j.and_then(|j| {
+                let (lo, hi) = cal
+                    .ident
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), o| {
+                        (lo.min(o.q[j]), hi.max(o.q[j]))
+                    });
+                (lo <= hi).then_some((lo, hi))
+            });
+            Panel {
+                title: t.joint.clone(),
+                x_desc: format!("joint value ({})", if prismatic { "m" } else { "rad" }),
+                shade,
+                points: t
+                    .bins
+                    .iter()
+                    .filter(|b| b.n > 0)
+                    .map(|b| (0.5 * (b.from + b.to), b.mean_mm, b.n))
+                    .collect(),
+            }
         })
         .collect();
-    lines(
+    small_multiples(
         &format!(
-            "Error norm against joint value ({} poses)",
-            r.diagnostics.evaluated
+            "{}: error norm against joint value ({} poses), identified on {}",
+            r.robot,
+            r.diagnostics.evaluated,
+            file_name(&r.data)
         ),
-        "joint value (rad or m)",
+        "Shaded: the identification poses' range of the joint (outside it the model extrapolates). Above each point: the measured points in its bin.",
         "mean error norm (mm)",
-        false,
-        &series,
+        &panels,
+        4,
     )
 }
 

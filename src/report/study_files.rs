@@ -40,6 +40,7 @@ pub fn render(sc: &Scenario, s: &Study) -> Result<Vec<(String, String)>> {
 /// The pose sweep's series of one selection.
 fn sweep_series(s: &Study, sel: &str, label: &str, f: &dyn Fn(&PosePoint) -> f64) -> Series {
     Series {
+        paired: false,
         label: label.to_string(),
         points: s
             .pose_sweep
@@ -62,10 +63,17 @@ fn figures(s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
         true,
         &[
             sweep_series(s, "d-optimal", "d-optimal mean", &|p| p.accuracy.mean_mm),
+            Series {
+                paired: true,
+                ..sweep_series(s, "d-optimal", "d-optimal p95", &|p| p.accuracy.p95_mm)
+            },
             sweep_series(s, "random", "random mean", &|p| p.accuracy.mean_mm),
-            sweep_series(s, "d-optimal", "d-optimal p95", &|p| p.accuracy.p95_mm),
-            sweep_series(s, "random", "random p95", &|p| p.accuracy.p95_mm),
+            Series {
+                paired: true,
+                ..sweep_series(s, "random", "random p95", &|p| p.accuracy.p95_mm)
+            },
         ],
+        &[],
     )?;
     let o1_svg = lines(
         &format!("{}: observability O1 vs identification poses", s.scenario),
@@ -76,16 +84,44 @@ fn figures(s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
             sweep_series(s, "d-optimal", "d-optimal", &|p| p.o1),
             sweep_series(s, "random", "random", &|p| p.o1),
         ],
+        &[],
     )?;
     let theo: Vec<&NoisePoint> = s
         .noise_sweep
         .iter()
         .filter(|p| p.instrument == "theodolites")
         .collect();
-    let noise_series = |label: &str, f: &dyn Fn(&NoisePoint) -> f64| Series {
-        label: label.into(),
-        points: theo.iter().map(|p| (p.sigma_arcsec, f(p))).collect(),
+    let noise_series = |label: &str, f: &dyn Fn(&NoisePoint) -> f64| {
+        Series::new(label, theo.iter().map(|p| (p.sigma_arcsec, f(p))).collect())
     };
+    // Every row of noise_sweep.csv in the plot: an instrument without an
+    // angle noise (the laser tracker) as level lines across the sweep.
+    let span = theo
+        .iter()
+        .map(|p| p.sigma_arcsec)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    let mut others: Vec<Series> = Vec::new();
+    for p in s
+        .noise_sweep
+        .iter()
+        .filter(|p| p.instrument != "theodolites")
+    {
+        if span.0.is_finite() {
+            others.push(Series::new(
+                format!("{}: verification mean", p.instrument),
+                vec![(span.0, p.accuracy.mean_mm), (span.1, p.accuracy.mean_mm)],
+            ));
+            others.push(Series {
+                paired: true,
+                ..Series::new(
+                    format!("{}: verification p95", p.instrument),
+                    vec![(span.0, p.accuracy.p95_mm), (span.1, p.accuracy.p95_mm)],
+                )
+            });
+        }
+    }
     let noise_svg = lines(
         &format!(
             "{}: accuracy vs theodolite angle noise (code {})",
@@ -96,9 +132,16 @@ fn figures(s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
         true,
         &[
             noise_series("verification mean", &|p| p.accuracy.mean_mm),
-            noise_series("verification p95", &|p| p.accuracy.p95_mm),
+            Series {
+                paired: true,
+                ..noise_series("verification p95", &|p| p.accuracy.p95_mm)
+            },
             noise_series("measuring error", &|p| p.measurement_error_mm),
-        ],
+        ]
+        .into_iter()
+        .chain(others)
+        .collect::<Vec<_>>(),
+        &[],
     )?;
     let corr_svg = heat_map(
         &format!(
