@@ -282,7 +282,13 @@ fn tiago_kinematic_calibration() {
         ]);
         assert!(!ok && stderr.contains(want), "{groups}: {stderr}");
         assert!(!stderr.contains("axis direction"), "{stderr}");
-        assert!(!out.exists(), "a refused calibration writes nothing");
+        // A refused calibration reports, marked failed, with no calibrated
+        // description (issue 25 item 3).
+        assert_eq!(common::report(&out)["status"], "failed", "{groups}");
+        assert!(
+            !out.join("calibrated.toml").exists() && !out.join("calibrated.urdf").exists(),
+            "{groups}: no calibrated description"
+        );
     }
 
     // Cross-validated choice among three codes on four markers (regression
