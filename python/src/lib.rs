@@ -42,6 +42,18 @@ fn py_err(e: calbench::Error) -> PyErr {
     CalbenchError::new_err((kind, e.to_string()))
 }
 
+/// An output set (file name, text) as a dict.
+fn files_dict<'py>(
+    py: Python<'py>,
+    files: calbench::Result<Vec<(String, String)>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, text) in files.map_err(py_err)? {
+        d.set_item(name, text)?;
+    }
+    Ok(d)
+}
+
 /// A robot description with its parameter values (`calbench.Robot` wraps it).
 #[pyclass(name = "Robot", module = "calbench._calbench", frozen)]
 struct PyRobot {
@@ -134,12 +146,7 @@ impl PyCalibration {
 
     /// The output set (file name → text), as `bench calibrate` writes it.
     fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let files = api::calibration_outputs(&self.inner, &self.from).map_err(py_err)?;
-        let d = PyDict::new(py);
-        for (name, text) in files {
-            d.set_item(name, text)?;
-        }
-        Ok(d)
+        files_dict(py, api::calibration_outputs(&self.inner, &self.from))
     }
 
     /// The calibrated robot (registered measuring frame, identified values).
@@ -455,12 +462,7 @@ impl PyRun {
 
     /// The run's files (file name → text), as `bench run` writes them.
     fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let files = api::run_outputs(&self.sc, &self.run).map_err(py_err)?;
-        let d = PyDict::new(py);
-        for (name, text) in files {
-            d.set_item(name, text)?;
-        }
-        Ok(d)
+        files_dict(py, api::run_outputs(&self.sc, &self.run))
     }
 
     /// Writes the run's files into `dir`, all or nothing.
@@ -560,12 +562,7 @@ struct PyStudy {
 impl PyStudy {
     /// The study's files (file name → text), as `bench study` writes them.
     fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let files = api::study_outputs(&self.sc, &self.study).map_err(py_err)?;
-        let d = PyDict::new(py);
-        for (name, text) in files {
-            d.set_item(name, text)?;
-        }
-        Ok(d)
+        files_dict(py, api::study_outputs(&self.sc, &self.study))
     }
 
     /// Writes the study's files into `dir`, all or nothing.

@@ -14,7 +14,7 @@ use crate::model::urdf::to_urdf_string;
 use crate::report::calibration_yaml::calibration_yaml;
 use crate::report::plots::{Panel, Series, lines, small_multiples};
 use crate::report::table::Table;
-use crate::report::urdf_patch::patch_urdf;
+use crate::report::urdf_patch::{OriginChange, patch_urdf};
 use std::fmt::Write;
 
 /// The URDF a calibration's model was built from, to be patched.
@@ -65,7 +65,7 @@ pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(Strin
     }
     // A URDF holds geometry only; the rest goes to calibration.yaml.
     if let Some(u) = urdf {
-        let text = patch_urdf(
+        let (text, changes) = patch_urdf(
             &u.text,
             &u.file,
             u.root.as_deref(),
@@ -74,6 +74,10 @@ pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(Strin
             &cal.p,
         )?;
         files.push(("calibrated.urdf".to_string(), text));
+        // report.md says which origins of the file changed, and how.
+        if let Some(md) = files.iter_mut().find(|f| f.0 == "report.md") {
+            md.1.push_str(&origin_changes_md(&u.file, &changes));
+        }
     } else if cal.report.purely_kinematic {
         files.push((
             "calibrated.urdf".to_string(),
@@ -104,6 +108,43 @@ pub fn selection_csv(sel: &Selection) -> String {
             c.name == sel.chosen
         );
     }
+    s
+}
+
+/// The `calibrated.urdf` section of `report.md`: every `<origin>` of the
+/// source URDF the calibration changed, before and after, and where the
+/// parameters went.
+fn origin_changes_md(file: &str, changes: &[OriginChange]) -> String {
+    let mut s = format!(
+        "\n## calibrated.urdf: origins changed\n\n`{file}` with the identified geometry folded into its joints' `<origin>`s (each `axis` kept; values the calibration did not move are written as the file had them). A joint's parameters describe the step from its axis to the next one's, so they move the origins of the joints after it: a joint's own origin can stay as written while its parameters were identified. Other joints, links, meshes, inertials, limits and transmissions are unchanged.\n\n"
+    );
+    if changes.is_empty() {
+        s.push_str("No origin changed.\n");
+        return s;
+    }
+    let mut t = Table::new(&[
+        "joint",
+        "xyz before (m)",
+        "xyz after (m)",
+        "rpy before (rad)",
+        "rpy after (rad)",
+    ]);
+    let v = |a: [f64; 3]| {
+        a.iter()
+            .map(|x| crate::model::urdf::urdf_number(*x))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    for c in changes {
+        t.row(vec![
+            format!("`{}`", c.joint),
+            v(c.xyz.0),
+            v(c.xyz.1),
+            v(c.rpy.0),
+            v(c.rpy.1),
+        ]);
+    }
+    s.push_str(&t.markdown());
     s
 }
 

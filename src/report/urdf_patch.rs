@@ -54,9 +54,44 @@ fn origin(f: &Frame) -> String {
     urdf_origin(f, f.rpy())
 }
 
-/// `<origin/>` of a frame with the angles closest to `rpy`.
-fn origin_near(f: &Frame, rpy: [f64; 3]) -> String {
-    urdf_origin(f, rpy_near(&f.rot, rpy))
+/// One `<origin>` of the file the calibration changed: the joint, and the
+/// xyz (m) and rpy (rad) before and after.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OriginChange {
+    /// The joint whose origin changed.
+    pub joint: String,
+    /// xyz as written, and as calibrated (m).
+    pub xyz: ([f64; 3], [f64; 3]),
+    /// rpy as written, and as calibrated (rad; the branch nearest the
+    /// file's own angles).
+    pub rpy: ([f64; 3], [f64; 3]),
+}
+
+/// `new` with every component within 1e-12 (relative, at least absolute)
+/// of `old` set to `old` exactly: a value the calibration did not move is
+/// written back as the file had it, without float noise.
+fn snap(new: [f64; 3], old: [f64; 3]) -> [f64; 3] {
+    std::array::from_fn(|i| {
+        if (new[i] - old[i]).abs() <= 1e-12 * old[i].abs().max(1.0) {
+            old[i]
+        } else {
+            new[i]
+        }
+    })
+}
+
+/// `<origin xyz=".." rpy=".."/>` of the values (shortest round-trip form).
+fn origin_text(xyz: [f64; 3], rpy: [f64; 3]) -> String {
+    let n = crate::model::urdf::urdf_number;
+    format!(
+        "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
+        n(xyz[0]),
+        n(xyz[1]),
+        n(xyz[2]),
+        n(rpy[0]),
+        n(rpy[1]),
+        n(rpy[2])
+    )
 }
 
 /// Byte ranges of the XML comments of `text`.
@@ -163,7 +198,7 @@ pub fn patch_urdf(
     tip: Option<&str>,
     model: &KinematicModel,
     p: &[f64],
-) -> Result<String> {
+) -> Result<(String, Vec<OriginChange>)> {
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| Error::description(file, format!("invalid URDF: {e}")))?;
     let (root, tip, path) = chain_path(&robot, file, root, tip)?;
@@ -190,6 +225,7 @@ pub fn patch_urdf(
     let mut parent_cal = Frame::identity(); // calibrated frame of the current link
     let mut parent_nom = Frame::identity();
     let mut k = 0;
+    let mut changes = Vec::new();
     for j in &path {
         let o = Frame::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0);
         let u_nom = parent_nom.compose(&o);
@@ -204,7 +240,15 @@ pub fn patch_urdf(
         // An origin the calibration does not move is left as written.
         let moved = (rel.origin - o.origin).norm() > 1e-12 || (rel.rot - o.rot).norm() > 1e-12;
         if moved {
-            set_origin(&mut out, &j.name, &origin_near(&rel, j.origin.rpy.0), file)?;
+            let (old_xyz, old_rpy) = (j.origin.xyz.0, j.origin.rpy.0);
+            let xyz = snap([rel.origin.x, rel.origin.y, rel.origin.z], old_xyz);
+            let rpy = snap(rpy_near(&rel.rot, old_rpy), old_rpy);
+            set_origin(&mut out, &j.name, &origin_text(xyz, rpy), file)?;
+            changes.push(OriginChange {
+                joint: j.name.clone(),
+                xyz: (old_xyz, xyz),
+                rpy: (old_rpy, rpy),
+            });
         }
         parent_nom = u_nom;
         parent_cal = u_cal;
@@ -254,7 +298,7 @@ pub fn patch_urdf(
         .find(|&i| !skip.iter().any(|&(a, b)| i >= a && i < b))
         .ok_or_else(|| Error::description(file, "no </robot> end tag"))?;
     out.insert_str(end, &add);
-    Ok(out)
+    Ok((out, changes))
 }
 
 #[cfg(test)]
