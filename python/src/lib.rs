@@ -200,7 +200,7 @@ fn measurements(
 
 /// Calibrates `robot` (the package's `calibrate` documents the arguments).
 #[pyfunction]
-#[pyo3(signature = (robot, q, points, split, verify_q, verify_points, settings, allow_outside_limits, source, verify_source, length_unit, angle_unit))]
+#[pyo3(signature = (robot, q, points, split, verify_q, verify_points, settings, allow_outside_limits, source, verify_source, length_unit, angle_unit, urdf_root))]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
     py: Python<'py>,
@@ -216,8 +216,11 @@ fn calibrate<'py>(
     verify_source: String,
     length_unit: &str,
     angle_unit: &str,
+    urdf_root: &str,
 ) -> PyResult<PyCalibration> {
     let units = Units::parse(length_unit, angle_unit).map_err(py_err)?;
+    let measuring_root =
+        calbench::report::calibration::parse_urdf_root(urdf_root).map_err(py_err)?;
     let mut s: CalibrateSettings = serde_json::from_str(settings)
         .map_err(|e| CalbenchError::new_err(("input", format!("settings: {e}"))))?;
     s.naming = Naming::Keywords;
@@ -251,7 +254,7 @@ fn calibrate<'py>(
         .map_err(py_err)?;
     Ok(PyCalibration {
         inner,
-        from: r.clone(),
+        from: r.clone().with_urdf_root(measuring_root),
     })
 }
 

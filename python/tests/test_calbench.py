@@ -442,7 +442,8 @@ def test_forward_agrees_with_pinocchio_on_the_calibrated_urdf(tmp_path, name):
     and forward kinematics), puts every measured point where
     `cal.robot.forward` does (1e-9 m): a purely kinematic calibration
     without approach terms is all geometry, and the URDF carries all of
-    it, Hayati parallel-axis terms and the registered base included."""
+    it, Hayati parallel-axis terms and the registered base included
+    (`urdf_root="measuring"`; the default keeps the file's own root)."""
     pin = pinocchio_or_skip()
     if name == "kr150":
         d = dataset("kr150_synthetic")
@@ -452,7 +453,7 @@ def test_forward_agrees_with_pinocchio_on_the_calibrated_urdf(tmp_path, name):
         d = dataset("tiago_mocap")
         robot = calbench.Robot.from_urdf(d / "tiago_48_schunk.urdf", tip="wrist_ft_tool_link")
         q, p, _ = calbench.load_measurements(robot, d / "qualisys_2021-11-30_static_postures.csv")
-    cal = calbench.calibrate(robot, q, p, groups="00001", approach="off")
+    cal = calbench.calibrate(robot, q, p, groups="00001", approach="off", urdf_root="measuring")
     moved = max(abs(x["value"] - x["nominal"]) for x in cal.parameters)
     assert moved > 1e-4, "the calibration moved nothing: the comparison would prove nothing"
     cal.write(tmp_path / "out")

@@ -91,6 +91,7 @@ impl Robot {
                 file: source.clone(),
                 root: root.map(str::to_string),
                 tip: tip.map(str::to_string),
+                measuring_root: false,
             })
         } else {
             None
@@ -114,6 +115,16 @@ impl Robot {
             urdf: from.urdf.clone(),
             source: from.source.clone(),
         }
+    }
+
+    /// The robot whose `calibrated.urdf` is rooted at the measuring frame
+    /// (`measuring`) or at its own root (the default); nothing changes for
+    /// a TOML robot.
+    pub fn with_urdf_root(mut self, measuring: bool) -> Robot {
+        if let Some(u) = &mut self.urdf {
+            u.measuring_root = measuring;
+        }
+        self
     }
 
     /// The robot with `points` measured points per pose: a description of

@@ -28,6 +28,24 @@ pub struct UrdfSource {
     pub root: Option<String>,
     /// `--tip`, if given.
     pub tip: Option<String>,
+    /// `--urdf-root measuring`: root `calibrated.urdf` at the measuring
+    /// frame (a `measuring_frame` link, fixed to the robot's root by the
+    /// registered base); by default the robot's own root stays the root and
+    /// the base is in `calibration.yaml`.
+    pub measuring_root: bool,
+}
+
+/// The root of `calibrated.urdf` (`--urdf-root`): `robot` (the file's own
+/// root link: drops into a TF tree) or `measuring` (a `measuring_frame`
+/// link above it, the registered base between them).
+pub fn parse_urdf_root(s: &str) -> crate::error::Result<bool> {
+    match s {
+        "robot" => Ok(false),
+        "measuring" => Ok(true),
+        o => Err(crate::error::Error::Option(format!(
+            "--urdf-root '{o}': use robot (the file's own root, default) or measuring (a measuring_frame link above it)"
+        ))),
+    }
 }
 
 /// The rendered output files of a calibration: (file name, contents). With
@@ -72,6 +90,7 @@ pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(Strin
             u.tip.as_deref(),
             &cal.model,
             &cal.p,
+            u.measuring_root,
         )?;
         files.push(("calibrated.urdf".to_string(), text));
         // report.md says which origins of the file changed, and how.

@@ -198,6 +198,7 @@ pub fn patch_urdf(
     tip: Option<&str>,
     model: &KinematicModel,
     p: &[f64],
+    measuring_root: bool,
 ) -> Result<(String, Vec<OriginChange>)> {
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| Error::description(file, format!("invalid URDF: {e}")))?;
@@ -260,8 +261,13 @@ pub fn patch_urdf(
     let mut add = String::new();
     let _ = writeln!(
         add,
-        "  <!-- calbench {}: measured points and registered base (drop measuring_frame_joint to keep the robot's own frame) -->",
-        env!("CARGO_PKG_VERSION")
+        "  <!-- calbench {}: {} -->",
+        env!("CARGO_PKG_VERSION"),
+        if measuring_root {
+            "measured points, and the registered base: measuring_frame above the robot's root (bench calibrate --urdf-root measuring)"
+        } else {
+            "measured points (the registered base, the robot in the measuring frame, is in calibration.yaml; --urdf-root measuring puts it here)"
+        }
     );
     let existing: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     let tip_inv = parent_cal.inverse();
@@ -280,17 +286,19 @@ pub fn patch_urdf(
             origin(&f)
         );
     }
-    let mut mf = "measuring_frame".to_string();
-    while existing.contains(&mf.as_str()) {
-        mf.push('_');
+    if measuring_root {
+        let mut mf = "measuring_frame".to_string();
+        while existing.contains(&mf.as_str()) {
+            mf.push('_');
+        }
+        let root = xml_escape(&root);
+        let _ = writeln!(add, "  <link name=\"{mf}\"/>");
+        let _ = writeln!(
+            add,
+            "  <joint name=\"{mf}_joint\" type=\"fixed\"><parent link=\"{mf}\"/><child link=\"{root}\"/>{}</joint>",
+            origin(&robot_frame)
+        );
     }
-    let root = xml_escape(&root);
-    let _ = writeln!(add, "  <link name=\"{mf}\"/>");
-    let _ = writeln!(
-        add,
-        "  <joint name=\"{mf}_joint\" type=\"fixed\"><parent link=\"{mf}\"/><child link=\"{root}\"/>{}</joint>",
-        origin(&robot_frame)
-    );
     let skip = comments(&out);
     let end = out
         .rmatch_indices("</robot>")

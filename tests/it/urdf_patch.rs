@@ -141,6 +141,7 @@ fn case(urdf: &Path, tip: Option<&str>, ident: &[Observation], verif: &[Observat
         file: urdf.display().to_string(),
         root: None,
         tip: tip.map(String::from),
+        measuring_root: true,
     };
     let files = render(&cal, Some(&src)).unwrap();
     let patched = files
@@ -324,9 +325,29 @@ fn tiago_patched_urdf_keeps_every_link_and_reproduces_the_calibration() {
             file: urdf.display().to_string(),
             root: None,
             tip: Some(tip.into()),
+            measuring_root: true,
         }),
     )
     .unwrap();
+    // By default (--urdf-root robot) the file keeps its own root: the same
+    // file without the measuring_frame link and joint, so in a TF tree
+    // base_footprint keeps one parent (none); the base is in calibration.yaml.
+    let own_root = render(
+        &cal,
+        Some(&UrdfSource {
+            text: text.clone(),
+            file: urdf.display().to_string(),
+            root: None,
+            tip: Some(tip.into()),
+            measuring_root: false,
+        }),
+    )
+    .unwrap();
+    let own_root = &own_root
+        .iter()
+        .find(|f| f.0 == "calibrated.urdf")
+        .unwrap()
+        .1;
     let patched = files
         .iter()
         .find(|f| f.0 == "calibrated.urdf")
@@ -356,10 +377,68 @@ fn tiago_patched_urdf_keeps_every_link_and_reproduces_the_calibration() {
     ] {
         assert_eq!(count(&c.text, el), count(&c.patched, el), "{el}");
     }
+    let body = |t: &str| -> Vec<String> {
+        t.lines()
+            .filter(|l| !l.contains("measuring_frame") && !l.contains("<!-- calbench"))
+            .map(String::from)
+            .collect()
+    };
+    assert!(!own_root.contains("measuring_frame"));
+    assert_eq!(body(own_root), body(&c.patched));
+    assert_eq!(count(own_root, "<link "), 56 + 4);
     let points: Vec<String> = (1..=4).map(|k| format!("point{k}_measured")).collect();
     check_fk(&c, &points);
     check_link_frames(&c, "base_footprint");
     let changed = check_untouched(&c);
     assert!((1..=9).contains(&changed), "{changed} origins changed");
     assert!(files.iter().any(|f| f.0 == "calibration.yaml"));
+}
+
+/// `bench calibrate --urdf-root`: `robot` (the default) keeps the file's
+/// own root, `measuring` adds `measuring_frame` above it, anything else is a
+/// one-line error before any work, with nothing written.
+#[test]
+fn urdf_root_flag() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = dir.join("kr150_like.urdf");
+    let csv = dir.join("six_axis_200.csv");
+    let run = |extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "calibrate",
+            common::s(&urdf),
+            "--data",
+            common::s(&csv),
+            "--out",
+            common::s(out),
+        ];
+        args.insert(1, "--robot");
+        args.extend_from_slice(extra);
+        common::bench(&args)
+    };
+    let own = tmp.path().join("own");
+    let (ok, _, err) = run(&[], &own);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(own.join("calibrated.urdf")).unwrap();
+    assert!(
+        !text.contains("measuring_frame"),
+        "default: the file's own root"
+    );
+    assert!(
+        std::fs::read_to_string(own.join("calibration.yaml"))
+            .unwrap()
+            .contains("base_frame")
+    );
+    let meas = tmp.path().join("meas");
+    let (ok, _, err) = run(&["--urdf-root", "measuring"], &meas);
+    assert!(ok, "{err}");
+    let text = std::fs::read_to_string(meas.join("calibrated.urdf")).unwrap();
+    assert!(text.contains("<link name=\"measuring_frame\"/>"));
+    let bad = tmp.path().join("bad");
+    let (ok, _, err) = run(&["--urdf-root", "up"], &bad);
+    assert!(!ok && err.contains("--urdf-root 'up'"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(!bad.exists());
 }

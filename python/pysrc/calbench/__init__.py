@@ -279,6 +279,7 @@ def calibrate(
     verify_source: str = "verification arrays",
     length_unit: str = "m",
     angle_unit: str = "rad",
+    urdf_root: str = "robot",
 ) -> Calibration:
     """Calibrates ``robot`` on measured points — ``bench calibrate`` from
     arrays, with the same options and defaults.
@@ -304,6 +305,11 @@ def calibrate(
         arrays were read from — the arrays themselves are SI; warnings
         quote joint values in these units (``bench calibrate
         --length-unit/--angle-unit``).
+    urdf_root: the root of the written ``calibrated.urdf`` (URDF robots):
+        ``"robot"`` (the file's own root; the registered base is in
+        ``calibration.yaml``) or ``"measuring"`` (a ``measuring_frame`` link
+        above it, so the URDF's FK is in the measuring frame, as
+        ``cal.robot.forward``), as ``bench calibrate --urdf-root``.
 
     Returns a Calibration; raises InputError for bad input, CalibrationError
     when the identification refuses. Runs without the GIL.
@@ -347,7 +353,7 @@ def calibrate(
     inner = _call(
         _calbench.calibrate,
         robot._inner, qa, pa, sa, vq, vp, json.dumps(settings), bool(allow_outside_limits), source,
-        verify_source, length_unit, angle_unit,
+        verify_source, length_unit, angle_unit, urdf_root,
     )
     return Calibration(inner, json.loads(inner.report_json()))
 

@@ -46,6 +46,7 @@ def calibrate(
     verify_source: str,
     length_unit: str,
     angle_unit: str,
+    urdf_root: str,
 ) -> Calibration: ...
 def load_measurements(
     robot: Robot, path: str, length_unit: str, angle_unit: str

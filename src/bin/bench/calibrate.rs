@@ -48,6 +48,11 @@ pub(crate) struct CalibrateArgs {
     /// Codes among which `--groups auto` chooses, comma-separated.
     #[arg(long, default_value_t = CalibrateSettings::default().auto_groups)]
     pub(crate) auto_groups: String,
+    /// Root of calibrated.urdf (URDF input): robot (the file's own root
+    /// link, so the file drops into a TF tree; the registered base is in
+    /// calibration.yaml) or measuring (a measuring_frame link above it).
+    #[arg(long, default_value = "robot")]
+    pub(crate) urdf_root: String,
     /// Length unit of the CSV files: m or mm.
     #[arg(long, default_value = "m")]
     pub(crate) length_unit: String,
@@ -164,11 +169,13 @@ pub(crate) fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let mut opts = calibrate_options(a)?;
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
+    let measuring_root = calbench::report::calibration::parse_urdf_root(&a.urdf_root)?;
     let robot = Robot::load(
         &a.robot.robot,
         a.robot.root.as_deref(),
         a.robot.tip.as_deref(),
-    )?;
+    )?
+    .with_urdf_root(measuring_root);
     opts.approach =
         ApproachMode::parse(&a.approach, &robot.joint_names()).map_err(anyhow::Error::msg)?;
     let mut data = api::load_measurements(&a.data[0], &robot, units)?;
