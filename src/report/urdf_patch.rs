@@ -264,11 +264,12 @@ pub fn patch_urdf(
         "  <!-- calbench {}: {} -->",
         env!("CARGO_PKG_VERSION"),
         if measuring_root {
-            "measured points, and the registered base: measuring_frame above the robot's root (bench calibrate --urdf-root measuring)"
+            "measured points, and the registered base: measuring_frame above the robot's root (urdf-root measuring)"
         } else {
-            "measured points (the registered base, the robot in the measuring frame, is in calibration.yaml; --urdf-root measuring puts it here)"
+            "measured points (the registered base, the robot in the measuring frame, is in calibration.yaml; urdf-root measuring puts it here)"
         }
     );
+    debug_assert!(!add["  <!--".len()..add.len() - "-->\n".len()].contains("--"));
     let existing: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     let tip_inv = parent_cal.inverse();
     for t in &poly.tools {

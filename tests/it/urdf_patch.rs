@@ -384,6 +384,10 @@ fn tiago_patched_urdf_keeps_every_link_and_reproduces_the_calibration() {
             .collect()
     };
     assert!(!own_root.contains("measuring_frame"));
+    // Both are valid XML and URDF (a comment holds no "--").
+    for t in [own_root.as_str(), c.patched.as_str()] {
+        urdf_rs::read_from_string(t).expect("the patched URDF parses");
+    }
     assert_eq!(body(own_root), body(&c.patched));
     assert_eq!(count(own_root, "<link "), 56 + 4);
     let points: Vec<String> = (1..=4).map(|k| format!("point{k}_measured")).collect();
