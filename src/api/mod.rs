@@ -381,7 +381,7 @@ pub fn calibrate(
     let poly = &robot.model.polygon;
     if limits == Limits::Check {
         let all: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
-        check_limits(&all, poly, &opts.source)?;
+        check_limits(&all, poly, &opts.source, data.units)?;
     }
     // Where each verification observation came from, in order, and the
     // units the messages quote joint values in.
@@ -391,7 +391,7 @@ pub fn calibrate(
     if let Some(v) = verify {
         if limits == Limits::Check {
             let all: Vec<_> = v.rows.iter().map(|r| r.1.clone()).collect();
-            check_limits(&all, poly, &v.file)?;
+            check_limits(&all, poly, &v.file, v.units)?;
         }
         opts.verify_files.push((v.rows.len(), v.file.clone()));
         if v.points != data.points {

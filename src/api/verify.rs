@@ -42,7 +42,7 @@ pub fn verify(
     }
     let obs: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
     if limits == Limits::Check {
-        check_limits(&obs, poly, source)?;
+        check_limits(&obs, poly, source, data.units)?;
     }
     let nominal = match nominal {
         Some(n) => {

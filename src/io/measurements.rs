@@ -69,7 +69,9 @@ impl Measurements {
 /// `q_j = ratio_j · h_j + Σ coupling · h_motor` (a SCARA's ball-screw
 /// spline moves joint 3 with motor 4, so its encoder column alone may leave
 /// the joint's range while the joint does not).
-pub fn check_limits(obs: &[Observation], robot: &Polygon, file: &str) -> Result<()> {
+pub fn check_limits(obs: &[Observation], robot: &Polygon, file: &str, units: Units) -> Result<()> {
+    // Quoted in the file's units, rounded to 1e-6 of them.
+    let tidy = |v: f64| (v * 1e6).round() / 1e6;
     for o in obs {
         for (j, (v, jt)) in o.q.iter().zip(&robot.joints).enumerate() {
             let Some([lo, hi]) = jt.limits else { continue };
@@ -82,13 +84,19 @@ pub fn check_limits(obs: &[Observation], robot: &Polygon, file: &str) -> Result<
             let q = v * jt.gear.ratio + coupled;
             let margin = 0.02 * (hi - lo);
             if q < lo - margin || q > hi + margin {
+                let prismatic = jt.kind == crate::model::polygon::JointKind::Prismatic;
+                let (qv, unit) = units.joint(prismatic, q);
+                let (a, b) = (units.joint(prismatic, lo).0, units.joint(prismatic, hi).0);
                 return Err(Error::data(
                     file,
                     o.line,
                     format!(
-                        "joint {} '{}' = {q} is outside its limits [{lo}, {hi}] (SI units after --length-unit/--angle-unit; --allow-outside-limits to accept)",
+                        "joint {} '{}' = {} {unit} is outside its limits [{}, {}] {unit} (--allow-outside-limits to accept)",
                         j + 1,
-                        jt.name
+                        jt.name,
+                        tidy(qv),
+                        tidy(a),
+                        tidy(b)
                     ),
                 ));
             }

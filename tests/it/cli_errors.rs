@@ -535,7 +535,19 @@ fn duplicate_columns_and_joint_values_outside_limits() {
     let far = write(d, "far.csv", &(lines.join("\n") + "\n"));
     let e = fails(d, &limited, &far, &[]);
     assert!(
-        e.contains("far.csv:5: joint 1 'a' = 5") && e.contains("is outside its limits [-3, 3]"),
+        e.contains("far.csv:5: joint 1 'a' = 5")
+            && e.contains("rad is outside its limits [-3, 3] rad"),
+        "{e}"
+    );
+    // In the file's units: a degree file is answered in degrees.
+    let mut deg = cells.clone();
+    deg[0] = "200".into();
+    let mut deg_lines = lines.clone();
+    deg_lines[4] = deg.join(",");
+    let far_deg = write(d, "far_deg.csv", &(deg_lines.join("\n") + "\n"));
+    let e = fails(d, &limited, &far_deg, &["--angle-unit", "deg"]);
+    assert!(
+        e.contains("far_deg.csv:5: joint 1 'a' = 200 deg is outside its limits [-171.887339, 171.887339] deg"),
         "{e}"
     );
     // Accepted on request: the same pose, so the data fit.

@@ -208,7 +208,12 @@ pub(crate) fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
             }
             if limits == Limits::Check {
                 let all: Vec<_> = vd.rows.iter().map(|r| r.1.clone()).collect();
-                check_limits(&all, &robot.model.polygon, &v.display().to_string())?;
+                check_limits(
+                    &all,
+                    &robot.model.polygon,
+                    &v.display().to_string(),
+                    vd.units,
+                )?;
             }
             if vd.points != data.points {
                 bail!(

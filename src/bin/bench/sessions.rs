@@ -104,7 +104,7 @@ pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
         }
         if !a.allow_outside_limits {
             let all: Vec<_> = m.rows.iter().map(|r| r.1.clone()).collect();
-            check_limits(&all, &poly, name)?;
+            check_limits(&all, &poly, name, m.units)?;
         }
         sessions.push(Session {
             ident: m.of(Split::Ident),
