@@ -7,6 +7,7 @@
 
 use crate::bench::table::Summary;
 use crate::error::{Error, Result};
+use crate::report::plots;
 use crate::report::table::Table;
 use crate::scenario::grid::{Grid, GridCell};
 use plotters::prelude::*;
@@ -156,9 +157,24 @@ fn svg(c: &Grid, cells: &[(GridCell, Summary)]) -> Result<String> {
         .map_or(String::new(), |(_, s)| s.compensation.code.clone());
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, (800, 480)).into_drawing_area();
+        // The legend (one line per value of the other keys) in a column
+        // right of the data.
+        let named = series.iter().any(|(n, _)| !n.is_empty());
+        let width = 800 + if named { plots::LEGEND_W } else { 0 };
+        let full = SVGBackend::with_string(&mut out, (width, 480)).into_drawing_area();
         let err = |e: String| Error::Output(format!("campaign SVG: {e}"));
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        full.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let (root, side) = full.split_horizontally(800);
+        let colours: Vec<RGBColor> = (0..series.len())
+            .map(|k| plots::PALETTE[k % plots::PALETTE.len()])
+            .collect();
+        if named {
+            let entries: Vec<plots::Series> = series
+                .iter()
+                .map(|(n, _)| plots::Series::new(n.clone(), Vec::new()))
+                .collect();
+            plots::legend(&side, &entries, &colours)?;
+        }
         let labels: Vec<String> = xs.iter().map(value).collect();
         let mut chart = ChartBuilder::on(&root)
             .caption(
@@ -186,41 +202,27 @@ fn svg(c: &Grid, cells: &[(GridCell, Summary)]) -> Result<String> {
             .disable_x_mesh()
             .draw()
             .map_err(|e| err(e.to_string()))?;
-        for (k, (name, pts)) in series.iter().enumerate() {
-            let colour = Palette99::pick(k).to_rgba();
+        for (k, (_, pts)) in series.iter().enumerate() {
+            let colour = colours[k];
             // Offset the series a little so their bars do not overlap.
             let dx = if m > 1 {
                 (k as f64 / (m - 1) as f64 - 0.5) * 0.3
             } else {
                 0.0
             };
-            let line = chart
+            chart
                 .draw_series(LineSeries::new(
                     pts.iter().map(|&(i, y, _)| (i as f64 + dx, y)),
                     colour.stroke_width(2),
                 ))
                 .map_err(|e| err(e.to_string()))?;
-            if !name.is_empty() {
-                line.label(name.clone()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
-            }
             chart
                 .draw_series(pts.iter().map(|&(i, y, ci)| {
                     ErrorBar::new_vertical(i as f64 + dx, ci[0], y, ci[1], colour.filled(), 8)
                 }))
                 .map_err(|e| err(e.to_string()))?;
         }
-        if series.iter().any(|(n, _)| !n.is_empty()) {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| err(e.to_string()))?;
-        }
-        root.present().map_err(|e| err(e.to_string()))?;
+        full.present().map_err(|e| err(e.to_string()))?;
     }
     Ok(out)
 }

@@ -61,11 +61,11 @@ fn colours(series: &[Series]) -> Vec<RGBColor> {
 }
 
 /// Width (px) of the legend column right of a plot.
-const LEGEND_W: u32 = 210;
+pub const LEGEND_W: u32 = 210;
 
 /// The legend in its own column (outside the data): a line (dashed for a
 /// paired series) and the label per series.
-fn legend<DB: DrawingBackend>(
+pub fn legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     series: &[Series],
     colours: &[RGBColor],
