@@ -393,11 +393,8 @@ fn watched<T: Send + 'static>(
         cancel: cancel.clone(),
     };
     let handle = std::thread::spawn(move || {
-        let notes = Mutex::new(tx);
         let note = move |line: String| {
-            if let Ok(tx) = notes.lock() {
-                let _ = tx.send(Event::Note(line));
-            }
+            let _ = tx.send(Event::Note(line));
         };
         work(&watch, &note)
     });
@@ -475,16 +472,6 @@ impl PyRun {
     }
 }
 
-/// Turns the plan cache on as the command line does (`$CALBENCH_PLAN_CACHE`,
-/// else the user's cache directory), or off.
-fn plan_cache(on: bool) {
-    calbench::plan::cache::enable(if on {
-        calbench::plan::cache::dir_from_env(|k| std::env::var(k).ok())
-    } else {
-        None
-    });
-}
-
 /// `bench run` (quiet): every scenario or campaign file of `scenarios` on
 /// one pool, each job's outputs written into its directory; returns a
 /// `Run` per job (none for a shard, which writes its raw rows for
@@ -522,7 +509,7 @@ fn run(
         select,
         resume,
     };
-    plan_cache(use_plan_cache);
+    calbench::plan::cache::enable_from_env(use_plan_cache);
     let r = watched(py, progress, move |watch, note| {
         api::run_watched(&scenarios, &settings, note, watch)
     })?;
@@ -589,7 +576,7 @@ fn study(
     use_plan_cache: bool,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyStudy> {
-    plan_cache(use_plan_cache);
+    calbench::plan::cache::enable_from_env(use_plan_cache);
     watched(py, progress, move |watch, note| {
         let threads = api::run::threads(threads, note)?;
         let sc = api::load_scenario(&scenario)?;

@@ -416,6 +416,7 @@ pub fn failed_calibration(
     opts: &CalibrateOptions,
     error: &Error,
 ) -> FailedCalibration {
+    let count = |s: Split| data.rows.iter().filter(|r| r.0 == s).count();
     let groups = if opts.auto_groups.is_empty() {
         opts.groups.code()
     } else {
@@ -428,8 +429,8 @@ pub fn failed_calibration(
         robot: robot.source.clone(),
         data: data.file.clone(),
         verify: verify.map(|v| v.file.clone()),
-        identification_poses: data.of(Split::Ident).len(),
-        verification_poses: data.of(Split::Verif).len() + verify.map_or(0, |v| v.rows.len()),
+        identification_poses: count(Split::Ident),
+        verification_poses: count(Split::Verif) + verify.map_or(0, |v| v.rows.len()),
         groups,
         select: opts.select.name().to_string(),
         error: error.to_string(),

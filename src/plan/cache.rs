@@ -32,6 +32,16 @@ pub fn enable(dir: Option<PathBuf>) {
     *DIR.write().unwrap_or_else(|e| e.into_inner()) = dir;
 }
 
+/// Turns the cache on where the process environment says
+/// ([`dir_from_env`]), or off (`--no-plan-cache`, `plan_cache=False`).
+pub fn enable_from_env(on: bool) {
+    enable(if on {
+        dir_from_env(|k| std::env::var(k).ok())
+    } else {
+        None
+    });
+}
+
 /// The cache directory a program should use from its environment (see the
 /// module documentation): `None` when `CALBENCH_PLAN_CACHE` is `off` (or
 /// `0`, `false`, empty) or no cache home is known.

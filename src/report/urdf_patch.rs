@@ -269,7 +269,6 @@ pub fn patch_urdf(
             "measured points (the registered base, the robot in the measuring frame, is in calibration.yaml; urdf-root measuring puts it here)"
         }
     );
-    debug_assert!(!add["  <!--".len()..add.len() - "-->\n".len()].contains("--"));
     let existing: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
     let tip_inv = parent_cal.inverse();
     for t in &poly.tools {

@@ -136,26 +136,42 @@ fn case(urdf: &Path, tip: Option<&str>, ident: &[Observation], verif: &[Observat
     };
     let cal = calibrate(model, ident, verif, &opts).unwrap();
     let text = std::fs::read_to_string(urdf).unwrap();
-    let src = UrdfSource {
-        text: text.clone(),
-        file: urdf.display().to_string(),
-        root: None,
-        tip: tip.map(String::from),
-        measuring_root: true,
-    };
-    let files = render(&cal, Some(&src)).unwrap();
-    let patched = files
-        .iter()
-        .find(|f| f.0 == "calibrated.urdf")
-        .unwrap()
-        .1
-        .clone();
+    let patched = calibrated_urdf(&rendered(&cal, urdf, &text, tip, true));
     Case {
         cal,
         text,
         patched,
         names,
     }
+}
+
+/// The output files of `cal` rendered from the source URDF `urdf` (chain to
+/// `tip`), `calibrated.urdf` rooted at the measuring frame or at its own root.
+fn rendered(
+    cal: &calbench::identify::pipeline::Calibration,
+    urdf: &Path,
+    text: &str,
+    tip: Option<&str>,
+    measuring_root: bool,
+) -> Vec<(String, String)> {
+    let src = UrdfSource {
+        text: text.to_string(),
+        file: urdf.display().to_string(),
+        root: None,
+        tip: tip.map(String::from),
+        measuring_root,
+    };
+    render(cal, Some(&src)).unwrap()
+}
+
+/// `calibrated.urdf` of an output set.
+fn calibrated_urdf(files: &[(String, String)]) -> String {
+    files
+        .iter()
+        .find(|f| f.0 == "calibrated.urdf")
+        .unwrap()
+        .1
+        .clone()
 }
 
 /// The patched URDF's FK reproduces the calibrated model at every
@@ -318,42 +334,12 @@ fn tiago_patched_urdf_keeps_every_link_and_reproduces_the_calibration() {
     )
     .unwrap();
     let text = std::fs::read_to_string(&urdf).unwrap();
-    let files = render(
-        &cal,
-        Some(&UrdfSource {
-            text: text.clone(),
-            file: urdf.display().to_string(),
-            root: None,
-            tip: Some(tip.into()),
-            measuring_root: true,
-        }),
-    )
-    .unwrap();
+    let patched = calibrated_urdf(&rendered(&cal, &urdf, &text, Some(tip), true));
     // By default (--urdf-root robot) the file keeps its own root: the same
     // file without the measuring_frame link and joint, so in a TF tree
     // base_footprint keeps one parent (none); the base is in calibration.yaml.
-    let own_root = render(
-        &cal,
-        Some(&UrdfSource {
-            text: text.clone(),
-            file: urdf.display().to_string(),
-            root: None,
-            tip: Some(tip.into()),
-            measuring_root: false,
-        }),
-    )
-    .unwrap();
-    let own_root = &own_root
-        .iter()
-        .find(|f| f.0 == "calibrated.urdf")
-        .unwrap()
-        .1;
-    let patched = files
-        .iter()
-        .find(|f| f.0 == "calibrated.urdf")
-        .unwrap()
-        .1
-        .clone();
+    let own_files = rendered(&cal, &urdf, &text, Some(tip), false);
+    let own_root = &calibrated_urdf(&own_files);
     let c = Case {
         cal,
         text,
@@ -395,7 +381,7 @@ fn tiago_patched_urdf_keeps_every_link_and_reproduces_the_calibration() {
     check_link_frames(&c, "base_footprint");
     let changed = check_untouched(&c);
     assert!((1..=9).contains(&changed), "{changed} origins changed");
-    assert!(files.iter().any(|f| f.0 == "calibration.yaml"));
+    assert!(own_files.iter().any(|f| f.0 == "calibration.yaml"));
 }
 
 /// `bench calibrate --urdf-root`: `robot` (the default) keeps the file's

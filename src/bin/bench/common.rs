@@ -13,11 +13,7 @@ pub(crate) fn threads(requested: Option<usize>) -> Result<usize> {
 
 /// Turns the plan cache on (from the environment) unless `off`.
 pub(crate) fn plan_cache(off: bool) {
-    calbench::plan::cache::enable(if off {
-        None
-    } else {
-        calbench::plan::cache::dir_from_env(|k| std::env::var(k).ok())
-    });
+    calbench::plan::cache::enable_from_env(!off);
 }
 
 /// The robot description arguments shared by the commands.
