@@ -4,7 +4,7 @@
 //! algorithm A6.3.1).
 
 use crate::error::{Error, Result};
-use crate::identify::hfti::{Hfti, hfti};
+use crate::identify::hfti::{Hfti, hfti, hfti_taking_first};
 use faer::Mat;
 use serde::Serialize;
 
@@ -20,6 +20,14 @@ pub trait LeastSquares {
     fn jacobian(&self, p: &[f64], cols: &[usize], jac: &mut Mat<f64>, res: &mut Vec<f64>);
     /// Scale of every parameter (parameter units per scaled unit).
     fn scales(&self) -> Vec<f64>;
+    /// Whether parameter `param` is taken first by the rank analysis: of
+    /// exactly dependent parameters, such a one is identified and the others
+    /// reported ([`hfti_taking_first`]). The calibration problems mark the
+    /// registration (base frame, measured points); by default none.
+    fn taken_first(&self, param: usize) -> bool {
+        let _ = param;
+        false
+    }
 }
 
 /// Options of the identification.
@@ -175,7 +183,8 @@ pub fn identify(
     }
     let mut evaluations = 1;
     let neg: Vec<f64> = res.iter().map(|v| -v).collect();
-    let mut qr = hfti(jac.as_ref(), &neg, opts.rank_tolerance)?;
+    let first: Vec<bool> = free.iter().map(|&i| problem.taken_first(i)).collect();
+    let mut qr = hfti_taking_first(jac.as_ref(), &neg, opts.rank_tolerance, &first)?;
     let rank_analysis_ms = t0.elapsed().as_secs_f64() * 1e3;
     let rank = qr.rank;
     let rank_spectrum: Vec<(usize, f64)> = qr

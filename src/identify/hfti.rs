@@ -116,6 +116,26 @@ pub fn inverse_normal(a: MatRef<'_, f64>, tau: f64) -> Result<Mat<f64>> {
 /// Errors: mismatched sizes, non-finite input. Rank deficiency is not an
 /// error: it is reported in [`Hfti::rank`].
 pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
+    hfti_taking_first(a, b, tau, &[])
+}
+
+/// [`hfti`] where the columns marked in `first` (by original column;
+/// shorter or empty: the rest unmarked) win over unmarked ones among
+/// *exactly* dependent columns. After the pivoted QR has fixed the
+/// pseudo-rank `k`, a marked dependent column `d` whose residual against the
+/// `k` independent columns is at rounding level (`‖r‖ ≤ 1e-8 ‖a_d‖`) is an
+/// exact combination `a_d = Σ c_i a_i` of them (`c = R11⁻¹ R12 e_d`); it
+/// takes the place of the unmarked independent column `u` of largest
+/// `|c_u| ‖a_u‖` if that is at least `0.1 ‖a_d‖` (`u` then being an exact
+/// combination of the new set, the span, the rank and the predictions are
+/// unchanged), and the matrix is factored again in that column order (kept
+/// only if its `k` leading `|R_ii|` still exceed `τ`). Near dependencies
+/// are left to the pivoting. The identification marks the registration
+/// (base frame, measured points): of a joint offset and the base rotation
+/// about the same axis, or of the last joint's offset and the points'
+/// rotation about its axis, the registration is identified and the joint
+/// parameter reported, whatever the columns' norms (README, rank analysis).
+pub fn hfti_taking_first(a: MatRef<'_, f64>, b: &[f64], tau: f64, first: &[bool]) -> Result<Hfti> {
     let (m, n) = (a.nrows(), a.ncols());
     if b.len() == m && n > 0 && m >= 2 * n {
         check_finite(a, b)?;
@@ -132,11 +152,11 @@ pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
                 (r0, c, tail)
             },
         );
-        let mut s = hfti_direct(r0.as_ref(), &c0, tau)?;
+        let mut s = direct(r0.as_ref(), &c0, tau, first)?;
         s.residual_norm = s.residual_norm.hypot(tail);
         return Ok(s);
     }
-    hfti_direct(a, b, tau)
+    direct(a, b, tau, first)
 }
 
 fn check_finite(a: MatRef<'_, f64>, b: &[f64]) -> Result<()> {
@@ -153,6 +173,11 @@ fn check_finite(a: MatRef<'_, f64>, b: &[f64]) -> Result<()> {
 
 /// HFTI with the pivoted QR applied to `A` directly.
 pub fn hfti_direct(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
+    direct(a, b, tau, &[])
+}
+
+/// [`hfti_direct`] with the marked columns of [`hfti_taking_first`].
+fn direct(a: MatRef<'_, f64>, b: &[f64], tau: f64, first: &[bool]) -> Result<Hfti> {
     let (m, n) = (a.nrows(), a.ncols());
     if b.len() != m {
         return Err(Error::Numerics(format!(
@@ -174,24 +199,42 @@ pub fn hfti_direct(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
     check_finite(a, b)?;
     Ok(simd(
         #[inline(always)]
-        || hfti_kernel(a, b, tau),
+        || hfti_kernel(a, b, tau, first),
     ))
 }
 
 /// [`hfti_direct`] on checked input.
 #[inline(always)]
-fn hfti_kernel(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Hfti {
+fn hfti_kernel(a: MatRef<'_, f64>, b: &[f64], tau: f64, first: &[bool]) -> Hfti {
     let (m, n) = (a.nrows(), a.ncols());
     let size = m.min(n);
     let mut w = column_major(a);
     let mut perm: Vec<usize> = (0..n).collect();
-    let taus = pivoted_qr(&mut w, m, n, &mut perm);
+    let mut taus = pivoted_qr(&mut w, m, n, &mut perm);
+    let diag = |w: &[f64]| -> Vec<f64> { (0..size).map(|i| w[i * m + i].abs()).collect() };
+    let mut r_diag = diag(&w);
+    let rank = r_diag.iter().take_while(|d| **d > tau).count();
+    let marked = |c: usize| first.get(c).copied().unwrap_or(false);
+    if rank < n
+        && (0..n).any(marked)
+        && let Some(order) = exchanges(&w, m, n, rank, &perm, &marked)
+    {
+        let mut v = vec![0.0; m * n];
+        for (j, &c) in order.iter().enumerate() {
+            for i in 0..m {
+                v[j * m + i] = a[(i, c)];
+            }
+        }
+        let tv = householder_qr(&mut v, m, n);
+        let dv = diag(&v);
+        if dv[..rank].iter().all(|d| *d > tau) {
+            (w, taus, perm, r_diag) = (v, tv, order, dv);
+        }
+    }
     let qr = |i: usize, j: usize| w[j * m + i];
     // c = Qᵀ b
     let mut c = b.to_vec();
     apply_transpose(&w, m, &taus, &mut c);
-    let r_diag: Vec<f64> = (0..size).map(|i| qr(i, i).abs()).collect();
-    let rank = r_diag.iter().take_while(|d| **d > tau).count();
     let residual_norm = norm2(&c[rank..]);
     let mut y = vec![0.0; n];
     if rank == n {
@@ -325,6 +368,61 @@ fn householder_qr(w: &mut [f64], m: usize, n: usize) -> Vec<f64> {
         k0 = k1;
     }
     taus
+}
+
+/// Residual of a dependent column against the independent ones, relative to
+/// its norm, below which it is an exact combination of them
+/// ([`hfti_taking_first`]): rounding is ~1e-15…1e-13, a real (near)
+/// dependency far above.
+const EXACT: f64 = 1e-8;
+
+/// The column order of [`hfti_taking_first`]'s exchanges on the pivoted QR
+/// `w` (pseudo-rank `k`, pivot order `perm`), or `None` when no marked
+/// dependent column is exactly dependent with an unmarked independent one
+/// in its combination.
+fn exchanges(
+    w: &[f64],
+    m: usize,
+    n: usize,
+    k: usize,
+    perm: &[usize],
+    marked: &dyn Fn(usize) -> bool,
+) -> Option<Vec<usize>> {
+    // ‖a_c‖ of every pivot position (the QR keeps column norms).
+    let norms: Vec<f64> = (0..n)
+        .map(|j| norm2(&w[j * m..j * m + (j + 1).min(m)]))
+        .collect();
+    let mut order = perm.to_vec();
+    let mut taken = vec![false; k];
+    for d in k..n {
+        if !marked(perm[d]) {
+            continue;
+        }
+        let col = &w[d * m..(d + 1) * m];
+        let top = (d + 1).min(m);
+        if norm2(&col[k.min(top)..top]) > EXACT * norms[d] {
+            continue;
+        }
+        // c = R11⁻¹ (R e_d)_{1..k}.
+        let mut c = col[..k].to_vec();
+        for i in (0..k).rev() {
+            for j in i + 1..k {
+                c[i] -= w[j * m + i] * c[j];
+            }
+            c[i] /= w[i * m + i];
+        }
+        let best = (0..k)
+            .filter(|&u| !marked(perm[u]) && !taken[u])
+            .map(|u| (u, c[u].abs() * norms[u]))
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((u, part)) = best
+            && part >= 0.1 * norms[d]
+        {
+            order.swap(u, d);
+            taken[u] = true;
+        }
+    }
+    (order != perm).then_some(order)
 }
 
 /// Relative difference below which two partial column norms count as equal
@@ -580,6 +678,70 @@ mod tests {
                 assert_eq!(h.rank, 5);
                 assert_eq!(h.dependent(), vec![4], "bump {bump}, {m} rows");
             }
+        }
+    }
+
+    /// A marked column of an exactly dependent set is identified and an
+    /// unmarked one reported, even when plain pivoting drops the marked one;
+    /// the predictions equal plain HFTI's; without marks the result is plain
+    /// HFTI's to the bit; a marked zero column and a marked column only
+    /// nearly dependent (1e-6 relative) are left to the pivoting (tall and
+    /// direct paths).
+    #[test]
+    fn marked_columns_win_among_exactly_dependent_ones() {
+        for m in [12, 40] {
+            let mut a = random(m, 6, 33);
+            // Column 4 = 3 × column 0 + column 2: the set {0, 2, 4}.
+            for i in 0..m {
+                a[(i, 4)] = 3.0 * a[(i, 0)] + a[(i, 2)];
+            }
+            let b: Vec<f64> = (0..m).map(|i| (i as f64 * 0.3).cos()).collect();
+            let plain = hfti(a.as_ref(), &b, 1e-9).unwrap();
+            assert_eq!(plain.rank, 5);
+            // Plain pivoting keeps the largest, column 4, and drops 0 or 2.
+            let dropped = plain.dependent()[0];
+            assert!(dropped == 0 || dropped == 2, "{:?}", plain.dependent());
+            let mut marked = [false; 6];
+            marked[dropped] = true;
+            let h = hfti_taking_first(a.as_ref(), &b, 1e-9, &marked).unwrap();
+            assert_eq!(h.rank, 5);
+            let now = h.dependent()[0];
+            assert!(
+                now != dropped && [0, 2, 4].contains(&now),
+                "{m} rows: {:?}",
+                h.dependent()
+            );
+            let (x, y) = (h.basic_solution(), plain.basic_solution());
+            for i in 0..m {
+                let pred = |x: &[f64]| (0..6).map(|j| a[(i, j)] * x[j]).sum::<f64>();
+                assert!((pred(&x) - pred(&y)).abs() < 1e-10, "{m} rows, row {i}");
+            }
+            assert!((h.residual_norm - plain.residual_norm).abs() < 1e-12);
+            let none = hfti_taking_first(a.as_ref(), &b, 1e-9, &[]).unwrap();
+            assert_eq!(none.perm, plain.perm);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&none.x), bits(&plain.x));
+            // A marked zero column stays dependent.
+            let mut z = a.clone();
+            for i in 0..m {
+                z[(i, 1)] = 0.0;
+            }
+            let hz = hfti_taking_first(z.as_ref(), &b, 1e-9, &[false, true]).unwrap();
+            assert_eq!(hz.rank, 4);
+            assert!(hz.dependent().contains(&1));
+            // Nearly dependent (above rounding): the pivoting decides.
+            let mut near = a.clone();
+            for i in 0..m {
+                near[(i, 4)] += 1e-6 * ((i * 5 % 7) as f64 - 3.0);
+            }
+            assert_eq!(
+                hfti(near.as_ref(), &b, 1e-4).unwrap().dependent()[0],
+                dropped
+            );
+            let pn = hfti(near.as_ref(), &b, 1e-4).unwrap();
+            let hn = hfti_taking_first(near.as_ref(), &b, 1e-4, &marked).unwrap();
+            assert_eq!(pn.rank, 5);
+            assert_eq!(hn.perm, pn.perm);
         }
     }
 

@@ -78,6 +78,9 @@ impl LeastSquares for WithPrior<'_> {
     fn scales(&self) -> Vec<f64> {
         self.scales.clone()
     }
+    fn taken_first(&self, param: usize) -> bool {
+        self.inner.taken_first(param)
+    }
 }
 
 /// The MAP fit and its evidence iteration.

@@ -335,6 +335,9 @@ impl crate::identify::gauss_newton::LeastSquares for CalibrationProblem<'_> {
     fn scales(&self) -> Vec<f64> {
         self.model.params.scales()
     }
+    fn taken_first(&self, param: usize) -> bool {
+        self.model.params.params[param].registration
+    }
 }
 
 #[cfg(test)]

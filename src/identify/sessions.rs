@@ -232,6 +232,9 @@ impl LeastSquares for SessionProblem<'_> {
     fn scales(&self) -> Vec<f64> {
         self.stack.model.params.scales()
     }
+    fn taken_first(&self, param: usize) -> bool {
+        self.stack.model.params.params[param].registration
+    }
 }
 
 /// A calibration over several sessions.

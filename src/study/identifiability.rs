@@ -8,7 +8,7 @@
 
 use crate::error::Result;
 use crate::identify::gauss_newton::LeastSquares;
-use crate::identify::hfti::{hfti, inverse_normal};
+use crate::identify::hfti::{hfti_taking_first, inverse_normal};
 use crate::identify::observability::Observability;
 use crate::identify::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
@@ -135,7 +135,12 @@ pub fn analyse(
     let j = jacobian(model, p, obs, &cols);
     let jf = faer::Mat::from_fn(j.nrows(), j.ncols(), |a, b| j[(a, b)]);
     let zeros = vec![0.0; j.nrows()];
-    let h = hfti(jf.as_ref(), &zeros, tolerance)?;
+    // The registration first, as in the identification's rank analysis.
+    let first: Vec<bool> = cols
+        .iter()
+        .map(|&c| model.params.params[c].registration)
+        .collect();
+    let h = hfti_taking_first(jf.as_ref(), &zeros, tolerance, &first)?;
     let identified: Vec<usize> = h.perm[..h.rank].iter().map(|&k| cols[k]).collect();
     let dependent: Vec<String> = h
         .dependent()

@@ -60,6 +60,9 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
     assert_eq!(r.rank, 27, "unidentifiable: {:?}", r.unidentifiable);
     assert_eq!(cal.gn.identified.len(), 27);
     assert!(r.converged, "{:?}", r.termination);
+    // Of exactly dependent parameters the registration is identified and
+    // the joint parameter reported (README, rank analysis).
+    assert_eq!(r.unidentifiable, ["j1.theta", "j1.d", "j6.theta"]);
 
     // Verification RMS 0.0368 mm (independent tools) within 2 %.
     let v = r.verification.as_ref().unwrap();

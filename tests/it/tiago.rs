@@ -127,6 +127,18 @@ fn tiago_kinematic_calibration() {
     let chosen4k = approach_terms(&rk);
     assert_eq!(chosen4k[0], "arm_6_joint", "{chosen4k:?}");
     assert_eq!(rk["rank"], 42 + chosen4k.len());
+    // The registration is identified whole; of the parameters exactly
+    // dependent on it, the joints' are reported: the torso's and arm_1's
+    // offsets along and about the vertical, arm_7's about its axis
+    // (README, rank analysis). The pivoting alone kept arm_1's rotation
+    // (`j2.theta`) and reported `base.rz`.
+    let unid: Vec<&str> = rk["unidentifiable"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(unid, ["j1.d", "j2.theta", "j2.d", "j8.theta"]);
     // Regression bound on 3.485 mm (4.201 without approach terms).
     let (_, va4k) = rms(&rk);
     assert!(va4k <= 3.49, "four markers, 00001: validation {va4k} mm");
