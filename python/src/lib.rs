@@ -92,8 +92,9 @@ impl PyRobot {
     /// The robot with `count` measured points (one described point stands
     /// for all).
     fn with_points(&self, count: usize) -> PyResult<PyRobot> {
+        let numbers: Vec<usize> = (1..=count).collect();
         self.inner
-            .with_points(count, "the arrays")
+            .with_points(&numbers, "the arrays")
             .map(|inner| PyRobot { inner })
             .map_err(py_err)
     }
@@ -123,9 +124,18 @@ impl PyRobot {
         self.inner.toml_string()
     }
 
-    /// A URDF of the robot's geometry at its parameter values.
-    fn urdf_string(&self) -> String {
-        self.inner.urdf_string()
+    /// A URDF of the robot's geometry at its parameter values, rooted at
+    /// `root` (`robot` or `measuring`; default: the robot's own setting).
+    #[pyo3(signature = (root=None))]
+    fn urdf_string(&self, root: Option<&str>) -> PyResult<String> {
+        Ok(match root {
+            None => self.inner.urdf_string(),
+            Some(r) => {
+                let measuring =
+                    calbench::report::calibration::parse_urdf_root(r).map_err(py_err)?;
+                self.inner.clone().with_urdf_root(measuring).urdf_string()
+            }
+        })
     }
 }
 

@@ -195,7 +195,14 @@ def test_write_is_the_cli_output_set(tmp_path):
     # what it predicts (kr150's code is kinematic: all of it is geometry).
     assert cal.report["code"] == "00001"
     cal.robot.write_toml(tmp_path / "cal.toml")
-    cal.robot.write_urdf(tmp_path / "cal.urdf")
+    cal.robot.write_urdf(tmp_path / "cal.urdf", root="measuring")
+    # By default the URDF keeps the robot's own root (the base is in
+    # calibration.yaml): no measuring_frame.
+    cal.robot.write_urdf(tmp_path / "own.urdf")
+    own = (tmp_path / "own.urdf").read_text()
+    assert "measuring_frame" not in own and "base_registration" not in own
+    with pytest.raises(calbench.InputError, match="--urdf-root 'up'"):
+        cal.robot.write_urdf(tmp_path / "bad.urdf", root="up")
     want = cal.robot.forward(q)
     for back in (calbench.Robot.from_toml(tmp_path / "cal.toml"),
                  calbench.Robot.from_urdf(tmp_path / "cal.urdf")):

@@ -20,13 +20,14 @@
 
 use crate::error::{Error, Result};
 use crate::identify::problem::Observation;
+use crate::identify::warnings::Warning;
 use crate::io::measurements::{check_limits, parse_csv, read_csv};
 use crate::io::output_set::{check_writable, commit};
 use crate::model::KinematicModel;
 use crate::model::approach::sequence_signs;
-use crate::model::polygon::{PolyTool, Polygon};
+use crate::model::polygon::{Polygon, measured_points};
 use crate::model::robot_toml::{load_robot, to_toml_string};
-use crate::model::urdf::to_urdf_string;
+use crate::model::urdf::{missing_drive, to_urdf_string};
 use crate::report::calibration::{CALIBRATE_OUTPUTS, UrdfSource, render};
 pub use crate::report::failed_calibration::FailedCalibration;
 use nalgebra::Point3;
@@ -64,6 +65,11 @@ pub struct Robot {
     pub urdf: Option<UrdfSource>,
     /// The description's file name (messages).
     pub source: String,
+    /// Whether `calibrated.urdf` is rooted at the measuring frame
+    /// (`--urdf-root measuring`: a `measuring_frame` link above the robot's
+    /// root, the registered base between them) rather than at the robot's
+    /// own root (the default; the base is in `calibration.yaml`).
+    pub measuring_root: bool,
 }
 
 /// Whether joint values outside the description's limits are an error
@@ -82,16 +88,17 @@ impl Robot {
     pub fn load(path: &Path, root: Option<&str>, tip: Option<&str>) -> Result<Robot> {
         let source = path.display().to_string();
         let polygon = load_robot(path, root, tip)?;
-        let is_urdf = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"));
+        // As load_robot reads it.
+        let is_urdf = matches!(
+            path.extension().and_then(|e| e.to_str()),
+            Some("urdf" | "xml")
+        );
         let urdf = if is_urdf {
             Some(UrdfSource {
                 text: std::fs::read_to_string(path).map_err(|e| Error::io(&source, e))?,
                 file: source.clone(),
                 root: root.map(str::to_string),
                 tip: tip.map(str::to_string),
-                measuring_root: false,
             })
         } else {
             None
@@ -103,6 +110,7 @@ impl Robot {
             p,
             urdf,
             source,
+            measuring_root: false,
         })
     }
 
@@ -114,44 +122,40 @@ impl Robot {
             p: cal.p.clone(),
             urdf: from.urdf.clone(),
             source: from.source.clone(),
+            measuring_root: from.measuring_root,
         }
     }
 
-    /// The robot whose `calibrated.urdf` is rooted at the measuring frame
-    /// (`measuring`) or at its own root (the default); nothing changes for
-    /// a TOML robot.
+    /// The robot whose URDFs (`calibrated.urdf`, [`Robot::urdf_string`])
+    /// are rooted at the measuring frame (`measuring`) or at its own root
+    /// (the default), a URDF's or a TOML's.
     pub fn with_urdf_root(mut self, measuring: bool) -> Robot {
-        if let Some(u) = &mut self.urdf {
-            u.measuring_root = measuring;
-        }
+        self.measuring_root = measuring;
         self
     }
 
-    /// The robot with `points` measured points per pose: a description of
-    /// one point stands for all of them (each placed there at the start of
-    /// the registration); otherwise the counts must agree.
-    pub fn with_points(&self, points: usize, data: &str) -> Result<Robot> {
+    /// The robot measuring the data's points, the file's numbers `numbers`
+    /// ([`Measurements::point_numbers`]), named by the one rule of
+    /// [`measured_points`]: a TOML's named points kept where the counts
+    /// agree; a URDF's, or one point standing for several, `point{k}`. An
+    /// error when several points are described and the counts differ.
+    pub fn with_points(&self, numbers: &[usize], data: &str) -> Result<Robot> {
         let tools = &self.model.polygon.tools;
-        if tools.len() == points {
-            return Ok(self.clone());
-        }
-        if tools.len() != 1 {
+        let Some(named) = measured_points(tools, numbers, self.urdf.is_none()) else {
             return Err(Error::Description {
                 file: self.source.clone(),
                 message: format!(
-                    "the robot describes {} measured points (key 'tool'), {data} has {points} per pose",
-                    tools.len()
+                    "the robot describes {} measured points (key 'tool'), {data} has {} per pose",
+                    tools.len(),
+                    numbers.len()
                 ),
             });
+        };
+        if named == *tools {
+            return Ok(self.clone());
         }
         let mut poly = self.model.polygon.clone();
-        let t = tools[0].clone();
-        poly.tools = (1..=points)
-            .map(|k| PolyTool {
-                name: format!("point{k}"),
-                point: t.point,
-            })
-            .collect();
+        poly.tools = named;
         let model = KinematicModel::new(poly, &self.source)?;
         let p = model.params.nominal();
         Ok(Robot {
@@ -159,6 +163,7 @@ impl Robot {
             p,
             urdf: self.urdf.clone(),
             source: self.source.clone(),
+            measuring_root: self.measuring_root,
         })
     }
 
@@ -254,9 +259,10 @@ impl Robot {
         to_toml_string(&self.polygon(), &header)
     }
 
-    /// A URDF of the robot's geometry at its parameter values.
+    /// A URDF of the robot's geometry at its parameter values, rooted as
+    /// [`Robot::with_urdf_root`] says.
     pub fn urdf_string(&self) -> String {
-        to_urdf_string(&self.model, &self.p)
+        to_urdf_string(&self.model, &self.p, self.measuring_root)
     }
 }
 
@@ -357,6 +363,7 @@ pub fn measurements_from_arrays(
     Ok(Measurements {
         rows,
         points: count,
+        point_numbers: (1..=count).collect(),
         has_split: split.is_some(),
         file: "arrays".into(),
         units: Units::default(),
@@ -402,8 +409,23 @@ pub fn calibrate(
         }
         verif.extend(v.rows.iter().map(|(_, o)| o.clone()));
     }
-    let r = robot.with_points(data.points, &opts.source)?;
-    crate::identify::pipeline::calibrate(r.model, &ident, &verif, &opts)
+    let r = robot.with_points(&data.point_numbers, &opts.source)?;
+    let mut cal = crate::identify::pipeline::calibrate(r.model, &ident, &verif, &opts)?;
+    // A TOML robot's calibrated.urdf (kinematic codes) writes what the
+    // description does not give as 0.
+    let missing = missing_drive(&robot.model.polygon);
+    if robot.urdf.is_none() && cal.report.purely_kinematic && !missing.is_empty() {
+        cal.report.warnings.push(Warning::new(
+            "urdf_limits",
+            format!(
+                "calibrated.urdf: {} has no effort and velocity for joint(s) {}: written as effort=\"0\" velocity=\"0\" (URDF needs both; a planner reads 0 as a joint that cannot move): add 'effort' and 'velocity' to those [[joints]]",
+                robot.source,
+                missing.join(", ")
+            ),
+            serde_json::json!({ "joints": missing }),
+        ));
+    }
+    Ok(cal)
 }
 
 /// The report of a calibration that `error` refused (README, "What `bench
@@ -449,7 +471,7 @@ pub fn write_failed_calibration(f: &FailedCalibration, dir: &Path) -> Result<()>
 /// The output files of a calibration (file name, contents; README, "What
 /// `bench calibrate` does"), rendered without writing.
 pub fn calibration_outputs(cal: &Calibration, robot: &Robot) -> Result<Vec<(String, String)>> {
-    render(cal, robot.urdf.as_ref())
+    render(cal, robot.urdf.as_ref(), robot.measuring_root)
 }
 
 /// Writes a calibration's output set into `dir`, all or nothing (a

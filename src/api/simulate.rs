@@ -87,6 +87,7 @@ pub fn simulate(
             p,
             urdf: None,
             source,
+            measuring_root: false,
         },
     })
 }

@@ -688,7 +688,12 @@ pub fn calibrate(
         &verif_norms,
         opts,
     ));
-    warnings.extend(outlier_warning(&outliers, ident, opts.outlier_threshold));
+    warnings.extend(outlier_warning(
+        &outliers,
+        ident,
+        opts.outlier_threshold,
+        &point_names(&model),
+    ));
     warnings.extend(step_warning(step.as_ref(), &opts.source));
     let diagnostics = residual_diagnostics(opts.diagnostics, &model, &p, &used, verif);
     warnings.extend(previous_move_warning(&diagnostics));
@@ -1023,10 +1028,12 @@ fn plausibility_warnings(
         })
         .collect();
     let files = verification_files(verif.len(), opts);
+    let points = point_names(model);
     let at = warnings::Origin {
         files: &files,
         units: opts.units,
         joints: &joints,
+        points: &points,
     };
     w.extend(warnings::extrapolation(&at, used, verif));
     w.extend(warnings::worst_points(&at, verif, verif_norms));
@@ -1067,8 +1074,19 @@ fn step_message(s: &StepTest, source: &str) -> String {
     )
 }
 
-/// The `outliers` warning (loud when more than 5 % of the points were removed).
-fn outlier_warning(outliers: &[Outlier], ident: &[Observation], threshold: f64) -> Option<Warning> {
+/// The measured points' names, in order.
+fn point_names(model: &KinematicModel) -> Vec<String> {
+    model.polygon.tools.iter().map(|t| t.name.clone()).collect()
+}
+
+/// The `outliers` warning (loud when more than 5 % of the points were
+/// removed), each point by its name.
+fn outlier_warning(
+    outliers: &[Outlier],
+    ident: &[Observation],
+    threshold: f64,
+    points: &[String],
+) -> Option<Warning> {
     if outliers.is_empty() {
         return None;
     }
@@ -1095,8 +1113,12 @@ fn outlier_warning(outliers: &[Outlier], ident: &[Observation], threshold: f64) 
                 .iter()
                 .take(8)
                 .map(|o| format!(
-                    "{}:{} point {} (t = {:.1}, {:.3} mm)",
-                    o.file, o.line, o.point, o.studentized, o.residual_mm
+                    "{}:{} {} (t = {:.1}, {:.3} mm)",
+                    o.file,
+                    o.line,
+                    points.get(o.point - 1).map_or("?", String::as_str),
+                    o.studentized,
+                    o.residual_mm
                 ))
                 .collect::<Vec<_>>()
                 .join(", ")

@@ -117,12 +117,24 @@ pub struct Origin<'a> {
     pub units: Units,
     /// The joints, in the model's order.
     pub joints: &'a [JointUnit],
+    /// The measured points' names, in order (`point3`, `tcp`: the naming
+    /// rule of [`crate::model::polygon::measured_points`]).
+    pub points: &'a [String],
 }
 
 impl Origin<'_> {
     /// Joint `j`'s value `v` (SI) in the file's unit, with its name.
     fn value(&self, j: usize, v: f64) -> (f64, &'static str) {
         self.units.joint(self.joints[j].prismatic, v)
+    }
+
+    /// The name of measured point `k` (1-based); `point {k}` where none is
+    /// known.
+    fn point_name(&self, k: usize) -> String {
+        self.points
+            .get(k - 1)
+            .cloned()
+            .unwrap_or_else(|| format!("point {k}"))
     }
 }
 
@@ -180,7 +192,7 @@ pub fn extrapolation(at: &Origin, ident: &[Observation], verif: &[Observation]) 
 }
 
 /// The [`WORST_POINTS`] verification points predicted worst (`file:line
-/// point k e mm`), with their joint values (SI, and in the file's units).
+/// name e mm`, the point by its name), with their joint values (SI, and in the file's units).
 /// `norms` (m) in point order of `verif`.
 pub fn worst_points(at: &Origin, verif: &[Observation], norms: &[f64]) -> Option<Warning> {
     let mut pts = Vec::new();
@@ -207,7 +219,8 @@ pub fn worst_points(at: &Origin, verif: &[Observation], norms: &[f64]) -> Option
                 .map(|(j, &v)| at.value(j, v).0)
                 .collect();
             let units: Vec<&str> = (0..q.len()).map(|j| at.value(j, 0.0).1).collect();
-            json!({"file": file, "line": line, "point": pt, "error_mm": e * 1e3, "joints": q,
+            json!({"file": file, "line": line, "point": pt, "point_name": at.point_name(*pt),
+                   "error_mm": e * 1e3, "joints": q,
                    "in_file": {"joints": in_file, "units": units}})
         })
         .collect();
@@ -217,7 +230,9 @@ pub fn worst_points(at: &Origin, verif: &[Observation], norms: &[f64]) -> Option
             "worst predicted verification points: {}",
             pts.iter()
                 .take(WORST_POINTS)
-                .map(|(e, file, line, pt, _)| format!("{file}:{line} point {pt} {:.3} mm", e * 1e3))
+                .map(|(e, file, line, pt, _)| {
+                    format!("{file}:{line} {} {:.3} mm", at.point_name(*pt), e * 1e3)
+                })
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -307,6 +322,7 @@ mod tests {
             files: &files,
             units,
             joints: &joints,
+            points: &[],
         };
         let ident = [obs(&[0.0, -1.0, 0.1], 2), obs(&[1.0, 1.0, 0.2], 3)];
         assert!(extrapolation(&at, &ident, &[obs(&[0.5, 0.0, 0.15], 9)]).is_none());
@@ -359,6 +375,7 @@ mod tests {
             files: &files,
             units: Units::parse("m", "deg").unwrap(),
             joints: &joints,
+            points: &[],
         };
         let w = worst_points(&at, &verif, &norms).unwrap();
         let pts = w.details["points"].as_array().unwrap();

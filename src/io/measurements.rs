@@ -35,6 +35,10 @@ pub struct Measurements {
     pub rows: Vec<(Split, Observation)>,
     /// Number of measured points per pose (point columns).
     pub points: usize,
+    /// The file's number `k` (its `x{k}, y{k}, z{k}` columns, 1-based) of
+    /// each point, in order: `1..=points`, or those [`Measurements::keep_points`]
+    /// kept.
+    pub point_numbers: Vec<usize>,
     /// Whether the file has a `split` column.
     pub has_split: bool,
     /// The file's name as given (or what the rows came from), for messages.
@@ -49,6 +53,7 @@ impl Measurements {
         for (_, o) in &mut self.rows {
             o.points = keep.iter().map(|&k| o.points[k]).collect();
         }
+        self.point_numbers = keep.iter().map(|&k| self.point_numbers[k]).collect();
         self.points = keep.len();
     }
 
@@ -236,6 +241,7 @@ pub fn parse_csv(text: &str, file: &str, robot: &Polygon, units: Units) -> Resul
     Ok(Measurements {
         rows,
         points: cols.points.len(),
+        point_numbers: (1..=cols.points.len()).collect(),
         has_split: cols.split.is_some(),
         file: file.to_string(),
         units,

@@ -30,6 +30,10 @@ pub struct PolyJoint {
     pub direction: Vector3<f64>,
     /// Lower and upper joint limits (rad or m), if known.
     pub limits: Option<[f64; 2]>,
+    /// The drive's largest effort (N·m or N) and speed (rad/s or m/s), if
+    /// known: a URDF's `<limit effort velocity>`, a TOML's `effort`,
+    /// `velocity`; only written back to a URDF (the model does not use them).
+    pub drive: Option<[f64; 2]>,
     /// Gear data of the joint.
     pub gear: JointGear,
     /// The link this joint moves (its mass data), if known.
@@ -116,6 +120,51 @@ pub struct PolyTool {
     pub name: String,
     /// Position at the zero position (m, robot frame).
     pub point: Point3<f64>,
+}
+
+/// The measured points of a description for data whose points are the
+/// file's numbers `numbers` (1-based: the `x{k}, y{k}, z{k}` columns, after
+/// any `--points` selection). One naming rule (README, "Measured points"):
+/// points the description names (`named`: a TOML's `[[tool]]`) keep their
+/// names where their count is the data's; otherwise — a URDF, whose tip
+/// names no point, or one described point standing for several — each
+/// point is `point{k}` after its column, so `point3` is the file's third
+/// point whether it is measured alone or with others. One described point
+/// stands for all of the data's (each placed there at the start of the
+/// registration); `None` when several are described and the counts differ.
+pub fn measured_points(
+    tools: &[PolyTool],
+    numbers: &[usize],
+    named: bool,
+) -> Option<Vec<PolyTool>> {
+    let name = |k: usize| format!("point{k}");
+    if tools.len() == numbers.len() {
+        if named {
+            return Some(tools.to_vec());
+        }
+        return Some(
+            tools
+                .iter()
+                .zip(numbers)
+                .map(|(t, &k)| PolyTool {
+                    name: name(k),
+                    point: t.point,
+                })
+                .collect(),
+        );
+    }
+    let [t] = tools else {
+        return None;
+    };
+    Some(
+        numbers
+            .iter()
+            .map(|&k| PolyTool {
+                name: name(k),
+                point: t.point,
+            })
+            .collect(),
+    )
 }
 
 /// A robot's polygon model.

@@ -16,6 +16,8 @@
 //! point = [0.0, 0.0, 0.0]              # a point on the axis (m)
 //! direction = [0.0, 0.0, 1.0]          # axis direction, any length > 0
 //! limits = [-3.0, 3.0]                 # optional (rad or m)
+//! effort = 300.0                       # optional, for URDF output (N·m or N)
+//! velocity = 2.0                       # optional, for URDF output (rad/s or m/s)
 //! [[tool]]
 //! name = "tcp"
 //! point = [1.0, 0.0, 0.5]              # measured point (m)
@@ -60,6 +62,14 @@ pub struct JointToml {
     /// Joint limits (rad or m).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub limits: Option<[f64; 2]>,
+    /// The drive's largest effort (N·m or N), for URDF output; with
+    /// `velocity`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effort: Option<f64>,
+    /// The drive's largest speed (rad/s or m/s), for URDF output; with
+    /// `effort`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity: Option<f64>,
     /// Name of the link this joint moves (for URDF output).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub link: Option<String>,
@@ -225,6 +235,7 @@ fn poly_joint(j: JointToml) -> PolyJoint {
         point: Point3::from(j.point),
         direction: Vector3::from(j.direction),
         limits: j.limits,
+        drive: j.effort.zip(j.velocity).map(|(e, v)| [e, v]),
         gear: JointGear {
             ratio: j.ratio.unwrap_or(1.0),
             lead: j.lead,
@@ -270,6 +281,39 @@ impl RobotToml {
         Ok(())
     }
 
+    /// `effort` and `velocity` per joint: both or neither, positive and
+    /// finite.
+    fn check_drive(&self, file: &str) -> Result<()> {
+        for j in &self.joints {
+            let bad = |key: &str, v: f64| {
+                Error::description(
+                    file,
+                    format!(
+                        "joint '{}': key '{key}' must be positive and finite, got {v}",
+                        j.name
+                    ),
+                )
+            };
+            match (j.effort, j.velocity) {
+                (Some(e), Some(_)) if !(e.is_finite() && e > 0.0) => return Err(bad("effort", e)),
+                (Some(_), Some(v)) if !(v.is_finite() && v > 0.0) => {
+                    return Err(bad("velocity", v));
+                }
+                (Some(_), None) | (None, Some(_)) => {
+                    return Err(Error::description(
+                        file,
+                        format!(
+                            "joint '{}': give 'effort' and 'velocity' together (the URDF's <limit> needs both)",
+                            j.name
+                        ),
+                    ));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
     /// Converts to a validated polygon model; `file` names the source in errors.
     pub fn into_polygon(self, file: &str) -> Result<Polygon> {
         let base = match &self.base {
@@ -292,6 +336,7 @@ impl RobotToml {
             }
         }
         self.check_stiffness(file)?;
+        self.check_drive(file)?;
         let index = |name: &str, key: &str| {
             self.joints
                 .iter()
@@ -386,6 +431,8 @@ impl RobotToml {
                     point: g(j.point.coords.into()),
                     direction: g(j.direction.into()),
                     limits: j.limits,
+                    effort: j.drive.map(|d| d[0]),
+                    velocity: j.drive.map(|d| d[1]),
                     link: link(i),
                     ratio: (j.gear.ratio != 1.0).then_some(j.gear.ratio),
                     lead: j.gear.lead,

@@ -24,7 +24,7 @@ pub fn parse_urdf(
     let err = |m: String| Error::description(file, m);
     let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("invalid URDF: {e}")))?;
     check_urdf(&robot, file)?;
-    let (root, tip, path) = chain_path(&robot, file, root, tip)?;
+    let (root, _tip, path) = chain_path(&robot, file, root, tip)?;
     let mut t = Frame::identity();
     let mut joints = Vec::new();
     let mut chain_links = vec![root.clone()];
@@ -56,7 +56,12 @@ pub fn parse_urdf(
             _ if j.limit.lower < j.limit.upper => Some([j.limit.lower, j.limit.upper]),
             _ => None,
         };
+        // URDF requires effort and velocity of a limited joint; a file
+        // that gives both (not the default 0) keeps them.
+        let drive = (j.limit.effort > 0.0 && j.limit.velocity > 0.0)
+            .then_some([j.limit.effort, j.limit.velocity]);
         joints.push(PolyJoint {
+            drive,
             name: j.name.clone(),
             kind,
             point: t.origin,
@@ -71,8 +76,10 @@ pub fn parse_urdf(
     let mut p = Polygon {
         name: robot.name.clone(),
         joints,
+        // The tip names no measured point: `point1` until the data's
+        // columns name them ([`crate::model::polygon::measured_points`]).
         tools: vec![PolyTool {
-            name: tip.clone(),
+            name: "point1".into(),
             point: t.origin,
         }],
         links: chain_links,
@@ -301,6 +308,18 @@ pub fn urdf_number(v: f64) -> String {
     }
 }
 
+/// The limited joints whose `<limit>` [`to_urdf_string`] writes with
+/// `effort="0" velocity="0"` (URDF requires both attributes; 0 says
+/// "unknown", but a planner reads it as a joint that cannot move): those
+/// without `effort`, `velocity` in the description.
+pub fn missing_drive(poly: &Polygon) -> Vec<String> {
+    poly.joints
+        .iter()
+        .filter(|j| j.limits.is_some() && j.drive.is_none())
+        .map(|j| j.name.clone())
+        .collect()
+}
+
 /// `<origin xyz=".." rpy=".."/>` of a frame, with the given roll, pitch, yaw.
 pub fn urdf_origin(f: &Frame, rpy: [f64; 3]) -> String {
     let n = urdf_number;
@@ -315,11 +334,13 @@ pub fn urdf_origin(f: &Frame, rpy: [f64; 3]) -> String {
     )
 }
 
-/// Writes the kinematic model at parameters `p` as a URDF: a `measuring_frame`
-/// root, the identified base as the fixed joint `base_registration`, every
-/// movable joint with its corrected origin and axis `0 0 1`, and one fixed
-/// child link per measured point.
-pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
+/// Writes the kinematic model at parameters `p` as a URDF: the root link
+/// (the robot frame; with `measuring_root` a `measuring_frame` link above it,
+/// the identified base as the fixed joint `base_registration` between
+/// them), every movable joint with its corrected origin and axis `0 0 1`
+/// and its `<limit>` (effort and velocity from the description, else `0`:
+/// [`missing_drive`]), and one fixed child link per measured point.
+pub fn to_urdf_string(model: &KinematicModel, p: &[f64], measuring_root: bool) -> String {
     let chain = &model.chain;
     let poly = &model.polygon;
     let link_name = |i: usize| -> String {
@@ -344,14 +365,18 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
         env!("CARGO_PKG_VERSION")
     );
     let _ = writeln!(s, "<robot name=\"{}\">", xml_escape(&poly.name));
-    let _ = writeln!(s, "  <link name=\"measuring_frame\"/>");
+    if measuring_root {
+        let _ = writeln!(s, "  <link name=\"measuring_frame\"/>");
+    }
     let _ = writeln!(s, "  <link name=\"{}\"/>", link_name(0));
-    let _ = writeln!(
-        s,
-        "  <joint name=\"base_registration\" type=\"fixed\"><parent link=\"measuring_frame\"/><child link=\"{}\"/>{}</joint>",
-        link_name(0),
-        urdf_origin(&robot, robot.rpy())
-    );
+    if measuring_root {
+        let _ = writeln!(
+            s,
+            "  <joint name=\"base_registration\" type=\"fixed\"><parent link=\"measuring_frame\"/><child link=\"{}\"/>{}</joint>",
+            link_name(0),
+            urdf_origin(&robot, robot.rpy())
+        );
+    }
     let mut prev = Frame::identity();
     for (i, j) in chain.joints.iter().enumerate() {
         let rel = prev.inverse().compose(&jframes[i]);
@@ -361,13 +386,16 @@ pub fn to_urdf_string(model: &KinematicModel, p: &[f64]) -> String {
             JointKind::Revolute => "revolute",
             JointKind::Prismatic => "prismatic",
         };
+        let [effort, velocity] = poly.joints[i].drive.unwrap_or([0.0; 2]);
         let limit = j
             .limits
             .map(|[lo, hi]| {
                 format!(
-                    "<limit lower=\"{}\" upper=\"{}\" effort=\"0\" velocity=\"0\"/>",
+                    "<limit lower=\"{}\" upper=\"{}\" effort=\"{}\" velocity=\"{}\"/>",
                     urdf_number(lo),
-                    urdf_number(hi)
+                    urdf_number(hi),
+                    urdf_number(effort),
+                    urdf_number(velocity)
                 )
             })
             .unwrap_or_default();

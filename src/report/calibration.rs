@@ -28,11 +28,6 @@ pub struct UrdfSource {
     pub root: Option<String>,
     /// `--tip`, if given.
     pub tip: Option<String>,
-    /// `--urdf-root measuring`: root `calibrated.urdf` at the measuring
-    /// frame (a `measuring_frame` link, fixed to the robot's root by the
-    /// registered base); by default the robot's own root stays the root and
-    /// the base is in `calibration.yaml`.
-    pub measuring_root: bool,
 }
 
 /// The root of `calibrated.urdf` (`--urdf-root`): `robot` (the file's own
@@ -51,8 +46,15 @@ pub fn parse_urdf_root(s: &str) -> crate::error::Result<bool> {
 /// The rendered output files of a calibration: (file name, contents). With
 /// the source URDF, `calibrated.urdf` is that file with the identified
 /// geometry folded into its joint origins (any code: the geometry part);
-/// without it, a bare chain, for purely kinematic models only.
-pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(String, String)>> {
+/// without it, a bare chain, for purely kinematic models only. Either is
+/// rooted at the robot's root link, or with `measuring_root` (`--urdf-root
+/// measuring`) at a `measuring_frame` link above it, the registered base
+/// between them (by default the base is in `calibration.yaml` only).
+pub fn render(
+    cal: &Calibration,
+    urdf: Option<&UrdfSource>,
+    measuring_root: bool,
+) -> Result<Vec<(String, String)>> {
     let json = crate::helpers::json(&cal.report)?;
     let poly = cal.model.to_polygon(&cal.p);
     let header = format!(
@@ -90,7 +92,7 @@ pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(Strin
             u.tip.as_deref(),
             &cal.model,
             &cal.p,
-            u.measuring_root,
+            measuring_root,
         )?;
         files.push(("calibrated.urdf".to_string(), text));
         // report.md says which origins of the file changed, and how.
@@ -100,7 +102,7 @@ pub fn render(cal: &Calibration, urdf: Option<&UrdfSource>) -> Result<Vec<(Strin
     } else if cal.report.purely_kinematic {
         files.push((
             "calibrated.urdf".to_string(),
-            to_urdf_string(&cal.model, &cal.p),
+            to_urdf_string(&cal.model, &cal.p, measuring_root),
         ));
     }
     files.push((

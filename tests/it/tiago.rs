@@ -372,3 +372,69 @@ fn a_refused_elasticity_gets_elasticity_advice_and_a_failed_report() {
     assert!(r["error"].as_str().unwrap().contains("j6.compliance"));
     assert!(!out.join("calibrated.toml").exists() && !out.join("calibrated.urdf").exists());
 }
+
+/// One naming rule for measured points (README, "Measured points are named
+/// by one rule"): a URDF names none, so each is `point{k}` after its file
+/// columns, alone or with others — in the parameters, `calibrated.urdf`'s
+/// links and the warnings.
+#[test]
+fn measured_points_are_named_after_their_file_columns() {
+    let Some(dir) = common::dataset("tiago_mocap") else {
+        return;
+    };
+    let train = dir.join("qualisys_2021-11-30_static_postures.csv");
+    let valid = dir.join("qualisys_2021-11-26_static_postures.csv");
+    let tmp = tempfile::tempdir().unwrap();
+    for (points, names) in [
+        ("1", vec!["point1"]),
+        ("3", vec!["point3"]),
+        ("2,4", vec!["point2", "point4"]),
+        ("1,2,3,4", vec!["point1", "point2", "point3", "point4"]),
+    ] {
+        let out = tmp.path().join(points.replace(',', "_"));
+        let r = calibrate(
+            &dir,
+            &train,
+            &valid,
+            &out,
+            &["--points", points, "--groups", "00001", "--approach", "off"],
+        );
+        let tools: Vec<String> = r["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|p| {
+                p["name"]
+                    .as_str()?
+                    .strip_prefix("tool.")?
+                    .strip_suffix(".x")
+            })
+            .map(str::to_string)
+            .collect();
+        assert_eq!(tools, names, "--points {points}");
+        let urdf = std::fs::read_to_string(out.join("calibrated.urdf")).unwrap();
+        for n in &names {
+            assert!(
+                urdf.contains(&format!("<link name=\"{n}_measured\"/>")),
+                "{n}"
+            );
+        }
+        let links = urdf
+            .lines()
+            .filter(|l| l.contains("<link name=") && l.contains("_measured\"/>"))
+            .count();
+        assert_eq!(links, names.len());
+        let worst = r["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|w| w["kind"] == "worst_points")
+            .expect("worst_points warning");
+        let message = worst["message"].as_str().unwrap();
+        assert!(
+            names.iter().any(|n| message.contains(&format!(" {n} "))),
+            "{message}"
+        );
+        assert!(!message.contains(" point 1 "), "{message}");
+    }
+}

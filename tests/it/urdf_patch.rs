@@ -159,9 +159,8 @@ fn rendered(
         file: urdf.display().to_string(),
         root: None,
         tip: tip.map(String::from),
-        measuring_root,
     };
-    render(cal, Some(&src)).unwrap()
+    render(cal, Some(&src), measuring_root).unwrap()
 }
 
 /// `calibrated.urdf` of an output set.
@@ -278,7 +277,7 @@ fn kr150_patched_urdf_reproduces_the_calibration() {
     let poly = load_robot(&urdf, None, None).unwrap();
     let data = read_csv(&dir.join("six_axis_200.csv"), &poly, Units::default()).unwrap();
     let c = case(&urdf, None, &data.of(Split::Ident), &data.of(Split::Verif));
-    check_fk(&c, &["tcp_measured".to_string()]);
+    check_fk(&c, &["point1_measured".to_string()]);
     check_link_frames(&c, "base_link");
     let changed = check_untouched(&c);
     assert!(changed <= 6, "{changed} origins changed");
@@ -431,4 +430,96 @@ fn urdf_root_flag() {
     assert!(!ok && err.contains("--urdf-root 'up'"), "{err}");
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     assert!(!bad.exists());
+}
+
+/// A TOML robot's `calibrated.urdf` (the bare chain): rooted at the robot's
+/// own root by default and at `measuring_frame` with `--urdf-root
+/// measuring`, as a URDF robot's; `<limit>` effort and velocity from the
+/// TOML's `effort`, `velocity` (which `describe` takes from a URDF), and
+/// where the TOML has none, 0 with an `urdf_limits` warning naming the
+/// joints; half a pair is a one-line error naming the key.
+#[test]
+fn a_toml_robots_urdf_roots_and_limits() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let csv = dir.join("six_axis_200.csv");
+    let rated_toml = tmp.path().join("rated.toml");
+    let (ok, _, err) = common::bench(&[
+        "describe",
+        "--robot",
+        common::s(&dir.join("kr150_like.urdf")),
+        "--out",
+        common::s(&rated_toml),
+    ]);
+    assert!(ok, "{err}");
+    let rated = std::fs::read_to_string(&rated_toml).unwrap();
+    assert_eq!(rated.matches("effort = 1000.0").count(), 6, "{rated}");
+    assert_eq!(rated.matches("velocity = 2.0").count(), 6, "{rated}");
+    let bare_text: String = rated
+        .lines()
+        .filter(|l| !l.starts_with("effort = ") && !l.starts_with("velocity = "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let bare = tmp.path().join("bare.toml");
+    std::fs::write(&bare, &bare_text).unwrap();
+    let run = |robot: &Path, extra: &[&str], out: &Path| {
+        let mut args = vec![
+            "calibrate",
+            "--robot",
+            common::s(robot),
+            "--data",
+            common::s(&csv),
+            "--groups",
+            "00001",
+            "--approach",
+            "off",
+            "--out",
+            common::s(out),
+        ];
+        args.extend_from_slice(extra);
+        common::bench(&args)
+    };
+    let own = tmp.path().join("own");
+    let (ok, _, err) = run(&bare, &[], &own);
+    assert!(ok, "{err}");
+    let urdf = std::fs::read_to_string(own.join("calibrated.urdf")).unwrap();
+    assert!(!urdf.contains("measuring_frame") && !urdf.contains("base_registration"));
+    assert_eq!(urdf.matches("effort=\"0\" velocity=\"0\"").count(), 6);
+    assert!(
+        err.contains("warning (urdf_limits)")
+            && err.contains("joint1, joint2, joint3, joint4, joint5, joint6"),
+        "{err}"
+    );
+    let report = common::report(&own);
+    assert!(
+        report["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w["kind"] == "urdf_limits")
+    );
+    let meas = tmp.path().join("meas");
+    let (ok, _, err) = run(&rated_toml, &["--urdf-root", "measuring"], &meas);
+    assert!(ok, "{err}");
+    let urdf = std::fs::read_to_string(meas.join("calibrated.urdf")).unwrap();
+    assert!(urdf.contains("<link name=\"measuring_frame\"/>"));
+    assert_eq!(
+        urdf.matches("effort=\"1000\" velocity=\"2\"").count(),
+        6,
+        "{urdf}"
+    );
+    assert!(!err.contains("urdf_limits"), "{err}");
+    // Half a pair.
+    let half = tmp.path().join("half.toml");
+    std::fs::write(&half, rated.replacen("velocity = 2.0\n", "", 1)).unwrap();
+    let out = tmp.path().join("half");
+    let (ok, _, err) = run(&half, &[], &out);
+    assert!(
+        !ok && err.contains("give 'effort' and 'velocity' together"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(!out.exists());
 }

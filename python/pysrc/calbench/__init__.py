@@ -172,10 +172,15 @@ class Robot:
         with open(path, "w", encoding="utf-8") as f:
             f.write(self._inner.toml_string())
 
-    def write_urdf(self, path: PathLike) -> None:
-        """Writes a URDF of the geometry at the robot's parameter values."""
+    def write_urdf(self, path: PathLike, root: Optional[str] = None) -> None:
+        """Writes a URDF of the geometry at the robot's parameter values,
+        rooted at the robot's root link (``root="robot"``: the registered
+        base is not in it) or at a ``measuring_frame`` link above it
+        (``root="measuring"``: its forward kinematics are ``forward``'s);
+        by default as the calibration's ``urdf_root`` said (``robot``)."""
+        text = _call(self._inner.urdf_string, root)
         with open(path, "w", encoding="utf-8") as f:
-            f.write(self._inner.urdf_string())
+            f.write(text)
 
 
 _RESIDUAL_DTYPE = np.dtype(

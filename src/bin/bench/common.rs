@@ -1,9 +1,6 @@
 //! Flags and checks shared by several subcommands.
 
-use crate::calibrate::CalibrateArgs;
 use anyhow::{Context, Result, bail};
-use calbench::model::polygon::PolyTool;
-use calbench::model::robot_toml::load_robot;
 use std::path::PathBuf;
 
 /// Worker threads ([`calbench::api::run::threads`]), the warning on stderr.
@@ -31,8 +28,8 @@ pub(crate) struct RobotArgs {
 }
 
 impl RobotArgs {
-    pub(crate) fn load(&self) -> Result<calbench::model::polygon::Polygon> {
-        Ok(load_robot(
+    pub(crate) fn load(&self) -> Result<calbench::api::Robot> {
+        Ok(calbench::api::Robot::load(
             &self.robot,
             self.root.as_deref(),
             self.tip.as_deref(),
@@ -58,33 +55,4 @@ pub(crate) fn point_selection(s: &str, count: usize, file: &str) -> Result<Vec<u
         v.push(k - 1);
     }
     Ok(v)
-}
-
-/// A description with one measured point stands for all the data's points;
-/// otherwise the counts must agree.
-pub(crate) fn match_points(
-    poly: &mut calbench::model::polygon::Polygon,
-    points: usize,
-    a: &CalibrateArgs,
-) -> Result<()> {
-    if poly.tools.len() != points {
-        if poly.tools.len() == 1 {
-            let t = poly.tools[0].clone();
-            poly.tools = (1..=points)
-                .map(|k| PolyTool {
-                    name: format!("point{k}"),
-                    point: t.point,
-                })
-                .collect();
-        } else {
-            bail!(
-                "{}: the robot describes {} measured points (key 'tool'), {} has {} per pose",
-                a.robot.robot.display(),
-                poly.tools.len(),
-                a.data[0].display(),
-                points
-            );
-        }
-    }
-    Ok(())
 }

@@ -2,13 +2,12 @@
 //! several sessions (`calbench::identify::sessions`).
 
 use crate::calibrate::{CalibrateArgs, calibrate_options};
-use crate::common::{match_points, point_selection};
+use crate::common::point_selection;
 use anyhow::{Context, Result, bail};
 use calbench::identify::pipeline::Select;
 use calbench::identify::sessions::{Session, calibrate_sessions};
 use calbench::io::measurements::{Split, Units, check_limits, read_csv};
 use calbench::io::output_set::{check_writable, commit};
-use calbench::model::KinematicModel;
 use calbench::report::sessions::{SESSIONS_OUTPUTS, render_sessions};
 
 /// The sessions' measurements with their names: one per --data file, or
@@ -46,6 +45,7 @@ fn inputs(
     let part = |rows| calbench::io::measurements::Measurements {
         rows,
         points: m.points,
+        point_numbers: m.point_numbers.clone(),
         has_split: m.has_split,
         file: m.file.clone(),
         units: m.units,
@@ -83,9 +83,10 @@ pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
     }
     let units = Units::parse(&a.length_unit, &a.angle_unit)?;
     check_writable(&a.out, true)?;
-    let mut poly = a.robot.load()?;
+    let robot = a.robot.load()?;
+    let poly = robot.polygon();
     let mut sessions = Vec::new();
-    let mut points = None;
+    let mut points: Option<Vec<usize>> = None;
     let inputs = inputs(a, &poly, units)?;
     let names: Vec<String> = inputs.iter().map(|(n, _)| n.clone()).collect();
     for (name, mut m) in inputs {
@@ -93,12 +94,13 @@ pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
         if let Some(s) = &a.points {
             m.keep_points(&point_selection(s, m.points, name)?);
         }
-        match points {
-            None => points = Some(m.points),
-            Some(n) if n != m.points => bail!(
-                "{name}: {} measured points per pose, {} has {n}",
+        match &points {
+            None => points = Some(m.point_numbers.clone()),
+            Some(n) if n.len() != m.points => bail!(
+                "{name}: {} measured points per pose, {} has {}",
                 m.points,
-                names[0]
+                names[0],
+                n.len()
             ),
             _ => {}
         }
@@ -111,8 +113,9 @@ pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
             verif: m.of(Split::Verif),
         });
     }
-    match_points(&mut poly, points.unwrap_or(1), a)?;
-    let model = KinematicModel::new(poly, &a.robot.robot.display().to_string())?;
+    let model = robot
+        .with_points(&points.unwrap_or_else(|| vec![1]), &names[0])?
+        .model;
     let sig = match opts.select {
         Select::Rank => calbench::identify::significance::Significance {
             k: 0.0,
