@@ -23,9 +23,12 @@ run() { echo "+ bench $*" >&2; "$B" "$@" >/dev/null; }
 for s in six_axis scara scara_approach scara_no_lost_motion six_axis_kr_range; do
     run run "scenarios/$s.toml" --quiet
 done
-for s in six_axis scara six_axis_kr_range; do
+for s in six_axis scara; do
     run study "scenarios/$s.toml" --quiet
 done
+# 12 robots: the absorption analysis needs them to name what the
+# eccentricity terms absorb (4 leave it undecided).
+run study scenarios/six_axis_kr_range.toml --robots 12 --quiet
 # Campaigns.
 for c in instrument_vs_poses noise_scara kr_range_eccentricity; do
     run run "scenarios/campaigns/$c.toml" --quiet

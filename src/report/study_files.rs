@@ -10,7 +10,7 @@ use crate::study::sweeps::{NoisePoint, PosePoint};
 use std::fmt::Write;
 
 /// Every file `bench study` writes into its output directory.
-pub const OUTPUTS: [&str; 11] = [
+pub const OUTPUTS: [&str; 12] = [
     "study.md",
     "study.json",
     "plan_sensitivity.csv",
@@ -18,6 +18,7 @@ pub const OUTPUTS: [&str; 11] = [
     "pose_sweep.csv",
     "noise_sweep.csv",
     "spread.csv",
+    "absorption.csv",
     "pose_sweep.svg",
     "o1_sweep.svg",
     "noise_sweep.svg",
@@ -160,7 +161,7 @@ fn figures(s: &Study, corr: &Correlations) -> Result<Vec<(String, String)>> {
 }
 
 /// `identifiability.csv`, `plan_sensitivity.csv`, `pose_sweep.csv`,
-/// `noise_sweep.csv`, `spread.csv`.
+/// `noise_sweep.csv`, `spread.csv`, `absorption.csv`.
 fn csv_files(s: &Study) -> Vec<(String, String)> {
     let (pose, noise) = sweep_tables(s);
     let spread = spread_table(
@@ -181,7 +182,70 @@ fn csv_files(s: &Study) -> Vec<(String, String)> {
         ("pose_sweep.csv".into(), pose.csv()),
         ("noise_sweep.csv".into(), noise.csv()),
         ("spread.csv".into(), spread.csv()),
+        ("absorption.csv".into(), absorption_table(s).csv()),
     ]
+}
+
+/// The absorption table: per group and truth, the paired gain.
+fn absorption_table(s: &Study) -> Table {
+    let mut t = Table::new(&[
+        "group", "with", "without", "truth", "gain_pct", "se_pct", "robots", "absorbs",
+    ]);
+    for g in &s.absorption.groups {
+        for x in &g.gains {
+            t.row(vec![
+                g.group.clone(),
+                g.with.clone(),
+                g.without.clone(),
+                x.truth.clone(),
+                format!("{:.4}", x.gain_pct),
+                x.se_pct.map_or(String::new(), |v| format!("{v:.4}")),
+                x.robots.to_string(),
+                g.absorbs.map_or(String::new(), |e| e.key().to_string()),
+            ]);
+        }
+    }
+    t
+}
+
+/// The absorption section of `study.md`.
+fn md_absorption(md: &mut String, s: &Study) {
+    let a = &s.absorption;
+    if a.groups.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## What the groups' gains absorb
+
+Each non-kinematic group `G` of the codes: the gain of the final code with `G` over it without `G` (per robot `1 − ē_with / ē_without` of the mean verification errors; mean ± standard error over the {} robots), on the truth as drawn and with each true effect the scenario draws switched off (the same draws scaled to zero). An effect whose removal takes most of a gain (more than two standard errors of the paired difference, at least half the gain) is what the group absorbs.
+",
+        s.robots
+    );
+    let mut header = vec!["group".to_string(), "codes".to_string(), "all".to_string()];
+    header.extend(a.effects.iter().map(|e| format!("{} off", e.key())));
+    let _ = writeln!(md, "| {} |", header.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+    let fmt = |x: &crate::study::absorption::Gain| match x.se_pct {
+        Some(se) => format!("{:.1} ± {:.1} %", x.gain_pct, se),
+        None => format!("{:.1} %", x.gain_pct),
+    };
+    for g in &a.groups {
+        let cells: Vec<String> = g.gains.iter().map(fmt).collect();
+        let _ = writeln!(
+            md,
+            "| {} | `{}` / `{}` | {} |",
+            g.group,
+            g.with,
+            g.without,
+            cells.join(" | ")
+        );
+    }
+    let _ = writeln!(md);
+    for g in &a.groups {
+        let _ = writeln!(md, "- {}", g.finding);
+    }
+    let _ = writeln!(md);
 }
 
 /// The plan-sensitivity table: per code, the plans' means and the shares of
@@ -344,6 +408,7 @@ fn markdown(sc: &Scenario, s: &Study) -> String {
     md_sweeps(&mut md, s);
     md_plans(&mut md, s);
     md_spread(&mut md, s);
+    md_absorption(&mut md, s);
     md
 }
 

@@ -2,6 +2,7 @@
 //! many poses and how good a measuring system it needs, and what the spread
 //! of identified parameters says about the robot (the seed paper's §5.2).
 
+pub mod absorption;
 pub(crate) mod data;
 pub(crate) mod identifiability;
 pub(crate) mod plan_sensitivity;

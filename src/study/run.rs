@@ -60,6 +60,8 @@ pub struct Study {
     pub noise_sweep: Vec<NoisePoint>,
     /// Spread diagnosis.
     pub spread: Spread,
+    /// What every non-kinematic group's gain absorbs.
+    pub absorption: crate::study::absorption::Absorption,
     /// How much of every code's error is the pose plan's (`None`: the pool
     /// holds fewer than two disjoint plans' worth of candidates).
     pub plan_sensitivity: Option<crate::study::plan_sensitivity::PlanSensitivity>,
@@ -88,7 +90,7 @@ pub fn study(
 }
 
 /// The stages of a study, in order (the `stage` of its [`Step`]s).
-pub const STAGES: [&str; 8] = [
+pub const STAGES: [&str; 9] = [
     "pose plan",
     "identifiability at the nominal model",
     "robots simulated",
@@ -97,6 +99,7 @@ pub const STAGES: [&str; 8] = [
     "noise sweep",
     "plan sensitivity",
     "spread diagnosis",
+    "what the groups absorb",
 ];
 
 fn run(
@@ -166,6 +169,17 @@ fn run(
     stage(6)?;
     let spread = diagnose(sc, &poses, 0)?;
     stage(7)?;
+    let ident_targets: Vec<Vec<f64>> = chosen
+        .iter()
+        .map(|&i| pools.identification[i].q.clone())
+        .collect();
+    let verif_targets: Vec<Vec<f64>> = pools.verification[..sc.poses.verification]
+        .iter()
+        .map(|o| o.q.clone())
+        .collect();
+    let absorption =
+        crate::study::absorption::absorption(sc, &ident_targets, &verif_targets, robots)?;
+    stage(8)?;
     let (recommended, target, from) = recommend(&pose, target_mm);
     let s = Study {
         scenario: sc.name.clone(),
@@ -181,6 +195,7 @@ fn run(
         pose_sweep: pose,
         noise_sweep: noise,
         spread,
+        absorption,
         plan_sensitivity: plans,
         wall_s: t0.elapsed().as_secs_f64(),
         threads,

@@ -82,6 +82,7 @@ fn committed_scara_study_tables_equal_a_fresh_study() {
         "noise_sweep.csv",
         "spread.csv",
         "plan_sensitivity.csv",
+        "absorption.csv",
     ] {
         same_file(&r.join(format!("results/scara/study/{f}")), &out.join(f));
     }

@@ -75,6 +75,7 @@ fn study_cli_writes_the_report() {
         "pose_sweep.csv",
         "noise_sweep.csv",
         "spread.csv",
+        "absorption.csv",
         "pose_sweep.svg",
         "o1_sweep.svg",
         "noise_sweep.svg",

@@ -1,0 +1,379 @@
+//! What a parameter group's gain absorbs. A group `G` that lowers the
+//! verification error need not be modelling its own effect: on the
+//! KR-range six-axis robot the eccentricity terms gain as much without any
+//! true eccentricity, because they absorb backlash (README, study). For
+//! every non-kinematic group of the scenario's codes, the study compares
+//! `F ∪ G` against `F ∖ G` (`F` the final code) on the study robots —
+//! paired per robot, the gain `g_r = 1 − ē_with / ē_without` of the mean
+//! verification errors, its mean and standard error over the robots — as
+//! drawn, and again with each true effect that could compete switched off
+//! in the truth (eccentricity, backlash of the revolute joints, friction,
+//! link bending, a wrong ratio: those the scenario draws). Switching an
+//! effect off scales the same random draws to zero, so every other true
+//! parameter, the poses and the measuring noise stay the robot's own: the
+//! difference of two gains is that effect's part, paired per robot. The
+//! effect whose removal takes the largest part (more than two standard
+//! errors of the paired difference and at least half of the gain) is what
+//! `G` absorbs; `G`'s own effect taking it means the
+//! gain is real. The bench compares against its own truth here, as its
+//! campaigns do; the calibration never reads it.
+
+use crate::cell::Cell;
+use crate::error::Result;
+use crate::identify::problem::Observation;
+use crate::model::params::{Group, GroupSet};
+use crate::scenario::Scenario;
+use crate::seeds;
+use crate::study::data::{measure_all, visit};
+use crate::study::sweeps::{Measured, robot_errors};
+use crate::truth::sampler::Tolerances;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// A true effect the analysis can switch off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrueEffect {
+    /// Gear eccentricity (`truth.eccentricity_deg`).
+    Eccentricity,
+    /// Backlash of the revolute joints (`truth.backlash_arcmin`).
+    Backlash,
+    /// Joint friction (`truth.friction`).
+    Friction,
+    /// Link bending (`truth.link_ei`).
+    LinkBending,
+    /// The one wrong transmission coefficient (`truth.wrong_ratio`).
+    WrongRatio,
+}
+
+impl TrueEffect {
+    /// The scenario key that draws it.
+    pub fn key(self) -> &'static str {
+        match self {
+            TrueEffect::Eccentricity => "truth.eccentricity_deg",
+            TrueEffect::Backlash => "truth.backlash_arcmin",
+            TrueEffect::Friction => "truth.friction",
+            TrueEffect::LinkBending => "truth.link_ei",
+            TrueEffect::WrongRatio => "truth.wrong_ratio",
+        }
+    }
+
+    /// The group that models it, if one does.
+    pub fn group(self) -> Option<Group> {
+        match self {
+            TrueEffect::Eccentricity => Some(Group::Eccentricity),
+            TrueEffect::LinkBending => Some(Group::LinkElasticity),
+            TrueEffect::WrongRatio => Some(Group::Transmission),
+            TrueEffect::Backlash | TrueEffect::Friction => None,
+        }
+    }
+
+    /// Whether `t` draws it at all.
+    fn present(self, t: &Tolerances) -> bool {
+        match self {
+            TrueEffect::Eccentricity => t.eccentricity > 0.0,
+            TrueEffect::Backlash => t.backlash > 0.0,
+            TrueEffect::Friction => t.friction.iter().any(|&f| f > 0.0),
+            TrueEffect::LinkBending => t.link_ei.iter().any(|&e| e > 0.0),
+            TrueEffect::WrongRatio => t.wrong_ratio.is_some(),
+        }
+    }
+
+    /// `t` with the effect switched off (the same draws, scaled to zero).
+    fn off(self, t: &Tolerances) -> Tolerances {
+        let mut t = t.clone();
+        match self {
+            TrueEffect::Eccentricity => t.eccentricity = 0.0,
+            TrueEffect::Backlash => t.backlash = 0.0,
+            TrueEffect::Friction => t.friction.iter_mut().for_each(|f| *f = 0.0),
+            TrueEffect::LinkBending => t.link_ei.iter_mut().for_each(|e| *e = 0.0),
+            TrueEffect::WrongRatio => t.wrong_ratio = None,
+        }
+        t
+    }
+}
+
+/// Every effect, in report order.
+const EFFECTS: [TrueEffect; 5] = [
+    TrueEffect::Eccentricity,
+    TrueEffect::Backlash,
+    TrueEffect::Friction,
+    TrueEffect::LinkBending,
+    TrueEffect::WrongRatio,
+];
+
+/// The groups analysed: the non-kinematic groups a code of the scenario
+/// models (the diagnostic backlash and the approach terms aside).
+const GROUPS: [Group; 4] = [
+    Group::Transmission,
+    Group::JointElasticity,
+    Group::LinkElasticity,
+    Group::Eccentricity,
+];
+
+/// A group's paired gain on one truth.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Gain {
+    /// `all` (the truth as drawn) or the effect switched off.
+    pub truth: String,
+    /// Mean of the robots' gains `1 − ē_with / ē_without` (%).
+    pub gain_pct: f64,
+    /// Its standard error over the robots (%; `None` with one robot).
+    pub se_pct: Option<f64>,
+    /// Robots with both fits.
+    pub robots: usize,
+    /// Each robot's gain (%; `None` where a fit failed), by robot index.
+    pub per_robot: Vec<Option<f64>>,
+}
+
+/// One group's analysis.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupAbsorption {
+    /// The group.
+    pub group: String,
+    /// The code with the group.
+    pub with: String,
+    /// The code without it.
+    pub without: String,
+    /// The gain on the truth as drawn, then with each present effect off.
+    pub gains: Vec<Gain>,
+    /// The effect that takes most of the gain (see the module docs), if one
+    /// does.
+    pub absorbs: Option<TrueEffect>,
+    /// The finding in one sentence.
+    pub finding: String,
+}
+
+/// The analysis of every group.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Absorption {
+    /// The effects the scenario draws (those switched off).
+    pub effects: Vec<TrueEffect>,
+    /// Per group.
+    pub groups: Vec<GroupAbsorption>,
+}
+
+/// The robots' observations on `tol`: the identification poses `targets`
+/// (pool order as `chosen`) and the verification poses, measured with one
+/// noise stream per robot whatever the truth.
+fn measured_on(
+    sc: &Scenario,
+    tol: &Tolerances,
+    ident: &[Vec<f64>],
+    verif: &[Vec<f64>],
+    robots: usize,
+) -> Result<Vec<Measured>> {
+    let mut spec = sc.cell.clone();
+    spec.tolerances = tol.clone();
+    (0..robots as u64)
+        .into_par_iter()
+        .map(|r| {
+            let mut cell = Cell::new(&spec, r)?;
+            let pool_states = visit(&mut cell, ident);
+            let verif_states = visit(&mut cell, verif);
+            let campaign = sc.cell.campaign(r);
+            let mut rng = seeds::rng(sc.cell.seed, r, "study.absorption.noise");
+            let pool = measure_all(&campaign, &pool_states, &mut rng);
+            let verification: Vec<Observation> = measure_all(&campaign, &verif_states, &mut rng)
+                .into_iter()
+                .flatten()
+                .collect();
+            Ok(Measured { pool, verification })
+        })
+        .collect()
+}
+
+/// The paired gain of `with` over `without` on `measured`.
+fn gain(
+    sc: &Scenario,
+    measured: &[Measured],
+    with: GroupSet,
+    without: GroupSet,
+    truth: &str,
+) -> Gain {
+    let idx: Vec<usize> = (0..measured.first().map_or(0, |m| m.pool.len())).collect();
+    let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let a = robot_errors(sc, measured, &idx, with);
+    let b = robot_errors(sc, measured, &idx, without);
+    let per_robot: Vec<Option<f64>> = a
+        .iter()
+        .zip(&b)
+        .map(|(a, b)| Some(100.0 * (1.0 - mean(a.as_ref()?) / mean(b.as_ref()?))))
+        .collect();
+    let g: Vec<f64> = per_robot.iter().flatten().copied().collect();
+    let (m, se) = mean_se(&g);
+    Gain {
+        truth: truth.into(),
+        gain_pct: m,
+        se_pct: se,
+        robots: g.len(),
+        per_robot,
+    }
+}
+
+/// Mean and standard error of the mean (`None` below two values).
+fn mean_se(v: &[f64]) -> (f64, Option<f64>) {
+    let n = v.len();
+    let m = v.iter().sum::<f64>() / n.max(1) as f64;
+    let se = (n >= 2).then(|| {
+        let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64;
+        (var / n as f64).sqrt()
+    });
+    (m, se)
+}
+
+/// The effect taking most of the gain (module docs), and the sentence.
+fn finding(group: Group, gains: &[Gain], effects: &[TrueEffect]) -> (Option<TrueEffect>, String) {
+    let all = &gains[0];
+    // The effect's part, paired over the robots with both gains.
+    let part = |e: usize| {
+        let d: Vec<f64> = all
+            .per_robot
+            .iter()
+            .zip(&gains[e + 1].per_robot)
+            .filter_map(|(a, b)| Some((*a)? - (*b)?))
+            .collect();
+        let (m, se) = mean_se(&d);
+        (m, se.unwrap_or(f64::INFINITY))
+    };
+    let best = (0..effects.len())
+        .map(|e| (e, part(e)))
+        .max_by(|a, b| a.1.0.total_cmp(&b.1.0));
+    let name = group.name();
+    let absorbs = best.and_then(|(e, (d, s))| {
+        (all.gain_pct > 0.0 && d > 2.0 * s && d >= 0.5 * all.gain_pct).then_some(effects[e])
+    });
+    let fmt = |g: &Gain| match g.se_pct {
+        Some(s) => format!("{:.1} ± {:.1} %", g.gain_pct, s),
+        None => format!("{:.1} %", g.gain_pct),
+    };
+    let text = match absorbs {
+        Some(e) if e.group() == Some(group) => format!(
+            "{name} gains {} and {} with {} off: the gain is its own effect",
+            fmt(all),
+            fmt(&gains[effects.iter().position(|&x| x == e).unwrap_or(0) + 1]),
+            e.key()
+        ),
+        Some(e) => {
+            let own = effects
+                .iter()
+                .position(|x| x.group() == Some(group))
+                .map(|k| {
+                    format!(
+                        "; with its own {} off it gains {}",
+                        effects[k].key(),
+                        fmt(&gains[k + 1])
+                    )
+                })
+                .unwrap_or_default();
+            format!(
+                "{name} gains {} and {} with {} off: it mostly absorbs that effect, not its own{own}",
+                fmt(all),
+                fmt(&gains[effects.iter().position(|&x| x == e).unwrap_or(0) + 1]),
+                e.key()
+            )
+        }
+        None => format!(
+            "{name} gains {}; no single true effect switched off takes most of it",
+            fmt(all)
+        ),
+    };
+    (absorbs, text)
+}
+
+/// The analysis (module docs) on the identification poses `ident` and the
+/// verification poses `verif` (joint targets), over `robots` robots.
+pub fn absorption(
+    sc: &Scenario,
+    ident: &[Vec<f64>],
+    verif: &[Vec<f64>],
+    robots: usize,
+) -> Result<Absorption> {
+    let tol = &sc.cell.tolerances;
+    let effects: Vec<TrueEffect> = EFFECTS.into_iter().filter(|e| e.present(tol)).collect();
+    let final_code = sc.identify.compensation;
+    let union = sc.identify.codes.iter().fold(0, |a, c| a | c.0);
+    let groups: Vec<Group> = GROUPS
+        .into_iter()
+        .filter(|&g| GroupSet(union).contains(g))
+        .collect();
+    if groups.is_empty() {
+        return Ok(Absorption {
+            effects,
+            groups: Vec::new(),
+        });
+    }
+    let mut truths = vec![(
+        "all".to_string(),
+        measured_on(sc, tol, ident, verif, robots)?,
+    )];
+    for e in &effects {
+        truths.push((
+            format!("no {}", e.key()),
+            measured_on(sc, &e.off(tol), ident, verif, robots)?,
+        ));
+    }
+    let mut out = Vec::new();
+    for g in groups {
+        let bit = 1 << g.bit().unwrap_or(0);
+        let with = GroupSet(final_code.0 | bit);
+        let without = GroupSet(final_code.0 & !bit);
+        let gains: Vec<Gain> = truths
+            .iter()
+            .map(|(name, m)| gain(sc, m, with, without, name))
+            .collect();
+        let (absorbs, text) = finding(g, &gains, &effects);
+        out.push(GroupAbsorption {
+            group: g.name().into(),
+            with: with.code(),
+            without: without.code(),
+            gains,
+            absorbs,
+            finding: text,
+        });
+    }
+    Ok(Absorption {
+        effects,
+        groups: out,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// 20 robots around `gain`, spread ± `se`·√20 (so the standard error
+    /// is about `se`).
+    fn g(truth: &str, gain: f64, se: f64) -> Gain {
+        let per_robot: Vec<Option<f64>> = (0..20)
+            .map(|r| Some(gain + se * 20f64.sqrt() * if r % 2 == 0 { 1.0 } else { -1.0 } * 0.97))
+            .collect();
+        Gain {
+            truth: truth.into(),
+            gain_pct: gain,
+            se_pct: Some(se),
+            robots: 20,
+            per_robot,
+        }
+    }
+
+    /// The campaign's finding (README, study: KR range, 20 robots): 9.1 %
+    /// with everything, 5.0 % without true eccentricity, 2.7 % without
+    /// backlash — the eccentricity terms absorb backlash; a gain that only
+    /// its own effect's removal takes is its own; one no removal takes is
+    /// said so.
+    #[test]
+    fn the_effect_taking_most_of_the_gain_is_named() {
+        let effects = [TrueEffect::Eccentricity, TrueEffect::Backlash];
+        let gains = [g("all", 9.1, 1.2), g("e", 5.0, 1.1), g("b", 2.7, 0.9)];
+        let (a, text) = finding(Group::Eccentricity, &gains, &effects);
+        assert_eq!(a, Some(TrueEffect::Backlash));
+        assert!(text.contains("absorbs"), "{text}");
+        let own = [g("all", 9.1, 1.2), g("e", 0.3, 0.5), g("b", 8.8, 1.0)];
+        let (a, text) = finding(Group::Eccentricity, &own, &effects);
+        assert_eq!(a, Some(TrueEffect::Eccentricity));
+        assert!(text.contains("its own effect"), "{text}");
+        let none = [g("all", 9.1, 1.2), g("e", 7.0, 1.1), g("b", 6.5, 0.9)];
+        assert_eq!(finding(Group::Eccentricity, &none, &effects).0, None);
+    }
+}
