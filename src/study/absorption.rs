@@ -13,8 +13,9 @@
 //! parameter, the poses and the measuring noise stay the robot's own: the
 //! difference of two gains is that effect's part, paired per robot. The
 //! effect whose removal takes the largest part (more than two standard
-//! errors of the paired difference and at least half of the gain) is what
-//! `G` absorbs; `G`'s own effect taking it means the
+//! errors of the paired difference and at least half of the gain; the gain
+//! itself more than two standard errors and [`MIN_GAIN_PCT`]) is what `G`
+//! absorbs; `G`'s own effect taking it means the
 //! gain is real. The bench compares against its own truth here, as its
 //! campaigns do; the calibration never reads it.
 
@@ -92,6 +93,10 @@ impl TrueEffect {
         t
     }
 }
+
+/// The smallest gain (%) the analysis explains: below it a group changes
+/// the error by less than the study's robots tell apart from nothing.
+pub const MIN_GAIN_PCT: f64 = 0.5;
 
 /// Every effect, in report order.
 const EFFECTS: [TrueEffect; 5] = [
@@ -240,8 +245,12 @@ fn finding(group: Group, gains: &[Gain], effects: &[TrueEffect]) -> (Option<True
         .map(|e| (e, part(e)))
         .max_by(|a, b| a.1.0.total_cmp(&b.1.0));
     let name = group.name();
+    // Only a gain that stands out (two standard errors, and at least
+    // MIN_GAIN_PCT) is worth explaining.
+    let real =
+        all.gain_pct >= MIN_GAIN_PCT && all.gain_pct > 2.0 * all.se_pct.unwrap_or(f64::INFINITY);
     let absorbs = best.and_then(|(e, (d, s))| {
-        (all.gain_pct > 0.0 && d > 2.0 * s && d >= 0.5 * all.gain_pct).then_some(effects[e])
+        (real && d > 2.0 * s && d >= 0.5 * all.gain_pct).then_some(effects[e])
     });
     let fmt = |g: &Gain| match g.se_pct {
         Some(s) => format!("{:.1} ± {:.1} %", g.gain_pct, s),
@@ -273,6 +282,7 @@ fn finding(group: Group, gains: &[Gain], effects: &[TrueEffect]) -> (Option<True
                 e.key()
             )
         }
+        None if !real => format!("{name} gains {}: nothing to explain", fmt(all)),
         None => format!(
             "{name} gains {}; no single true effect switched off takes most of it",
             fmt(all)
@@ -375,5 +385,14 @@ mod tests {
         assert!(text.contains("its own effect"), "{text}");
         let none = [g("all", 9.1, 1.2), g("e", 7.0, 1.1), g("b", 6.5, 0.9)];
         assert_eq!(finding(Group::Eccentricity, &none, &effects).0, None);
+        // A gain of nothing (the SCARA's joint elasticity) explains nothing.
+        let zero = [
+            g("all", 1e-4, 1e-5),
+            g("e", -1e-4, 1e-5),
+            g("b", 1e-4, 1e-5),
+        ];
+        let (a, text) = finding(Group::JointElasticity, &zero, &effects);
+        assert_eq!(a, None);
+        assert!(text.contains("nothing to explain"), "{text}");
     }
 }
