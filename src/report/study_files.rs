@@ -282,6 +282,11 @@ fn plan_table(s: &Study) -> Table {
     plans
 }
 
+/// A cell over the robots' analyses: empty where none was analysed.
+fn robots_cell(a: &crate::study::identifiability::AtRobots, text: String) -> String {
+    if a.robots == 0 { String::new() } else { text }
+}
+
 /// The identifiability table: per code, rank, condition and the
 /// observability indices at the nominal robot, rank and condition over the
 /// Monte-Carlo robots.
@@ -312,9 +317,9 @@ fn identifiability_table(s: &Study) -> Table {
             format!("{:.6e}", n.o3),
             format!("{:.6e}", n.o4),
             n.unidentifiable.join(" "),
-            c.at_robots.rank_min.to_string(),
-            c.at_robots.rank_max.to_string(),
-            format!("{:.6e}", c.at_robots.condition_max),
+            robots_cell(&c.at_robots, c.at_robots.rank_min.to_string()),
+            robots_cell(&c.at_robots, c.at_robots.rank_max.to_string()),
+            robots_cell(&c.at_robots, format!("{:.6e}", c.at_robots.condition_max)),
         ]);
     }
     ident
@@ -483,10 +488,22 @@ fn md_identifiability(md: &mut String, sc: &Scenario, s: &Study) {
             format!("{:.3e}", n.o2),
             format!("{:.3e}", n.o3),
             format!("{:.3e}", n.o4),
-            format!("{}–{}", c.at_robots.rank_min, c.at_robots.rank_max),
-            format!(
-                "{:.1}–{:.1}",
-                c.at_robots.condition_min, c.at_robots.condition_max
+            robots_cell(
+                &c.at_robots,
+                format!("{}–{}", c.at_robots.rank_min, c.at_robots.rank_max),
+            ),
+            robots_cell(
+                &c.at_robots,
+                format!(
+                    "{:.1}–{:.1}{}",
+                    c.at_robots.condition_min,
+                    c.at_robots.condition_max,
+                    if c.at_robots.failed > 0 {
+                        format!(" ({} failed)", c.at_robots.failed)
+                    } else {
+                        String::new()
+                    }
+                ),
             ),
             if n.unidentifiable.is_empty() {
                 "—".to_string()
@@ -622,4 +639,20 @@ fn spread_table(s: &Study, header: &[&str], digits: usize, flag: &dyn Fn(bool) -
         ]);
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::params::GroupSet;
+    use crate::study::identifiability::at_robots;
+
+    /// With every robot's analysis failed the ranges are empty cells, not
+    /// `−inf`, and the failures are counted.
+    #[test]
+    fn no_analysed_robot_leaves_the_cells_empty() {
+        let a = at_robots(GroupSet(1), &[], 4);
+        assert_eq!((a.robots, a.failed), (0, 4));
+        assert_eq!(robots_cell(&a, format!("{:.6e}", a.condition_max)), "");
+    }
 }

@@ -213,6 +213,9 @@ pub struct AtRobots {
     pub code: String,
     /// Robots analysed.
     pub robots: usize,
+    /// Robots whose calibration or analysis failed (left out of the
+    /// ranges; with none analysed the ranges are empty, not infinite).
+    pub failed: usize,
     /// Smallest pseudo-rank.
     pub rank_min: usize,
     /// Largest pseudo-rank.
@@ -229,8 +232,8 @@ pub struct AtRobots {
     pub o1_max: f64,
 }
 
-/// Summarises per-robot analyses of one code.
-pub fn at_robots(code: GroupSet, per: &[CodeIdentifiability]) -> AtRobots {
+/// Summarises per-robot analyses of one code (`failed` robots left out).
+pub fn at_robots(code: GroupSet, per: &[CodeIdentifiability], failed: usize) -> AtRobots {
     let f = |g: &dyn Fn(&CodeIdentifiability) -> f64| {
         per.iter()
             .map(g)
@@ -243,6 +246,7 @@ pub fn at_robots(code: GroupSet, per: &[CodeIdentifiability]) -> AtRobots {
     AtRobots {
         code: code.code(),
         robots: per.len(),
+        failed,
         rank_min: per.iter().map(|c| c.rank).min().unwrap_or(0),
         rank_max: per.iter().map(|c| c.rank).max().unwrap_or(0),
         condition_min: c0,

@@ -252,9 +252,9 @@ fn robots_identifiability(
         .iter()
         .zip(nominal)
         .map(|(&code, nominal)| {
-            let per: Vec<CodeIdentifiability> = measured
+            let all: Vec<Option<CodeIdentifiability>> = measured
                 .par_iter()
-                .filter_map(|m| {
+                .map(|m| {
                     let ident = subset(&m.pool, chosen);
                     let opts = sc.calibrate_options(code);
                     let cal = calibrate(sc.model.clone(), &ident, &[], &opts).ok()?;
@@ -270,8 +270,10 @@ fn robots_identifiability(
                     .map(|a| a.0)
                 })
                 .collect();
+            let failed = all.iter().filter(|a| a.is_none()).count();
+            let per: Vec<CodeIdentifiability> = all.into_iter().flatten().collect();
             CodeEntry {
-                at_robots: at_robots(code, &per),
+                at_robots: at_robots(code, &per, failed),
                 nominal,
             }
         })
