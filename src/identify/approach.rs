@@ -1,8 +1,8 @@
 //! Which joints get an approach-direction (lost-motion) term, decided from
 //! the identification data alone.
 //!
-//! The term `q_j += h_j d_j` ([`crate::model::gear`], `d_j` the sign of the
-//! joint's last move, [`crate::model::approach`]) is a hypothesis about the
+//! The term `q_j += h_j d_j` (`crate::model::gear`, `d_j` the sign of the
+//! joint's last move, `crate::model::approach`) is a hypothesis about the
 //! robot, tested here like any added regressor: forward stepwise selection
 //! with a t test on the identification residuals.
 //!

@@ -69,7 +69,7 @@ pub fn fit(
 }
 
 /// [`fit_free`] with the prior-informed identification
-/// ([`crate::identify::map`]) in place of the significance rule.
+/// (`crate::identify::map`) in place of the significance rule.
 pub fn fit_free_map(
     model: &KinematicModel,
     ident: &[Observation],

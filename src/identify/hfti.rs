@@ -108,7 +108,7 @@ pub fn inverse_normal(a: MatRef<'_, f64>, tau: f64) -> Result<Mat<f64>> {
 /// Solves `A x ≈ b` by HFTI with absolute pseudo-rank tolerance `tau`.
 ///
 /// For tall matrices (`m ≥ 2n`) an unpivoted Householder QR `A = Q0 R0`
-/// ([`householder_qr`]) comes first and the pivoted factorisation runs on
+/// (`householder_qr`) comes first and the pivoted factorisation runs on
 /// the `n × n` `R0` with `Q0ᵀ b`: column norms and their downdates are
 /// invariant under `Q0`, so the pivot order, `R` and the solution are those
 /// of the pivoted QR of `A` itself (tested), at a fraction of the cost.

@@ -33,7 +33,7 @@ pub enum Select {
     /// Cross-validated choice among group codes and significance factors.
     Cv,
     /// Prior-informed identification, the prior's weight from the evidence
-    /// ([`crate::identify::map`]).
+    /// (`crate::identify::map`).
     Map,
 }
 
@@ -77,7 +77,7 @@ pub struct CalibrateOptions {
     /// Codes among which `Select::Cv` chooses (empty: `groups` only).
     pub cv_groups: Vec<GroupSet>,
     /// `--groups auto`: the codes among which the evidence chooses
-    /// ([`crate::identify::evidence_choice`]); empty: `groups` is used.
+    /// (`crate::identify::evidence_choice`); empty: `groups` is used.
     pub auto_groups: Vec<GroupSet>,
     /// Significance factors among which `Select::Cv` chooses.
     pub k_grid: Vec<f64>,

@@ -69,7 +69,7 @@ pub struct Selection {
     /// Every candidate tried (empty unless `cv`).
     pub candidates: Vec<CandidateScore>,
     /// With `--groups auto`: every candidate code's evidence, in the order
-    /// given ([`crate::identify::evidence_choice`]); empty otherwise.
+    /// given (`crate::identify::evidence_choice`); empty otherwise.
     pub evidence: Vec<crate::identify::evidence_choice::EvidenceScore>,
 }
 

@@ -81,7 +81,7 @@ pub struct Identify {
     /// Monte-Carlo robots.
     pub robots: usize,
     /// Independent pose plans the robots are spread over (robot `r` uses
-    /// plan `r mod plans`; see [`crate::plan::sets::plan_seed`]).
+    /// plan `r mod plans`; see [`crate::seeds::plan_seed`]).
     pub plans: usize,
 }
 

@@ -12,8 +12,8 @@ pub(crate) struct MergeArgs {
     /// campaign table rebuilt.
     #[arg(required = true)]
     pub(crate) dirs: Vec<PathBuf>,
-    /// Output directory (default: results/<scenario name>, or
-    /// results/<campaign name> for a campaign's shards).
+    /// Output directory (default: results/SCENARIO, or
+    /// results/CAMPAIGN for a campaign's shards).
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
 }

@@ -25,9 +25,9 @@ pub(crate) struct RunArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub(crate) threads: Option<usize>,
-    /// Output directory (default: results/<scenario name>); with several
+    /// Output directory (default: results/SCENARIO); with several
     /// scenarios or a campaign, the directory that holds one per scenario
-    /// (results/<campaign name> for a campaign).
+    /// (results/CAMPAIGN for a campaign).
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
     /// No progress bar.
@@ -48,7 +48,7 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     pub(crate) shards: Option<usize>,
     /// Resume an interrupted run (or shard) into the same --out: the robots
-    /// it finished are read back from <out>.partial, not recomputed.
+    /// it finished are read back from OUT.partial, not recomputed.
     #[arg(long)]
     pub(crate) resume: bool,
     /// Select the poses again instead of reading the plan cache

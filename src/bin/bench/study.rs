@@ -11,7 +11,7 @@ use std::path::PathBuf;
 pub(crate) struct StudyArgs {
     /// Scenario file (TOML).
     pub(crate) scenario: PathBuf,
-    /// Output directory (default: results/<scenario name>/study).
+    /// Output directory (default: results/SCENARIO/study).
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
     /// Target mean verification error (mm) for the recommended pose count
