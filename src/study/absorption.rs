@@ -17,7 +17,11 @@
 //! itself more than two standard errors and [`MIN_GAIN_PCT`]) is what `G`
 //! absorbs; `G`'s own effect taking it means the
 //! gain is real. The bench compares against its own truth here, as its
-//! campaigns do; the calibration never reads it.
+//! campaigns do; the calibration never reads it. The truth as drawn is
+//! simulated again like the others (the chosen identification poses, then
+//! the verification poses, one noise stream), not taken from the study's
+//! pool states: a settled state depends on the path to it (backlash,
+//! friction), so only states reached the same way pair.
 
 use crate::cell::Cell;
 use crate::error::Result;
