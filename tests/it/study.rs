@@ -194,3 +194,40 @@ fn study_select_and_quiet() {
     assert!(!ok && err.contains("--select: selection 'magic'"), "{err}");
     assert!(!bad.exists());
 }
+
+/// Every table of `bench study` (the absorption analysis's re-simulated
+/// robots included) is the same on one thread as on two, byte for byte.
+#[test]
+fn study_tables_do_not_depend_on_the_thread_count() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = scenario_path("scara");
+    let run = |threads: &str| {
+        let out = tmp.path().join(format!("t{threads}"));
+        let (ok, _, err) = common::bench(&[
+            "study",
+            sc.to_str().unwrap(),
+            "--robots",
+            "2",
+            "--threads",
+            threads,
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(ok, "{err}");
+        out
+    };
+    let (one, two) = (run("1"), run("2"));
+    for f in [
+        "identifiability.csv",
+        "pose_sweep.csv",
+        "noise_sweep.csv",
+        "spread.csv",
+        "plan_sensitivity.csv",
+        "absorption.csv",
+    ] {
+        let a = std::fs::read(one.join(f)).unwrap();
+        let b = std::fs::read(two.join(f)).unwrap();
+        assert!(a == b, "{f} differs between 1 and 2 threads");
+    }
+}
