@@ -192,22 +192,22 @@ fn measured_on(
         .collect()
 }
 
-/// The paired gain of `with` over `without` on `measured`.
-fn gain(
-    sc: &Scenario,
-    measured: &[Measured],
-    with: GroupSet,
-    without: GroupSet,
-    truth: &str,
-) -> Gain {
+/// Each robot's mean verification error (mm; `None` where the fit
+/// failed) after identifying `code` on all of `measured`'s poses.
+fn robot_means(sc: &Scenario, measured: &[Measured], code: GroupSet) -> Vec<Option<f64>> {
     let idx: Vec<usize> = (0..measured.first().map_or(0, |m| m.pool.len())).collect();
-    let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let a = robot_errors(sc, measured, &idx, with);
-    let b = robot_errors(sc, measured, &idx, without);
-    let per_robot: Vec<Option<f64>> = a
+    robot_errors(sc, measured, &idx, code)
+        .into_iter()
+        .map(|e| e.map(|v| v.iter().sum::<f64>() / v.len().max(1) as f64))
+        .collect()
+}
+
+/// The paired gain of the robots' means `with` over `without`.
+fn gain(with: &[Option<f64>], without: &[Option<f64>], truth: &str) -> Gain {
+    let per_robot: Vec<Option<f64>> = with
         .iter()
-        .zip(&b)
-        .map(|(a, b)| Some(100.0 * (1.0 - mean(a.as_ref()?) / mean(b.as_ref()?))))
+        .zip(without)
+        .map(|(a, b)| Some(100.0 * (1.0 - (*a)? / (*b)?)))
         .collect();
     let g: Vec<f64> = per_robot.iter().flatten().copied().collect();
     let (m, se) = mean_se(&g);
@@ -327,14 +327,33 @@ pub fn absorption(
             measured_on(sc, &e.off(tol), ident, verif, robots)?,
         ));
     }
+    // The codes with and without each group; the final code is among them
+    // once per group, so each (truth, code) is identified once.
+    let pairs: Vec<(Group, GroupSet, GroupSet)> = groups
+        .iter()
+        .map(|&g| {
+            let bit = 1 << g.bit().unwrap_or(0);
+            (
+                g,
+                GroupSet(final_code.0 | bit),
+                GroupSet(final_code.0 & !bit),
+            )
+        })
+        .collect();
+    let mut codes: Vec<GroupSet> = pairs.iter().flat_map(|p| [p.1, p.2]).collect();
+    codes.sort_by_key(|c| c.0);
+    codes.dedup();
+    let means: Vec<Vec<Vec<Option<f64>>>> = truths
+        .iter()
+        .map(|(_, m)| codes.iter().map(|&c| robot_means(sc, m, c)).collect())
+        .collect();
+    let at = |c: GroupSet| codes.iter().position(|&x| x == c).unwrap_or(0);
     let mut out = Vec::new();
-    for g in groups {
-        let bit = 1 << g.bit().unwrap_or(0);
-        let with = GroupSet(final_code.0 | bit);
-        let without = GroupSet(final_code.0 & !bit);
+    for (g, with, without) in pairs {
         let gains: Vec<Gain> = truths
             .iter()
-            .map(|(name, m)| gain(sc, m, with, without, name))
+            .zip(&means)
+            .map(|((name, _), m)| gain(&m[at(with)], &m[at(without)], name))
             .collect();
         let (absorbs, text) = finding(g, &gains, &effects);
         out.push(GroupAbsorption {

@@ -76,14 +76,10 @@ fn committed_scara_study_tables_equal_a_fresh_study() {
     let out = tmp.path().join("study");
     let sc = r.join("scenarios/scara.toml");
     run(&["study", s(&sc), "--quiet", "--out", s(&out)]);
-    for f in [
-        "identifiability.csv",
-        "pose_sweep.csv",
-        "noise_sweep.csv",
-        "spread.csv",
-        "plan_sensitivity.csv",
-        "absorption.csv",
-    ] {
+    for f in calbench::report::study_files::OUTPUTS
+        .iter()
+        .filter(|f| f.ends_with(".csv"))
+    {
         same_file(&r.join(format!("results/scara/study/{f}")), &out.join(f));
     }
 }

@@ -218,14 +218,10 @@ fn study_tables_do_not_depend_on_the_thread_count() {
         out
     };
     let (one, two) = (run("1"), run("2"));
-    for f in [
-        "identifiability.csv",
-        "pose_sweep.csv",
-        "noise_sweep.csv",
-        "spread.csv",
-        "plan_sensitivity.csv",
-        "absorption.csv",
-    ] {
+    for f in calbench::report::study_files::OUTPUTS
+        .iter()
+        .filter(|f| f.ends_with(".csv"))
+    {
         let a = std::fs::read(one.join(f)).unwrap();
         let b = std::fs::read(two.join(f)).unwrap();
         assert!(a == b, "{f} differs between 1 and 2 threads");
