@@ -27,9 +27,13 @@ with open(out, "w") as o:
         o.write(",".join(j[i] + s[0][i] + s[1][i] + s[2][i] + ["ident" if i < 200 else "verif"]) + "\n")
 PY
 IRB=scenarios/robots/abb_irb120.toml
+# The verification poses alone, for `bench verify` (the frame re-registered).
+(head -1 "$tmp/irb.csv"; tail -n +202 "$tmp/irb.csv") > "$tmp/irb_verif.csv"
 for g in 00001 00101 auto; do
     "$B" calibrate --robot "$IRB" --data "$tmp/irb.csv" --length-unit mm --angle-unit deg \
         --groups "$g" --out "$tmp/irb_cal_$g" >/dev/null 2>&1
+    "$B" verify --calibrated "$tmp/irb_cal_$g" --data "$tmp/irb_verif.csv" --length-unit mm --angle-unit deg \
+        --out "$tmp/irb_ver_$g" >/dev/null 2>&1
 done
 "$B" init --robot "$IRB" --truth-from "$tmp/irb_cal_auto" --instrument tracker --out "$tmp/irb_pred" 2>"$tmp/irb_pred.log" >/dev/null
 "$B" run "$tmp/irb_pred/scenario.toml" --out "$tmp/irb_pred/run" --quiet >/dev/null 2>&1
@@ -52,7 +56,24 @@ tmp, out = sys.argv[1], sys.argv[2]
 def real(robot, g):
     r = json.load(open(f"{tmp}/{robot}_cal_{g}/report.json"))
     a = r["verification"]["after"]
-    return {"code": r["code"], "mean_mm": a["mean_mm"], "rms_mm": a["rms_mm"], "poses": a["poses"]}
+    out = {"code": r["code"], "mean_mm": a["mean_mm"], "rms_mm": a["rms_mm"], "poses": a["poses"],
+           "identification_mean_mm": r["identification"]["mean_mm"], "sigma_hat_mm": r["sigma_hat_mm"]}
+    try:
+        v = json.load(open(f"{tmp}/{robot}_ver_{g}/report.json"))["calibrated"]
+        out["reregistered"] = {"mean_mm": v["mean_mm"], "rms_mm": v["rms_mm"]}
+    except FileNotFoundError:
+        pass
+    # Mean residual per 100 rows (the measuring frame's drift between the sets).
+    rows = list(csv.DictReader(open(f"{tmp}/{robot}_cal_{g}/residuals.csv")))
+    bins = {}
+    for x in rows:
+        bins.setdefault((x["set"], (int(x["line"]) - 2) // 100), []).append(x)
+    out["mean_residual_per_100_rows_mm"] = [
+        {"set": k[0], "rows": f"{100 * k[1]}-{100 * k[1] + 99}",
+         "mean_mm": sum(float(x["after_mm"]) for x in v) / len(v),
+         "bias_mm": [sum(float(x[c]) for x in v) / len(v) for c in ("ex_mm", "ey_mm", "ez_mm")]}
+        for k, v in sorted(bins.items(), key=lambda kv: kv[0][1])] if robot == "irb" else []
+    return out
 def predicted(d):
     s = json.load(open(f"{d}/run/summary.json"))
     rows = list(csv.DictReader(open(f"{d}/run/robots.csv")))
@@ -77,5 +98,7 @@ for robot, d in doc.items():
         p = d["predicted"].get(r["code"])
         b = d["before_calibration"].get(r["code"])
         f = lambda x: "-" if x is None else f"{x['mean_mm']:.3f} ({x['robot_mean_p05_mm']:.3f}-{x['robot_mean_p95_mm']:.3f})"
-        print(f"  {g} ({r['code']}): real mean {r['mean_mm']:.3f} rms {r['rms_mm']:.3f}; predicted {f(p)}; before {f(b)}")
+        rr = r.get("reregistered")
+        rr = f"; re-registered {rr['mean_mm']:.3f}" if rr else ""
+        print(f"  {g} ({r['code']}): real mean {r['mean_mm']:.3f} rms {r['rms_mm']:.3f}{rr}; predicted {f(p)}; before {f(b)}")
 PY

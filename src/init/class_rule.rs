@@ -149,9 +149,10 @@ pub fn round_sig(v: f64, digits: i32) -> f64 {
     if v == 0.0 || !v.is_finite() {
         return v;
     }
-    let e = v.abs().log10().floor() as i32 - digits + 1;
-    let f = 10f64.powi(e);
-    (v / f).round() * f
+    // Through the decimal text: `(v / f).round() * f` leaves a binary
+    // residue (0.41 as 0.41000000000000003) that the written files show.
+    let d = (digits - 1).max(0) as usize;
+    format!("{v:.d$e}").parse().unwrap_or(v)
 }
 
 /// Whether every joint is revolute (the rule's stiffness is per radian).

@@ -9,6 +9,7 @@
 //! (`report::init_files` renders them).
 
 pub mod class_rule;
+pub mod harmonics;
 pub mod placement;
 pub mod truth_from;
 
@@ -117,6 +118,9 @@ pub struct InitDesign {
     pub tolerance_source: String,
     /// Backlash bound (arcmin) from a real calibration's approach terms.
     pub backlash_arcmin: Option<f64>,
+    /// The truth's transmission harmonics (°, σ: `truth.harmonics_deg`)
+    /// and their source, from what a real calibration's model left.
+    pub harmonics: Option<(f64, String)>,
     /// The real calibration the truth came from.
     pub real: Option<truth_from::RealCell>,
     /// Per joint, the true gears' stiffness and its source (`None`: the
@@ -280,6 +284,7 @@ pub fn design(o: &InitOptions) -> Result<InitDesign> {
         real,
         shape,
         is_urdf,
+        harmonics: None,
     };
     let r = reach(&w.poly);
     let default_r = w.radii(r);
@@ -296,6 +301,7 @@ pub fn design(o: &InitOptions) -> Result<InitDesign> {
         sources,
         notes,
         real,
+        harmonics,
         ..
     } = w;
     Ok(InitDesign {
@@ -306,6 +312,7 @@ pub fn design(o: &InitOptions) -> Result<InitDesign> {
         tolerances,
         tolerance_source,
         backlash_arcmin,
+        harmonics,
         real,
         joint_stiffness,
         instrument: o.instrument,
@@ -383,6 +390,8 @@ struct Work<'a> {
     real: Option<truth_from::RealCell>,
     shape: Option<crate::model::urdf_geometry::UrdfShape>,
     is_urdf: bool,
+    /// The truth's transmission harmonics (°, σ) and their source.
+    harmonics: Option<(f64, String)>,
 }
 
 impl Work<'_> {
@@ -835,10 +844,38 @@ impl Work<'_> {
             };
             if let Some(si) = inst {
                 let lack = (rc.sigma_hat_mm.powi(2) - si.powi(2)).max(0.0).sqrt();
-                self.notes.push(format!(
-                    "the real identification leaves {:.3} mm per coordinate, the instrument's noise is {si} mm: {lack:.3} mm per coordinate is what this truth lacks (effects the calibration's model does not fit; not added)",
-                    rc.sigma_hat_mm
-                ));
+                let found = harmonics::harmonics_for(
+                    model,
+                    &rc.poses_csv,
+                    &rc.code,
+                    rc.sigma_hat_mm * 1e-3,
+                    si * 1e-3,
+                )?;
+                let top = crate::truth::sampler::HIGHEST_HARMONIC;
+                match found {
+                    Some(h) => {
+                        let deg = round_sig(h.sigma.to_degrees(), 2);
+                        self.notes.push(format!(
+                            "the real identification leaves {:.3} mm per coordinate, the instrument's noise is {si} mm: the {lack:.3} mm its model does not fit are given to the truth as the 2nd to {top}th harmonics of the gears' transmission error (truth.harmonics_deg = {deg}; code {} absorbs {:.0} % of them at these poses)",
+                            rc.sigma_hat_mm,
+                            rc.code,
+                            100.0 * h.absorbed
+                        ));
+                        self.harmonics = Some((
+                            deg,
+                            format!(
+                                "What the real identification (code {}) leaves beyond the instrument:\n{:.3} mm per coordinate against its {si} mm. The truth gets it as the 2nd to\n{top}th harmonics of every revolute joint's transmission error, sized so that\nthat code's fit at the calibration's poses leaves the same residual (it\nabsorbs {:.0} % of them; docs/DESIGN.md §4.3).",
+                                rc.code,
+                                rc.sigma_hat_mm,
+                                100.0 * h.absorbed
+                            ),
+                        ));
+                    }
+                    None => self.notes.push(format!(
+                        "the real identification leaves {:.3} mm per coordinate, the instrument's noise is {si} mm: nothing beyond the instrument for the truth to add",
+                        rc.sigma_hat_mm
+                    )),
+                }
             }
         }
         Ok((codes, poses, backlash_arcmin))

@@ -16,8 +16,8 @@
 //!   counts, and the joint ranges of the data as the robot's limits.
 //!
 //! The instrument's noise stays the instrument's; what the real residual
-//! leaves beyond it (`√(σ̂² − σ²)` per coordinate) is what the truth lacks,
-//! reported, not added.
+//! leaves beyond it is given to the truth as transmission harmonics
+//! ([`crate::init::harmonics`]).
 
 use crate::error::{Error, Result};
 use crate::model::polygon::{JointKind, PolyTool, Polygon};

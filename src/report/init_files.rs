@@ -187,6 +187,10 @@ fn truth_section(s: &mut String, d: &InitDesign) {
             num(crate::init::class_rule::round_sig(b, 2))
         );
     }
+    if let Some((h, why)) = &d.harmonics {
+        comment(s, why);
+        let _ = writeln!(s, "harmonics_deg = {}", num(*h));
+    }
     comment(
         s,
         "Gear ratios 1e-4, eccentricity 0.005°, stiffness ±10 %, backlash ≤ 1 arcmin\n(unless set above), masses ±5 %, centres of gravity 5 mm: the schema's\ndefaults (paper class).",

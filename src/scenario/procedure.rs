@@ -61,8 +61,20 @@ fn read_pose_file(
     model: &KinematicModel,
 ) -> Result<FixedPoses> {
     let f = path.display().to_string();
+    let text =
+        std::fs::read_to_string(path).map_err(|e| bad(file, "poses.file", format!("{f}: {e}")))?;
+    parse_pose_file(file, &f, &text, model)
+}
+
+/// [`read_pose_file`] of the text `text` of the pose file `f`, named by
+/// the scenario `file`'s key `poses.file` in errors.
+pub fn parse_pose_file(
+    file: &str,
+    f: &str,
+    text: &str,
+    model: &KinematicModel,
+) -> Result<FixedPoses> {
     let key = |m: String| bad(file, "poses.file", format!("{f}: {m}"));
-    let text = std::fs::read_to_string(path).map_err(|e| key(e.to_string()))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines
         .next()
@@ -83,7 +95,7 @@ fn read_pose_file(
         .collect::<Result<_>>()?;
     let split = header.iter().position(|h| *h == "split");
     let mut out = FixedPoses {
-        file: f.clone(),
+        file: f.to_string(),
         identification: Vec::new(),
         verification: Vec::new(),
     };

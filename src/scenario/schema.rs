@@ -28,6 +28,7 @@ pub struct TruthToml {
     pub(crate) ratio: Option<f64>,
     pub(crate) wrong_ratio: Option<WrongRatio>,
     pub(crate) eccentricity_deg: Option<f64>,
+    pub(crate) harmonics_deg: Option<f64>,
     pub(crate) stiffness: Option<f64>,
     #[serde(default)]
     pub(crate) joint_stiffness: BTreeMap<String, f64>,

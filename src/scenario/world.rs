@@ -85,6 +85,12 @@ pub fn tolerances(file: &str, nominal: &Polygon, t: &TruthToml) -> Result<Tolera
             d.eccentricity,
             f64::to_radians,
         )?,
+        harmonics: opt(
+            "truth.harmonics_deg",
+            t.harmonics_deg,
+            d.harmonics,
+            f64::to_radians,
+        )?,
         stiffness: opt("truth.stiffness", t.stiffness, d.stiffness, |v| v)?,
         joint_stiffness: {
             let k = per_joint(file, "truth.joint_stiffness", nominal, &t.joint_stiffness)?;

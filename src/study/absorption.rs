@@ -49,6 +49,9 @@ pub enum TrueEffect {
     LinkBending,
     /// The one wrong transmission coefficient (`truth.wrong_ratio`).
     WrongRatio,
+    /// The higher harmonics of the transmission error
+    /// (`truth.harmonics_deg`), which no group models.
+    Harmonics,
 }
 
 impl TrueEffect {
@@ -60,6 +63,7 @@ impl TrueEffect {
             TrueEffect::Friction => "truth.friction",
             TrueEffect::LinkBending => "truth.link_ei",
             TrueEffect::WrongRatio => "truth.wrong_ratio",
+            TrueEffect::Harmonics => "truth.harmonics_deg",
         }
     }
 
@@ -69,7 +73,7 @@ impl TrueEffect {
             TrueEffect::Eccentricity => Some(Group::Eccentricity),
             TrueEffect::LinkBending => Some(Group::LinkElasticity),
             TrueEffect::WrongRatio => Some(Group::Transmission),
-            TrueEffect::Backlash | TrueEffect::Friction => None,
+            TrueEffect::Backlash | TrueEffect::Friction | TrueEffect::Harmonics => None,
         }
     }
 
@@ -81,6 +85,7 @@ impl TrueEffect {
             TrueEffect::Friction => t.friction.iter().any(|&f| f > 0.0),
             TrueEffect::LinkBending => t.link_ei.iter().any(|&e| e > 0.0),
             TrueEffect::WrongRatio => t.wrong_ratio.is_some(),
+            TrueEffect::Harmonics => t.harmonics > 0.0,
         }
     }
 
@@ -93,6 +98,7 @@ impl TrueEffect {
             TrueEffect::Friction => t.friction.iter_mut().for_each(|f| *f = 0.0),
             TrueEffect::LinkBending => t.link_ei.iter_mut().for_each(|e| *e = 0.0),
             TrueEffect::WrongRatio => t.wrong_ratio = None,
+            TrueEffect::Harmonics => t.harmonics = 0.0,
         }
         t
     }
@@ -103,12 +109,13 @@ impl TrueEffect {
 pub const MIN_GAIN_PCT: f64 = 0.5;
 
 /// Every effect, in report order.
-const EFFECTS: [TrueEffect; 5] = [
+const EFFECTS: [TrueEffect; 6] = [
     TrueEffect::Eccentricity,
     TrueEffect::Backlash,
     TrueEffect::Friction,
     TrueEffect::LinkBending,
     TrueEffect::WrongRatio,
+    TrueEffect::Harmonics,
 ];
 
 /// The groups analysed: the non-kinematic groups a code of the scenario

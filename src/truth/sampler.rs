@@ -24,6 +24,10 @@ pub struct Tolerances {
     pub wrong_ratio: Option<(usize, f64)>,
     /// Eccentricity coefficients (rad; m for screws: `length`).
     pub eccentricity: f64,
+    /// Coefficients of the 2nd to [`HIGHEST_HARMONIC`]th harmonics of each
+    /// revolute joint's transmission error (rad, σ of each cos and sin
+    /// term; 0: none): what no model code fits.
+    pub harmonics: f64,
     /// Stiffness, relative to nominal.
     pub stiffness: f64,
     /// Per joint, the true robots' mean stiffness (N·m/rad, N/m) where it
@@ -58,6 +62,7 @@ impl Default for Tolerances {
             ratio: 1e-4,
             wrong_ratio: None,
             eccentricity: 0.005f64.to_radians(),
+            harmonics: 0.0,
             stiffness: 0.1,
             joint_stiffness: Vec::new(),
             backlash: (1.0f64 / 60.0).to_radians(),
@@ -69,6 +74,10 @@ impl Default for Tolerances {
         }
     }
 }
+
+/// The highest harmonic of the transmission error the truth draws
+/// (`Tolerances::harmonics`: orders 2 to this).
+pub const HIGHEST_HARMONIC: usize = 4;
 
 /// One true robot.
 #[derive(Debug, Clone, PartialEq)]
@@ -161,7 +170,14 @@ pub fn sample(
     let mut t = nominal.clone();
     perturb_geometry(&mut t, tol, &mut seeds::rng(seed, robot, "truth.geometry"));
     let mut gear_rng = seeds::rng(seed, robot, "truth.gear");
-    let gear = true_gear(nominal, tol, &mut gear_rng);
+    let mut gear = true_gear(nominal, tol, &mut gear_rng);
+    if tol.harmonics > 0.0 {
+        gear.harmonics = harmonics(
+            nominal,
+            tol,
+            &mut seeds::rng(seed, robot, "truth.harmonics"),
+        );
+    }
     let n = t.joints.len();
     let prism = |i: usize| nominal.joints[i].kind == JointKind::Prismatic;
     let backlash: Vec<f64> = (0..n)
@@ -275,7 +291,27 @@ fn true_gear(nominal: &Polygon, tol: &Tolerances, gear_rng: &mut impl Rng) -> Tr
         offset,
         eccentricity,
         lead: nominal.joints.iter().map(|j| j.gear.lead).collect(),
+        harmonics: vec![Vec::new(); n],
     }
+}
+
+/// The higher harmonics of the revolute joints' transmission error, from
+/// their own stream (a truth without them draws nothing: the other streams,
+/// and the tables, stay as they were).
+fn harmonics(nominal: &Polygon, tol: &Tolerances, rng: &mut impl Rng) -> Vec<Vec<[f64; 2]>> {
+    nominal
+        .joints
+        .iter()
+        .map(|j| {
+            if tol.harmonics > 0.0 && j.kind == JointKind::Revolute {
+                (2..=HIGHEST_HARMONIC)
+                    .map(|_| [gauss(rng, tol.harmonics), gauss(rng, tol.harmonics)])
+                    .collect()
+            } else {
+                Vec::new()
+            }
+        })
+        .collect()
 }
 
 /// Link masses and centres of gravity.

@@ -47,8 +47,12 @@ pub struct SimBody {
 }
 
 /// The true gear: motor encoder values `h` to the spring rest positions,
-/// `g_i = Σ_j c_ij h_j + δ_i + e_ci cos a_i + e_si sin a_i` (`a_i = q'_i`, or
-/// `2π q'_i / lead` for a screw), `δ_i` the true zero offset.
+/// `g_i = Σ_j c_ij h_j + δ_i + e_ci cos a_i + e_si sin a_i
+///        + Σ_{m≥2} (c_im cos m a_i + s_im sin m a_i)` (`q'_i = Σ_j c_ij h_j`,
+/// `a_i = q'_i`, or `2π q'_i / lead` for a screw), `δ_i` the true zero
+/// offset. The first harmonic is the eccentricity the full model has; the
+/// higher ones (`harmonics`: the transmission error of the gear stages,
+/// which no model code fits) are the truth's alone.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrueGear {
     /// The true coefficient matrix `C` (row-major, n × n).
@@ -59,6 +63,9 @@ pub struct TrueGear {
     pub eccentricity: Vec<[f64; 2]>,
     /// Screw leads (prismatic joints), for the eccentricity argument.
     pub lead: Vec<Option<f64>>,
+    /// Per joint, the coefficients `[c_m, s_m]` of harmonics `m = 2, 3, …`
+    /// of the transmission error (empty: none).
+    pub harmonics: Vec<Vec<[f64; 2]>>,
 }
 
 impl TrueGear {
@@ -71,6 +78,7 @@ impl TrueGear {
             offset: vec![0.0; n],
             eccentricity: vec![[0.0; 2]; n],
             lead: vec![None; n],
+            harmonics: vec![Vec::new(); n],
         }
     }
 
@@ -83,13 +91,23 @@ impl TrueGear {
                 None => qt,
             };
             let [ec, es] = self.eccentricity[i];
+            let higher: f64 = self.harmonics.get(i).map_or(0.0, |hs| {
+                hs.iter()
+                    .enumerate()
+                    .map(|(m, [c, s])| {
+                        let ma = (m + 2) as f64 * a;
+                        c * ma.cos() + s * ma.sin()
+                    })
+                    .sum()
+            });
             *o = qt
                 + self.offset[i]
                 + if ec != 0.0 || es != 0.0 {
                     ec * a.cos() + es * a.sin()
                 } else {
                     0.0
-                };
+                }
+                + higher;
         }
     }
 }

@@ -246,7 +246,13 @@ fn truth_from_a_calibration_takes_its_robot_and_cell() {
         stdout.contains("the tracker at the measuring frame's origin"),
         "{stdout}"
     );
-    assert!(err.contains("is what this truth lacks"), "{err}");
+    // What the model did not fit (σ̂ 0.020 mm against the tracker's 0.01)
+    // goes to the truth as transmission harmonics (the sizing itself:
+    // init::harmonics's unit test).
+    assert!(
+        err.contains("given to the truth as the 2nd to 4th harmonics"),
+        "{err}"
+    );
     let sc: toml::Table = std::fs::read_to_string(out.join("scenario.toml"))
         .unwrap()
         .parse()
@@ -305,6 +311,11 @@ fn truth_from_a_calibration_takes_its_robot_and_cell() {
             assert!((k / want - 1.0).abs() < 0.01, "{joint}: {k} vs {want}");
         }
     }
+    let h = truth["harmonics_deg"].as_float().unwrap();
+    assert!(
+        h > 0.0 && err.contains(&format!("truth.harmonics_deg = {h}")),
+        "{h}: {err}"
+    );
     assert_eq!(truth["robot"].as_str(), Some("truth.toml"));
     assert!(
         std::fs::read_to_string(out.join("truth.toml"))
