@@ -32,6 +32,11 @@ pub trait Watch: Sync {
     fn cancelled(&self) -> bool {
         false
     }
+    /// Returns once every step reported so far has been heard (a watcher
+    /// that hears them on another thread answers after the last one), so
+    /// that [`Watch::cancelled`] asked next includes what they decided:
+    /// asked before anything is written.
+    fn flush(&self) {}
 }
 
 /// Watches nothing: never cancels.

@@ -397,6 +397,8 @@ enum Event {
     Step(String, String, usize, usize),
     /// A line worth telling the user (capped threads, discarded progress).
     Note(String),
+    /// Answer once every earlier event is handled ([`api::Watch::flush`]).
+    Flush(std::sync::mpsc::Sender<()>),
 }
 
 /// The [`api::Watch`] of a watched call: sends every step to the Python
@@ -417,6 +419,14 @@ impl api::Watch for ChannelWatch {
     }
     fn cancelled(&self) -> bool {
         self.cancel.load(Ordering::Relaxed)
+    }
+    fn flush(&self) {
+        let (ack, heard) = channel();
+        if self.tx.send(Event::Flush(ack)).is_ok() {
+            // The watching thread answers after the earlier events (or is
+            // gone: then nothing is left to hear).
+            let _ = heard.recv();
+        }
     }
 }
 
@@ -456,6 +466,10 @@ fn watched<T: Send + 'static>(
                 (Some(f), None) => f.call1(py, (job, stage, done, total)).map(|_| ()),
                 _ => Ok(()),
             },
+            Ok(Event::Flush(ack)) => {
+                let _ = ack.send(());
+                Ok(())
+            }
             Ok(Event::Note(line)) => py
                 .import("sys")
                 .and_then(|sys| sys.getattr("stderr"))

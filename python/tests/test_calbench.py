@@ -415,6 +415,16 @@ def test_run_reports_progress_and_stops_on_ctrl_c_with_nothing_written(tmp_path)
     with pytest.raises(Enough):
         calbench.run(scen, robots=40, threads=1, out=work / "run", progress=fail)
     assert left(work) == [], left(work)
+
+    # Raised on the last robot's step (the work has nothing left to start):
+    # the run still stops before writing.
+    def fail_last(job, stage, done, total):
+        if done == total:
+            raise Enough()
+
+    with pytest.raises(Enough):
+        calbench.run(scen, robots=2, threads=1, out=work / "run", progress=fail_last)
+    assert left(work) == [], left(work)
     with pytest.raises(calbench.InputError, match="progress"):
         calbench.run(scen, robots=1, out=work / "run", progress="yes")
 
@@ -470,6 +480,19 @@ def test_study_is_bench_study_with_progress_and_ctrl_c(tmp_path):
 
     with pytest.raises(KeyboardInterrupt):
         calbench.study(scen, robots=2, out=tmp_path / "stopped", progress=stop_at_sweep)
+    assert not (tmp_path / "stopped").exists()
+
+    # An exception on the last stage's step (nothing left to compute): the
+    # study is still not written.
+    class Enough(Exception):
+        pass
+
+    def fail_last(job, stage, done, total):
+        if stage == "what the groups absorb":
+            raise Enough()
+
+    with pytest.raises(Enough):
+        calbench.study(scen, robots=2, out=tmp_path / "stopped", progress=fail_last)
     assert not (tmp_path / "stopped").exists()
     with pytest.raises(calbench.InputError, match="--robots"):
         calbench.study(scen, robots=0)

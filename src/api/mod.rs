@@ -413,6 +413,7 @@ pub fn calibrate(
     }
     let r = robot.with_points(&data.point_numbers, &opts.source)?;
     let mut cal = crate::identify::pipeline::calibrate(r.model, &ident, &verif, &opts)?;
+    cal.point_numbers = data.point_numbers.clone();
     // A TOML robot's calibrated.urdf (kinematic codes) writes what the
     // description does not give as 0.
     let missing = missing_drive(&robot.model.polygon);

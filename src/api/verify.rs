@@ -72,6 +72,13 @@ pub fn verify(
         source,
         &GnOptions::default(),
     )
+    .map(|mut v| {
+        // The file's point numbers (after --points), as its columns say.
+        for r in &mut v.residuals {
+            r.1 = data.point_numbers.get(r.1 - 1).copied().unwrap_or(r.1);
+        }
+        v
+    })
     .map_err(|e| Error::within(format!("verifying {}", calibrated.source), e))
 }
 

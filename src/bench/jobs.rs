@@ -135,9 +135,13 @@ pub fn execute(jobs: &[Job], o: &Options, note: &(dyn Fn(String) + Sync)) -> Res
             })
             .collect()
     });
-    let cancelled = results
-        .iter()
-        .any(|r| matches!(r, Err(e) if matches!(e.innermost(), crate::error::Error::Cancelled(_))));
+    // Every robot's step heard before anything is written: a watcher that
+    // asks to stop on the last one still stops the run.
+    o.watch.flush();
+    let cancelled = o.watch.cancelled()
+        || results.iter().any(
+            |r| matches!(r, Err(e) if matches!(e.innermost(), crate::error::Error::Cancelled(_))),
+        );
     let mut first_error = None;
     let mut finished = Vec::new();
     for (p, r) in prepared.into_iter().zip(results) {

@@ -144,6 +144,10 @@ pub struct Calibration {
     pub ident: Vec<Observation>,
     /// The verification poses.
     pub verif: Vec<Observation>,
+    /// The data's number of each measured point (1-based: the file's
+    /// `x{k}` columns, after any `--points` selection), for the outputs;
+    /// `1..=n` unless the caller knows the file's.
+    pub point_numbers: Vec<usize>,
 }
 
 /// Checks that every observation has the model's joint and point counts.
@@ -746,11 +750,12 @@ pub fn calibrate(
         ),
     };
     Ok(Calibration {
-        model,
         p_before,
         p,
         gn,
         report,
+        point_numbers: (1..=model.chain.tools.len()).collect(),
+        model,
         ident: ident.to_vec(),
         verif: verif.to_vec(),
     })

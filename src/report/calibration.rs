@@ -298,7 +298,7 @@ pub fn residuals_csv(cal: &Calibration) -> String {
                     s,
                     "{set},{},{},{:.6},{:.6},{:.6},{:.6},{:.6}",
                     o.line,
-                    k + 1,
+                    cal.point_numbers.get(k).copied().unwrap_or(k + 1),
                     norm(b),
                     norm(a),
                     a[0] * 1e3,

@@ -120,7 +120,11 @@ fn run(
         });
         match STAGES.get(i + 1) {
             Some(next) => go_on(watch, &format!("{}: {next}", sc.name)),
-            None => Ok(()),
+            // The last stage heard before the study is written.
+            None => {
+                watch.flush();
+                go_on(watch, &format!("{}: writing", sc.name))
+            }
         }
     };
     go_on(watch, &format!("{}: {}", sc.name, STAGES[0]))?;

@@ -379,3 +379,55 @@ fn warnings_quote_the_file_units_and_name_file_and_line() {
     let worst = w.iter().find(|x| x["kind"] == "worst_points").unwrap();
     assert_eq!(worst["points"][0]["file"], check_name.as_str());
 }
+
+/// `--points 3` (the third reflector alone): the outputs name it by the
+/// file's number — `residuals.csv`'s `point` column of `calibrate` and of
+/// `verify` says 3, as `point3_measured` and the warnings do.
+#[test]
+fn one_chosen_point_keeps_its_file_number_in_the_residuals() {
+    let Some(dir) = common::dataset("abb_irb120_laser_tracker") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let r = run(&dir, "commanded_joints.txt", tmp.path(), &["--points", "3"]);
+    assert_eq!(
+        r["identification"]["points"], 200,
+        "{}",
+        r["identification"]
+    );
+    let out = tmp
+        .path()
+        .join("out_commanded_joints.txt_kinematic--points3");
+    let points = |csv: &Path, col: usize| -> Vec<String> {
+        std::fs::read_to_string(csv)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(col).unwrap().to_string())
+            .collect()
+    };
+    let p = points(&out.join("residuals.csv"), 2);
+    assert_eq!(p.len(), 1000);
+    assert!(p.iter().all(|k| k == "3"), "{:?}", &p[..3]);
+    let csv = tmp.path().join("commanded_joints.txt.csv");
+    let ver = tmp.path().join("ver");
+    let (ok, _, err) = common::bench(&[
+        "verify",
+        "--calibrated",
+        out.to_str().unwrap(),
+        "--data",
+        csv.to_str().unwrap(),
+        "--length-unit",
+        "mm",
+        "--angle-unit",
+        "deg",
+        "--points",
+        "3",
+        "--out",
+        ver.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let p = points(&ver.join("residuals.csv"), 1);
+    assert_eq!(p.len(), 1000);
+    assert!(p.iter().all(|k| k == "3"), "{:?}", &p[..3]);
+}
