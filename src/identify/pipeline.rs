@@ -373,8 +373,26 @@ fn fit_auto(
     opts: &CalibrateOptions,
 ) -> Result<Fitted> {
     // Data that make no physical sense stop here, once, before any of the
-    // candidates' fits (each would say the same, after its fit).
+    // candidates' fits (each would say the same, after its fit): the
+    // scale, and the registered nominal's miss (the registration is every
+    // candidate's first step; a step inside the file, its likeliest cause,
+    // named as `fit_checked` names it).
     plausibility::check_scale_in(model, ident, &opts.units)?;
+    let (m_before, before) = crate::identify::fit::register_before(model, ident, &opts.gn)?;
+    if let Err(e) = plausibility::check_before(&m_before, ident, &before.p) {
+        let step = opts
+            .diagnostics
+            .then(|| step_test(&CalibrationProblem::new(&m_before, ident), &before, None))
+            .flatten()
+            .filter(|s| s.flagged);
+        return Err(match (step, e) {
+            (Some(s), Error::Identification(m)) => Error::Identification(format!(
+                "{m} — but first: {}",
+                step_message(&s, &opts.source)
+            )),
+            (_, e) => e,
+        });
+    }
     let t0 = Instant::now();
     // The candidates' fits are independent: in parallel (each is
     // deterministic, so the result does not depend on the thread count).

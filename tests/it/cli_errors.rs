@@ -907,3 +907,33 @@ fn sessions_refuse_duplicates_unsupported_outliers_and_thin_splits() {
         assert!(!out.exists(), "{args:?}: output written");
     }
 }
+
+/// A description whose j4 axis was made parallel to j3 (the data are of the
+/// perpendicular robot): refused before any candidate code's fit, in one
+/// line saying it once (it ran 44 s and repeated the sentence for each of
+/// the seven `--groups auto` candidates).
+#[test]
+fn a_wrong_axis_is_refused_once_before_the_candidate_fits() {
+    let t = tempfile::tempdir().unwrap();
+    let d = t.path();
+    let root = common::root();
+    let text =
+        std::fs::read_to_string(root.join("scenarios/robots/six_axis_kinematic.toml")).unwrap();
+    let at = text.find("name = \"j4\"").unwrap();
+    let (head, tail) = text.split_at(at);
+    let tail = tail.replacen(
+        "direction = [1.0, 0.0, 0.0]",
+        "direction = [0.0, 1.0, 0.0]",
+        1,
+    );
+    let robot = write(d, "j4_parallel.toml", &format!("{head}{tail}"));
+    let data = root.join("scenarios/data/six_axis_demo.csv");
+    let e = fails(d, &robot, data.to_str().unwrap(), &[]);
+    assert_eq!(
+        e.matches("the nominal robot misses the measured points")
+            .count(),
+        1,
+        "{e}"
+    );
+    assert!(e.contains("the joint order and directions"), "{e}");
+}
