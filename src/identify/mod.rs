@@ -2,6 +2,7 @@
 //! and the identification report.
 
 pub mod approach;
+pub mod dependent_offsets;
 pub(crate) mod diagnostics;
 pub(crate) mod evidence_choice;
 pub mod fit;

@@ -15,11 +15,15 @@
 //! fit), and the others are tested again beside it (forward selection), so
 //! one drifted joint does not make its neighbours look drifted. A flagged
 //! joint's zero has moved since the calibration (re-homing, a slipped encoder, a
-//! collision) — "re-master joint 3 by +0.05°". An offset exactly dependent
-//! on the registration (the first joint's rotation about the base's vertical
-//! axis) is not testable and is said so.
+//! collision) — "re-master joint 3 by +0.05°". An offset the registration
+//! absorbs exactly — decided from the chain's structure
+//! ([`crate::identify::dependent_offsets`]: the first joint, and any joint
+//! whose proximal joints all commute with it or stay, into the base frame;
+//! the last, and any whose distal joints do, into the measured points) —
+//! is not testable and is said so, with what absorbs it.
 
 use crate::error::{Error, Result};
+use crate::identify::dependent_offsets::{AbsorbedBy, absorbed_offset};
 use crate::identify::fit::register_before;
 use crate::identify::gauss_newton::{GnOptions, identify};
 use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
@@ -44,6 +48,10 @@ pub struct Drift {
     pub parameter: String,
     /// Whether the offset is identifiable beside the registration.
     pub testable: bool,
+    /// What the re-registration absorbs it into exactly, by the chain's
+    /// structure ([`crate::identify::dependent_offsets`]): `base.*` (the
+    /// base frame) or `tool.*` (the measured points); then not testable.
+    pub absorbed_by: Option<String>,
     /// Change of the offset the new data ask for (rad or m).
     pub change: Option<f64>,
     /// Its standard deviation.
@@ -155,10 +163,32 @@ fn drift_tests(
         let Some(i) = offset_parameter(model, j) else {
             continue;
         };
+        let parameter = model.params.params[i].name.clone();
+        if let Some(by) = absorbed_offset(model, obs, j) {
+            let d = Drift {
+                joint: joint.name.clone(),
+                parameter,
+                testable: false,
+                absorbed_by: Some(
+                    match by {
+                        AbsorbedBy::Base => "base.*",
+                        AbsorbedBy::Points => "tool.*",
+                    }
+                    .into(),
+                ),
+                change: None,
+                std: None,
+                t: None,
+                flagged: false,
+            };
+            out.push((d, i));
+            continue;
+        }
         let (est, _) = offsets_fit(&pb, model, p, &[i], gn)?;
         let d = Drift {
             joint: joint.name.clone(),
-            parameter: model.params.params[i].name.clone(),
+            parameter,
+            absorbed_by: None,
             testable: est[0].is_some(),
             change: est[0].map(|e| e.0),
             std: est[0].map(|e| e.1),

@@ -70,7 +70,13 @@ fn markdown(r: &VerifyReport) -> String {
         d.row(vec![
             format!("`{}`", x.joint),
             format!("`{}`", x.parameter),
-            x.change.map_or("not testable".into(), unit),
+            x.change.map_or_else(
+                || match &x.absorbed_by {
+                    Some(by) => format!("not testable (absorbed by `{by}`)"),
+                    None => "not testable".into(),
+                },
+                unit,
+            ),
             x.std.map_or("–".into(), |v| {
                 unit(v).trim_start_matches('+').to_string()
             }),

@@ -66,7 +66,7 @@ fn read_pose_file(
     parse_pose_file(file, &f, &text, model)
 }
 
-/// [`read_pose_file`] of the text `text` of the pose file `f`, named by
+/// The pose file `f` of the text `text` (as `poses.file` reads it), named by
 /// the scenario `file`'s key `poses.file` in errors.
 pub fn parse_pose_file(
     file: &str,
