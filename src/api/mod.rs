@@ -414,6 +414,13 @@ pub fn calibrate(
     let r = robot.with_points(&data.point_numbers, &opts.source)?;
     let mut cal = crate::identify::pipeline::calibrate(r.model, &ident, &verif, &opts)?;
     cal.point_numbers = data.point_numbers.clone();
+    for o in &mut cal.report.outliers {
+        o.point = cal
+            .point_numbers
+            .get(o.point - 1)
+            .copied()
+            .unwrap_or(o.point);
+    }
     // A TOML robot's calibrated.urdf (kinematic codes) writes what the
     // description does not give as 0.
     let missing = missing_drive(&robot.model.polygon);

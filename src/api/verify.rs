@@ -74,8 +74,12 @@ pub fn verify(
     )
     .map(|mut v| {
         // The file's point numbers (after --points), as its columns say.
+        let number = |k: usize| data.point_numbers.get(k - 1).copied().unwrap_or(k);
         for r in &mut v.residuals {
-            r.1 = data.point_numbers.get(r.1 - 1).copied().unwrap_or(r.1);
+            r.1 = number(r.1);
+        }
+        for o in &mut v.report.outliers {
+            o.point = number(o.point);
         }
         v
     })

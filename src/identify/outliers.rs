@@ -23,6 +23,10 @@ use crate::identify::problem::Observation;
 use faer::Mat;
 use serde::Serialize;
 
+/// The default threshold on the studentized residual (about 2e-4 false
+/// flags per point of Gaussian noise).
+pub const OUTLIER_THRESHOLD: f64 = 4.0;
+
 /// What to do with gross errors.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

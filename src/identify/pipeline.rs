@@ -117,7 +117,7 @@ impl Default for CalibrateOptions {
             folds: 5,
             cv_seed: 0,
             outliers: OutlierMode::Report,
-            outlier_threshold: 4.0,
+            outlier_threshold: crate::identify::outliers::OUTLIER_THRESHOLD,
             source: "data".into(),
             verify_files: Vec::new(),
             units: crate::units::Units::default(),

@@ -26,6 +26,7 @@ use crate::error::{Error, Result};
 use crate::identify::dependent_offsets::{AbsorbedBy, absorbed_offset};
 use crate::identify::fit::register_before;
 use crate::identify::gauss_newton::{GnOptions, identify};
+use crate::identify::outliers::{OUTLIER_THRESHOLD, Outlier, flag, studentized, without};
 use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
 use crate::identify::report::BaseFrame;
 use crate::identify::significance::sigma_hat;
@@ -79,6 +80,14 @@ pub struct VerifyReport {
     pub base_frame: BaseFrame,
     /// Noise per coordinate of the re-registered calibrated model (mm).
     pub sigma_hat_mm: f64,
+    /// Measured points that look like gross errors (studentized residual of
+    /// the registration above `outlier_threshold`).
+    pub outliers: Vec<Outlier>,
+    /// The threshold of the outlier analysis.
+    pub outlier_threshold: f64,
+    /// The calibrated model re-registered without the outliers (mm), when
+    /// there are any.
+    pub without_outliers: Option<ErrorStats>,
     /// Per joint, the drift test.
     pub drift: Vec<Drift>,
     /// The |t| threshold of the drift test.
@@ -116,6 +125,24 @@ fn registered(
     let norms = CalibrationProblem::new(&m, obs).norms(&before.p);
     let stats = ErrorStats::from_norms_m(&norms, obs.len());
     Ok((m, before.p, sigma, stats))
+}
+
+/// The measured points of `obs` that look like gross errors against the
+/// registered `calibrated` model: externally studentized residuals of the
+/// registration fit above [`OUTLIER_THRESHOLD`], as `calibrate` flags them
+/// ([`crate::identify::outliers`]).
+fn gross_errors(
+    calibrated: &KinematicModel,
+    obs: &[Observation],
+    data: &str,
+    gn: &GnOptions,
+) -> Result<Vec<Outlier>> {
+    let (m, before) = register_before(calibrated, obs, gn)?;
+    let pb = CalibrationProblem::new(&m, obs);
+    let t = studentized(&pb, &before, None)?;
+    let mut r = Vec::new();
+    pb.residuals_m(&before.p, &mut r);
+    Ok(flag(obs, &t, &r, OUTLIER_THRESHOLD, data))
 }
 
 /// Per zero offset of a fit, (change, std); `None` where not identifiable.
@@ -259,6 +286,15 @@ pub fn verify(
     }
     let (model, p, sigma, stats) = registered(calibrated, obs, gn)?;
     let nominal_fit = nominal.map(|n| registered(n, obs, gn)).transpose()?;
+    // Gross errors in the new data: flagged, and the figure without them
+    // beside the figure with them (the drift test reads every point).
+    let outliers = gross_errors(calibrated, obs, data, gn)?;
+    let clean = without(obs, &outliers);
+    let cleaned = if outliers.is_empty() || residual_count(&clean) <= reg_count + 1 {
+        None
+    } else {
+        Some(registered(calibrated, &clean, gn)?)
+    };
     let (drift, drift_threshold) = drift_tests(&model, &p, obs, gn)?;
     let mut r = Vec::new();
     CalibrationProblem::new(&model, obs).residuals_m(&p, &mut r);
@@ -277,6 +313,31 @@ pub fn verify(
         }
     }
     let mut warnings = Vec::new();
+    if let Some(worst) = outliers
+        .iter()
+        .max_by(|a, b| a.studentized.abs().total_cmp(&b.studentized.abs()))
+    {
+        let one = outliers.len() == 1;
+        let them = if one { "it" } else { "them" };
+        warnings.push(format!(
+            "{} measured point{} of these data look{} like {} (studentized |t| > {OUTLIER_THRESHOLD}; the largest {data}:{} point {}, {:.3} mm, t = {:.1}): {}",
+            outliers.len(),
+            if one { "" } else { "s" },
+            if one { "s" } else { "" },
+            if one { "a gross error" } else { "gross errors" },
+            worst.line,
+            worst.point,
+            worst.residual_mm,
+            worst.studentized,
+            match &cleaned {
+                Some((_, _, _, c)) => format!(
+                    "without {them} the calibrated robot verifies at {:.4} mm RMS (with {them} {:.4} mm)",
+                    c.rms_mm, stats.rms_mm
+                ),
+                None => format!("too few points are left without {them} to verify"),
+            }
+        ));
+    }
     for d in drift.iter().filter(|d| d.flagged) {
         let (c, t) = (d.change.unwrap_or(0.0), d.t.unwrap_or(0.0));
         let kind = model.chain.joints.iter().find(|j| j.name == d.joint);
@@ -305,6 +366,9 @@ pub fn verify(
         nominal: nominal_fit.map(|f| f.3),
         base_frame: BaseFrame::of(&model.robot_frame(&p)),
         sigma_hat_mm: sigma * TCP_SCALE * 1e3,
+        without_outliers: cleaned.map(|c| c.3),
+        outliers,
+        outlier_threshold: OUTLIER_THRESHOLD,
         drift,
         drift_threshold,
         drift_alpha: DRIFT_ALPHA,

@@ -42,6 +42,16 @@ fn markdown(r: &VerifyReport) -> String {
     );
     let mut t = Table::new(&["model (mm)", "poses", "norms", "RMS", "mean", "max", "p95"]);
     t.row(stats_cells("calibrated, re-registered", &r.calibrated));
+    if let Some(c) = &r.without_outliers {
+        t.row(stats_cells(
+            &format!(
+                "calibrated, without the {} flagged point{}",
+                r.outliers.len(),
+                if r.outliers.len() == 1 { "" } else { "s" }
+            ),
+            c,
+        ));
+    }
     if let Some(n) = &r.nominal {
         t.row(stats_cells("nominal, re-registered", n));
     }

@@ -284,3 +284,85 @@ fn verify_refuses_its_own_directory_and_an_edited_description() {
     );
     assert!(!out.exists());
 }
+
+/// A gross error in the new data (one point 12 mm off): flagged by its
+/// studentized residual as `calibrate` flags them, named by file line and
+/// point, the figure given without it beside the figure with it; no joint
+/// drifts.
+#[test]
+fn a_gross_error_in_the_new_data_is_flagged() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let urdf = dir.join("kr150_like.urdf");
+    let data = dir.join("six_axis_200.csv");
+    let cal = t.join("cal");
+    run(&[
+        "calibrate",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    let clean = t.join("verif.csv");
+    verification_rows(&data, 0.0, &clean);
+    // Row 10 of the file (line 11): x + 12 mm.
+    let text = std::fs::read_to_string(&clean).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let x1 = header.iter().position(|c| *c == "x").unwrap();
+    let mut cells: Vec<String> = lines[10].split(',').map(str::to_string).collect();
+    cells[x1] = format!("{:?}", cells[x1].parse::<f64>().unwrap() + 0.012);
+    lines[10] = cells.join(",");
+    let bad = t.join("gross.csv");
+    std::fs::write(&bad, lines.join("\n") + "\n").unwrap();
+    let v = run(&[
+        "verify",
+        "--calibrated",
+        cal.to_str().unwrap(),
+        "--data",
+        bad.to_str().unwrap(),
+        "--out",
+        t.join("v").to_str().unwrap(),
+    ]);
+    let outliers = v["outliers"].as_array().unwrap();
+    assert_eq!(outliers.len(), 1, "{outliers:?}");
+    assert_eq!(outliers[0]["line"], 11);
+    assert_eq!(outliers[0]["point"], 1);
+    assert!(
+        outliers[0]["residual_mm"].as_f64().unwrap() > 8.0,
+        "{outliers:?}"
+    );
+    let with = v["calibrated"]["rms_mm"].as_f64().unwrap();
+    let without = v["without_outliers"]["rms_mm"].as_f64().unwrap();
+    assert!(without < 0.1 * with, "{without} vs {with}");
+    assert!(flagged(&v).is_empty(), "{:?}", v["drift"]);
+    let w = v["warnings"][0].as_str().unwrap();
+    assert!(
+        w.contains("looks like a gross error")
+            && w.contains("gross.csv:11 point 1")
+            && w.contains("without it"),
+        "{w}"
+    );
+    let md = std::fs::read_to_string(t.join("v").join("report.md")).unwrap();
+    assert!(
+        md.contains("calibrated, without the 1 flagged point"),
+        "{md}"
+    );
+    // The clean data flag nothing.
+    let c = run(&[
+        "verify",
+        "--calibrated",
+        cal.to_str().unwrap(),
+        "--data",
+        clean.to_str().unwrap(),
+        "--out",
+        t.join("c").to_str().unwrap(),
+    ]);
+    assert_eq!(c["outliers"].as_array().unwrap().len(), 0);
+    assert!(c["without_outliers"].is_null());
+}
