@@ -44,6 +44,10 @@ pub fn verify(
     if limits == Limits::Check {
         check_limits(&obs, poly, source, data.units)?;
     }
+    // Data in another unit than read (as `calibrate` refuses them): the
+    // points' spread against the calibrated robot's at the same joints.
+    crate::identify::plausibility::check_scale_in(&model, &obs, &data.units)
+        .map_err(|e| Error::within(format!("verifying {} on {source}", calibrated.source), e))?;
     let nominal = match nominal {
         Some(n) => {
             let names = |p: &crate::model::polygon::Polygon| -> Vec<String> {

@@ -366,3 +366,45 @@ fn a_gross_error_in_the_new_data_is_flagged() {
     assert_eq!(c["outliers"].as_array().unwrap().len(), 0);
     assert!(c["without_outliers"].is_null());
 }
+
+/// New data read in the wrong length unit are refused as `calibrate`
+/// refuses them (they verified at 1247 mm with "drifts" of tens of
+/// degrees): one line naming `--length-unit`, nothing written.
+#[test]
+fn a_wrong_length_unit_is_refused() {
+    let Some(dir) = common::dataset("kr150_synthetic") else {
+        return;
+    };
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let urdf = dir.join("kr150_like.urdf");
+    let data = dir.join("six_axis_200.csv");
+    let cal = t.join("cal");
+    run(&[
+        "calibrate",
+        "--robot",
+        urdf.to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    let rows = t.join("verif.csv");
+    verification_rows(&data, 0.0, &rows);
+    let out = t.join("v");
+    let (ok, _, err) = common::bench(&[
+        "verify",
+        "--calibrated",
+        cal.to_str().unwrap(),
+        "--data",
+        rows.to_str().unwrap(),
+        "--length-unit",
+        "mm",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("--length-unit"), "{err}");
+    assert!(!out.exists());
+}
