@@ -3,7 +3,9 @@
 
 pub mod cache;
 pub(crate) mod candidates;
+pub mod clearance;
 pub mod preflight;
+pub mod route;
 pub(crate) mod select;
 pub mod sets;
 pub mod spec;
