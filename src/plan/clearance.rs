@@ -3,7 +3,7 @@
 //! millimetres, and it moves between the poses, where no pose check looks.
 //!
 //! A configuration is clear when the nominal link capsules, each grown by
-//! the margin `m`, pass [`collision`] (no two non-adjacent links overlap,
+//! the margin `m`, pass `plan::candidates::collision` (no two non-adjacent links overlap,
 //! no link but the first below `floor_z`: the floor is kept at `m` too).
 //! A joint-space move `q(s) = a + s (b − a)` is clear when its samples
 //! are, taken by bisection until no capsule end moves more than `m`
