@@ -36,6 +36,7 @@ use std::path::Path;
 pub mod check;
 pub mod init;
 pub mod merge;
+pub mod plan;
 pub mod run;
 pub mod settings;
 pub mod simulate;

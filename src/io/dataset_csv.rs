@@ -14,12 +14,40 @@ pub fn to_csv(
     identification: &[Observation],
     verification: &[Observation],
 ) -> String {
+    write_csv(joints, points, identification, verification, false)
+}
+
+/// [`to_csv`] with a `dir_<joint>` column per joint: the sign of its last
+/// move before the pose (the observations' approach), which `bench
+/// calibrate` reads instead of inferring it from the row order (a plan's
+/// via rows are moved through but not in the file).
+pub fn to_csv_with_approach(
+    joints: &[&str],
+    points: usize,
+    identification: &[Observation],
+    verification: &[Observation],
+) -> String {
+    write_csv(joints, points, identification, verification, true)
+}
+
+fn write_csv(
+    joints: &[&str],
+    points: usize,
+    identification: &[Observation],
+    verification: &[Observation],
+    approach: bool,
+) -> String {
     let mut csv = String::new();
     for j in joints {
         let _ = write!(csv, "{j},");
     }
     for t in 1..=points {
         let _ = write!(csv, "x{t},y{t},z{t},");
+    }
+    if approach {
+        for j in joints {
+            let _ = write!(csv, "dir_{j},");
+        }
     }
     csv.push_str("split\n");
     let rows = identification
@@ -36,6 +64,12 @@ pub fn to_csv(
                     let _ = write!(csv, "{:.9},{:.9},{:.9},", x.x, x.y, x.z);
                 }
                 None => csv.push_str(",,,"),
+            }
+        }
+        if approach {
+            for j in 0..joints.len() {
+                let d = o.approach.get(j).copied().unwrap_or(0.0);
+                let _ = write!(csv, "{},", d as i32);
             }
         }
         csv.push_str(split);

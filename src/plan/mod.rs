@@ -4,6 +4,7 @@
 pub mod cache;
 pub(crate) mod candidates;
 pub mod clearance;
+pub mod measurement;
 pub mod preflight;
 pub mod route;
 pub(crate) mod select;

@@ -13,6 +13,7 @@ mod identification;
 mod init;
 mod kr150;
 mod layers;
+mod measurement_plan;
 mod nongeometric;
 mod plan_cache;
 mod python;

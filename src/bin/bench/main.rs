@@ -37,6 +37,7 @@ mod describe;
 mod init;
 mod merge;
 mod merge_group;
+mod plan;
 mod run;
 mod run_summary;
 mod sessions;
@@ -79,6 +80,10 @@ enum Command {
     Init(init::InitArgs),
     /// Simulate a true robot measured by theodolites: writes a `calibrate` CSV.
     Simulate(simulate::SimulateArgs),
+    /// Plan the measurement of the real robot: the scenario's poses in a
+    /// short, balanced order clear of a margin (poses.csv), and what this
+    /// exact plan predicts (plan.md).
+    Plan(plan::PlanArgs),
     /// Merge the shards of a run (`bench run --shard I/N`) into the outputs
     /// of the single-process run.
     Merge(merge::MergeArgs),
@@ -99,6 +104,7 @@ fn main() {
         Command::Describe(a) => describe::run_describe(a),
         Command::Init(a) => init::run_init(a),
         Command::Simulate(a) => simulate::run_simulate(a),
+        Command::Plan(a) => plan::run_plan(a),
         Command::Merge(a) => merge::run_merge(a),
         // Exit 1 is a regression; an error is 2, so that CI can tell them apart.
         Command::Check(a) => match check::run_check(a) {

@@ -35,6 +35,17 @@ pub(crate) struct SimulateArgs {
     /// Seed (default: the scenario's `seed`).
     #[arg(long)]
     pub(crate) seed: Option<u64>,
+    /// Measure exactly this plan (`bench plan`'s poses.csv): its rows in
+    /// order, via rows moved through, measure rows identification, verify
+    /// rows verification (--poses and --verify-poses do not apply).
+    #[arg(long)]
+    pub(crate) poses_from: Option<PathBuf>,
+    /// Length unit of --poses-from's prismatic joints: m or mm.
+    #[arg(long, default_value = "m")]
+    pub(crate) length_unit: String,
+    /// Angle unit of --poses-from's revolute joints: rad or deg.
+    #[arg(long, default_value = "rad")]
+    pub(crate) angle_unit: String,
     /// Output CSV.
     #[arg(long)]
     pub(crate) out: PathBuf,
@@ -52,14 +63,23 @@ pub(crate) fn run_simulate(a: &SimulateArgs) -> Result<()> {
         );
     }
     check_writable(&a.out, false)?;
-    let d = api::simulate(
-        &a.scenario,
-        a.poses,
-        a.verify_poses,
-        a.robot_index,
-        a.session,
-        a.seed,
-    )?;
+    let d = match &a.poses_from {
+        Some(plan) => {
+            if a.session != 1 {
+                bail!("--session with --poses-from: a plan is measured in one session");
+            }
+            let units = calbench::io::measurements::Units::parse(&a.length_unit, &a.angle_unit)?;
+            api::simulate::simulate_plan(&a.scenario, plan, units, a.robot_index, a.seed)?
+        }
+        None => api::simulate(
+            &a.scenario,
+            a.poses,
+            a.verify_poses,
+            a.robot_index,
+            a.session,
+            a.seed,
+        )?,
+    };
     for m in &d.dropped {
         say!("warning: {m}: not used as a measurement");
     }
