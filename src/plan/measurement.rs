@@ -23,8 +23,7 @@ use crate::model::params::GroupSet;
 use crate::plan::candidates::link_capsules;
 use crate::plan::clearance::Clearance;
 use crate::plan::route::{
-    Row, approach_counts, approach_signs, balanced, improve, nearest_neighbour, path_time,
-    travel_time,
+    Row, approach_counts, approach_signs, balanced, improve, nearest_neighbour, travel_time,
 };
 use crate::plan::sets::{o1, plan_from, pools};
 use crate::scenario::Scenario;
@@ -264,8 +263,6 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
     // Every move between consecutive rows at the margin: routed, or the
     // pose dropped. Then the verification poses, in their own short order
     // from the last identification pose, checked the same way.
-    let mut safe: Vec<(Row, RowKind)> = Vec::with_capacity(rows.len());
-    let mut routed = 0;
     let verif_q: Vec<Vec<f64>> = sets
         .verification
         .iter()
@@ -303,35 +300,12 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
             RowKind::Verify,
         )
     });
-    for (r, kind) in ident_rows.into_iter().chain(verif_rows) {
-        let at = safe.last().map_or(&start[..], |x| &x.0.q[..]);
-        if clear.segment(at, &r.q).is_none() {
-            safe.push((r, kind));
-            continue;
-        }
-        match clear.detour(at, &r.q, &start) {
-            Some(vias) => {
-                routed += 1;
-                safe.extend(
-                    vias.into_iter()
-                        .map(|q| (Row { q, pose: None }, RowKind::Via)),
-                );
-                safe.push((r, kind));
-            }
-            None if kind == RowKind::Via => {}
-            None => {
-                let (s, why) = clear
-                    .segment(at, &r.q)
-                    .unwrap_or((0.0, crate::plan::candidates::Collision::Floor(0)));
-                dropped.push(format!(
-                    "{} pose: the move to it collides at {:.0} % of the way ({}) and no detour clears",
-                    kind.word(),
-                    100.0 * s,
-                    describe(model, why)
-                ));
-            }
-        }
-    }
+    let (mut safe, routed, mut why_dropped) = secure(
+        &clear,
+        &start,
+        ident_rows.into_iter().chain(verif_rows).collect(),
+    );
+    dropped.append(&mut why_dropped);
     // A via whose pose was dropped is still moved through; one at the end
     // is removed.
     while safe.last().is_some_and(|r| r.1 == RowKind::Via) {
@@ -401,7 +375,6 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
         .iter()
         .map(|h| model.nominal_joint_values(h))
         .collect();
-    let bench_rows: Vec<&[f64]> = bench_order.iter().map(|q| &q[..]).collect();
     let obs: Vec<Observation> = measured_idx
         .iter()
         .map(|&c| pools.identification[c].clone())
@@ -418,8 +391,14 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
     Ok(MeasurementPlan {
         travel_s: travel_time(&start, &rq, &speeds),
         travel_ident_s: travel_time(&start, &rq[..last_ident], &speeds),
-        travel_nearest_s: path_time(&start, &poses, &nn, &speeds),
-        travel_bench_s: travel_time(&start, &bench_rows, &speeds),
+        travel_nearest_s: secured_time(&clear, &start, &poses, &nn, &speeds),
+        travel_bench_s: secured_time(
+            &clear,
+            &start,
+            &bench_order,
+            &(0..bench_order.len()).collect::<Vec<_>>(),
+            &speeds,
+        ),
         rows: plan_rows,
         verification,
         speeds,
@@ -458,6 +437,76 @@ pub fn measure_rows(cell: &mut Cell<'_>, rows: &[PlanRow]) -> (Vec<Observation>,
         }
     }
     (ident, verif)
+}
+
+/// The rows with every move between consecutive rows clear of the margin:
+/// a move that is not goes through a detour ([`Clearance::detour`]), or its
+/// pose is dropped (a via whose move fails is left out). The rows kept, the
+/// moves routed, and why poses were dropped.
+fn secure(
+    clear: &Clearance,
+    start: &[f64],
+    rows: Vec<(Row, RowKind)>,
+) -> (Vec<(Row, RowKind)>, usize, Vec<String>) {
+    let mut safe: Vec<(Row, RowKind)> = Vec::with_capacity(rows.len());
+    let (mut routed, mut dropped) = (0, Vec::new());
+    for (r, kind) in rows {
+        let at = safe.last().map_or(start, |x| &x.0.q[..]);
+        if clear.segment(at, &r.q).is_none() {
+            safe.push((r, kind));
+            continue;
+        }
+        match clear.detour(at, &r.q, start) {
+            Some(vias) => {
+                routed += 1;
+                safe.extend(
+                    vias.into_iter()
+                        .map(|q| (Row { q, pose: None }, RowKind::Via)),
+                );
+                safe.push((r, kind));
+            }
+            None if kind == RowKind::Via => {}
+            None => {
+                let (s, why) = clear
+                    .segment(at, &r.q)
+                    .unwrap_or((0.0, crate::plan::candidates::Collision::Floor(0)));
+                dropped.push(format!(
+                    "{} pose: the move to it collides at {:.0} % of the way ({}) and no detour clears",
+                    kind.word(),
+                    100.0 * s,
+                    describe(clear.model, why)
+                ));
+            }
+        }
+    }
+    (safe, routed, dropped)
+}
+
+/// The travel time of `order` of `poses` from `start` made clear of the
+/// margin as the plan is ([`secure`]): what another order would cost in the
+/// same cell.
+fn secured_time(
+    clear: &Clearance,
+    start: &[f64],
+    poses: &[Vec<f64>],
+    order: &[usize],
+    speeds: &[f64],
+) -> f64 {
+    let rows = order
+        .iter()
+        .map(|&i| {
+            (
+                Row {
+                    q: poses[i].clone(),
+                    pose: Some(i),
+                },
+                RowKind::Measure,
+            )
+        })
+        .collect();
+    let (safe, _, _) = secure(clear, start, rows);
+    let q: Vec<&[f64]> = safe.iter().map(|r| &r.0.q[..]).collect();
+    travel_time(start, &q, speeds)
 }
 
 /// A collision in the links' names.
