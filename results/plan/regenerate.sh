@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # bench plan on six_axis, SCARA and the IRB 120 as bench init wrote it
-# (results/robots/abb_irb120): plan.md and poses.csv per robot, and the
+# (results/robots/abb_irb120): plan.md, poses.csv and plan.svg per robot, and the
 # route measurement (results/plan/route.md). Run from the repository root
 # after `cargo build --release --examples`.
 set -euo pipefail

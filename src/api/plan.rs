@@ -12,7 +12,7 @@ use std::path::Path;
 pub use crate::plan::measurement::{DEFAULT_MARGIN_M, DEFAULT_ROBOTS};
 
 /// The files `bench plan` writes.
-pub const PLAN_OUTPUTS: [&str; 2] = ["poses.csv", "plan.md"];
+pub const PLAN_OUTPUTS: [&str; 3] = ["poses.csv", "plan.md", "plan.svg"];
 
 /// The plan of the scenario at `path`.
 pub fn plan(path: &Path, o: &PlanOptions) -> Result<(Scenario, MeasurementPlan)> {
@@ -27,11 +27,15 @@ pub fn plan_outputs(
     plan: &MeasurementPlan,
     units: Units,
     command: &str,
-) -> Vec<(String, String)> {
-    vec![
+) -> Result<Vec<(String, String)>> {
+    Ok(vec![
         ("poses.csv".into(), poses_csv(sc, plan, units)),
         ("plan.md".into(), plan_md(sc, plan, units, command)),
-    ]
+        (
+            "plan.svg".into(),
+            crate::report::plan_figure::plan_svg(&sc.name, plan)?,
+        ),
+    ])
 }
 
 /// Writes the plan's files into `dir`, all or nothing.
@@ -42,5 +46,5 @@ pub fn write_plan(
     command: &str,
     dir: &Path,
 ) -> Result<()> {
-    commit(dir, &plan_outputs(sc, plan, units, command), &PLAN_OUTPUTS)
+    commit(dir, &plan_outputs(sc, plan, units, command)?, &PLAN_OUTPUTS)
 }

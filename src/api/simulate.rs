@@ -191,6 +191,7 @@ pub fn simulate_plan(
             kind,
             dir: Vec::new(),
             seen: Vec::new(),
+            point: nalgebra::Point3::origin(),
         });
     }
     let wanted = rows.iter().filter(|r| r.kind == RowKind::Measure).count();

@@ -110,6 +110,9 @@ pub struct PlanRow {
     /// Per measured point, the stations (1-based) that see it at the
     /// nominal model (the tracker or mocap: station 1); empty for a via.
     pub seen: Vec<Vec<usize>>,
+    /// The first measured point at the nominal model, in the measuring
+    /// frame (m), for the figure.
+    pub point: nalgebra::Point3<f64>,
 }
 
 /// What the plan predicts for one code.
@@ -175,6 +178,11 @@ pub struct MeasurementPlan {
     pub codes: Vec<CodePrediction>,
     /// Simulated robots asked for.
     pub robots: usize,
+    /// The instrument's stations (the tracker) in the measuring frame (m);
+    /// empty for motion capture.
+    pub instrument: Vec<nalgebra::Point3<f64>>,
+    /// The robot's base in the measuring frame (m).
+    pub base: nalgebra::Point3<f64>,
 }
 
 /// The plan of scenario `sc` (module docs).
@@ -354,12 +362,16 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
                 }
                 RowKind::Via => Vec::new(),
             };
+            let point = campaign
+                .base
+                .transform_point(&model.chain.point(&p, &r.q, 0));
             PlanRow {
                 q: r.q.clone(),
                 h,
                 kind,
                 dir,
                 seen,
+                point,
             }
         })
         .collect();
@@ -413,6 +425,17 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
         o1: (o1_plan, o1_random),
         codes,
         robots: o.robots,
+        instrument: match &campaign.tracker {
+            Some(t) => vec![t.position],
+            None if campaign.mocap.is_some() => Vec::new(),
+            None => campaign
+                .system
+                .stations
+                .iter()
+                .map(|s| s.position)
+                .collect(),
+        },
+        base: campaign.base.transform_point(&nalgebra::Point3::origin()),
     })
 }
 

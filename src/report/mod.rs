@@ -13,6 +13,7 @@ pub mod failed_calibration;
 pub mod grid_table;
 pub mod histogram;
 pub mod init_files;
+pub mod plan_figure;
 pub mod plan_files;
 pub mod plots;
 pub mod run_files;

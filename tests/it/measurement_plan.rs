@@ -50,7 +50,7 @@ fn plan_and_close_the_loop(scenario: &Path, robot: &Path, tmp: &Path) {
     ]);
     assert!(ok, "{err}");
     eprint!("{stdout}");
-    for f in ["poses.csv", "plan.md"] {
+    for f in ["poses.csv", "plan.md", "plan.svg"] {
         assert!(out.join(f).is_file(), "{f}");
     }
     let sc = calbench::scenario::load(scenario).unwrap();

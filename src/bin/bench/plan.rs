@@ -13,7 +13,7 @@ use std::path::PathBuf;
 pub(crate) struct PlanArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Output directory (poses.csv, plan.md).
+    /// Output directory (poses.csv, plan.md, plan.svg).
     #[arg(long)]
     out: PathBuf,
     /// Identification poses (default: the scenario's `poses.identification`).
