@@ -391,6 +391,66 @@ fn init_scenario(
     ))
 }
 
+/// One code's prediction: (code, mean, 95 % interval, another sample's
+/// interval, robots), mm.
+type CodeRow = (String, f64, [f64; 2], [f64; 2], usize);
+
+/// `bench plan`: the measurement plan of a scenario — its files (name →
+/// text, written into `out` when given, all or nothing), the prediction
+/// per code, and the travel time of the identification poses against
+/// nearest neighbour (s).
+#[pyfunction]
+#[pyo3(signature = (scenario, out, poses, margin_m, robots, dwell_s, length_unit, angle_unit))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn plan(
+    py: Python<'_>,
+    scenario: PathBuf,
+    out: Option<PathBuf>,
+    poses: Option<usize>,
+    margin_m: f64,
+    robots: usize,
+    dwell_s: Option<f64>,
+    length_unit: &str,
+    angle_unit: &str,
+) -> PyResult<(Vec<(String, String)>, Vec<CodeRow>, f64, f64)> {
+    let units =
+        calbench::io::measurements::Units::parse(length_unit, angle_unit).map_err(py_err)?;
+    let o = calbench::plan::measurement::PlanOptions {
+        poses,
+        margin_m,
+        robots,
+        dwell_s,
+    };
+    let (files, p) = py
+        .detach(|| -> calbench::Result<_> {
+            if let Some(dir) = &out {
+                calbench::io::output_set::check_writable(dir, true)?;
+            }
+            let (sc, p) = api::plan::plan(&scenario, &o)?;
+            let command = api::plan::plan_command(&scenario, &o);
+            let files = api::plan::plan_outputs(&sc, &p, units, &command)?;
+            if let Some(dir) = &out {
+                api::plan::write_plan(&sc, &p, units, &command, dir)?;
+            }
+            Ok((files, p))
+        })
+        .map_err(py_err)?;
+    let codes = p
+        .codes
+        .iter()
+        .map(|c| {
+            (
+                c.code.code(),
+                c.mean_mm,
+                c.ci95_mm,
+                c.next_sample95_mm,
+                c.robots,
+            )
+        })
+        .collect();
+    Ok((files, codes, p.travel_ident_s, p.travel_nearest_s))
+}
+
 /// What the work thread of a watched call tells the Python thread.
 enum Event {
     /// A finished unit of work: (job, stage, done, total).
@@ -707,6 +767,7 @@ fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load_measurements, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(init_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(merge, m)?)?;
     m.add_function(wrap_pyfunction!(study, m)?)?;

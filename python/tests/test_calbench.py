@@ -280,6 +280,34 @@ def test_init_scenario_is_bench_init(tmp_path):
         calbench.init_scenario(urdf, tmp_path / "bad", tip="tool0", tool=[0.1, 0.2])
 
 
+def test_plan_is_bench_plan(tmp_path):
+    """calbench.plan writes and returns the files bench plan writes, byte
+    for byte; bad keywords raise naming them, before any work."""
+    scen = ROOT / "scenarios" / "scara.toml"
+    got = calbench.plan(scen, tmp_path / "py")
+    assert sorted(got.files) == ["plan.md", "plan.svg", "poses.csv"]
+    r = subprocess.run([str(BENCH), "plan", str(scen), "--out", str(tmp_path / "cli")],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    for name, text in got.files.items():
+        assert (tmp_path / "cli" / name).read_text() == text, name
+        assert (tmp_path / "py" / name).read_text() == text, name
+    codes = [c[0] for c in got.predictions]
+    assert "00001" in codes and all(c[4] == 8 for c in got.predictions)
+    for code, mean, ci, nx, _ in got.predictions:
+        assert ci[0] <= mean <= ci[1] and nx[0] <= ci[0] and ci[1] <= nx[1], code
+    assert got.travel_s <= got.travel_nearest_s
+    with pytest.raises(TypeError, match="robots"):
+        calbench.plan(scen, robots="8")
+    with pytest.raises(ValueError, match="robots"):
+        calbench.plan(scen, robots=3)
+    with pytest.raises(ValueError, match="margin_m"):
+        calbench.plan(scen, margin_m=-1.0)
+    with pytest.raises(calbench.InputError, match="--angle-unit"):
+        calbench.plan(scen, angle_unit="grad")
+    assert calbench.plan(scen, poses=60).files["poses.csv"].count(",measure,") == 60
+
+
 def test_simulate_is_bench_simulate_and_calibrates_as_the_cli(tmp_path):
     scen = ROOT / "scenarios" / "six_axis.toml"
     sim = calbench.simulate(scen, poses=60, verif=20, robot=1)

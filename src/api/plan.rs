@@ -21,6 +21,20 @@ pub fn plan(path: &Path, o: &PlanOptions) -> Result<(Scenario, MeasurementPlan)>
     Ok((sc, p))
 }
 
+/// The command line `plan.md` names: the same from the command and from
+/// Python for the same scenario path and options.
+pub fn plan_command(scenario: &Path, o: &PlanOptions) -> String {
+    format!(
+        "bench plan {}{} --margin-m {} --robots {}{}",
+        scenario.display(),
+        o.poses.map_or(String::new(), |n| format!(" --poses {n}")),
+        o.margin_m,
+        o.robots,
+        o.dwell_s
+            .map_or(String::new(), |d| format!(" --dwell-s {d}"))
+    )
+}
+
 /// The plan's files (file name → text).
 pub fn plan_outputs(
     sc: &Scenario,

@@ -42,6 +42,8 @@ __all__ = [
     "Simulation",
     "init_scenario",
     "Initialised",
+    "plan",
+    "Plan",
     "run",
     "BenchResult",
     "merge",
@@ -504,6 +506,63 @@ def init_scenario(
         None if truth_from is None else os.fspath(truth_from),
     )
     return Initialised(list(files), list(notes), list(warnings))
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What :func:`plan` made: the files (name → text, as ``bench plan``
+    writes them), per code ``(code, mean_mm, (lo, hi) 95 % interval, (lo,
+    hi) another sample's 95 % interval, robots)``, and the travel time of
+    the identification poses against nearest neighbour (s)."""
+
+    files: dict[str, str]
+    predictions: list[tuple[str, float, tuple[float, float], tuple[float, float], int]]
+    travel_s: float
+    travel_nearest_s: float
+
+
+def plan(
+    scenario: PathLike,
+    out: Optional[PathLike] = None,
+    *,
+    poses: Optional[int] = None,
+    margin_m: float = 0.05,
+    robots: int = 8,
+    dwell_s: Optional[float] = None,
+    length_unit: str = "m",
+    angle_unit: str = "rad",
+) -> Plan:
+    """``bench plan``: the measurement plan of ``scenario`` for the real
+    cell — its poses in a short order with balanced approach directions,
+    every move clear of ``margin_m`` (m), and what this exact plan predicts
+    per code over ``robots`` (≥ 8) simulated robots; written into ``out``
+    (``poses.csv``, ``plan.md``, ``plan.svg``, all or nothing) when given
+    (README, "From the bench to the real cell")."""
+    n = _count("poses", poses, least=1, optional=True)
+    m = _num("margin_m", margin_m)
+    if m is not None and m < 0:
+        raise ValueError(f"margin_m: a margin is a length ≥ 0 (m), got {margin_m!r}")
+    r = _count("robots", robots, least=8)
+    d = _num("dwell_s", dwell_s, optional=True)
+    if d is not None and d < 0:
+        raise ValueError(f"dwell_s: seconds ≥ 0, got {dwell_s!r}")
+    files, codes, travel, nearest = _call(
+        _calbench.plan,
+        os.fspath(scenario),
+        None if out is None else os.fspath(out),
+        n,
+        m,
+        r,
+        d,
+        _str("length_unit", length_unit),
+        _str("angle_unit", angle_unit),
+    )
+    return Plan(
+        {name: text for name, text in files},
+        [(c, mean, tuple(ci), tuple(nx), k) for c, mean, ci, nx, k in codes],
+        travel,
+        nearest,
+    )
 
 
 class _Progress:

@@ -3,7 +3,7 @@
 //! plan predicts (`calbench::plan::measurement`).
 
 use anyhow::Result;
-use calbench::api::plan::{DEFAULT_MARGIN_M, DEFAULT_ROBOTS, plan, write_plan};
+use calbench::api::plan::{DEFAULT_MARGIN_M, DEFAULT_ROBOTS, plan, plan_command, write_plan};
 use calbench::io::measurements::Units;
 use calbench::io::output_set::check_writable;
 use calbench::plan::measurement::{PlanOptions, RowKind};
@@ -53,13 +53,7 @@ pub(crate) fn run_plan(a: &PlanArgs) -> Result<()> {
         dwell_s: a.dwell_s,
     };
     let (sc, p) = plan(&a.scenario, &o)?;
-    let command = format!(
-        "bench plan {}{} --margin-m {} --robots {}",
-        a.scenario.display(),
-        a.poses.map_or(String::new(), |n| format!(" --poses {n}")),
-        a.margin_m,
-        a.robots
-    );
+    let command = plan_command(&a.scenario, &o);
     write_plan(&sc, &p, units, &command, &a.out)?;
     let measured = p.rows.iter().filter(|r| r.kind == RowKind::Measure).count();
     println!(
