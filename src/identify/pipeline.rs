@@ -450,9 +450,26 @@ fn fit_auto(
         })
         .chain(refused)
         .collect();
+    // The same reason for several codes is said once, naming them.
+    let mut reasons: Vec<(Vec<String>, String)> = Vec::new();
+    for f in failed {
+        let (code, why) = f
+            .split_once(": ")
+            .map_or((String::new(), f.clone()), |(c, w)| {
+                (c.to_string(), w.to_string())
+            });
+        match reasons.iter_mut().find(|r| r.1 == why) {
+            Some(r) => r.0.push(code),
+            None => reasons.push((vec![code], why)),
+        }
+    }
     let message = format!(
         "--groups auto: no candidate code gave an accepted fit ({})",
-        failed.join("; ")
+        reasons
+            .iter()
+            .map(|(codes, why)| format!("{}: {why}", codes.join(", ")))
+            .collect::<Vec<_>>()
+            .join("; ")
     );
     Err(if any_refused {
         Error::Refused(message)
@@ -517,6 +534,15 @@ fn fit_checked(
     } else {
         (fit_free(model, ident, &free, &opts.gn, &sig)?, None)
     };
+    // Nothing of the code identifiable (a rank tolerance above every
+    // pivot): the "calibrated" robot would be the nominal one.
+    let own = |i: &&usize| !model.params.params[**i].registration;
+    if free.iter().any(|i| own(&i)) && !f.supported.gn.identified.iter().any(|i| own(&i)) {
+        return Err(Error::Identification(format!(
+            "nothing to identify: no parameter of the code is identifiable on these data at --rank-tolerance {:e} (µm per scale unit, above every pivot): the calibrated robot would be the nominal one",
+            opts.gn.rank_tolerance
+        )));
+    }
     let registration_ms = f.registration_ms;
     let rank_analysis_ms = f.supported.rank_analysis_ms;
     let iterations_ms = f.identification_ms - rank_analysis_ms;

@@ -937,3 +937,30 @@ fn a_wrong_axis_is_refused_once_before_the_candidate_fits() {
     );
     assert!(e.contains("the joint order and directions"), "{e}");
 }
+
+/// A rank tolerance above every pivot leaves nothing to identify: refused
+/// (a calibrated robot that is the nominal one is not a calibration), in
+/// one line naming the option, the candidates that met it said once.
+#[test]
+fn nothing_identifiable_is_not_a_calibration() {
+    let tmp = tempfile::tempdir().unwrap();
+    let root = common::root();
+    let robot = root.join("scenarios/robots/six_axis_kinematic.toml");
+    let data = root.join("scenarios/data/six_axis_demo.csv");
+    for extra in [
+        &["--rank-tolerance", "1e300"][..],
+        &["--rank-tolerance", "1e300", "--groups", "00001"][..],
+    ] {
+        let e = fails(
+            tmp.path(),
+            robot.to_str().unwrap(),
+            data.to_str().unwrap(),
+            extra,
+        );
+        assert!(
+            e.contains("nothing to identify") && e.contains("--rank-tolerance 1e300"),
+            "{e}"
+        );
+        assert_eq!(e.matches("nothing to identify").count(), 1, "{e}");
+    }
+}
