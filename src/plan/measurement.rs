@@ -187,24 +187,7 @@ pub struct MeasurementPlan {
 
 /// The plan of scenario `sc` (module docs).
 pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPlan> {
-    if sc.poses.fixed.is_some() {
-        return Err(Error::Option(format!(
-            "{}: the scenario gives its poses (poses.file); bench plan plans them: remove poses.file",
-            sc.file.display()
-        )));
-    }
-    if o.robots < DEFAULT_ROBOTS {
-        return Err(Error::Option(format!(
-            "--robots {}: the prediction needs at least {DEFAULT_ROBOTS} simulated robots",
-            o.robots
-        )));
-    }
-    if !(o.margin_m.is_finite() && o.margin_m >= 0.0) {
-        return Err(Error::Option(format!(
-            "--margin-m {}: a margin is a length ≥ 0 (m)",
-            o.margin_m
-        )));
-    }
+    check_options(sc, o)?;
     let mut sc2 = sc.clone();
     if let Some(n) = o.poses {
         if n == 0 {
@@ -213,42 +196,13 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
         sc2.poses.identification = n;
     }
     let model = &sc.model;
-    let p = model.params.nominal();
     let clear = Clearance {
         model,
         link_radius: sc.cell.measurement.link_radius,
         margin: o.margin_m,
         floor_z: sc.poses.floor_z,
     };
-    // The selection runs on the candidates that clear the margin: a pose
-    // too close is replaced by the next best, not dropped.
-    let mut pools = pools(&sc2)?;
-    let drawn = pools.identification.len();
-    pools
-        .identification
-        .retain(|o| clear.pose(&model.nominal_joint_values(&o.q)).is_none());
-    if pools.identification.len() < sc2.poses.identification {
-        return Err(Error::Option(format!(
-            "{}: {} identification poses wanted, but only {} of the {drawn} candidates clear the margin of {} m: a smaller --margin-m, or more poses.candidates",
-            sc.file.display(),
-            sc2.poses.identification,
-            pools.identification.len(),
-            o.margin_m
-        )));
-    }
-    let replaced = drawn - pools.identification.len();
-    pools
-        .verification
-        .retain(|o| clear.pose(&model.nominal_joint_values(&o.q)).is_none());
-    if pools.verification.len() < sc2.poses.verification {
-        return Err(Error::Option(format!(
-            "{}: {} verification poses wanted, but only {} candidates clear the margin of {} m: a smaller --margin-m, or more poses.candidates",
-            sc.file.display(),
-            sc2.poses.verification,
-            pools.verification.len(),
-            o.margin_m
-        )));
-    }
+    let (pools, replaced, drawn) = clear_pools(sc, &sc2, &clear, o.margin_m)?;
     let (sets, chosen) = plan_from(&sc2, &pools)?;
     let mut dropped = Vec::new();
     let kept: Vec<usize> = chosen.clone(); // pool indices
@@ -261,58 +215,13 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
     let (speeds, speeds_source) = joint_speeds(sc);
     let nn = nearest_neighbour(&start, &poses, &speeds);
     let order = improve(&start, &poses, nn.clone(), &speeds, 50);
-    let kinds: Vec<_> = model.polygon.joints.iter().map(|j| j.kind).collect();
-    let limits: Vec<_> = model.polygon.joints.iter().map(|j| j.limits).collect();
-    let accept = |a: &[f64], v: &[f64], b: &[f64]| {
-        clear.segment(a, v).is_none() && clear.segment(v, b).is_none()
-    };
-    let rows = balanced(&start, &poses, &order, &kinds, &limits, &speeds, &accept);
-    let balance_vias = rows.iter().filter(|r| r.pose.is_none()).count();
-    // Every move between consecutive rows at the margin: routed, or the
-    // pose dropped. Then the verification poses, in their own short order
-    // from the last identification pose, checked the same way.
     let verif_q: Vec<Vec<f64>> = sets
         .verification
         .iter()
         .map(|h| model.nominal_joint_values(h))
         .collect();
-    let ident_rows: Vec<(Row, RowKind)> = rows
-        .into_iter()
-        .map(|r| {
-            let k = if r.pose.is_some() {
-                RowKind::Measure
-            } else {
-                RowKind::Via
-            };
-            (r, k)
-        })
-        .collect();
-    let last = ident_rows
-        .iter()
-        .rev()
-        .find(|r| r.0.pose.is_some())
-        .map_or(start.clone(), |r| r.0.q.clone());
-    let vorder = improve(
-        &last,
-        &verif_q,
-        nearest_neighbour(&last, &verif_q, &speeds),
-        &speeds,
-        50,
-    );
-    let verif_rows = vorder.iter().map(|&i| {
-        (
-            Row {
-                q: verif_q[i].clone(),
-                pose: Some(i),
-            },
-            RowKind::Verify,
-        )
-    });
-    let (mut safe, routed, mut why_dropped) = secure(
-        &clear,
-        &start,
-        ident_rows.into_iter().chain(verif_rows).collect(),
-    );
+    let (mut safe, routed, mut why_dropped, balance_vias) =
+        route(&clear, &start, &poses, &order, &verif_q, &speeds);
     dropped.append(&mut why_dropped);
     // A via whose pose was dropped is still moved through; one at the end
     // is removed.
@@ -341,39 +250,7 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
         .iter()
         .zip(dirs)
         .zip(&kinds_of)
-        .map(|((r, dir), &kind)| {
-            let h = model
-                .nominal_motor_values(&r.q)
-                .unwrap_or_else(|| r.q.clone());
-            let seen = match kind {
-                RowKind::Measure | RowKind::Verify => {
-                    let caps = link_capsules(model, &p, &h, sc.cell.measurement.link_radius);
-                    let hide = &caps[..caps.len().saturating_sub(1)];
-                    (0..model.chain.tools.len())
-                        .map(|k| {
-                            let x = model.chain.point(&p, &r.q, k);
-                            campaign
-                                .seen_by(&x, hide)
-                                .into_iter()
-                                .map(|s| s + 1)
-                                .collect()
-                        })
-                        .collect()
-                }
-                RowKind::Via => Vec::new(),
-            };
-            let point = campaign
-                .base
-                .transform_point(&model.chain.point(&p, &r.q, 0));
-            PlanRow {
-                q: r.q.clone(),
-                h,
-                kind,
-                dir,
-                seen,
-                point,
-            }
-        })
+        .map(|((r, dir), &kind)| plan_row(sc, &campaign, &r.q, dir, kind))
         .collect();
     let measured_idx: Vec<usize> = safe
         .iter()
@@ -425,18 +302,195 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
         o1: (o1_plan, o1_random),
         codes,
         robots: o.robots,
-        instrument: match &campaign.tracker {
-            Some(t) => vec![t.position],
-            None if campaign.mocap.is_some() => Vec::new(),
-            None => campaign
-                .system
-                .stations
-                .iter()
-                .map(|s| s.position)
-                .collect(),
-        },
+        instrument: instrument_positions(&campaign),
         base: campaign.base.transform_point(&nalgebra::Point3::origin()),
     })
+}
+
+/// The options a plan refuses before any work.
+fn check_options(sc: &Scenario, o: &PlanOptions) -> Result<()> {
+    if sc.poses.fixed.is_some() {
+        return Err(Error::Option(format!(
+            "{}: the scenario gives its poses (poses.file); bench plan plans them: remove poses.file",
+            sc.file.display()
+        )));
+    }
+    if o.robots < DEFAULT_ROBOTS {
+        return Err(Error::Option(format!(
+            "--robots {}: the prediction needs at least {DEFAULT_ROBOTS} simulated robots",
+            o.robots
+        )));
+    }
+    if !(o.margin_m.is_finite() && o.margin_m >= 0.0) {
+        return Err(Error::Option(format!(
+            "--margin-m {}: a margin is a length ≥ 0 (m)",
+            o.margin_m
+        )));
+    }
+    Ok(())
+}
+
+/// The scenario's candidate pools with the candidates that do not clear
+/// the margin left out (the selection then replaces a pose too close by the
+/// next best), how many were left out and how many were drawn.
+fn clear_pools(
+    sc: &Scenario,
+    sc2: &Scenario,
+    clear: &Clearance,
+    margin_m: f64,
+) -> Result<(crate::plan::sets::Pools, usize, usize)> {
+    let model = &sc.model;
+    // The selection runs on the candidates that clear the margin: a pose
+    // too close is replaced by the next best, not dropped.
+    let mut pools = pools(sc2)?;
+    let drawn = pools.identification.len();
+    pools
+        .identification
+        .retain(|o| clear.pose(&model.nominal_joint_values(&o.q)).is_none());
+    if pools.identification.len() < sc2.poses.identification {
+        return Err(Error::Option(format!(
+            "{}: {} identification poses wanted, but only {} of the {drawn} candidates clear the margin of {} m: a smaller --margin-m, or more poses.candidates",
+            sc.file.display(),
+            sc2.poses.identification,
+            pools.identification.len(),
+            margin_m
+        )));
+    }
+    let replaced = drawn - pools.identification.len();
+    pools
+        .verification
+        .retain(|o| clear.pose(&model.nominal_joint_values(&o.q)).is_none());
+    if pools.verification.len() < sc2.poses.verification {
+        return Err(Error::Option(format!(
+            "{}: {} verification poses wanted, but only {} candidates clear the margin of {} m: a smaller --margin-m, or more poses.candidates",
+            sc.file.display(),
+            sc2.poses.verification,
+            pools.verification.len(),
+            margin_m
+        )));
+    }
+    Ok((pools, replaced, drawn))
+}
+
+/// The rows of a plan: the identification poses in `order` with the vias
+/// that balance the approach directions, then the verification poses in
+/// their own short order from the last of them, every move made clear of
+/// the margin ([`secure`]). The rows, the moves routed, why poses were
+/// dropped, and the balancing vias.
+fn route(
+    clear: &Clearance,
+    start: &[f64],
+    poses: &[Vec<f64>],
+    order: &[usize],
+    verif_q: &[Vec<f64>],
+    speeds: &[f64],
+) -> (Vec<(Row, RowKind)>, usize, Vec<String>, usize) {
+    let model = clear.model;
+    let kinds: Vec<_> = model.polygon.joints.iter().map(|j| j.kind).collect();
+    let limits: Vec<_> = model.polygon.joints.iter().map(|j| j.limits).collect();
+    let accept = |a: &[f64], v: &[f64], b: &[f64]| {
+        clear.segment(a, v).is_none() && clear.segment(v, b).is_none()
+    };
+    let rows = balanced(start, poses, order, &kinds, &limits, speeds, &accept);
+    let balance_vias = rows.iter().filter(|r| r.pose.is_none()).count();
+    // Every move between consecutive rows at the margin: routed, or the
+    // pose dropped. Then the verification poses, in their own short order
+    // from the last identification pose, checked the same way.
+    let ident_rows: Vec<(Row, RowKind)> = rows
+        .into_iter()
+        .map(|r| {
+            let k = if r.pose.is_some() {
+                RowKind::Measure
+            } else {
+                RowKind::Via
+            };
+            (r, k)
+        })
+        .collect();
+    let last = ident_rows
+        .iter()
+        .rev()
+        .find(|r| r.0.pose.is_some())
+        .map_or(start.to_vec(), |r| r.0.q.clone());
+    let vorder = improve(
+        &last,
+        verif_q,
+        nearest_neighbour(&last, verif_q, speeds),
+        speeds,
+        50,
+    );
+    let verif_rows = vorder.iter().map(|&i| {
+        (
+            Row {
+                q: verif_q[i].clone(),
+                pose: Some(i),
+            },
+            RowKind::Verify,
+        )
+    });
+    let (safe, routed, dropped) = secure(
+        clear,
+        start,
+        ident_rows.into_iter().chain(verif_rows).collect(),
+    );
+    (safe, routed, dropped, balance_vias)
+}
+
+/// One row of `poses.csv`: joint values `q`, the approach `dir`, the
+/// points each station sees at the nominal model, the first point in the
+/// measuring frame.
+fn plan_row(
+    sc: &Scenario,
+    campaign: &crate::measure::setup::MeasuringSetup,
+    q: &[f64],
+    dir: Vec<f64>,
+    kind: RowKind,
+) -> PlanRow {
+    let model = &sc.model;
+    let p = model.params.nominal();
+    let h = model.nominal_motor_values(q).unwrap_or_else(|| q.to_vec());
+    let seen = match kind {
+        RowKind::Measure | RowKind::Verify => {
+            let caps = link_capsules(model, &p, &h, sc.cell.measurement.link_radius);
+            let hide = &caps[..caps.len().saturating_sub(1)];
+            (0..model.chain.tools.len())
+                .map(|k| {
+                    let x = model.chain.point(&p, q, k);
+                    campaign
+                        .seen_by(&x, hide)
+                        .into_iter()
+                        .map(|s| s + 1)
+                        .collect()
+                })
+                .collect()
+        }
+        RowKind::Via => Vec::new(),
+    };
+    let point = campaign.base.transform_point(&model.chain.point(&p, q, 0));
+    PlanRow {
+        q: q.to_vec(),
+        h,
+        kind,
+        dir,
+        seen,
+        point,
+    }
+}
+
+/// The instrument's stations (the tracker) in the measuring frame.
+fn instrument_positions(
+    campaign: &crate::measure::setup::MeasuringSetup,
+) -> Vec<nalgebra::Point3<f64>> {
+    match &campaign.tracker {
+        Some(t) => vec![t.position],
+        None if campaign.mocap.is_some() => Vec::new(),
+        None => campaign
+            .system
+            .stations
+            .iter()
+            .map(|s| s.position)
+            .collect(),
+    }
 }
 
 /// Moves `cell` through the plan's rows (vias moved through) and measures
