@@ -285,6 +285,23 @@ fn verify_refuses_its_own_directory_and_an_edited_description() {
     assert!(!out.exists());
 }
 
+/// The kr150 data set calibrated by default into `t/cal`: the data file
+/// and the calibration's directory.
+fn calibrated_kr150(dir: &Path, t: &Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let data = dir.join("six_axis_200.csv");
+    let cal = t.join("cal");
+    run(&[
+        "calibrate",
+        "--robot",
+        dir.join("kr150_like.urdf").to_str().unwrap(),
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    (data, cal)
+}
+
 /// A gross error in the new data (one point 12 mm off): flagged by its
 /// studentized residual as `calibrate` flags them, named by file line and
 /// point, the figure given without it beside the figure with it; no joint
@@ -296,18 +313,7 @@ fn a_gross_error_in_the_new_data_is_flagged() {
     };
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let urdf = dir.join("kr150_like.urdf");
-    let data = dir.join("six_axis_200.csv");
-    let cal = t.join("cal");
-    run(&[
-        "calibrate",
-        "--robot",
-        urdf.to_str().unwrap(),
-        "--data",
-        data.to_str().unwrap(),
-        "--out",
-        cal.to_str().unwrap(),
-    ]);
+    let (data, cal) = calibrated_kr150(&dir, t);
     let clean = t.join("verif.csv");
     verification_rows(&data, 0.0, &clean);
     // Row 10 of the file (line 11): x + 12 mm.
@@ -377,18 +383,7 @@ fn a_wrong_length_unit_is_refused() {
     };
     let tmp = tempfile::tempdir().unwrap();
     let t = tmp.path();
-    let urdf = dir.join("kr150_like.urdf");
-    let data = dir.join("six_axis_200.csv");
-    let cal = t.join("cal");
-    run(&[
-        "calibrate",
-        "--robot",
-        urdf.to_str().unwrap(),
-        "--data",
-        data.to_str().unwrap(),
-        "--out",
-        cal.to_str().unwrap(),
-    ]);
+    let (data, cal) = calibrated_kr150(&dir, t);
     let rows = t.join("verif.csv");
     verification_rows(&data, 0.0, &rows);
     let out = t.join("v");
