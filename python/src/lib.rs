@@ -727,7 +727,7 @@ fn study_default_robots() -> usize {
 /// `bench check`: (outcome JSON, Markdown table) of the run at `run`
 /// against `baseline`.
 #[pyfunction]
-#[pyo3(signature = (run, baseline, tol_mm, tol_rel, alpha, allow_other_scenario))]
+#[pyo3(signature = (run, baseline, tol_mm, tol_rel, alpha, allow_other_scenario, exact))]
 fn check(
     run: PathBuf,
     baseline: PathBuf,
@@ -735,12 +735,14 @@ fn check(
     tol_rel: f64,
     alpha: f64,
     allow_other_scenario: bool,
+    exact: bool,
 ) -> PyResult<(String, String)> {
     let settings = api::CheckSettings {
         tol_mm,
         tol_rel,
         alpha,
         allow_other_scenario,
+        exact,
     };
     let c = api::check(&run, &baseline, &settings).map_err(py_err)?;
     let json = calbench::helpers::json(&c.outcome).map_err(py_err)?;

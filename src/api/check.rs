@@ -1,8 +1,11 @@
-//! `bench check` as a library call: a run's `summary.json` against a
-//! baseline's, every cell tested (the same sample to 1e-9; another sample
-//! by Holm-adjusted Welch tests with practical tolerances), as data.
+//! `bench check` as a library call: a run against a baseline, every cell
+//! tested, as data — robot by robot where the baseline is a run directory
+//! whose robots pair with the run's (paired t tests), else the summaries
+//! (the same sample to 1e-9; another sample by Welch tests); Holm-adjusted,
+//! with practical tolerances.
 
 use crate::bench::check::{DEFAULT_ALPHA, DEFAULT_TOL_MM, DEFAULT_TOL_REL, Outcome, Tolerance};
+use crate::bench::paired::RobotRow;
 use crate::error::{Error, Result};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -19,6 +22,9 @@ pub struct CheckSettings {
     pub alpha: f64,
     /// Compare with a baseline of another scenario instead of refusing.
     pub allow_other_scenario: bool,
+    /// Compare the same sample cell by cell within 1e-9 relative (a
+    /// reproducibility check), not robot by robot.
+    pub exact: bool,
 }
 
 impl Default for CheckSettings {
@@ -28,6 +34,7 @@ impl Default for CheckSettings {
             tol_rel: DEFAULT_TOL_REL,
             alpha: DEFAULT_ALPHA,
             allow_other_scenario: false,
+            exact: false,
         }
     }
 }
@@ -85,7 +92,11 @@ pub struct Checked {
 
 /// Checks the run at `run` (its directory or `summary.json`) against the
 /// baseline `baseline`; refuses a baseline of another scenario (another
-/// name or design) unless `s.allow_other_scenario`. Nothing is written.
+/// name or design) unless `s.allow_other_scenario`. A baseline directory
+/// whose `robots.csv` has the robots' hashes is compared robot by robot with
+/// the `robots.csv` beside the run's summary (unless `s.exact`); robots that
+/// do not pair are named, and with fewer than two pairs the summaries are
+/// compared as two samples. Nothing is written.
 pub fn check(run: &Path, baseline: &Path, s: &CheckSettings) -> Result<Checked> {
     let tol = s.checked()?;
     let (rfile, r) = read_summary(run)?;
@@ -99,10 +110,85 @@ pub fn check(run: &Path, baseline: &Path, s: &CheckSettings) -> Result<Checked> 
             pair()
         )));
     }
-    let outcome = crate::bench::check::check(&r, &b, tol).map_err(|e| Error::within(pair(), e))?;
+    let outcome = if s.exact {
+        let o = crate::bench::check::check(&r, &b, tol).map_err(|e| Error::within(pair(), e))?;
+        if !o.same_sample {
+            return Err(Error::Option(format!(
+                "{}: --exact compares the same sample, but {}",
+                pair(),
+                o.differences.join("; ")
+            )));
+        }
+        o
+    } else {
+        compare_robots(&r, &b, &rfile, baseline, tol).map_err(|e| Error::within(pair(), e))?
+    };
     Ok(Checked {
         outcome,
         run_file: rfile,
         baseline_file: bfile,
     })
+}
+
+/// The robots' rows of the run directory holding `summary` and of the
+/// baseline directory `baseline`, when both have hashes; else why not.
+fn robot_rows(
+    summary: &Path,
+    baseline: &Path,
+) -> Result<std::result::Result<(Vec<RobotRow>, Vec<RobotRow>), String>> {
+    use crate::bench::paired::read_robots;
+    if !baseline.is_dir() {
+        return Ok(Err(String::new()));
+    }
+    let bfile = baseline.join("robots.csv");
+    let rfile = summary.with_file_name("robots.csv");
+    for f in [&bfile, &rfile] {
+        if !f.exists() {
+            return Ok(Err(format!(
+                "no {} to pair the robots with: the summaries compared",
+                f.display()
+            )));
+        }
+    }
+    let (Some(b), Some(r)) = (read_robots(&bfile)?, read_robots(&rfile)?) else {
+        return Ok(Err(
+            "a robots.csv without the robots' truth and plan hashes (written before pairing): the summaries compared"
+                .into(),
+        ));
+    };
+    Ok(Ok((r, b)))
+}
+
+/// The check of [`check`] without `--exact`: paired where the robots pair.
+fn compare_robots(
+    r: &Value,
+    b: &Value,
+    rfile: &Path,
+    baseline: &Path,
+    tol: Tolerance,
+) -> Result<Outcome> {
+    use crate::bench::check::{check as by_summaries, check_paired, check_two_sample};
+    let (run_rows, base_rows) = match robot_rows(rfile, baseline)? {
+        Ok(rows) => rows,
+        Err(why) => {
+            let mut o = by_summaries(r, b, tol)?;
+            if !why.is_empty() {
+                o.notes.push(why);
+            }
+            return Ok(o);
+        }
+    };
+    let (pairs, pairing) = crate::bench::paired::pair(&run_rows, &base_rows);
+    if pairs.len() < 2 {
+        let mut o = check_two_sample(r, b, tol)?;
+        o.notes.push(format!(
+            "{} of {} baseline robots paired ({}): compared as two samples",
+            pairing.paired,
+            base_rows.len(),
+            pairing.why.join("; ")
+        ));
+        o.pairing = Some(pairing);
+        return Ok(o);
+    }
+    check_paired(r, b, tol, &pairs, pairing)
 }

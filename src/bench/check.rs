@@ -22,9 +22,23 @@
 //!   both summaries is held to the practical tolerance alone. The
 //!   false-alarm and detection rates of this test are measured in
 //!   `results/check_calibration/`.
+//! - **The same robots** ([`check_paired`]: a baseline run directory whose
+//!   `robots.csv` carries the robots' truth and plan hashes): the robots
+//!   whose hashes agree are paired ([`crate::bench::paired`]) and each cell
+//!   with a per-robot value (every code's `mean_mm` and
+//!   `ratio_to_uncalibrated`, the compensation's `after_mean_mm`) is tested
+//!   by the mean paired difference `d̄` over its standard error (two-stage
+//!   with plans) on Student's t; the cells without a per-robot value
+//!   (`std_mm`, `p95_mm`, `frac_below_1mm`) by the Welch test above, which
+//!   is conservative for correlated samples. Holm's adjustment runs over all
+//!   of them; a paired cell regresses when its adjusted p-value is below
+//!   `alpha` and `|d̄|` exceeds `tol_rel` × the baseline value (the same
+//!   robots leave no scatter for an absolute floor to cover), or when a code
+//!   failed on a robot in the run only.
 //! - A run of another scenario (name or [`crate::scenario::design_hash`])
 //!   is refused by the CLI unless `--allow-other-scenario`.
 
+use crate::bench::paired::{PairedDifference, Pairing, RobotRow, difference};
 use crate::error::{Error, Result};
 use crate::student_t;
 use serde::Serialize;
@@ -70,6 +84,18 @@ pub struct Tolerance {
     pub alpha: f64,
 }
 
+/// How a check compared its two summaries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Comparison {
+    /// The same sample, every cell equal within 1e-9 relative.
+    Exact,
+    /// The same robots, paired by their hashes.
+    Paired,
+    /// Two samples, Welch tests.
+    TwoSample,
+}
+
 /// One compared cell.
 #[derive(Debug, Clone, Serialize)]
 pub struct CheckedCell {
@@ -81,17 +107,25 @@ pub struct CheckedCell {
     pub baseline: Option<f64>,
     /// Run value (`None`: the cell is missing there).
     pub run: Option<f64>,
+    /// What the verdict judges: the mean paired difference over the paired
+    /// robots for a paired cell, else `run − baseline`.
+    pub difference: Option<f64>,
+    /// Robots the paired difference is the mean of (`None`: not paired).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub paired_robots: Option<usize>,
     /// How far it may move: the practical tolerance, or the change at which
     /// the test rejects even as the cell with the smallest p-value
     /// (Bonferroni's `t_{1−α/2m, ν}` · SE, an upper bound of Holm's), if
     /// larger.
     pub allowed: f64,
-    /// The combined standard error (`None`: same sample, or no standard
-    /// error in one of the summaries).
+    /// The standard error of `difference`: of the mean paired difference,
+    /// or the two summaries' combined (`None`: exact comparison, or no
+    /// standard error in one of the summaries).
     pub combined_se: Option<f64>,
-    /// Welch–Satterthwaite degrees of freedom of the statistic.
+    /// Degrees of freedom of the statistic (paired: plans − 1, or robots −
+    /// 1; else Welch–Satterthwaite's).
     pub df: Option<f64>,
-    /// The statistic `(run − baseline) / combined_se`.
+    /// The statistic `difference / combined_se`.
     pub statistic: Option<f64>,
     /// Its two-sided p-value.
     pub p_value: Option<f64>,
@@ -105,17 +139,28 @@ pub struct CheckedCell {
     pub detectable: Option<f64>,
     /// Whether it moved by more than allowed.
     pub regression: bool,
+    /// A regression whatever the test says (a code that failed on a robot
+    /// in the run only).
+    #[serde(skip)]
+    failed_in_run: bool,
 }
 
 /// The outcome of a check.
 #[derive(Debug, Clone, Serialize)]
 pub struct Outcome {
-    /// Same scenario, seeds and counts: compared within 1e-9 relative.
+    /// How the summaries were compared.
+    pub comparison: Comparison,
+    /// How the robots paired (a baseline run directory with robot hashes).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pairing: Option<Pairing>,
+    /// Same scenario, seeds and counts.
     pub same_sample: bool,
     /// The identity fields that differ (`key: run ≠ baseline`).
     pub differences: Vec<String>,
     /// Family-wise false-alarm rate of the test.
     pub alpha: f64,
+    /// The relative practical tolerance (of the baseline value).
+    pub tol_rel: f64,
     /// Every compared cell.
     pub cells: Vec<CheckedCell>,
     /// Cells that regressed.
@@ -191,8 +236,45 @@ pub fn other_scenario(run: &Value, base: &Value) -> Option<String> {
     })
 }
 
-/// Compares a run's summary with a baseline's.
+/// Compares a run's summary with a baseline's: the same sample within
+/// 1e-9, another by Welch tests.
 pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
+    check_with(run, base, tol, Mode::Summaries)
+}
+
+/// Compares a run's summary with a baseline's by Welch tests, even for the
+/// same sample (its robots did not pair: the comparison says why).
+pub fn check_two_sample(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
+    check_with(run, base, tol, Mode::TwoSample)
+}
+
+/// Compares a run with a baseline robot by robot: `pairs` are the robots
+/// paired by [`crate::bench::paired::pair`] (at least two), `pairing` how
+/// they paired.
+pub fn check_paired(
+    run: &Value,
+    base: &Value,
+    tol: Tolerance,
+    pairs: &[(&RobotRow, &RobotRow)],
+    pairing: Pairing,
+) -> Result<Outcome> {
+    let mut o = check_with(run, base, tol, Mode::Paired(pairs))?;
+    o.pairing = Some(pairing);
+    Ok(o)
+}
+
+/// How [`check_with`] compares.
+#[derive(Clone, Copy)]
+enum Mode<'a> {
+    /// Exact for the same sample, else Welch.
+    Summaries,
+    /// Welch.
+    TwoSample,
+    /// Paired where a cell has per-robot values, else Welch.
+    Paired(&'a [(&'a RobotRow, &'a RobotRow)]),
+}
+
+fn check_with(run: &Value, base: &Value, tol: Tolerance, mode: Mode) -> Result<Outcome> {
     let bad = |what: &str| {
         Error::Option(format!(
             "bench check: the {what} is not a calbench summary.json"
@@ -214,6 +296,11 @@ pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
         })
         .collect();
     let same_sample = differences.is_empty();
+    let comparison = match mode {
+        Mode::Paired(_) => Comparison::Paired,
+        Mode::Summaries if same_sample => Comparison::Exact,
+        _ => Comparison::TwoSample,
+    };
     let mut notes = Vec::new();
     if let Some(why) = other_scenario(run, base) {
         notes.push(why);
@@ -264,33 +351,53 @@ pub fn check(run: &Value, base: &Value, tol: Tolerance) -> Result<Outcome> {
                 s.and_then(|s| Some((se(s, k)?, dof(s, summary)?)))
             };
             let ses = side(b, base).zip(side(r, run));
-            cells.push(compare(&row, k, b, r, same_sample, tol, ses, &mut notes));
+            let stat = match mode {
+                Mode::Paired(pairs) => match difference(pairs, &row, k) {
+                    Some(d) => Stat::Paired(d),
+                    None => Stat::Welch(ses),
+                },
+                _ if comparison == Comparison::Exact => Stat::Exact,
+                _ => Stat::Welch(ses),
+            };
+            cells.push(compare(&row, k, b, r, stat, tol, &mut notes));
         }
     }
-    if !same_sample {
+    if comparison != Comparison::Exact {
         holm(&mut cells, tol);
     }
     let regressions = cells.iter().filter(|c| c.regression).count();
     Ok(Outcome {
+        comparison,
+        pairing: None,
         same_sample,
         differences,
         alpha: tol.alpha,
+        tol_rel: tol.rel,
         cells,
         regressions,
         notes,
     })
 }
 
-/// The statistic of one cell (and, for the same sample, its verdict).
-#[allow(clippy::too_many_arguments)]
+/// What a cell is tested with.
+enum Stat {
+    /// Equal within 1e-9 relative.
+    Exact,
+    /// The two summaries' standard errors and degrees of freedom
+    /// (baseline, run), if both have them.
+    Welch(Option<((f64, f64), (f64, f64))>),
+    /// The mean paired difference of the robots.
+    Paired(PairedDifference),
+}
+
+/// The statistic of one cell (and, for the exact comparison, its verdict).
 fn compare(
     row: &str,
     k: &str,
     b: Option<&Value>,
     r: Option<&Value>,
-    same_sample: bool,
+    stat: Stat,
     tol: Tolerance,
-    ses: Option<((f64, f64), (f64, f64))>,
     notes: &mut Vec<String>,
 ) -> CheckedCell {
     let bv = b.and_then(|b| num(b, k));
@@ -300,6 +407,8 @@ fn compare(
         cell: k.into(),
         baseline: bv,
         run: rv,
+        difference: None,
+        paired_robots: None,
         allowed: 0.0,
         combined_se: None,
         df: None,
@@ -308,31 +417,62 @@ fn compare(
         p_holm: None,
         detectable: None,
         regression: true,
+        failed_in_run: false,
     };
     let (Some(x), Some(y)) = (bv, rv) else {
         return cell;
     };
-    if same_sample {
-        cell.allowed = SAME_SAMPLE_REL * x.abs().max(y.abs());
-        cell.regression = (y - x).abs() > cell.allowed;
-        return cell;
-    }
-    cell.allowed = if k.ends_with("_mm") { tol.mm } else { 0.0 }.max(tol.rel * x.abs());
-    match ses {
-        Some(((sb, nb), (sr, nr))) if sb > 0.0 || sr > 0.0 => {
-            let v = sb * sb + sr * sr;
-            let df = v * v / (sb.powi(4) / nb + sr.powi(4) / nr);
-            let t = (y - x) / v.sqrt();
-            cell.combined_se = Some(v.sqrt());
-            cell.df = Some(df);
-            cell.statistic = Some(t);
-            cell.p_value = Some(student_t::two_sided_p(t, df));
+    cell.difference = Some(y - x);
+    match stat {
+        Stat::Exact => {
+            cell.allowed = SAME_SAMPLE_REL * x.abs().max(y.abs());
+            cell.regression = (y - x).abs() > cell.allowed;
+            return cell;
         }
-        _ => notes.push(format!(
-            "{row} {k}: no standard error in both summaries, practical tolerance only"
-        )),
+        Stat::Paired(d) => {
+            cell.allowed = tol.rel * x.abs();
+            cell.difference = Some(d.mean);
+            cell.paired_robots = Some(d.robots);
+            cell.combined_se = Some(d.se);
+            cell.df = Some(d.df);
+            if d.se > 0.0 {
+                let t = d.mean / d.se;
+                cell.statistic = Some(t);
+                cell.p_value = Some(student_t::two_sided_p(t, d.df));
+            } else {
+                // Every robot moved by the same amount: no scatter to test
+                // against; a shift is certain, none is none.
+                cell.p_value = Some(if d.mean == 0.0 { 1.0 } else { 0.0 });
+            }
+            cell.failed_in_run = d.failed_in_run > 0;
+            cell.regression = cell.failed_in_run || d.mean.abs() > cell.allowed;
+            if d.failed_in_run > 0 {
+                notes.push(format!(
+                    "{row} {k}: the code failed on {} robots in the run that it calibrated in the baseline",
+                    d.failed_in_run
+                ));
+            }
+            return cell;
+        }
+        Stat::Welch(ses) => {
+            cell.allowed = if k.ends_with("_mm") { tol.mm } else { 0.0 }.max(tol.rel * x.abs());
+            match ses {
+                Some(((sb, nb), (sr, nr))) if sb > 0.0 || sr > 0.0 => {
+                    let v = sb * sb + sr * sr;
+                    let df = v * v / (sb.powi(4) / nb + sr.powi(4) / nr);
+                    let t = (y - x) / v.sqrt();
+                    cell.combined_se = Some(v.sqrt());
+                    cell.df = Some(df);
+                    cell.statistic = Some(t);
+                    cell.p_value = Some(student_t::two_sided_p(t, df));
+                }
+                _ => notes.push(format!(
+                    "{row} {k}: no standard error in both summaries, practical tolerance only"
+                )),
+            }
+            cell.regression = (y - x).abs() > cell.allowed;
+        }
     }
-    cell.regression = (y - x).abs() > cell.allowed;
     cell
 }
 
@@ -357,15 +497,14 @@ fn holm(cells: &mut [CheckedCell], tol: Tolerance) {
         let p = c.p_value.unwrap_or(1.0);
         running = running.max(((m - j) as f64 * p).min(1.0));
         c.p_holm = Some(running);
-        let (Some(x), Some(y), Some(se), Some(df)) = (c.baseline, c.run, c.combined_se, c.df)
-        else {
+        let (Some(d), Some(se), Some(df)) = (c.difference, c.combined_se, c.df) else {
             continue;
         };
         let bound = student_t::quantile(1.0 - tol.alpha / (2.0 * m as f64), df) * se;
         c.detectable = Some(bound + student_t::quantile(0.95, df) * se);
         let practical = c.allowed;
         c.allowed = practical.max(bound);
-        c.regression = running < tol.alpha && (y - x).abs() > practical;
+        c.regression = c.failed_in_run || (running < tol.alpha && d.abs() > practical);
     }
 }
 
@@ -523,6 +662,9 @@ pub(crate) mod tests {
             p_holm: None,
             detectable: None,
             regression: false,
+            failed_in_run: false,
+            difference: Some(1.0),
+            paired_robots: None,
         };
         let mut cells: Vec<CheckedCell> = [0.04, 0.001, 0.03, 0.2].map(mk).into();
         holm(&mut cells, TOL);

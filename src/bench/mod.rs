@@ -6,6 +6,7 @@ pub mod check;
 pub mod jobs;
 pub mod merge;
 pub mod merge_group;
+pub mod paired;
 pub(crate) mod progress;
 pub mod raw;
 pub mod robot;

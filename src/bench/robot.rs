@@ -69,6 +69,13 @@ pub struct RobotResult {
     pub compensation: CompensationResult,
     /// Simulated poses (moves + settles).
     pub simulated_poses: usize,
+    /// Hash of the drawn truth and campaign ([`crate::cell::Cell::truth_hash`];
+    /// empty in raw results written before it existed).
+    #[serde(default)]
+    pub truth_hash: String,
+    /// Hash of the pose plan the robot visited ([`PoseSets::hash`]).
+    #[serde(default)]
+    pub plan_hash: String,
 }
 
 /// A code as its bit string (`"00101"`) in JSON.
@@ -256,5 +263,7 @@ pub fn run_robot(sc: &Scenario, poses: &PoseSets, index: u64) -> Result<RobotRes
         rows,
         compensation,
         simulated_poses: cell.simulated(),
+        truth_hash: cell.truth_hash().to_string(),
+        plan_hash: poses.hash(),
     })
 }

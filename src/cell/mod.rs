@@ -108,6 +108,7 @@ pub struct Cell<'a> {
     simulated: usize,
     /// The last commanded motor values and every joint's last move sign.
     last: Option<(Vec<f64>, Vec<f64>)>,
+    truth_hash: String,
 }
 
 impl<'a> Cell<'a> {
@@ -139,15 +140,28 @@ impl<'a> Cell<'a> {
             spec.seed,
             index,
         );
+        let campaign = spec.campaign(index);
+        let truth_hash = fingerprint(&truth, &campaign);
         Ok(Cell {
             spec,
             index,
             sim: SimRobot::new(truth.spec)?,
-            campaign: spec.campaign(index),
+            campaign,
             noise: seeds::rng(spec.seed, index, purpose),
             simulated: 0,
             last: None,
+            truth_hash,
         })
+    }
+
+    /// A hash of this robot's drawn truth and its campaign's set-up error
+    /// (the first 16 hex digits of the SHA-256 of their `Debug` text, which
+    /// writes every `f64` in its shortest round-trip form): equal in two runs
+    /// exactly when they drew the same robot in the same cell, so a
+    /// regression check can pair their results robot by robot
+    /// (`bench check`, docs/DESIGN.md §7). Drawn once, for session 1.
+    pub fn truth_hash(&self) -> &str {
+        &self.truth_hash
     }
 
     /// The measuring campaign.
@@ -217,4 +231,11 @@ impl<'a> Cell<'a> {
     pub fn true_point(&self, pose: &TruePose, k: usize) -> Point3<f64> {
         self.campaign.base.transform_point(&pose.tools[k])
     }
+}
+
+/// The first 16 hex digits of the SHA-256 of the truth's and the campaign's
+/// `Debug` text ([`Cell::truth_hash`]).
+fn fingerprint(truth: &crate::truth::sampler::TrueRobot, campaign: &MeasuringSetup) -> String {
+    let text = format!("{truth:?}\n{campaign:?}");
+    crate::helpers::sha256_hex(&[text.as_bytes()])[..16].to_string()
 }

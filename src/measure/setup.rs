@@ -108,6 +108,7 @@ pub fn theodolites_set_up(
 }
 
 /// One measuring campaign of one robot.
+#[derive(Debug)]
 pub struct MeasuringSetup {
     /// The theodolites (no stations with a tracker).
     pub system: TheodoliteSystem,

@@ -41,6 +41,27 @@ pub struct PoseSets {
     pub o1_random: f64,
 }
 
+impl PoseSets {
+    /// A hash of the poses in their order (identification, then
+    /// verification; the first 16 hex digits of the SHA-256 of every motor
+    /// value's IEEE bits, little-endian, each set preceded by its length):
+    /// equal in two runs exactly when their robots visited the same poses in
+    /// the same order, so a regression check can pair them (`bench check`).
+    pub fn hash(&self) -> String {
+        let mut bytes = Vec::new();
+        for set in [&self.identification, &self.verification] {
+            bytes.extend_from_slice(&(set.len() as u64).to_le_bytes());
+            for pose in set {
+                bytes.extend_from_slice(&(pose.len() as u64).to_le_bytes());
+                for v in pose {
+                    bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+                }
+            }
+        }
+        crate::helpers::sha256_hex(&[&bytes])[..16].to_string()
+    }
+}
+
 /// The candidate pools of a scenario and the parameters a selection optimises.
 pub struct Pools {
     /// Identification candidates (motor values; `Some` marks a point the

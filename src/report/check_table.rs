@@ -1,6 +1,6 @@
 //! `bench check`'s outcome as a Markdown diff table.
 
-use crate::bench::check::Outcome;
+use crate::bench::check::{Comparison, Outcome};
 use std::fmt::Write;
 
 /// What another sample can find: the range, over the `mean_mm` cells and
@@ -16,8 +16,13 @@ fn power_line(o: &Outcome) -> Option<String> {
     let lo = rel.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = rel.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     (!rel.is_empty()).then(|| {
+        let advice = if o.comparison == Comparison::Paired {
+            "with these robots"
+        } else {
+            "smaller regressions of code need the same sample (rerun the baseline's seeds, check against its run directory)"
+        };
         format!(
-            "With 95 % power this check finds shifts of the mean errors of {:.0}–{:.0} % of the baseline (per cell: `detectable`); smaller regressions of code need the same sample (rerun the baseline's seeds).",
+            "With 95 % power this check finds shifts of the mean errors of {:.1}–{:.1} % of the baseline (per cell: `detectable`); {advice}.",
             100.0 * lo,
             100.0 * hi
         )
@@ -37,14 +42,30 @@ pub fn markdown(o: &Outcome) -> String {
         "{} of {} cells moved beyond their allowance ({}).\n",
         o.regressions,
         o.cells.len(),
-        if o.same_sample {
-            "the same sample (scenario, seeds and counts): equal within 1e-9 relative".to_string()
-        } else {
-            format!(
+        match (o.comparison, &o.pairing) {
+            (Comparison::Exact, _) =>
+                "the same sample (scenario, seeds and counts): equal within 1e-9 relative"
+                    .to_string(),
+            (Comparison::Paired, Some(p)) => format!(
+                "the same robots, {} paired{}: per cell the mean paired difference over the robots and its t test (std, p95 and fraction below 1 mm, without per-robot values: Welch t tests of the summaries), Holm-adjusted to a family-wise α = {}, and the practical tolerance of {} % of the baseline",
+                p.paired,
+                if p.unpaired > 0 {
+                    format!(", {} not ({})", p.unpaired, p.why.join("; "))
+                } else {
+                    String::new()
+                },
+                o.alpha,
+                100.0 * o.tol_rel
+            ),
+            _ => format!(
                 "another sample ({}): Welch t tests, Holm-adjusted to a family-wise α = {}, and the practical tolerance",
-                o.differences.join("; "),
+                if o.differences.is_empty() {
+                    "its robots did not pair".to_string()
+                } else {
+                    o.differences.join("; ")
+                },
                 o.alpha
-            )
+            ),
         }
     );
     if let Some(line) = power_line(o) {
@@ -52,11 +73,16 @@ pub fn markdown(o: &Outcome) -> String {
     }
     let _ = writeln!(
         t,
-        "| row | cell | baseline | run | change | combined SE | t | p (Holm) | allowed | detectable (95 % power) | |"
+        "| row | cell | baseline | run | change{} | SE | t | p (Holm) | allowed | detectable (95 % power) | |",
+        if o.comparison == Comparison::Paired {
+            " (paired: mean over the robots)"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
     for c in &o.cells {
-        let change = c.baseline.zip(c.run).map(|(b, r)| r - b);
+        let change = c.difference;
         let _ = writeln!(
             t,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} | {} |",

@@ -89,7 +89,10 @@ pub fn render(sc: &Scenario, run: &Run) -> Result<Vec<(String, String)>> {
         ("summary.json".into(), json(s)?),
         ("histogram.txt".into(), histogram::text(&title, &values, w)),
         ("histogram.svg".into(), histogram::svg(&title, &values, w)?),
-        ("robots.csv".into(), robots_csv(sc, &run.robots)),
+        (
+            "robots.csv".into(),
+            robots_csv(sc, &run.robots, s.plans.max(1) as u64),
+        ),
         ("metadata.json".into(), json(&metadata(sc, run))?),
     ])
 }
@@ -169,14 +172,16 @@ fn plan_level_markdown(s: &Summary) -> String {
 }
 
 /// `robots.csv`: per robot, poses measured and dropped, the mean of every
-/// code and after compensation.
-fn robots_csv(sc: &Scenario, robots: &[RobotResult]) -> String {
+/// code and after compensation, its pose plan (robot r on plan r mod plans)
+/// and the hashes of its truth and of its plan (what `bench check` pairs
+/// robots by).
+fn robots_csv(sc: &Scenario, robots: &[RobotResult], plans: u64) -> String {
     let mut robots_csv =
         String::from("robot,identification,verification,dropped,uncalibrated_mean_mm");
     for c in &sc.identify.codes {
         let _ = write!(robots_csv, ",mean_mm_{}", c.code());
     }
-    robots_csv.push_str(",compensated_mean_mm\n");
+    robots_csv.push_str(",compensated_mean_mm,plan,truth_hash,plan_hash\n");
     for r in robots {
         let m = |v: &[f64]| {
             if v.is_empty() {
@@ -197,7 +202,14 @@ fn robots_csv(sc: &Scenario, robots: &[RobotResult]) -> String {
         for c in &r.rows {
             let _ = write!(robots_csv, ",{:.6}", m(&c.norms_mm));
         }
-        let _ = writeln!(robots_csv, ",{:.6}", m(&r.compensation.after_mm));
+        let _ = writeln!(
+            robots_csv,
+            ",{:.6},{},{},{}",
+            m(&r.compensation.after_mm),
+            r.index % plans,
+            r.truth_hash,
+            r.plan_hash
+        );
     }
     robots_csv
 }

@@ -394,18 +394,7 @@ pub fn design_hash(text: &str, nominal: &crate::model::polygon::Polygon) -> Stri
     sha256_hex(&[canon.as_bytes(), robot.as_bytes()])
 }
 
-/// SHA-256 (lower-case hex) of `parts` joined by zero bytes.
-pub fn sha256_hex(parts: &[&[u8]]) -> String {
-    use sha2::{Digest, Sha256};
-    let mut h = Sha256::new();
-    for (k, part) in parts.iter().enumerate() {
-        if k > 0 {
-            h.update([0u8]);
-        }
-        h.update(part);
-    }
-    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
-}
+pub use crate::helpers::sha256_hex;
 
 #[cfg(test)]
 mod tests {

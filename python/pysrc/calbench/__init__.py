@@ -791,15 +791,21 @@ def check(
     tol_rel: float = _TOL_REL,
     alpha: float = _ALPHA,
     allow_other_scenario: bool = False,
+    exact: bool = False,
 ) -> CheckResult:
     """Compares the run at ``run`` (its directory or ``summary.json``) with
-    ``baseline`` (``bench check``; the same defaults): the same sample must
-    agree to 1e-9, another sample is tested cell by cell (Holm-adjusted Welch
-    tests at family-wise ``alpha``, practical tolerances ``tol_mm`` mm and
-    ``tol_rel``). Nothing is written."""
+    ``baseline`` (``bench check``; the same defaults): a baseline run
+    directory whose robots pair with the run's (the same truth and plan
+    hashes) is compared robot by robot (paired t tests); a bare
+    ``summary.json``, or ``exact=True``, compares the summaries: the same
+    sample must agree to 1e-9, another sample is tested cell by cell
+    (Welch tests). Holm-adjusted at family-wise ``alpha``, practical
+    tolerances ``tol_mm`` mm (two samples) and ``tol_rel``. Nothing is
+    written."""
     outcome, md = _call(
         _calbench.check, os.fspath(run), os.fspath(baseline),
         float(tol_mm), float(tol_rel), float(alpha), bool(allow_other_scenario),
+        bool(exact),
     )
     return CheckResult(json.loads(outcome), md)
 

@@ -9,19 +9,22 @@ use std::path::PathBuf;
 pub(crate) struct CheckArgs {
     /// The run: its output directory or its summary.json.
     pub(crate) run: PathBuf,
-    /// The baseline summary.json (e.g. results/six_axis/summary.json).
+    /// The baseline: a run directory (e.g. results/six_axis), whose robots
+    /// are paired with the run's by their truth and plan hashes and compared
+    /// robot by robot; or a bare summary.json (the summaries compared: the
+    /// same sample within 1e-9, another by Welch tests).
     #[arg(long)]
     pub(crate) baseline: PathBuf,
     /// Practical tolerance of cells in mm, for a different seed or robot
     /// count.
     #[arg(long, default_value_t = calbench::bench::check::DEFAULT_TOL_MM)]
     pub(crate) tol_mm: f64,
-    /// Practical tolerance relative to the baseline value, for a different
-    /// seed or robot count.
+    /// Practical tolerance relative to the baseline value (the only one of
+    /// a paired cell).
     #[arg(long, default_value_t = calbench::bench::check::DEFAULT_TOL_REL)]
     pub(crate) tol_rel: f64,
-    /// Family-wise false-alarm rate of the cell tests of another sample
-    /// (Welch t tests, Holm-adjusted over all cells).
+    /// Family-wise false-alarm rate of the cell tests (paired or Welch t
+    /// tests, Holm-adjusted over all cells).
     #[arg(long, default_value_t = calbench::bench::check::DEFAULT_ALPHA)]
     pub(crate) alpha: f64,
     /// The outcome as JSON instead of Markdown.
@@ -35,6 +38,11 @@ pub(crate) struct CheckArgs {
     /// instead of refusing.
     #[arg(long)]
     pub(crate) allow_other_scenario: bool,
+    /// Compare the same sample cell by cell within 1e-9 relative (a
+    /// reproducibility check: any change of the 10th digit is reported)
+    /// instead of robot by robot.
+    #[arg(long)]
+    pub(crate) exact: bool,
 }
 
 /// `bench check`: `Ok(true)` when no cell regressed.
@@ -45,6 +53,7 @@ pub(crate) fn run_check(a: &CheckArgs) -> Result<bool> {
         tol_rel: a.tol_rel,
         alpha: a.alpha,
         allow_other_scenario: a.allow_other_scenario,
+        exact: a.exact,
     };
     let c = api::check(&a.run, &a.baseline, &settings)?;
     let (o, rfile, bfile) = (c.outcome, c.run_file, c.baseline_file);
@@ -58,6 +67,17 @@ pub(crate) fn run_check(a: &CheckArgs) -> Result<bool> {
             std::fs::read_to_string(&rfile).with_context(|| format!("{}", rfile.display()))?;
         write_file(&bfile, &text)?;
         say!("updated {}", bfile.display());
+        // A baseline directory keeps its robots, for the next paired check.
+        let (from, to) = (
+            rfile.with_file_name("robots.csv"),
+            bfile.with_file_name("robots.csv"),
+        );
+        if a.baseline.is_dir() && from.exists() {
+            let text =
+                std::fs::read_to_string(&from).with_context(|| format!("{}", from.display()))?;
+            write_file(&to, &text)?;
+            say!("updated {}", to.display());
+        }
         return Ok(true);
     }
     Ok(o.regressions == 0)
