@@ -130,12 +130,13 @@ pub fn check(run: &Path, baseline: &Path, s: &CheckSettings) -> Result<Checked> 
     })
 }
 
+/// The robots of the run and of the baseline, when both can pair; else why
+/// not (empty: a bare summary was given).
+type RobotRows = std::result::Result<(Vec<RobotRow>, Vec<RobotRow>), String>;
+
 /// The robots' rows of the run directory holding `summary` and of the
 /// baseline directory `baseline`, when both have hashes; else why not.
-fn robot_rows(
-    summary: &Path,
-    baseline: &Path,
-) -> Result<std::result::Result<(Vec<RobotRow>, Vec<RobotRow>), String>> {
+fn robot_rows(summary: &Path, baseline: &Path) -> Result<RobotRows> {
     use crate::bench::paired::read_robots;
     if !baseline.is_dir() {
         return Ok(Err(String::new()));
