@@ -400,33 +400,217 @@ fn outputs_and_interruption() {
     assert!(!tmp.path().join(".out.lock").exists());
 }
 
-/// `bench check` of the run in `out` against the committed
-/// `results/<name>/summary.json`: the same seed and robots give every cell
-/// equal within 1e-9 relative, so any change to the numbers is seen here,
-/// not only one that leaves the paper's bands; another Monte-Carlo sample
-/// (seed 77, the same plans) passes the check's Holm-adjusted Welch tests
-/// (`bench::check`) against it.
+/// `bench check` of the run in `out` against the committed `results/<name>`:
+/// robot by robot (its `robots.csv` pairs every robot by its truth and plan
+/// hashes), and with `--exact` every cell equal within 1e-9 relative, so any
+/// change to the numbers is seen here, not only one that leaves the paper's
+/// bands; another Monte-Carlo sample (seed 77, the same plans) pairs no
+/// robot, falls back to the Holm-adjusted Welch tests (`bench::check`) and
+/// passes them, as it does against the bare `summary.json`.
 fn check_against_committed(tmp: &Path, name: &str, out: &Path) {
-    let base = root().join(format!("results/{name}/summary.json"));
-    let check = |run: &Path| {
-        bench(&[
+    let dir = root().join(format!("results/{name}"));
+    let check = |run: &Path, base: &Path, extra: &[&str]| {
+        let mut args = vec![
             "check",
             run.to_str().unwrap(),
             "--baseline",
             base.to_str().unwrap(),
-        ])
+        ];
+        args.extend_from_slice(extra);
+        bench(&args)
     };
-    let (ok, table, err) = check(out);
-    assert!(ok, "results/{name} moved:\n{table}{err}");
+    let (ok, json, err) = check(out, &dir, &["--json"]);
+    assert!(ok, "results/{name} moved, robot by robot:\n{json}{err}");
+    let o: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(o["comparison"], "paired", "{json}");
+    assert_eq!(o["pairing"]["paired"], 20, "{json}");
+    let (ok, table, err) = check(out, &dir.join("summary.json"), &["--exact"]);
+    assert!(ok, "results/{name} moved beyond 1e-9:\n{table}{err}");
     let sc77 = scenario(tmp, name, &[("seed = 1991\n", "seed = 77\n")]);
     let out77 = tmp.join("out77");
     let (ok, _, err) = bench(&["run", &sc77, "--quiet", "--out", out77.to_str().unwrap()]);
     assert!(ok, "{err}");
-    let (ok, table, err) = check(&out77);
+    let (ok, table, err) = check(&out77, &dir.join("summary.json"), &[]);
     eprintln!("seed 77 against results/{name}:\n{table}");
     assert!(
         ok,
         "seed 77 moved beyond the Monte-Carlo noise:\n{table}{err}"
+    );
+    let (ok, table, err) = check(&out77, &dir, &[]);
+    assert!(ok, "{table}{err}");
+    assert!(
+        table.contains("0 of 20 baseline robots paired (20 robots drew another truth")
+            && table.contains("compared as two samples"),
+        "{table}"
+    );
+    let (ok, _, err) = check(&out77, &dir, &["--exact"]);
+    assert!(
+        !ok && err.contains("--exact compares the same sample, but seed: 77"),
+        "{err}"
+    );
+}
+
+/// The copy of run directory `from` in `to` with `edit` applied to every
+/// robot's row of `robots.csv` (the columns by name) and to `summary.json`.
+fn edited_run(
+    from: &Path,
+    to: &Path,
+    edit: impl Fn(usize, &mut std::collections::BTreeMap<String, String>),
+    summary_edit: impl Fn(&mut serde_json::Value),
+) {
+    std::fs::create_dir_all(to).unwrap();
+    for f in std::fs::read_dir(from).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, to.join(f.file_name().unwrap())).unwrap();
+    }
+    let text = std::fs::read_to_string(from.join("robots.csv")).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut out = head.join(",") + "\n";
+    for (i, l) in lines.enumerate() {
+        let mut row: std::collections::BTreeMap<String, String> = head
+            .iter()
+            .cloned()
+            .zip(l.split(',').map(String::from))
+            .collect();
+        edit(i, &mut row);
+        out += &(head
+            .iter()
+            .map(|h| row[h].clone())
+            .collect::<Vec<_>>()
+            .join(",")
+            + "\n");
+    }
+    std::fs::write(to.join("robots.csv"), out).unwrap();
+    let mut s = summary(from);
+    summary_edit(&mut s);
+    std::fs::write(
+        to.join("summary.json"),
+        serde_json::to_string_pretty(&s).unwrap(),
+    )
+    .unwrap();
+}
+
+/// A CI-sized paired check (8 robots, one per plan): the same robots made
+/// 10 % worse after compensation, each by its own amount (9–11 % of its
+/// mean), fail the check; (With 4 robots the test could not: Holm over the
+/// 41 cells at α = 1 % on 3 degrees of freedom needs t > 20.8.)
+/// 0.5 % worse is inside the practical tolerance; unchanged passes; robots
+/// whose truth changed are named, and with none left to pair the check
+/// falls back to the two-sample test. The regression is injected into a
+/// copy of the outputs here, never into the program.
+#[test]
+fn a_paired_check_finds_a_ten_percent_regression_of_the_same_robots() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sc = scenario(
+        tmp.path(),
+        "six_axis",
+        &[
+            ("identification = 200", "identification = 40"),
+            ("verification = 100", "verification = 20"),
+            ("candidates = 1500", "candidates = 400"),
+            ("robots = 20", "robots = 8"),
+        ],
+    );
+    let base = tmp.path().join("base");
+    let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", base.to_str().unwrap()]);
+    assert!(ok, "{err}");
+    let check = |run: &Path| {
+        let (ok, json, err) = bench(&[
+            "check",
+            run.to_str().unwrap(),
+            "--baseline",
+            base.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(err.is_empty() || ok || !json.is_empty(), "{err}");
+        (
+            ok,
+            serde_json::from_str::<serde_json::Value>(&json).unwrap(),
+        )
+    };
+    let (ok, o) = check(&base);
+    assert!(
+        ok && o["comparison"] == "paired" && o["pairing"]["paired"] == 8,
+        "{o}"
+    );
+    let worse = |to: &str, by: f64| {
+        let to = tmp.path().join(to);
+        let factor = move |i: usize| 1.0 + by * (0.9 + 0.2 * (i as f64) / 7.0);
+        edited_run(
+            &base,
+            &to,
+            |i, row| {
+                let v: f64 = row["compensated_mean_mm"].parse().unwrap();
+                row.insert(
+                    "compensated_mean_mm".into(),
+                    format!("{:.6}", v * factor(i)),
+                );
+            },
+            |s| {
+                let c = &mut s["compensation"]["after_mean_mm"];
+                *c = serde_json::json!(c.as_f64().unwrap() * (1.0 + by));
+            },
+        );
+        to
+    };
+    let (ok, o) = check(&worse("ten", 0.10));
+    assert!(!ok, "{o}");
+    let moved: Vec<String> = o["cells"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["regression"] == true)
+        .map(|c| {
+            format!(
+                "{}/{}",
+                c["row"].as_str().unwrap(),
+                c["cell"].as_str().unwrap()
+            )
+        })
+        .collect();
+    assert_eq!(moved, ["compensation/after_mean_mm"], "{o}");
+    let comp = o["cells"].as_array().unwrap().last().unwrap();
+    assert_eq!(comp["paired_robots"], 8);
+    let (ok, o) = check(&worse("half", 0.005));
+    assert!(ok, "0.5 % is inside the 1 % tolerance: {o}");
+    // One robot drew another truth: three pair, and the check says why.
+    let other = tmp.path().join("other");
+    edited_run(
+        &base,
+        &other,
+        |i, row| {
+            if i == 2 {
+                row.insert("truth_hash".into(), "0000000000000000".into());
+            }
+        },
+        |_| {},
+    );
+    let (ok, o) = check(&other);
+    assert!(ok && o["pairing"]["paired"] == 7, "{o}");
+    assert!(
+        o["pairing"]["why"][0]
+            .as_str()
+            .unwrap()
+            .contains("1 robots drew another truth"),
+        "{o}"
+    );
+    let none = tmp.path().join("none");
+    edited_run(
+        &base,
+        &none,
+        |_, row| {
+            row.insert("plan_hash".into(), "ffffffffffffffff".into());
+        },
+        |_| {},
+    );
+    let (ok, o) = check(&none);
+    assert!(ok && o["comparison"] == "two_sample", "{o}");
+    assert!(
+        o["notes"]
+            .to_string()
+            .contains("0 of 8 baseline robots paired (8 robots visited other poses"),
+        "{o}"
     );
 }
 
