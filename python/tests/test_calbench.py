@@ -373,6 +373,11 @@ def test_run_writes_what_bench_run_writes_and_releases_the_gil(tmp_path):
     # against a doctored baseline it finds one.
     same = calbench.check(res.out, tmp_path / "cli")
     assert same.regressions == 0, same.markdown
+    # A run directory as baseline pairs the robots; exact=True compares the
+    # summaries within 1e-9.
+    assert same.outcome["comparison"] == "paired" and same.outcome["pairing"]["paired"] == 2
+    exact = calbench.check(res.out, tmp_path / "cli", exact=True)
+    assert exact.regressions == 0 and exact.outcome["comparison"] == "exact"
     doctored = dict(cli_summary)
     doctored["rows"] = [dict(row, mean_mm=row["mean_mm"] * 0.5) for row in cli_summary["rows"]]
     (tmp_path / "base.json").write_text(json.dumps(doctored))

@@ -606,6 +606,25 @@ fn a_paired_check_finds_a_ten_percent_regression_of_the_same_robots() {
     );
     let (ok, o) = check(&none);
     assert!(ok && o["comparison"] == "two_sample", "{o}");
+    // --update on a directory takes the run's files, robots included.
+    let copy = tmp.path().join("copy");
+    edited_run(&base, &copy, |_, _| {}, |_| {});
+    let ten = tmp.path().join("ten");
+    let (ok, _, err) = bench(&[
+        "check",
+        ten.to_str().unwrap(),
+        "--baseline",
+        copy.to_str().unwrap(),
+        "--update",
+    ]);
+    assert!(ok, "{err}");
+    for f in ["robots.csv", "summary.json", "table.md"] {
+        assert_eq!(
+            std::fs::read(copy.join(f)).unwrap(),
+            std::fs::read(ten.join(f)).unwrap(),
+            "{f}"
+        );
+    }
     assert!(
         o["notes"]
             .to_string()

@@ -30,7 +30,9 @@ pub(crate) struct CheckArgs {
     /// The outcome as JSON instead of Markdown.
     #[arg(long)]
     pub(crate) json: bool,
-    /// Rewrite the baseline with the run's summary (after printing the diff).
+    /// Rewrite the baseline with the run (after printing the diff): a
+    /// baseline directory takes every file of the run's directory, a bare
+    /// summary.json the run's summary.
     #[arg(long)]
     pub(crate) update: bool,
     /// Compare with a baseline of another scenario (its `scenario` name or
@@ -63,18 +65,29 @@ pub(crate) fn run_check(a: &CheckArgs) -> Result<bool> {
         out!("{}", markdown(&o).trim_end());
     }
     if a.update {
-        let text =
-            std::fs::read_to_string(&rfile).with_context(|| format!("{}", rfile.display()))?;
-        write_file(&bfile, &text)?;
-        say!("updated {}", bfile.display());
-        // A baseline directory keeps its robots, for the next paired check.
-        let (from, to) = (
-            rfile.with_file_name("robots.csv"),
-            bfile.with_file_name("robots.csv"),
-        );
-        if a.baseline.is_dir() && from.exists() {
-            let text =
-                std::fs::read_to_string(&from).with_context(|| format!("{}", from.display()))?;
+        // A baseline directory takes every file the run wrote (its tables
+        // and robots with its summary, for the next paired check); a bare
+        // summary.json the run's summary.
+        let files: Vec<PathBuf> = if a.baseline.is_dir() {
+            let dir = rfile.parent().map(PathBuf::from).unwrap_or_default();
+            let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+                .with_context(|| format!("{}", dir.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.is_file())
+                .collect();
+            v.sort();
+            v
+        } else {
+            vec![rfile.clone()]
+        };
+        for from in files {
+            let to = match from.file_name() {
+                Some(n) if a.baseline.is_dir() => a.baseline.join(n),
+                _ => bfile.clone(),
+            };
+            let bytes = std::fs::read(&from).with_context(|| format!("{}", from.display()))?;
+            let text = String::from_utf8(bytes)
+                .with_context(|| format!("{}: not UTF-8 text", from.display()))?;
             write_file(&to, &text)?;
             say!("updated {}", to.display());
         }
