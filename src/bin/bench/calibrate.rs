@@ -2,7 +2,6 @@
 
 use crate::calibrate_summary::print_calibration;
 use crate::common::{RobotArgs, point_selection};
-use crate::sessions;
 use anyhow::{Result, bail};
 use calbench::api::{self, CalibrateSettings, Limits, Naming, Robot};
 use calbench::identify::approach::ApproachMode;
@@ -113,12 +112,12 @@ pub(crate) struct CalibrateArgs {
 
 impl CalibrateArgs {
     /// Several sessions (`--data` twice, or `--split-at`).
-    fn sessions(&self) -> bool {
+    pub(crate) fn sessions(&self) -> bool {
         self.data.len() > 1 || self.split_at.is_some()
     }
 
     /// `--groups`, or its default ([`CalibrateSettings::groups_or_default`]).
-    fn groups(&self) -> String {
+    pub(crate) fn groups(&self) -> String {
         self.settings()
             .groups_or_default(self.sessions())
             .to_string()
@@ -151,15 +150,9 @@ pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
         .options(None, &a.data[0].display().to_string(), a.sessions())?)
 }
 
+/// `bench calibrate` of one session (several: `crate::sessions`, chosen by
+/// `main`).
 pub(crate) fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
-    if a.sessions() {
-        if a.groups().trim() == "auto" {
-            bail!(
-                "--groups auto: with several sessions the evidence of the pooled fit is not computed; give a code (--groups 00101), chosen e.g. by `--groups auto` on one session"
-            );
-        }
-        return sessions::run_sessions(a);
-    }
     if a.shared_points {
         bail!("--shared-points needs several --data files (sessions)");
     }

@@ -99,12 +99,20 @@ fn main() {
     let result = match &cli.command {
         Command::Run(a) => run::run_bench(a),
         Command::Study(a) => study::run_study(a),
+        Command::Calibrate(a) if a.sessions() => sessions::run_sessions(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
         Command::Verify(a) => verify::run_verify(a),
         Command::Describe(a) => describe::run_describe(a),
         Command::Init(a) => init::run_init(a),
         Command::Simulate(a) => simulate::run_simulate(a),
         Command::Plan(a) => plan::run_plan(a),
+        Command::Merge(a)
+            if a.dirs
+                .first()
+                .is_some_and(|d| calbench::bench::merge_group::is_group(d)) =>
+        {
+            merge_group::group(&a.dirs, a.out.as_ref())
+        }
         Command::Merge(a) => merge::run_merge(a),
         // Exit 1 is a regression; an error is 2, so that CI can tell them apart.
         Command::Check(a) => match check::run_check(a) {

@@ -18,11 +18,9 @@ pub(crate) struct MergeArgs {
     pub(crate) out: Option<PathBuf>,
 }
 
+/// `bench merge` of one run's shards (shard roots of several scenarios:
+/// `crate::merge_group`, chosen by `main`).
 pub(crate) fn run_merge(a: &MergeArgs) -> Result<()> {
-    use calbench::bench::merge_group;
-    if a.dirs.first().is_some_and(|d| merge_group::is_group(d)) {
-        return crate::merge_group::group(a);
-    }
     let (sc, r) = calbench::api::merge_shards(&a.dirs)?;
     let out = a
         .out

@@ -3,7 +3,6 @@
 //! member merged as one run into `<out>/<member>`, and a campaign's table
 //! rebuilt in `<out>`. Everything is computed before anything is written.
 
-use crate::merge::MergeArgs;
 use crate::run_summary::report_problems;
 use anyhow::{Context, Result};
 use calbench::bench::merge_group::{ShardGroup, group as group_of};
@@ -20,10 +19,10 @@ struct Merged {
     run: run::Run,
 }
 
-/// Merges the shard roots `a.dirs` member by member, and rebuilds a
-/// campaign's table.
-pub(crate) fn group(a: &MergeArgs) -> Result<()> {
-    let g: ShardGroup = group_of(&a.dirs)?;
+/// Merges the shard roots `dirs` member by member into `out` (default:
+/// `results/CAMPAIGN`, or `results`), and rebuilds a campaign's table.
+pub(crate) fn group(dirs: &[PathBuf], out: Option<&PathBuf>) -> Result<()> {
+    let g: ShardGroup = group_of(dirs)?;
     let campaign = shards_campaign(&g)?;
     // The flags the shards ran with (every cell's overrides).
     let overrides = g
@@ -31,7 +30,7 @@ pub(crate) fn group(a: &MergeArgs) -> Result<()> {
         .as_ref()
         .map(|c| c.overrides.clone())
         .unwrap_or_default();
-    let out = match (&a.out, &campaign) {
+    let out = match (out, &campaign) {
         (Some(o), _) => o.clone(),
         (None, Some(c)) => PathBuf::from("results").join(&c.name),
         (None, None) => PathBuf::from("results"),

@@ -79,6 +79,11 @@ fn per_session_offsets(a: &CalibrateArgs) -> Result<bool> {
 }
 
 pub(crate) fn run_sessions(a: &CalibrateArgs) -> Result<()> {
+    if a.groups().trim() == "auto" {
+        bail!(
+            "--groups auto: with several sessions the evidence of the pooled fit is not computed; give a code (--groups 00101), chosen e.g. by `--groups auto` on one session"
+        );
+    }
     let opts = calibrate_options(a)?;
     if matches!(opts.select, Select::Cv | Select::Map) {
         bail!(
