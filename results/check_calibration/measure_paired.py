@@ -28,7 +28,11 @@ exits 1.
 
 f and b are per scenario, sized on seed pair 0 to worsen the compensated
 mean by about 10 %, 5 % and 2 % (the worsening measured in every run is in
-the table). Writes `paired.md` and `paired_runs.csv` here. Needs
+the table). Writes `paired.md` and `paired_runs.csv` here.
+
+`--robots N --scenarios six_axis,scara --cases "NAME;..."` runs only those, with
+the scenario's robot count set to N, into `paired_<N>.md` and
+`paired_<N>_runs.csv` (how the detection grows with the baseline's size). Needs
 `cargo build --release` first; the injected build takes a few minutes
 (`CALBENCH_INJECTED_BIN=PATH` uses one built already).
 """
@@ -50,8 +54,10 @@ CASES += [(f"compensation bias b, ≈ {p} %", lambda sc, p=p: {"CALBENCH_INJECT_
 CASES += [("measurement noise × 2", lambda sc: {"CALBENCH_INJECTED_NOISE_FACTOR": "2"})]
 
 
-def copy(scenario, tmp, seed, planning_seed):
+def copy(scenario, tmp, seed, planning_seed, robots=None):
     text = (ROOT / "scenarios" / f"{scenario}.toml").read_text()
+    if robots is not None:
+        text = re.sub(r"^robots = \d+", f"robots = {robots}", text, count=1, flags=re.M)
     text = re.sub(r'^robot = "(.*)"', lambda m: f'robot = "{ROOT / "scenarios" / m.group(1)}"', text, flags=re.M)
     text = re.sub(r"^seed = \d+", f"seed = {seed}", text, count=1, flags=re.M)
     head, sep, tail = text.partition("[poses]")
@@ -110,21 +116,28 @@ def discrete_changes(a, b):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=20)
+    ap.add_argument("--robots", type=int, default=None)
+    ap.add_argument("--scenarios", default=",".join(SCENARIOS))
+    ap.add_argument("--cases", default=None, help="case names separated by semicolons (default: all)")
     a = ap.parse_args()
+    scenarios = a.scenarios.split(",")
+    cases = [c for c in CASES if a.cases is None or c[0] in a.cases.split(";")]
+    if a.cases is not None and len(cases) != len(a.cases.split(";")):
+        sys.exit(f"--cases: one of {a.cases!r} is not a case; cases: {', '.join(c for c, _ in CASES)}")
     inj = Path(os.environ["CALBENCH_INJECTED_BIN"]) if "CALBENCH_INJECTED_BIN" in os.environ else injected_binary()
     env0 = {k: v for k, v in os.environ.items() if not k.startswith("CALBENCH_INJECT")}
     env0.setdefault("CALBENCH_PLAN_CACHE", str(Path(tempfile.gettempdir()) / "calbench-paired-cache"))
     out = []
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        for sc in SCENARIOS:
+        for sc in scenarios:
             for j in range(a.runs):
-                path = copy(sc, tmp, 30000 + j, 40000 + j)
+                path = copy(sc, tmp, 30000 + j, 40000 + j, a.robots)
                 base = tmp / f"{sc}_{j}_base"
                 run(BENCH, path, base, env0, raw=True)
                 bsum = json.load(open(base / "summary.json"))
                 bcomp = bsum["compensation"]["after_mean_mm"]
-                for name, extra in CASES:
+                for name, extra in cases:
                     d = tmp / f"{sc}_{j}_{len(out)}"
                     harmless = name.startswith("harmless")
                     run(inj, path, d, dict(env0, **extra(sc)), raw=harmless)
@@ -148,16 +161,17 @@ def main():
                         discrete_changes=discrete_changes(base, d) if harmless else "",
                         moved=" ".join(moved)))
                 print(f"{sc}: seed pair {j} done", file=sys.stderr)
-    with open(HERE / "paired_runs.csv", "w", newline="") as f:
+    stem = "paired" if a.robots is None else f"paired_{a.robots}"
+    with open(HERE / f"{stem}_runs.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(out[0].keys()))
         w.writeheader()
         w.writerows(out)
-    write_table(a.runs, out)
+    write_table(a.runs, out, scenarios, cases, stem, " ".join(sys.argv[1:]))
 
 
-def write_table(runs, out):
+def write_table(runs, out, scenarios, cases, stem, args):
     md = ["# `bench check` robot by robot: false alarms and detection, measured\n",
-          f"`python3 results/check_calibration/measure_paired.py --runs {runs}`: for {runs} seed pairs per scenario "
+          f"`python3 results/check_calibration/measure_paired.py {args}`: for {runs} seed pairs per scenario "
           "(robot seed 30000 + j, planning seed 40000 + j) a baseline run of the program, then each case — a build "
           "with `inject_pipeline.patch`, the change switched on by its environment variable — on the same seeds, "
           "checked with the defaults against the baseline's run directory (`bench check RUN --baseline DIR`: the "
@@ -167,11 +181,11 @@ def write_table(runs, out):
           "compensated mean found with 95 % power, `(t_{1−α/2m,ν} + t_{0.95,ν}) · SE` of its mean paired difference, "
           "as % of the baseline (median over the seed pairs): it depends on how differently the change moves the "
           "robots.\n",
-          "| case | six_axis: flagged | worsening | detectable | scara: flagged | worsening | detectable |",
-          "|---|---|---|---|---|---|---|"]
-    for name, _ in CASES:
+          "| case | " + " | ".join(f"{sc}: flagged | worsening | detectable" for sc in scenarios) + " |",
+          "|---" * (1 + 3 * len(scenarios)) + "|"]
+    for name, _ in cases:
         cells = []
-        for sc in SCENARIOS:
+        for sc in scenarios:
             rr = [r for r in out if r["scenario"] == sc and r["case"] == name]
             k = sum(int(r["exit"]) == 1 for r in rr)
             ch = sorted(float(r["compensated_change_pct"]) for r in rr)
@@ -181,22 +195,24 @@ def write_table(runs, out):
                       f"{statistics.median(det):.2f} %" if det else "—"]
         md.append(f"| {name} | " + " | ".join(cells) + " |")
     md.append("\nEnvironment of each case: " + "; ".join(
-        f"{sc}: f = {', '.join(SE[sc].values())}, b = {', '.join(BIAS[sc].values())} mm" for sc in SCENARIOS) + ".\n")
-    for sc in SCENARIOS:
+        f"{sc}: f = {', '.join(SE[sc].values())}, b = {', '.join(BIAS[sc].values())} mm" for sc in scenarios) + ".\n")
+    for sc in scenarios:
         rr = [r for r in out if r["scenario"] == sc and r["case"].startswith("harmless")]
+        if not rr:
+            continue
         dc = [int(r["discrete_changes"]) for r in rr]
         md.append(f"- {sc}, harmless change: robots that changed a discrete decision per run "
                   f"(of 20): median {statistics.median(dc):g}, max {max(dc)}; pairs per check: "
                   f"{min(int(r['paired']) for r in rr)}–{max(int(r['paired']) for r in rr)}.")
     md.append("\nCells flagged (`paired_runs.csv` has every run):\n")
     from collections import Counter
-    for name, _ in CASES:
-        for sc in SCENARIOS:
+    for name, _ in cases:
+        for sc in scenarios:
             c = Counter(m for r in out if r["scenario"] == sc and r["case"] == name for m in r["moved"].split())
             if c:
                 md.append(f"- {sc}, {name}: " + ", ".join(f"`{k}` {v}" for k, v in c.most_common(5)))
-    (HERE / "paired.md").write_text("\n".join(md) + "\n")
-    print((HERE / "paired.md").read_text())
+    (HERE / f"{stem}.md").write_text("\n".join(md) + "\n")
+    print((HERE / f"{stem}.md").read_text())
 
 
 if __name__ == "__main__":
