@@ -166,7 +166,8 @@ def main():
         w = csv.DictWriter(f, fieldnames=list(out[0].keys()))
         w.writeheader()
         w.writerows(out)
-    write_table(a.runs, out, scenarios, cases, stem, " ".join(sys.argv[1:]))
+    import shlex
+    write_table(a.runs, out, scenarios, cases, stem, shlex.join(sys.argv[1:]))
 
 
 def write_table(runs, out, scenarios, cases, stem, args):
@@ -204,7 +205,7 @@ def write_table(runs, out, scenarios, cases, stem, args):
         md.append(f"- {sc}, harmless change: robots that changed a discrete decision per run "
                   f"(of 20): median {statistics.median(dc):g}, max {max(dc)}; pairs per check: "
                   f"{min(int(r['paired']) for r in rr)}–{max(int(r['paired']) for r in rr)}.")
-    md.append("\nCells flagged (`paired_runs.csv` has every run):\n")
+    md.append(f"\nCells flagged (`{stem}_runs.csv` has every run):\n")
     from collections import Counter
     for name, _ in cases:
         for sc in scenarios:
