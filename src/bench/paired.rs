@@ -10,7 +10,7 @@
 //! standard error (Student 1908; the paired t test). The estimate is the mean
 //! difference over the `N` paired robots, `d̄ = Σ d_r / N`. Its standard
 //! error follows the two-stage sample of the run's summary
-//! ([`crate::bench::uncertainty`]; Cochran 1977, §10.2, with-replacement
+//! (`bench/uncertainty.rs`; Cochran 1977, §10.2, with-replacement
 //! primary units): robots nested in `K ≥ 2` pose plans, plan `k` holding
 //! `n_k` of them with mean difference `D_k`, give
 //! `SE² = K/(K−1) · Σ_k n_k² (D_k − d̄)² / N²` on `K − 1` degrees of freedom
