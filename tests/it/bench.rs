@@ -445,7 +445,8 @@ fn check_against_committed(tmp: &Path, name: &str, out: &Path) {
     );
     let (ok, _, err) = check(&out77, &dir, &["--exact"]);
     assert!(
-        !ok && err.contains("--exact compares the same sample, but seed: 77"),
+        !ok && err.contains("--exact compares the same sample, but")
+            && err.contains("seed: 77 ≠ 1991"),
         "{err}"
     );
 }
@@ -673,7 +674,9 @@ fn within(what: &str, v: f64, target: f64, band: f64) {
 #[test]
 fn six_axis_table_reproduces_the_paper() {
     let tmp = tempfile::tempdir().unwrap();
-    let sc = scenario(tmp.path(), "six_axis", &[]);
+    // The bundled file itself: its content hash is the committed run's, so
+    // `--exact` compares the same sample.
+    let sc = root().join("scenarios/six_axis.toml").display().to_string();
     let out = tmp.path().join("out");
     let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
     assert!(ok, "{err}");
@@ -719,7 +722,9 @@ fn six_axis_table_reproduces_the_paper() {
 #[test]
 fn scara_table_reproduces_the_paper() {
     let tmp = tempfile::tempdir().unwrap();
-    let sc = scenario(tmp.path(), "scara", &[]);
+    // The bundled file itself: its content hash is the committed run's, so
+    // `--exact` compares the same sample.
+    let sc = root().join("scenarios/scara.toml").display().to_string();
     let out = tmp.path().join("out");
     let (ok, _, err) = bench(&["run", &sc, "--quiet", "--out", out.to_str().unwrap()]);
     assert!(ok, "{err}");
