@@ -30,9 +30,10 @@ f and b are per scenario, sized on seed pair 0 to worsen the compensated
 mean by about 10 %, 5 % and 2 % (the worsening measured in every run is in
 the table). Writes `paired.md` and `paired_runs.csv` here.
 
-`--robots N --scenarios six_axis,scara --cases "NAME;..."` runs only those, with
-the scenario's robot count set to N, into `paired_<N>.md` and
-`paired_<N>_runs.csv` (how the detection grows with the baseline's size). Needs
+`--robots N [--plans K] --scenarios six_axis,scara --cases "NAME;..."` runs
+only those, with the scenario's robot (and plan) count set, into
+`paired_<N>[_plans_<K>].md` and its `_runs.csv` (how the detection grows with
+the baseline's size). Needs
 `cargo build --release` first; the injected build takes a few minutes
 (`CALBENCH_INJECTED_BIN=PATH` uses one built already).
 """
@@ -54,10 +55,12 @@ CASES += [(f"compensation bias b, ≈ {p} %", lambda sc, p=p: {"CALBENCH_INJECT_
 CASES += [("measurement noise × 2", lambda sc: {"CALBENCH_INJECTED_NOISE_FACTOR": "2"})]
 
 
-def copy(scenario, tmp, seed, planning_seed, robots=None):
+def copy(scenario, tmp, seed, planning_seed, robots=None, plans=None):
     text = (ROOT / "scenarios" / f"{scenario}.toml").read_text()
     if robots is not None:
         text = re.sub(r"^robots = \d+", f"robots = {robots}", text, count=1, flags=re.M)
+    if plans is not None:
+        text = re.sub(r"^plans = \d+", f"plans = {plans}", text, count=1, flags=re.M)
     text = re.sub(r'^robot = "(.*)"', lambda m: f'robot = "{ROOT / "scenarios" / m.group(1)}"', text, flags=re.M)
     text = re.sub(r"^seed = \d+", f"seed = {seed}", text, count=1, flags=re.M)
     head, sep, tail = text.partition("[poses]")
@@ -117,6 +120,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=20)
     ap.add_argument("--robots", type=int, default=None)
+    ap.add_argument("--plans", type=int, default=None)
     ap.add_argument("--scenarios", default=",".join(SCENARIOS))
     ap.add_argument("--cases", default=None, help="case names separated by semicolons (default: all)")
     a = ap.parse_args()
@@ -132,7 +136,7 @@ def main():
         tmp = Path(tmp)
         for sc in scenarios:
             for j in range(a.runs):
-                path = copy(sc, tmp, 30000 + j, 40000 + j, a.robots)
+                path = copy(sc, tmp, 30000 + j, 40000 + j, a.robots, a.plans)
                 base = tmp / f"{sc}_{j}_base"
                 run(BENCH, path, base, env0, raw=True)
                 bsum = json.load(open(base / "summary.json"))
@@ -161,7 +165,7 @@ def main():
                         discrete_changes=discrete_changes(base, d) if harmless else "",
                         moved=" ".join(moved)))
                 print(f"{sc}: seed pair {j} done", file=sys.stderr)
-    stem = "paired" if a.robots is None else f"paired_{a.robots}"
+    stem = "paired" + (f"_{a.robots}" if a.robots else "") + (f"_plans_{a.plans}" if a.plans else "")
     with open(HERE / f"{stem}_runs.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(out[0].keys()))
         w.writeheader()
