@@ -40,10 +40,16 @@ CASES = [
 ]
 
 
-def copy(scenario, tmp, seed, planning_seed):
+def copy(scenario, tmp, seed, planning_seed, robots=None, plans=None):
+    """The bundled scenario with its robot path made absolute and the seeds
+    (and, if given, the robot and plan counts) replaced, written into `tmp`."""
     text = (ROOT / "scenarios" / f"{scenario}.toml").read_text()
     text = re.sub(r'^robot = "(.*)"', lambda m: f'robot = "{ROOT / "scenarios" / m.group(1)}"', text, flags=re.M)
     text = re.sub(r"^seed = \d+", f"seed = {seed}", text, count=1, flags=re.M)
+    if robots is not None:
+        text = re.sub(r"^robots = \d+", f"robots = {robots}", text, count=1, flags=re.M)
+    if plans is not None:
+        text = re.sub(r"^plans = \d+", f"plans = {plans}", text, count=1, flags=re.M)
     head, sep, tail = text.partition("[poses]")
     tail = re.sub(r"^seed = \d+", f"seed = {planning_seed}", tail, count=1, flags=re.M)
     path = Path(tmp) / f"{scenario}_{seed}.toml"
@@ -51,14 +57,15 @@ def copy(scenario, tmp, seed, planning_seed):
     return path
 
 
-def injected_binary():
-    """The bench binary of HEAD with inject.patch applied."""
-    target = ROOT / "target" / "inject"
+def injected_binary(patch="inject.patch", target_dir="inject"):
+    """The bench binary of HEAD with `patch` (a file here) applied, built
+    into `target/<target_dir>`."""
+    target = ROOT / "target" / target_dir
     with tempfile.TemporaryDirectory() as wt:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-f", wt, "HEAD"],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            subprocess.run(["git", "-C", wt, "apply", str(HERE / "inject.patch")], check=True)
+            subprocess.run(["git", "-C", wt, "apply", str(HERE / patch)], check=True)
             subprocess.run(["cargo", "build", "--release", "--bin", "bench", "--target-dir", str(target)],
                            cwd=wt, check=True)
         finally:

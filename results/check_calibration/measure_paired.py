@@ -37,8 +37,12 @@ the baseline's size). Needs
 `cargo build --release` first; the injected build takes a few minutes
 (`CALBENCH_INJECTED_BIN=PATH` uses one built already).
 """
-import argparse, csv, json, os, re, statistics, subprocess, sys, tempfile
+import argparse, csv, json, os, statistics, subprocess, sys, tempfile
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import measure  # noqa: E402  (the scenario copy and the patched build)
+from measure import copy  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
@@ -55,35 +59,9 @@ CASES += [(f"compensation bias b, ≈ {p} %", lambda sc, p=p: {"CALBENCH_INJECT_
 CASES += [("measurement noise × 2", lambda sc: {"CALBENCH_INJECTED_NOISE_FACTOR": "2"})]
 
 
-def copy(scenario, tmp, seed, planning_seed, robots=None, plans=None):
-    text = (ROOT / "scenarios" / f"{scenario}.toml").read_text()
-    if robots is not None:
-        text = re.sub(r"^robots = \d+", f"robots = {robots}", text, count=1, flags=re.M)
-    if plans is not None:
-        text = re.sub(r"^plans = \d+", f"plans = {plans}", text, count=1, flags=re.M)
-    text = re.sub(r'^robot = "(.*)"', lambda m: f'robot = "{ROOT / "scenarios" / m.group(1)}"', text, flags=re.M)
-    text = re.sub(r"^seed = \d+", f"seed = {seed}", text, count=1, flags=re.M)
-    head, sep, tail = text.partition("[poses]")
-    tail = re.sub(r"^seed = \d+", f"seed = {planning_seed}", tail, count=1, flags=re.M)
-    path = Path(tmp) / f"{scenario}_{seed}.toml"
-    path.write_text(head + sep + tail)
-    return path
-
-
 def injected_binary():
     """The bench binary of HEAD with inject_pipeline.patch applied."""
-    target = ROOT / "target" / "inject-pipeline"
-    with tempfile.TemporaryDirectory() as wt:
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-f", wt, "HEAD"],
-                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        try:
-            subprocess.run(["git", "-C", wt, "apply", str(HERE / "inject_pipeline.patch")], check=True)
-            subprocess.run(["cargo", "build", "--release", "--bin", "bench", "--target-dir", str(target)],
-                           cwd=wt, check=True)
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", wt],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return target / "release" / "bench"
+    return measure.injected_binary("inject_pipeline.patch", "inject-pipeline")
 
 
 def run(binary, path, out, env, raw=False):
