@@ -6,7 +6,7 @@
 //!
 //!     cargo run --release --example calibrate_arrays
 
-use calbench::api::{self, CalibrateSettings, Limits, Split};
+use calbench::api::{self, CalibrateSettings, Split};
 use std::path::Path;
 
 fn main() -> calbench::Result<()> {
@@ -31,8 +31,7 @@ fn main() -> calbench::Result<()> {
     }
     let count = points.len() / 3 / split.len();
     let data = api::measurements_from_arrays(robot, &q, &points, count, Some(&split))?;
-    let opts = CalibrateSettings::default().options(Some(&robot.joint_names()), "arrays", false)?;
-    let cal = api::calibrate(robot, &data, None, &opts, Limits::Check)?;
+    let cal = api::calibrate(robot, &data, None, &CalibrateSettings::default())?;
     let r = &cal.report;
     let v = r
         .verification

@@ -76,7 +76,7 @@ def commands(quick: bool):
         ("check_same", ["check", "{work}/merge/m", "--baseline", "{work}/merge/m"], 0),
         ("check_json", ["check", "{work}/merge/m", "--baseline", "{root}/results/scara", "--json"], None),
         ("study", ["study", "scenarios/scara.toml", "--robots", "2", "--out", "{out}/st"], 0),
-        ("simulate", ["simulate", "scenarios/six_axis.toml", "--poses", "40", "--verif", "10", "--out", "{out}/sim.csv"], 0),
+        ("simulate", ["simulate", "scenarios/six_axis.toml", "--poses", "40", "--verify-poses", "10", "--out", "{out}/sim.csv"], 0),
         ("describe", ["describe", "--robot", str(t / "tiago_48_schunk.urdf"), "--tip", "wrist_ft_tool_link", "--out", "{out}/t.toml"], 0),
         ("calibrate_sim", ["calibrate", "--robot", "{root}/scenarios/robots/six_axis.toml", "--data", "{work}/simulate/sim.csv", "--out", "{out}/c"], 0),
         ("calibrate_kr150", ["calibrate", "--robot", str(k / "kr150_like.urdf"), "--data", str(k / "six_axis_200.csv"), "--out", "{out}/c"], 0),
@@ -85,6 +85,14 @@ def commands(quick: bool):
         ("calibrate_tiago", ["calibrate", "--robot", str(t / "tiago_48_schunk.urdf"), "--tip", "wrist_ft_tool_link", "--data", str(t / "qualisys_2021-11-30_static_postures.csv"), "--verify", str(t / "qualisys_2021-11-26_static_postures.csv"), "--out", "{out}/c"], 0),
         ("sessions_tiago", ["calibrate", "--robot", str(t / "tiago_48_schunk.urdf"), "--tip", "wrist_ft_tool_link", "--data", str(t / "qualisys_2021-11-30_static_postures.csv"), "--data", str(t / "qualisys_2021-11-26_static_postures.csv"), "--out", "{out}/c"], 0),
         ("verify_tiago", ["verify", "--calibrated", "{work}/calibrate_tiago/c", "--data", str(t / "qualisys_2021-11-26_static_postures.csv"), "--out", "{out}/v"], 0),
+        ("calibrate_abb_points", ["calibrate", "--robot", str(a / "irb120.urdf"), "--data", "{work}/irb120.csv", "--length-unit", "mm", "--angle-unit", "deg", "--points", "1,3", "--groups", "kinematic", "--out", "{out}/c"], 0),
+        ("sessions_split", ["calibrate", "--robot", str(k / "kr150_like.urdf"), "--data", str(k / "six_axis_200.csv"), "--split-at", "100", "--per-session", "offsets", "--out", "{out}/c"], 0),
+        ("verify_points", ["verify", "--calibrated", "{work}/calibrate_abb/c", "--data", "{work}/irb120.csv", "--length-unit", "mm", "--angle-unit", "deg", "--points", "1,2,3", "--nominal", str(a / "irb120.urdf"), "--out", "{out}/v"], 0),
+        ("error_sessions_auto", ["calibrate", "--robot", str(k / "kr150_like.urdf"), "--data", str(k / "six_axis_200.csv"), "--data", str(k / "six_axis_200.csv"), "--groups", "auto", "--out", "{out}/c"], 1),
+        ("error_sessions_same", ["calibrate", "--robot", str(k / "kr150_like.urdf"), "--data", str(k / "six_axis_200.csv"), "--data", str(k / "six_axis_200.csv"), "--out", "{out}/c"], 1),
+        ("error_shared_points", ["calibrate", "--robot", str(k / "kr150_like.urdf"), "--data", str(k / "six_axis_200.csv"), "--shared-points", "--out", "{out}/c"], 1),
+        ("error_points", ["calibrate", "--robot", str(a / "irb120.urdf"), "--data", "{work}/irb120.csv", "--length-unit", "mm", "--angle-unit", "deg", "--points", "4", "--out", "{out}/c"], 1),
+        ("error_verify_own_dir", ["verify", "--calibrated", "{work}/calibrate_abb/c", "--data", "{work}/irb120.csv", "--length-unit", "mm", "--angle-unit", "deg", "--out", "{work}/calibrate_abb/c"], 1),
         ("error_unknown_key", ["calibrate", "--robot", "{root}/scenarios/robots/six_axis.toml", "--data", "{root}/README.md", "--out", "{out}/c"], 1),
     ]
     return cases

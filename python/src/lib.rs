@@ -71,6 +71,15 @@ impl PyRobot {
             .map_err(py_err)
     }
 
+    /// A calibrated robot: a `bench calibrate` output directory (its
+    /// calibrated.toml) or a calibrated.toml (`api::load_calibrated`).
+    #[staticmethod]
+    fn load_calibrated(path: PathBuf) -> PyResult<PyRobot> {
+        api::load_calibrated(&path)
+            .map(|(inner, _)| PyRobot { inner })
+            .map_err(py_err)
+    }
+
     /// Joint names, base to tip.
     #[getter]
     fn joint_names(&self) -> Vec<String> {
@@ -131,8 +140,7 @@ impl PyRobot {
         Ok(match root {
             None => self.inner.urdf_string(),
             Some(r) => {
-                let measuring =
-                    calbench::report::calibration::parse_urdf_root(r).map_err(py_err)?;
+                let measuring = api::settings::parse_urdf_root(r).map_err(py_err)?;
                 self.inner.clone().with_urdf_root(measuring).urdf_string()
             }
         })
@@ -208,9 +216,17 @@ fn measurements(
     .map_err(py_err)
 }
 
+/// The settings JSON of the package (keywords), checked by the library.
+fn settings_of(settings: &str) -> PyResult<CalibrateSettings> {
+    let mut s: CalibrateSettings = serde_json::from_str(settings)
+        .map_err(|e| CalbenchError::new_err(("input", format!("settings: {e}"))))?;
+    s.naming = Naming::Keywords;
+    Ok(s)
+}
+
 /// Calibrates `robot` (the package's `calibrate` documents the arguments).
 #[pyfunction]
-#[pyo3(signature = (robot, q, points, split, verify_q, verify_points, settings, allow_outside_limits, source, verify_source, length_unit, angle_unit, urdf_root))]
+#[pyo3(signature = (robot, q, points, split, verify_q, verify_points, settings, source, verify_source))]
 #[allow(clippy::too_many_arguments)]
 fn calibrate<'py>(
     py: Python<'py>,
@@ -221,25 +237,15 @@ fn calibrate<'py>(
     verify_q: Option<PyReadonlyArray2<'py, f64>>,
     verify_points: Option<PyReadonlyArray3<'py, f64>>,
     settings: &str,
-    allow_outside_limits: bool,
     source: String,
     verify_source: String,
-    length_unit: &str,
-    angle_unit: &str,
-    urdf_root: &str,
 ) -> PyResult<PyCalibration> {
-    let units = Units::parse(length_unit, angle_unit).map_err(py_err)?;
-    let measuring_root =
-        calbench::report::calibration::parse_urdf_root(urdf_root).map_err(py_err)?;
-    let mut s: CalibrateSettings = serde_json::from_str(settings)
-        .map_err(|e| CalbenchError::new_err(("input", format!("settings: {e}"))))?;
-    s.naming = Naming::Keywords;
+    let s = settings_of(settings)?;
+    let units = s.units().map_err(py_err)?;
+    let measuring_root = s.measuring_root().map_err(py_err)?;
     let r = &robot.inner;
-    let opts = s
-        .options(Some(&r.joint_names()), &source, false)
-        .map_err(py_err)?;
     let mut data = measurements(r, &q, &points, split.as_ref())?;
-    (data.file, data.units) = (source.clone(), units);
+    (data.file, data.units) = (source, units);
     let verify = match (&verify_q, &verify_points) {
         (Some(vq), Some(vp)) => {
             let mut v = measurements(r, vq, vp, None)?;
@@ -254,18 +260,143 @@ fn calibrate<'py>(
             )));
         }
     };
+    let inner = py
+        .detach(|| api::calibrate(r, &data, verify.as_ref(), &s))
+        .map_err(py_err)?;
+    Ok(PyCalibration {
+        inner,
+        from: r.clone().with_urdf_root(measuring_root),
+    })
+}
+
+/// A several-session calibration: its report and outputs.
+#[pyclass(name = "SessionsCalibration", module = "calbench._calbench", frozen)]
+struct PySessionsCalibration {
+    inner: api::SessionsCalibration,
+}
+
+#[pymethods]
+impl PySessionsCalibration {
+    /// `report.json` as text.
+    fn report_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner.report)
+            .map_err(|e| CalbenchError::new_err(("error", e.to_string())))
+    }
+
+    /// The output set (file name → text), as `bench calibrate` with several
+    /// `--data` writes it.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = &self.inner;
+        files_dict(
+            py,
+            calbench::report::sessions::render_sessions(&s.cal, &s.report, &s.code),
+        )
+    }
+
+    /// Writes the output set into `dir`, all or nothing.
+    fn write(&self, py: Python<'_>, dir: PathBuf) -> PyResult<()> {
+        py.detach(|| api::write_sessions(&self.inner, &dir))
+            .map_err(py_err)
+    }
+}
+
+/// Calibrates `robot` on several sessions (the package's
+/// `calibrate_sessions` documents the arguments): each session `(q, points,
+/// split)` named in `names`.
+#[pyfunction]
+#[pyo3(signature = (robot, sessions, names, settings))]
+#[allow(clippy::type_complexity)]
+fn calibrate_sessions<'py>(
+    py: Python<'py>,
+    robot: &PyRobot,
+    sessions: Vec<(
+        PyReadonlyArray2<'py, f64>,
+        PyReadonlyArray3<'py, f64>,
+        Option<PyReadonlyArray1<'py, bool>>,
+    )>,
+    names: Vec<String>,
+    settings: &str,
+) -> PyResult<PySessionsCalibration> {
+    let s = settings_of(settings)?;
+    let units = s.units().map_err(py_err)?;
+    let r = &robot.inner;
+    let mut data = Vec::with_capacity(sessions.len());
+    for ((q, p, split), name) in sessions.iter().zip(names) {
+        let mut m = measurements(r, q, p, split.as_ref())?;
+        (m.file, m.units) = (name, units);
+        data.push(m);
+    }
+    let inner = py
+        .detach(|| api::calibrate_sessions(r, &data, &s))
+        .map_err(py_err)?;
+    Ok(PySessionsCalibration { inner })
+}
+
+/// A verification: its report and outputs.
+#[pyclass(name = "Verification", module = "calbench._calbench", frozen)]
+struct PyVerification {
+    inner: api::Verification,
+}
+
+#[pymethods]
+impl PyVerification {
+    /// `report.json` as text.
+    fn report_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.inner.report)
+            .map_err(|e| CalbenchError::new_err(("error", e.to_string())))
+    }
+
+    /// The output set (file name → text), as `bench verify` writes it.
+    fn outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        files_dict(
+            py,
+            calbench::report::verification::render_verification(&self.inner),
+        )
+    }
+
+    /// Writes the output set into `dir`, all or nothing.
+    fn write(&self, py: Python<'_>, dir: PathBuf) -> PyResult<()> {
+        py.detach(|| api::write_verification(&self.inner, &dir))
+            .map_err(py_err)
+    }
+}
+
+/// Verifies a calibrated robot on new measurements (the package's `verify`
+/// documents the arguments).
+#[pyfunction]
+#[pyo3(signature = (calibrated, q, points, nominal, source, allow_outside_limits, length_unit, angle_unit))]
+#[allow(clippy::too_many_arguments)]
+fn verify<'py>(
+    py: Python<'py>,
+    calibrated: &PyRobot,
+    q: PyReadonlyArray2<'py, f64>,
+    points: PyReadonlyArray3<'py, f64>,
+    nominal: Option<&PyRobot>,
+    source: String,
+    allow_outside_limits: bool,
+    length_unit: &str,
+    angle_unit: &str,
+) -> PyResult<PyVerification> {
+    let units = Units::parse(length_unit, angle_unit).map_err(py_err)?;
+    let r = &calibrated.inner;
+    let mut data = measurements(r, &q, &points, None)?;
+    (data.file, data.units) = (source.clone(), units);
     let limits = if allow_outside_limits {
         Limits::Allow
     } else {
         Limits::Check
     };
     let inner = py
-        .detach(|| api::calibrate(r, &data, verify.as_ref(), &opts, limits))
+        .detach(|| api::verify(r, nominal.map(|n| &n.inner), &data, &source, limits))
         .map_err(py_err)?;
-    Ok(PyCalibration {
-        inner,
-        from: r.clone().with_urdf_root(measuring_root),
-    })
+    Ok(PyVerification { inner })
+}
+
+/// The default settings of a verification (JSON), the command line's.
+#[pyfunction]
+fn verify_defaults() -> PyResult<String> {
+    serde_json::to_string(&api::VerifySettings::default())
+        .map_err(|e| CalbenchError::new_err(("error", e.to_string())))
 }
 
 /// Reads a measurement CSV: (q n × dof, points n × count × 3 with NaN where
@@ -762,10 +893,15 @@ fn _calbench(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CalbenchError", m.py().get_type::<CalbenchError>())?;
     m.add_class::<PyRobot>()?;
     m.add_class::<PyCalibration>()?;
+    m.add_class::<PySessionsCalibration>()?;
+    m.add_class::<PyVerification>()?;
     m.add_class::<PyRun>()?;
     m.add_class::<PyStudy>()?;
     m.add_function(wrap_pyfunction!(calibrate, m)?)?;
     m.add_function(wrap_pyfunction!(calibrate_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(calibrate_sessions, m)?)?;
+    m.add_function(wrap_pyfunction!(verify, m)?)?;
+    m.add_function(wrap_pyfunction!(verify_defaults, m)?)?;
     m.add_function(wrap_pyfunction!(load_measurements, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(init_scenario, m)?)?;

@@ -45,8 +45,8 @@ def cli(tmp_path, *args):
 
 def same_report(py, cli_report):
     a, b = dict(py), dict(cli_report)
-    a.pop("timing")
-    b.pop("timing")
+    a.pop("timing", None)
+    b.pop("timing", None)
     # Bit for bit: JSON numbers round-trip f64 exactly.
     assert a == b
 
@@ -603,3 +603,58 @@ def test_the_readme_example_and_the_tiago_example_run(tmp_path):
                        cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "validation RMS" in r.stdout, r.stdout
+
+
+def test_keyword_defaults_are_the_librarys():
+    """Every keyword default of calibrate, calibrate_sessions and verify is
+    the library's (CalibrateSettings / VerifySettings::default), the
+    defaults `bench calibrate --help` shows (a Rust test checks the flags)."""
+    import inspect
+
+    lib = json.loads(calbench._calbench.calibrate_defaults())
+    lib_verify = json.loads(calbench._calbench.verify_defaults())
+    checked = 0
+    for f, defaults in ((calbench.calibrate, lib), (calbench.calibrate_sessions, lib), (calbench.verify, lib_verify)):
+        for name, p in inspect.signature(f).parameters.items():
+            if name in defaults and p.kind == p.KEYWORD_ONLY:
+                assert p.default == defaults[name], (f.__name__, name, p.default, defaults[name])
+                checked += 1
+    assert checked >= 30, checked
+    # The context rule: no groups given is the evidence's choice on one
+    # session (the report says auto), kinematic on several.
+    assert lib["groups"] is None
+
+
+def test_sessions_and_verify_are_the_clis(tmp_path):
+    """calibrate_sessions and verify give bench calibrate's (two --data)
+    and bench verify's report.json, bit for bit."""
+    t = dataset("tiago_mocap")
+    a = t / "qualisys_2021-11-30_static_postures.csv"
+    b = t / "qualisys_2021-11-26_static_postures.csv"
+    urdf = t / "tiago_48_schunk.urdf"
+    robot = calbench.Robot.from_urdf(urdf, tip="wrist_ft_tool_link")
+    qa, pa, sa = calbench.load_measurements(robot, a)
+    qb, pb, sb = calbench.load_measurements(robot, b)
+    s = calbench.calibrate_sessions(robot, [(qa, pa, sa), (qb, pb, sb)], names=[str(a), str(b)])
+    rep, _ = cli(tmp_path, "--robot", urdf, "--tip", "wrist_ft_tool_link", "--data", a, "--data", b)
+    same_report(s.report, rep)
+    assert len(s.report["sessions"]) == 2
+    with pytest.raises(calbench.InputError, match="groups auto"):
+        calbench.calibrate_sessions(robot, [(qa, pa), (qb, pb)], groups="auto")
+    # verify: the calibration of one day on the other day's data.
+    cal = calbench.calibrate(robot, qa, pa, split=sa, source=str(a))
+    cal.write(tmp_path / "cal")
+    v = calbench.verify(calbench.Robot.from_calibrated(tmp_path / "cal"), qb, pb, nominal=robot, source=str(b))
+    out = tmp_path / "ver"
+    r = subprocess.run([str(BENCH), "verify", "--calibrated", str(tmp_path / "cal"), "--data", str(b),
+                        "--nominal", str(urdf), "--tip", "wrist_ft_tool_link", "--out", str(out)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    same_report(v.report, json.loads((out / "report.json").read_text()))
+    assert v.report["calibrated"]["rms_mm"] < v.report["nominal"]["rms_mm"]
+    assert isinstance(v.drifted, list)
+    # The calibration's own robot verifies as its calibrated.toml read back
+    # (which holds the values to the digits TOML writes: 1e-10 mm here).
+    mine = calbench.verify(cal, qb, pb).report["calibrated"]
+    assert mine["poses"] == v.report["calibrated"]["poses"]
+    assert abs(mine["rms_mm"] - v.report["calibrated"]["rms_mm"]) < 1e-6

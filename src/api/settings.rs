@@ -1,6 +1,12 @@
 //! The calibration settings as a user gives them — the flags of `bench
 //! calibrate`, the keywords of the Python `calibrate` — with their defaults
-//! defined once, checked and turned into [`CalibrateOptions`].
+//! defined once, here: `bench calibrate --help` shows them
+//! (`default_value_t = CalibrateSettings::default().…`), the Python
+//! package reads them (`calibrate_defaults`), and tests on both sides check
+//! that they agree. [`CalibrateSettings::options`] checks them and turns
+//! them into the procedure's [`CalibrateOptions`], with the one context
+//! rule: groups `auto` on one session, `kinematic` with several sessions or
+//! `select = cv`.
 
 use crate::error::{Error, Result};
 use crate::identify::approach::ApproachMode;
@@ -9,6 +15,7 @@ use crate::identify::gauss_newton::GnOptions;
 use crate::identify::outliers::OutlierMode;
 use crate::identify::pipeline::{CalibrateOptions, Select};
 use crate::identify::significance::{DEFAULT_K, Plausible, Significance};
+use crate::io::measurements::Units;
 use crate::model::params::{GroupSet, TCP_SCALE};
 use serde::{Deserialize, Serialize};
 
@@ -20,6 +27,16 @@ pub const DEFAULT_OUTLIER_THRESHOLD: f64 = 4.0;
 pub const DEFAULT_PLAUSIBLE_DEG: f64 = 1.0;
 /// Default largest plausible length correction (mm).
 pub const DEFAULT_PLAUSIBLE_MM: f64 = 10.0;
+
+/// Whether joint values outside the description's limits are an error
+/// (`bench calibrate` without `--allow-outside-limits`) or accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limits {
+    /// A value beyond the limits (and a 2 % margin) is an error naming its line.
+    Check,
+    /// Accepted.
+    Allow,
+}
 
 /// How a setting is named in messages: a command-line flag
 /// (`--rank-tolerance`) or a keyword (`rank_tolerance`).
@@ -65,6 +82,25 @@ pub struct CalibrateSettings {
     pub plausible_mm: f64,
     /// Pseudo-rank tolerance on |R_jj| (µm per scale unit).
     pub rank_tolerance: f64,
+    /// Length unit of the data files: `m` or `mm` (values inside are SI).
+    pub length_unit: String,
+    /// Angle unit of the data files: `rad` or `deg`.
+    pub angle_unit: String,
+    /// Root of `calibrated.urdf` (URDF robots): `robot` (the file's own root
+    /// link) or `measuring` (a `measuring_frame` link above it).
+    pub urdf_root: String,
+    /// Accept joint values outside the description's limits.
+    pub allow_outside_limits: bool,
+    /// Measured points to use, 1-based, comma-separated; `None`: all.
+    pub points: Option<String>,
+    /// With sessions: the same measured points in every session.
+    pub shared_points: bool,
+    /// With sessions: `offsets` gives every session beyond the first its own
+    /// joint zero offsets.
+    pub per_session: Option<String>,
+    /// Split the one data file at this line (the header is line 1) into two
+    /// sessions.
+    pub split_at: Option<usize>,
     /// How the settings are named in messages.
     pub naming: Naming,
 }
@@ -85,17 +121,86 @@ impl Default for CalibrateSettings {
             plausible_deg: DEFAULT_PLAUSIBLE_DEG,
             plausible_mm: DEFAULT_PLAUSIBLE_MM,
             rank_tolerance: GnOptions::default().rank_tolerance,
+            length_unit: "m".into(),
+            angle_unit: "rad".into(),
+            urdf_root: "robot".into(),
+            allow_outside_limits: false,
+            points: None,
+            shared_points: false,
+            per_session: None,
+            split_at: None,
             naming: Naming::Flags,
+        }
+    }
+}
+
+impl Naming {
+    /// The name of setting `key` (`rank_tolerance`): `--rank-tolerance` or
+    /// `rank_tolerance`.
+    pub fn name(self, key: &str) -> String {
+        match self {
+            Naming::Flags => format!("--{}", key.replace('_', "-")),
+            Naming::Keywords => key.to_string(),
         }
     }
 }
 
 impl CalibrateSettings {
     /// A setting's name in messages.
-    fn name(&self, key: &str) -> String {
-        match self.naming {
-            Naming::Flags => format!("--{}", key.replace('_', "-")),
-            Naming::Keywords => key.to_string(),
+    pub fn name(&self, key: &str) -> String {
+        self.naming.name(key)
+    }
+
+    /// The data files' units.
+    pub fn units(&self) -> Result<Units> {
+        Units::parse(&self.length_unit, &self.angle_unit)
+    }
+
+    /// Whether joint values outside the limits are an error.
+    pub fn limits(&self) -> Limits {
+        if self.allow_outside_limits {
+            Limits::Allow
+        } else {
+            Limits::Check
+        }
+    }
+
+    /// Whether `calibrated.urdf` is rooted at the measuring frame.
+    pub fn measuring_root(&self) -> Result<bool> {
+        parse_urdf_root(&self.urdf_root)
+    }
+
+    /// The settings that need several sessions unset: an error naming the
+    /// first that is set.
+    pub fn one_session(&self) -> Result<()> {
+        if self.shared_points {
+            return bad(format!(
+                "{} needs several {} files (sessions)",
+                self.name("shared_points"),
+                self.name("data")
+            ));
+        }
+        if self.per_session.is_some() {
+            return bad(format!(
+                "{} needs several sessions ({} twice, or {})",
+                self.name("per_session"),
+                self.name("data"),
+                self.name("split_at")
+            ));
+        }
+        Ok(())
+    }
+
+    /// `per_session`: whether every session beyond the first has its own
+    /// joint zero offsets.
+    pub fn per_session_offsets(&self) -> Result<bool> {
+        match self.per_session.as_deref() {
+            None => Ok(false),
+            Some("offsets") => Ok(true),
+            Some(v) => bad(format!(
+                "{} '{v}': the one per-session choice is 'offsets' (each session its own joint zero offsets)",
+                self.name("per_session")
+            )),
         }
     }
 
@@ -274,6 +379,19 @@ impl CalibrateSettings {
             ));
         }
         Ok(cv_groups)
+    }
+}
+
+/// The root of `calibrated.urdf` (`--urdf-root`): `robot` (the file's own
+/// root link: drops into a TF tree) or `measuring` (a `measuring_frame`
+/// link above it, the registered base between them).
+pub fn parse_urdf_root(s: &str) -> Result<bool> {
+    match s {
+        "robot" => Ok(false),
+        "measuring" => Ok(true),
+        o => Err(Error::Option(format!(
+            "--urdf-root '{o}': use robot (the file's own root, default) or measuring (a measuring_frame link above it)"
+        ))),
     }
 }
 

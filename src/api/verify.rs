@@ -3,14 +3,15 @@
 //! fitted), with the drift test of every joint's zero offset; the nominal
 //! robot, if given, measured the same way for comparison.
 
-use crate::api::{Limits, Measurements, Robot};
+use crate::api::{Limits, Measurements, Naming, Robot, load_measurements};
 use crate::error::{Error, Result};
 use crate::identify::gauss_newton::GnOptions;
-use crate::io::measurements::check_limits;
+use crate::io::measurements::Units;
 use crate::io::output_set::{check_writable, commit};
 use crate::model::KinematicModel;
 use crate::report::verification::{VERIFY_OUTPUTS, render_verification};
-use std::path::Path;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 pub use crate::identify::verify::Verification;
 
@@ -42,7 +43,11 @@ pub fn verify(
     }
     let obs: Vec<_> = data.rows.iter().map(|r| r.1.clone()).collect();
     if limits == Limits::Check {
-        check_limits(&obs, poly, source, data.units)?;
+        Measurements {
+            file: source.to_string(),
+            ..data.clone()
+        }
+        .check_limits(poly)?;
     }
     // Data in another unit than read (as `calibrate` refuses them): the
     // points' spread against the calibrated robot's at the same joints.
@@ -98,6 +103,147 @@ pub fn write_verification(v: &Verification, dir: &Path) -> Result<()> {
     commit(dir, &files, &VERIFY_OUTPUTS)
 }
 
+/// The settings of a verification as a user gives them (`bench verify`'s
+/// flags), with their defaults.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VerifySettings {
+    /// Length unit of the data file: `m` or `mm`.
+    pub length_unit: String,
+    /// Angle unit of the data file: `rad` or `deg`.
+    pub angle_unit: String,
+    /// Measured points to use, 1-based, comma-separated; `None`: all.
+    pub points: Option<String>,
+    /// Accept joint values outside the description's limits.
+    pub allow_outside_limits: bool,
+    /// How the settings are named in messages.
+    pub naming: Naming,
+}
+
+impl Default for VerifySettings {
+    fn default() -> Self {
+        let c = crate::api::CalibrateSettings::default();
+        VerifySettings {
+            length_unit: c.length_unit,
+            angle_unit: c.angle_unit,
+            points: None,
+            allow_outside_limits: false,
+            naming: Naming::Flags,
+        }
+    }
+}
+
+/// The input files of `bench verify`.
+#[derive(Debug, Clone, Copy)]
+pub struct VerificationFiles<'a> {
+    /// A `bench calibrate` output directory (its `calibrated.toml`) or a
+    /// `calibrated.toml` itself.
+    pub calibrated: &'a Path,
+    /// The new measurements (every row is used).
+    pub data: &'a Path,
+    /// The nominal description, to compare with.
+    pub nominal: Option<&'a Path>,
+    /// URDF root link of the nominal's chain.
+    pub root: Option<&'a str>,
+    /// URDF tip link of the nominal's chain.
+    pub tip: Option<&'a str>,
+}
+
+/// A calibrated robot from a `bench calibrate` output directory (its
+/// `calibrated.toml`) or from a `calibrated.toml`, with the directory it is
+/// in. The calibration's `report.json` beside it, if any, must have
+/// calibrated as many joints: a `calibrated.toml` edited to other joints is
+/// not that calibration.
+pub fn load_calibrated(path: &Path) -> Result<(Robot, PathBuf)> {
+    let file = if path.is_dir() {
+        path.join("calibrated.toml")
+    } else {
+        path.to_path_buf()
+    };
+    let dir = file.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let robot = Robot::load(&file, None, None)?;
+    if let Ok(text) = std::fs::read_to_string(dir.join("report.json"))
+        && let Ok(rep) = serde_json::from_str::<serde_json::Value>(&text)
+    {
+        let joints = rep["joint_ranges"].as_array().map(Vec::len).or_else(|| {
+            rep["parameters"].as_array().and_then(|ps| {
+                ps.iter()
+                    .filter_map(|p| {
+                        p["name"]
+                            .as_str()?
+                            .split_once('.')?
+                            .0
+                            .strip_prefix('j')?
+                            .parse::<usize>()
+                            .ok()
+                    })
+                    .max()
+            })
+        });
+        if let Some(n) = joints
+            && n != robot.dof()
+        {
+            return Err(Error::description(
+                file.display().to_string(),
+                format!(
+                    "{} joints, but the calibration's report.json beside it calibrated {n}: the description was changed after the calibration",
+                    robot.dof()
+                ),
+            ));
+        }
+    }
+    Ok((robot, dir))
+}
+
+/// `bench verify` on files: the calibrated robot ([`load_calibrated`]) and
+/// the nominal one loaded, the data read in `settings`' units with their
+/// chosen points, verified ([`verify`]) and written into `out`, all or
+/// nothing — never into the calibration's own directory (its report.json,
+/// report.md and residuals.csv would be replaced and the rest kept).
+pub fn verify_files(
+    files: &VerificationFiles<'_>,
+    settings: &VerifySettings,
+    out: &Path,
+) -> Result<Verification> {
+    let units = Units::parse(&settings.length_unit, &settings.angle_unit)?;
+    check_writable(out, true)?;
+    let dir = if files.calibrated.is_dir() {
+        files.calibrated.to_path_buf()
+    } else {
+        files
+            .calibrated
+            .parent()
+            .unwrap_or(Path::new("."))
+            .to_path_buf()
+    };
+    if let (Ok(o), Ok(c)) = (out.canonicalize(), dir.canonicalize())
+        && o == c
+    {
+        return Err(Error::Option(format!(
+            "{} {}: that is the calibration's directory (its report.json, report.md and residuals.csv would be replaced); give another",
+            settings.naming.name("out"),
+            out.display()
+        )));
+    }
+    let (robot, _) = load_calibrated(files.calibrated)?;
+    let mut data = load_measurements(files.data, &robot, units)?;
+    if let Some(spec) = &settings.points {
+        data.select_points(spec, &settings.naming.name("points"))?;
+    }
+    let nominal = files
+        .nominal
+        .map(|n| Robot::load(n, files.root, files.tip))
+        .transpose()?;
+    let limits = if settings.allow_outside_limits {
+        Limits::Allow
+    } else {
+        Limits::Check
+    };
+    let v = verify(&robot, nominal.as_ref(), &data, &data.file.clone(), limits)?;
+    write_verification(&v, out)?;
+    Ok(v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -140,12 +286,10 @@ mod tests {
             groups: Some("kinematic".into()),
             approach: "off".into(),
             sigma_mm: Some(1e-3),
+            allow_outside_limits: true,
             ..CalibrateSettings::default()
         };
-        let opts = settings
-            .options(Some(&nominal.joint_names()), "arrays", false)
-            .unwrap();
-        let cal = api::calibrate(&nominal, &data, None, &opts, Limits::Allow).unwrap();
+        let cal = api::calibrate(&nominal, &data, None, &settings).unwrap();
         let calibrated = Robot::calibrated(&cal, &nominal);
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("calibrated.toml");

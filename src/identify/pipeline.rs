@@ -127,6 +127,20 @@ impl Default for CalibrateOptions {
     }
 }
 
+impl CalibrateOptions {
+    /// The significance rule of a fixed code: `k = 0` with `Select::Rank`
+    /// (every numerically identifiable parameter), else `significance`.
+    pub fn supported_significance(&self) -> Significance {
+        match self.select {
+            Select::Rank => Significance {
+                k: 0.0,
+                ..self.significance
+            },
+            _ => self.significance,
+        }
+    }
+}
+
 /// A calibrated robot.
 #[derive(Debug, Clone)]
 pub struct Calibration {
@@ -216,7 +230,7 @@ fn choose(
     Ok(match opts.select {
         Select::Rank => (
             opts.groups,
-            Significance { k: 0.0, ..sig },
+            opts.supported_significance(),
             Selection {
                 method: "rank".into(),
                 chosen: format!("{} k=0", opts.groups.code()),

@@ -65,6 +65,85 @@ impl Measurements {
             .map(|(_, o)| o.clone())
             .collect()
     }
+
+    /// Every row's joint values within `robot`'s limits ([`check_limits`]),
+    /// errors naming this file's line in its units.
+    pub fn check_limits(&self, robot: &Polygon) -> Result<()> {
+        let all: Vec<_> = self.rows.iter().map(|r| r.1.clone()).collect();
+        check_limits(&all, robot, &self.file, self.units)
+    }
+
+    /// Keeps the points a selection `spec` names (1-based point numbers
+    /// joined by commas, `1,3`; [`point_selection`]), `option` naming the
+    /// setting in messages.
+    pub fn select_points(&mut self, spec: &str, option: &str) -> Result<()> {
+        let keep = point_selection(spec, self.points, &self.file, option)?;
+        self.keep_points(&keep);
+        Ok(())
+    }
+
+    /// The rows before file line `line` and those from it on, as two
+    /// sessions named `file:2-(line−1)` and `file:line-last` (a step the
+    /// report names, the robot bumped or the instrument moved, fitted as
+    /// two set-ups). An error, naming `option`, when a side is empty or has
+    /// fewer than 3 identification rows (a session registers its own
+    /// measuring frame).
+    pub fn split_at(&self, line: usize, option: &str) -> Result<[Measurements; 2]> {
+        let file = &self.file;
+        let (before, after): (Vec<_>, Vec<_>) =
+            self.rows.iter().cloned().partition(|(_, o)| o.line < line);
+        let last = self.rows.iter().map(|(_, o)| o.line).max().unwrap_or(0);
+        if before.is_empty() || after.is_empty() {
+            return Err(Error::Input(format!(
+                "{option} {line}: {file} has its rows on lines {}–{last}, so one side of the split would be empty",
+                self.rows.iter().map(|(_, o)| o.line).min().unwrap_or(0)
+            )));
+        }
+        for (side, rows) in [("before", &before), ("from", &after)] {
+            let ident = rows.iter().filter(|(s, _)| *s == Split::Ident).count();
+            if ident < 3 {
+                return Err(Error::Input(format!(
+                    "{option} {line}: the session {side} line {line} has {ident} identification row(s) of {file}; a session needs at least 3 to register its measuring frame"
+                )));
+            }
+        }
+        let part = |rows, name: String| Measurements {
+            rows,
+            file: name,
+            point_numbers: self.point_numbers.clone(),
+            ..*self
+        };
+        Ok([
+            part(before, format!("{file}:2-{}", line - 1)),
+            part(after, format!("{file}:{line}-{last}")),
+        ])
+    }
+}
+
+/// A point selection `spec` (`1,3`: the file's 1-based point numbers) as
+/// the 0-based indices of the chosen points, each within `count`, none
+/// twice; `option` names the setting in messages, `file` the data.
+pub fn point_selection(spec: &str, count: usize, file: &str, option: &str) -> Result<Vec<usize>> {
+    let mut v = Vec::new();
+    for t in spec.split(',').map(str::trim) {
+        let Some(k) = t.parse::<usize>().ok().filter(|&k| k >= 1) else {
+            return Err(Error::Option(format!(
+                "{option} '{spec}': '{t}' is not a point number (1, 2, …)"
+            )));
+        };
+        if k > count {
+            return Err(Error::Option(format!(
+                "{option} '{spec}': {file} has {count} measured points per pose, no point {k}"
+            )));
+        }
+        if v.contains(&(k - 1)) {
+            return Err(Error::Option(format!(
+                "{option} '{spec}': point {k} is given twice"
+            )));
+        }
+        v.push(k - 1);
+    }
+    Ok(v)
 }
 
 /// Joint values outside the description's limits (beyond a margin of 2 % of

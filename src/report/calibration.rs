@@ -30,19 +30,6 @@ pub struct UrdfSource {
     pub tip: Option<String>,
 }
 
-/// The root of `calibrated.urdf` (`--urdf-root`): `robot` (the file's own
-/// root link: drops into a TF tree) or `measuring` (a `measuring_frame`
-/// link above it, the registered base between them).
-pub fn parse_urdf_root(s: &str) -> crate::error::Result<bool> {
-    match s {
-        "robot" => Ok(false),
-        "measuring" => Ok(true),
-        o => Err(crate::error::Error::Option(format!(
-            "--urdf-root '{o}': use robot (the file's own root, default) or measuring (a measuring_frame link above it)"
-        ))),
-    }
-}
-
 /// The rendered output files of a calibration: (file name, contents). With
 /// the source URDF, `calibrated.urdf` is that file with the identified
 /// geometry folded into its joint origins (any code: the geometry part);

@@ -1,13 +1,9 @@
 //! `bench calibrate`: flags into the library's settings, one session.
 
-use crate::calibrate_summary::print_calibration;
-use crate::common::{RobotArgs, point_selection};
-use anyhow::{Result, bail};
-use calbench::api::{self, CalibrateSettings, Limits, Naming, Robot};
-use calbench::identify::approach::ApproachMode;
-use calbench::identify::pipeline::CalibrateOptions;
-use calbench::io::measurements::{Units, check_limits};
-use calbench::io::output_set::check_writable;
+use crate::calibrate_summary::{print_calibration, print_sessions};
+use crate::common::RobotArgs;
+use anyhow::Result;
+use calbench::api::{self, CalibrateSettings, Calibrated, CalibrationFiles, Naming};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -50,13 +46,13 @@ pub(crate) struct CalibrateArgs {
     /// Root of calibrated.urdf (URDF input): robot (the file's own root
     /// link, so the file drops into a TF tree; the registered base is in
     /// calibration.yaml) or measuring (a measuring_frame link above it).
-    #[arg(long, default_value = "robot")]
+    #[arg(long, default_value_t = CalibrateSettings::default().urdf_root)]
     pub(crate) urdf_root: String,
     /// Length unit of the CSV files: m or mm.
-    #[arg(long, default_value = "m")]
+    #[arg(long, default_value_t = CalibrateSettings::default().length_unit)]
     pub(crate) length_unit: String,
     /// Angle unit of the CSV files: rad or deg.
-    #[arg(long, default_value = "rad")]
+    #[arg(long, default_value_t = CalibrateSettings::default().angle_unit)]
     pub(crate) angle_unit: String,
     /// Pseudo-rank tolerance on |R_jj| of the scaled Jacobian (µm per scale unit).
     #[arg(long, default_value_t = CalibrateSettings::default().rank_tolerance)]
@@ -111,18 +107,6 @@ pub(crate) struct CalibrateArgs {
 }
 
 impl CalibrateArgs {
-    /// Several sessions (`--data` twice, or `--split-at`).
-    pub(crate) fn sessions(&self) -> bool {
-        self.data.len() > 1 || self.split_at.is_some()
-    }
-
-    /// `--groups`, or its default ([`CalibrateSettings::groups_or_default`]).
-    pub(crate) fn groups(&self) -> String {
-        self.settings()
-            .groups_or_default(self.sessions())
-            .to_string()
-    }
-
     /// The settings as given, checked by the library.
     fn settings(&self) -> CalibrateSettings {
         CalibrateSettings {
@@ -139,107 +123,62 @@ impl CalibrateArgs {
             plausible_deg: self.plausible_deg,
             plausible_mm: self.plausible_mm,
             rank_tolerance: self.rank_tolerance,
+            length_unit: self.length_unit.clone(),
+            angle_unit: self.angle_unit.clone(),
+            urdf_root: self.urdf_root.clone(),
+            allow_outside_limits: self.allow_outside_limits,
+            points: self.points.clone(),
+            shared_points: self.shared_points,
+            per_session: self.per_session.clone(),
+            split_at: self.split_at,
             naming: Naming::Flags,
         }
     }
 }
 
-/// The calibration options of the command line, checked before any file is read.
-pub(crate) fn calibrate_options(a: &CalibrateArgs) -> Result<CalibrateOptions> {
-    Ok(a.settings()
-        .options(None, &a.data[0].display().to_string(), a.sessions())?)
-}
-
-/// `bench calibrate` of one session (several: `crate::sessions`, chosen by
-/// `main`).
+/// `bench calibrate`: flags → settings → [`api::calibrate_files`] → the
+/// summary on stdout, the warnings on stderr.
 pub(crate) fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
-    if a.shared_points {
-        bail!("--shared-points needs several --data files (sessions)");
-    }
-    if a.per_session.is_some() {
-        bail!("--per-session needs several sessions (--data twice, or --split-at)");
-    }
-    let mut opts = calibrate_options(a)?;
-    let units = Units::parse(&a.length_unit, &a.angle_unit)?;
-    check_writable(&a.out, true)?;
-    let measuring_root = calbench::report::calibration::parse_urdf_root(&a.urdf_root)?;
-    let robot = Robot::load(
-        &a.robot.robot,
-        a.robot.root.as_deref(),
-        a.robot.tip.as_deref(),
-    )?
-    .with_urdf_root(measuring_root);
-    opts.approach =
-        ApproachMode::parse(&a.approach, &robot.joint_names()).map_err(anyhow::Error::msg)?;
-    let mut data = api::load_measurements(&a.data[0], &robot, units)?;
-    let keep = a
-        .points
-        .as_deref()
-        .map(|s| point_selection(s, data.points, &a.data[0].display().to_string()))
-        .transpose()?;
-    if let Some(k) = &keep {
-        data.keep_points(k);
-    }
-    let limits = if a.allow_outside_limits {
-        Limits::Allow
-    } else {
-        Limits::Check
+    let files = CalibrationFiles {
+        robot: &a.robot.robot,
+        root: a.robot.root.as_deref(),
+        tip: a.robot.tip.as_deref(),
+        data: &a.data,
+        verify: a.verify.as_deref(),
     };
-    let vd = match &a.verify {
-        Some(v) => {
-            let mut vd = api::load_measurements(v, &robot, units)?;
-            if let Some(k) = &keep {
-                if let Some(&bad) = k.iter().find(|&&i| i >= vd.points) {
-                    bail!(
-                        "--points: {} has {} measured points per pose, no point {}",
-                        v.display(),
-                        vd.points,
-                        bad + 1
-                    );
-                }
-                vd.keep_points(k);
-            }
-            if limits == Limits::Check {
-                let all: Vec<_> = vd.rows.iter().map(|r| r.1.clone()).collect();
-                check_limits(
-                    &all,
-                    &robot.model.polygon,
-                    &v.display().to_string(),
-                    vd.units,
-                )?;
-            }
-            if vd.points != data.points {
-                bail!(
-                    "{}: {} measured points per pose, {} has {}",
-                    v.display(),
-                    vd.points,
-                    a.data[0].display(),
-                    data.points
-                );
-            }
-            Some(vd)
-        }
-        None => None,
-    };
-    let cal = match api::calibrate(&robot, &data, vd.as_ref(), &opts, limits) {
-        Ok(c) => c,
+    match api::calibrate_files(&files, &a.settings(), &a.out) {
+        Ok(Calibrated::One(cal)) => print_calibration(&cal.report)?,
+        Ok(Calibrated::Sessions(s)) => print_sessions(&s),
         Err(e) => {
-            // A refused identification still reports, for the diagnosis.
             if matches!(e.innermost(), calbench::Error::Refused(_)) {
-                let f = api::failed_calibration(&robot, &data, vd.as_ref(), &opts, &e);
-                api::write_failed_calibration(&f, &a.out)?;
                 eprintln!(
                     "calibration failed: wrote {} (report.json marked failed, report.md; no calibrated description)",
                     a.out.display()
                 );
             }
-            return Err(
-                anyhow::Error::new(e).context(format!("calibrating on {}", a.data[0].display()))
-            );
+            return Err(e.into());
         }
-    };
-    api::write_calibration(&cal, &robot, &a.out)?;
-    print_calibration(&cal.report)?;
+    }
     out!("wrote {}", a.out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Cli {
+        #[command(flatten)]
+        a: CalibrateArgs,
+    }
+
+    /// `bench calibrate`'s flags left out are the library's defaults
+    /// (what `--help` shows and the Python keywords read).
+    #[test]
+    fn the_flags_defaults_are_the_settings_defaults() {
+        let cli = Cli::parse_from(["calibrate", "--robot", "r", "--data", "d", "--out", "o"]);
+        assert_eq!(cli.a.settings(), CalibrateSettings::default());
+    }
 }

@@ -3,7 +3,6 @@
 
 use anyhow::Result;
 
-/// The user's URDF, when the description is one (`calibrated.urdf` patches it).
 /// The calibration's summary on stdout and its warnings on stderr.
 pub(crate) fn print_calibration(r: &calbench::identify::report::Report) -> Result<()> {
     let not_significant = r
@@ -79,4 +78,36 @@ pub(crate) fn print_calibration(r: &calbench::identify::report::Report) -> Resul
         );
     }
     Ok(())
+}
+
+/// A several-session calibration's summary on stdout.
+pub(crate) fn print_sessions(s: &calbench::api::SessionsCalibration) {
+    let report = &s.report;
+    out!(
+        "{}: code {} on {} sessions — rank {}, noise {:.4} mm",
+        report.robot,
+        s.code,
+        report.sessions.len(),
+        report.rank,
+        report.sigma_hat_mm
+    );
+    for (k, e) in report.sessions.iter().enumerate() {
+        let v = e.verification.map_or(String::new(), |v| {
+            format!(", verification RMS {:.4} mm ({} poses)", v.rms_mm, v.poses)
+        });
+        out!(
+            "session {} ({}): identification RMS {:.4} mm ({} poses){v}",
+            k + 1,
+            e.data,
+            e.identification.rms_mm,
+            e.identification.poses
+        );
+    }
+    if let Some(v) = report.pooled_verification {
+        out!(
+            "verification, sessions pooled: RMS {:.4} mm, max {:.4}",
+            v.rms_mm,
+            v.max_mm
+        );
+    }
 }

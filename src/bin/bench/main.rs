@@ -40,7 +40,6 @@ mod merge_group;
 mod plan;
 mod run;
 mod run_summary;
-mod sessions;
 mod simulate;
 mod study;
 mod verify;
@@ -99,7 +98,6 @@ fn main() {
     let result = match &cli.command {
         Command::Run(a) => run::run_bench(a),
         Command::Study(a) => study::run_study(a),
-        Command::Calibrate(a) if a.sessions() => sessions::run_sessions(a),
         Command::Calibrate(a) => calibrate::run_calibrate(a),
         Command::Verify(a) => verify::run_verify(a),
         Command::Describe(a) => describe::run_describe(a),

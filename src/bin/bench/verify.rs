@@ -3,11 +3,8 @@
 //! nothing else fitted, and the drift test of every joint's zero offset
 //! (`calbench::identify::verify`).
 
-use crate::common::point_selection;
 use anyhow::Result;
-use calbench::api::{self, Limits, Robot};
-use calbench::io::measurements::Units;
-use calbench::io::output_set::check_writable;
+use calbench::api::{self, Naming, VerificationFiles, VerifySettings};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -29,10 +26,10 @@ pub(crate) struct VerifyArgs {
     #[arg(long)]
     tip: Option<String>,
     /// Length unit of the CSV file: m or mm.
-    #[arg(long, default_value = "m")]
+    #[arg(long, default_value_t = VerifySettings::default().length_unit)]
     length_unit: String,
     /// Angle unit of the CSV file: rad or deg.
-    #[arg(long, default_value = "rad")]
+    #[arg(long, default_value_t = VerifySettings::default().angle_unit)]
     angle_unit: String,
     /// Measured points to use, 1-based, comma-separated; default: all.
     #[arg(long)]
@@ -45,73 +42,23 @@ pub(crate) struct VerifyArgs {
     out: PathBuf,
 }
 
+/// `bench verify`: flags → settings → [`api::verify_files`] → the summary.
 pub(crate) fn run_verify(a: &VerifyArgs) -> Result<()> {
-    let units = Units::parse(&a.length_unit, &a.angle_unit)?;
-    check_writable(&a.out, true)?;
-    let cal_file = if a.calibrated.is_dir() {
-        a.calibrated.join("calibrated.toml")
-    } else {
-        a.calibrated.clone()
+    let files = VerificationFiles {
+        calibrated: &a.calibrated,
+        data: &a.data,
+        nominal: a.nominal.as_deref(),
+        root: a.root.as_deref(),
+        tip: a.tip.as_deref(),
     };
-    // Writing into the calibration's own directory would replace its
-    // report.json, report.md and residuals.csv and keep the rest: a mixed set.
-    let cal_dir = cal_file.parent().unwrap_or(std::path::Path::new("."));
-    if let (Ok(o), Ok(c)) = (a.out.canonicalize(), cal_dir.canonicalize())
-        && o == c
-    {
-        anyhow::bail!(
-            "--out {}: that is the calibration's directory (its report.json, report.md and residuals.csv would be replaced); give another",
-            a.out.display()
-        );
-    }
-    let robot = Robot::load(&cal_file, None, None)?;
-    // The calibration's own report says how many joints it calibrated: a
-    // calibrated.toml edited to other joints is not that calibration.
-    if let Ok(text) = std::fs::read_to_string(cal_dir.join("report.json"))
-        && let Ok(rep) = serde_json::from_str::<serde_json::Value>(&text)
-    {
-        let joints = rep["joint_ranges"].as_array().map(Vec::len).or_else(|| {
-            rep["parameters"].as_array().and_then(|ps| {
-                ps.iter()
-                    .filter_map(|p| {
-                        p["name"]
-                            .as_str()?
-                            .split_once('.')?
-                            .0
-                            .strip_prefix('j')?
-                            .parse::<usize>()
-                            .ok()
-                    })
-                    .max()
-            })
-        });
-        if let Some(n) = joints
-            && n != robot.model.chain.dof()
-        {
-            anyhow::bail!(
-                "{}: {} joints, but the calibration's report.json beside it calibrated {n}: the description was changed after the calibration",
-                cal_file.display(),
-                robot.model.chain.dof()
-            );
-        }
-    }
-    let mut data = api::load_measurements(&a.data, &robot, units)?;
-    let file = a.data.display().to_string();
-    if let Some(s) = &a.points {
-        data.keep_points(&point_selection(s, data.points, &file)?);
-    }
-    let nominal = a
-        .nominal
-        .as_ref()
-        .map(|n| Robot::load(n, a.root.as_deref(), a.tip.as_deref()))
-        .transpose()?;
-    let limits = if a.allow_outside_limits {
-        Limits::Allow
-    } else {
-        Limits::Check
+    let settings = VerifySettings {
+        length_unit: a.length_unit.clone(),
+        angle_unit: a.angle_unit.clone(),
+        points: a.points.clone(),
+        allow_outside_limits: a.allow_outside_limits,
+        naming: Naming::Flags,
     };
-    let v = api::verify(&robot, nominal.as_ref(), &data, &file, limits)?;
-    api::write_verification(&v, &a.out)?;
+    let v = api::verify_files(&files, &settings, &a.out)?;
     let r = &v.report;
     let c = &r.calibrated;
     out!(
