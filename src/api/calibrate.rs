@@ -1,10 +1,9 @@
 //! Calibration through the front door: one session's data (a file, or
 //! arrays) calibrated as the [`CalibrateSettings`] say, a refused one's
 //! report, and the output set written all or nothing; `bench calibrate`'s
-//! whole procedure on files is [`calibrate_files`].
+//! whole procedure on files is [`crate::api::calibrate_files()`].
 
-use crate::api::sessions::{SessionsCalibration, calibrate_session_files, write_sessions};
-use crate::api::{CalibrateSettings, Limits, Robot, load_measurements};
+use crate::api::{CalibrateSettings, Limits, Robot};
 use crate::error::{Error, Result};
 use crate::identify::pipeline::{CalibrateOptions, Calibration};
 use crate::identify::warnings::Warning;
@@ -13,7 +12,7 @@ use crate::io::output_set::{check_writable, commit};
 use crate::model::urdf::missing_drive;
 use crate::report::calibration::{CALIBRATE_OUTPUTS, render};
 pub use crate::report::failed_calibration::FailedCalibration;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Calibrates `robot` on the identification rows of `data`, verified on its
 /// verification rows and on every row of `verify` (same points per pose),
@@ -34,7 +33,7 @@ pub fn calibrate(
 }
 
 /// [`calibrate`] on data whose points are chosen already.
-fn calibrate_selected(
+pub(crate) fn calibrate_selected(
     robot: &Robot,
     data: &Measurements,
     verify: Option<&Measurements>,
@@ -47,7 +46,7 @@ fn calibrate_selected(
 
 /// The data and verification data with the measured points `settings`
 /// choose (all without a `points` setting).
-fn selected_points(
+pub(crate) fn selected_points(
     data: &Measurements,
     verify: Option<&Measurements>,
     settings: &CalibrateSettings,
@@ -179,82 +178,4 @@ pub fn write_calibration(cal: &Calibration, robot: &Robot, dir: &Path) -> Result
     check_writable(dir, true)?;
     let files = calibration_outputs(cal, robot)?;
     commit(dir, &files, &CALIBRATE_OUTPUTS)
-}
-
-/// The input files of `bench calibrate`: the robot description (its URDF
-/// chain's `root` and `tip`), one data file per session, and an extra
-/// verification file (one session only).
-#[derive(Debug, Clone, Copy)]
-pub struct CalibrationFiles<'a> {
-    /// Robot description: polygon-model TOML or URDF.
-    pub robot: &'a Path,
-    /// URDF root link of the measured chain.
-    pub root: Option<&'a str>,
-    /// URDF tip link.
-    pub tip: Option<&'a str>,
-    /// Measurement CSVs: one per session.
-    pub data: &'a [PathBuf],
-    /// Extra verification CSV (all its rows are verification poses).
-    pub verify: Option<&'a Path>,
-}
-
-impl CalibrationFiles<'_> {
-    /// Several sessions: several data files, or `settings.split_at`.
-    pub fn sessions(&self, settings: &CalibrateSettings) -> bool {
-        self.data.len() > 1 || settings.split_at.is_some()
-    }
-}
-
-/// What [`calibrate_files`] calibrated and wrote.
-#[derive(Debug)]
-pub enum Calibrated {
-    /// One session: the calibration (its report) and the robot it started from.
-    One(Box<Calibration>),
-    /// Several sessions.
-    Sessions(Box<SessionsCalibration>),
-}
-
-/// `bench calibrate` on files: the settings checked before any file is
-/// read, the robot and data loaded, calibrated on one session or several
-/// ([`crate::api::sessions`]), and the output set written into `out`, all
-/// or nothing. A calibration the identification refused writes its report
-/// (`report.json` marked failed, `report.md`; [`write_failed_calibration`])
-/// and returns the error, whose innermost kind is [`Error::Refused`].
-pub fn calibrate_files(
-    files: &CalibrationFiles<'_>,
-    settings: &CalibrateSettings,
-    out: &Path,
-) -> Result<Calibrated> {
-    if files.sessions(settings) {
-        let cal = calibrate_session_files(files, settings, out)?;
-        write_sessions(&cal, out)?;
-        return Ok(Calibrated::Sessions(Box::new(cal)));
-    }
-    settings.one_session()?;
-    let source = files.data[0].display().to_string();
-    settings.options(None, &source, false)?;
-    let units = settings.units()?;
-    check_writable(out, true)?;
-    let robot =
-        Robot::load(files.robot, files.root, files.tip)?.with_urdf_root(settings.measuring_root()?);
-    let data = load_measurements(&files.data[0], &robot, units)?;
-    let verify = files
-        .verify
-        .map(|v| load_measurements(v, &robot, units))
-        .transpose()?;
-    let (data, verify) = selected_points(&data, verify.as_ref(), settings)?;
-    match calibrate_selected(&robot, &data, verify.as_ref(), settings) {
-        Ok(cal) => {
-            write_calibration(&cal, &robot, out)?;
-            Ok(Calibrated::One(Box::new(cal)))
-        }
-        Err(e) => {
-            // A refused identification still reports, for the diagnosis.
-            if matches!(e.innermost(), Error::Refused(_)) {
-                let f = failed_calibration(&robot, &data, verify.as_ref(), settings, &e)?;
-                write_failed_calibration(&f, out)?;
-            }
-            Err(Error::within(format!("calibrating on {source}"), e))
-        }
-    }
 }

@@ -20,6 +20,7 @@
 //! ```
 
 pub mod calibrate;
+pub mod calibrate_files;
 pub mod check;
 pub mod data;
 pub mod init;
@@ -39,9 +40,10 @@ pub use crate::plan::preflight::warnings as preflight_warnings;
 pub use crate::scenario::{Scenario, load as load_scenario};
 pub use crate::watch::{Step, Watch};
 pub use calibrate::{
-    Calibrated, CalibrationFiles, FailedCalibration, calibrate, calibrate_files, calibrate_with,
-    calibration_outputs, failed_calibration, write_calibration, write_failed_calibration,
+    FailedCalibration, calibrate, calibrate_with, calibration_outputs, failed_calibration,
+    write_calibration, write_failed_calibration,
 };
+pub use calibrate_files::{Calibrated, CalibrationFiles, calibrate_files};
 pub use check::{CheckSettings, Checked, check};
 pub use data::{load_measurements, measurements_from_arrays, parse_measurements};
 pub use merge::{merge_shards, run_outputs, write_run};

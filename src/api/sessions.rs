@@ -3,7 +3,6 @@
 //! the sessions' data checked and loaded, calibrated at once
 //! ([`crate::identify::sessions`]) and the output set written.
 
-use crate::api::calibrate::CalibrationFiles;
 use crate::api::{CalibrateSettings, Robot, load_measurements};
 use crate::error::{Error, Result};
 use crate::identify::pipeline::Select;
@@ -11,7 +10,7 @@ use crate::identify::sessions::{Session, SessionCalibration, SessionsReport};
 use crate::io::measurements::{Measurements, Split};
 use crate::io::output_set::{check_writable, commit};
 use crate::report::sessions::{SESSIONS_OUTPUTS, render_sessions};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A several-session calibration with its report and the code it fitted.
 #[derive(Debug)]
@@ -28,7 +27,7 @@ pub struct SessionsCalibration {
 /// file is read: groups `auto` (the pooled fit's evidence is not
 /// computed), `select` cv or map, an extra verification file, outlier
 /// rejection, an unknown `per_session`.
-fn check_settings(settings: &CalibrateSettings, verify: bool) -> Result<()> {
+pub(crate) fn check_settings(settings: &CalibrateSettings, verify: bool) -> Result<()> {
     let bad = |m: String| Err(Error::Option(m));
     let n = |k: &str| settings.name(k);
     if settings.groups_or_default(true).trim() == "auto" {
@@ -67,43 +66,41 @@ fn check_settings(settings: &CalibrateSettings, verify: bool) -> Result<()> {
 }
 
 /// The sessions' measurements: one per data file, or the one file split at
-/// `settings.split_at` ([`Measurements::split_at`]). The same file twice
+/// `settings.split_at` ([`Measurements::split_at`]), checked distinct first. The same file twice
 /// (or a copy of it) is refused: every pose would count twice.
-fn load_sessions(
-    files: &CalibrationFiles<'_>,
+pub(crate) fn load_sessions(
+    data: &[PathBuf],
     robot: &Robot,
     settings: &CalibrateSettings,
 ) -> Result<Vec<Measurements>> {
     let units = settings.units()?;
     if let Some(line) = settings.split_at {
-        if files.data.len() != 1 {
+        if data.len() != 1 {
             return Err(Error::Option(format!(
                 "{} splits one {} file into two sessions: give one file, not {}",
                 settings.name("split_at"),
                 settings.name("data"),
-                files.data.len()
+                data.len()
             )));
         }
-        let m = load_measurements(&files.data[0], robot, units)?;
+        let m = load_measurements(&data[0], robot, units)?;
         return Ok(m.split_at(line, &settings.name("split_at"))?.to_vec());
     }
-    files
-        .data
-        .iter()
+    data.iter()
         .map(|d| load_measurements(d, robot, units))
         .collect()
 }
 
 /// The same data file given twice (or a copy of it): an error naming both
 /// sessions.
-fn check_distinct(files: &CalibrationFiles<'_>, settings: &CalibrateSettings) -> Result<()> {
+pub(crate) fn check_distinct(data: &[PathBuf], settings: &CalibrateSettings) -> Result<()> {
     if settings.split_at.is_some() {
         return Ok(());
     }
     let canon = |p: &Path| p.canonicalize().unwrap_or_else(|_| p.to_path_buf());
-    let contents: Vec<Option<Vec<u8>>> = files.data.iter().map(|d| std::fs::read(d).ok()).collect();
-    for (i, d) in files.data.iter().enumerate() {
-        if let Some(k) = files.data[..i].iter().enumerate().position(|(k, e)| {
+    let contents: Vec<Option<Vec<u8>>> = data.iter().map(|d| std::fs::read(d).ok()).collect();
+    for (i, d) in data.iter().enumerate() {
+        if let Some(k) = data[..i].iter().enumerate().position(|(k, e)| {
             canon(e) == canon(d) || (contents[k].is_some() && contents[k] == contents[i])
         }) {
             return Err(Error::Option(format!(
@@ -117,23 +114,6 @@ fn check_distinct(files: &CalibrationFiles<'_>, settings: &CalibrateSettings) ->
         }
     }
     Ok(())
-}
-
-/// `bench calibrate` on several sessions' files: the settings checked,
-/// the robot and the sessions loaded ([`calibrate_sessions`]); nothing is
-/// written ([`write_sessions`]), but `out` is checked writable first.
-pub fn calibrate_session_files(
-    files: &CalibrationFiles<'_>,
-    settings: &CalibrateSettings,
-    out: &Path,
-) -> Result<SessionsCalibration> {
-    check_settings(settings, files.verify.is_some())?;
-    check_distinct(files, settings)?;
-    settings.units()?;
-    check_writable(out, true)?;
-    let robot = Robot::load(files.robot, files.root, files.tip)?;
-    let sessions = load_sessions(files, &robot, settings)?;
-    calibrate_sessions(&robot, &sessions, settings)
 }
 
 /// Identifies one robot on several sessions' measurements at once (each

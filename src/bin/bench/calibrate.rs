@@ -136,7 +136,7 @@ impl CalibrateArgs {
     }
 }
 
-/// `bench calibrate`: flags → settings → [`api::calibrate_files`] → the
+/// `bench calibrate`: flags → settings → [`api::calibrate_files()`] → the
 /// summary on stdout, the warnings on stderr.
 pub(crate) fn run_calibrate(a: &CalibrateArgs) -> Result<()> {
     let files = CalibrationFiles {
