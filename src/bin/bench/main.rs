@@ -36,7 +36,6 @@ mod common;
 mod describe;
 mod init;
 mod merge;
-mod merge_group;
 mod plan;
 mod run;
 mod run_summary;
@@ -104,13 +103,6 @@ fn main() {
         Command::Init(a) => init::run_init(a),
         Command::Simulate(a) => simulate::run_simulate(a),
         Command::Plan(a) => plan::run_plan(a),
-        Command::Merge(a)
-            if a.dirs
-                .first()
-                .is_some_and(|d| calbench::bench::merge_group::is_group(d)) =>
-        {
-            merge_group::group(&a.dirs, a.out.as_ref())
-        }
         Command::Merge(a) => merge::run_merge(a),
         // Exit 1 is a regression; an error is 2, so that CI can tell them apart.
         Command::Check(a) => match check::run_check(a) {
