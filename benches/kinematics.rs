@@ -2,11 +2,11 @@
 //! forward kinematics + scaled Jacobian, HFTI, one identification, one full
 //! calibration. Needs `../shared/data/kr150_synthetic`; skips otherwise.
 
-use calbench::identify::gauss_newton::{GnOptions, LeastSquares, identify};
-use calbench::identify::hfti::hfti;
 use calbench::identify::pipeline::{CalibrateOptions, calibrate};
-use calbench::identify::problem::{CalibrationProblem, Observation};
-use calbench::identify::registration::register;
+use calbench::identify::solve::gauss_newton::{GnOptions, LeastSquares, identify};
+use calbench::identify::solve::hfti::hfti;
+use calbench::identify::solve::problem::{CalibrationProblem, Observation};
+use calbench::identify::solve::registration::register;
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
 use calbench::model::params::GroupSet;
@@ -63,31 +63,39 @@ fn benches(c: &mut Criterion) {
     });
     // One identification as `timing.identify_ms` measures it (registration +
     // identification with the significance rule), and the CV selection on top.
-    let sig = calbench::identify::significance::Significance::default();
+    let sig = calbench::identify::model_choice::significance::Significance::default();
     c.bench_function("fit_kr150_register_identify_significance", |b| {
         b.iter(|| {
             black_box(
-                calbench::identify::fit::fit(&nominal, &ident, GroupSet::KINEMATIC, &opts, &sig)
-                    .unwrap()
-                    .supported
-                    .gn
-                    .rank,
+                calbench::identify::solve::fit::fit(
+                    &nominal,
+                    &ident,
+                    GroupSet::KINEMATIC,
+                    &opts,
+                    &sig,
+                )
+                .unwrap()
+                .supported
+                .gn
+                .rank,
             )
         })
     });
-    let cv = calbench::identify::select::CvOptions {
+    let cv = calbench::identify::model_choice::cross_validation::CvOptions {
         folds: 5,
         seed: 0,
         groups: vec![GroupSet::KINEMATIC],
-        k_grid: calbench::identify::select::DEFAULT_K_GRID.to_vec(),
+        k_grid: calbench::identify::model_choice::cross_validation::DEFAULT_K_GRID.to_vec(),
     };
     c.bench_function("select_cv_kr150_5folds_6k", |b| {
         b.iter(|| {
             black_box(
-                calbench::identify::select::cross_validate(&nominal, &ident, &opts, &sig, &cv)
-                    .unwrap()
-                    .0
-                    .k,
+                calbench::identify::model_choice::cross_validation::cross_validate(
+                    &nominal, &ident, &opts, &sig, &cv,
+                )
+                .unwrap()
+                .0
+                .k,
             )
         })
     });

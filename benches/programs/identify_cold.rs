@@ -4,10 +4,10 @@
 //! Gauss–Newton) and identification (rank analysis, iterations,
 //! significance): `cargo run --release --example identify_cold [RUNS]`.
 
-use calbench::identify::fit::register_before;
-use calbench::identify::gauss_newton::GnOptions;
-use calbench::identify::problem::CalibrationProblem;
-use calbench::identify::significance::{Significance, fit_supported};
+use calbench::identify::model_choice::significance::{Significance, fit_supported};
+use calbench::identify::solve::fit::register_before;
+use calbench::identify::solve::gauss_newton::GnOptions;
+use calbench::identify::solve::problem::CalibrationProblem;
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
 use calbench::model::params::GroupSet;

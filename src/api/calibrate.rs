@@ -5,8 +5,8 @@
 
 use crate::api::{CalibrateSettings, Limits, Robot};
 use crate::error::{Error, Result};
+use crate::identify::checks::warnings::Warning;
 use crate::identify::pipeline::{CalibrateOptions, Calibration};
-use crate::identify::warnings::Warning;
 use crate::io::measurements::{Measurements, Split};
 use crate::io::output_set::{check_writable, commit};
 use crate::model::urdf::missing_drive;

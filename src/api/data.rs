@@ -3,7 +3,7 @@
 
 use crate::api::Robot;
 use crate::error::{Error, Result};
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::io::measurements::{Measurements, Split, Units, parse_csv, read_csv};
 use crate::model::approach::sequence_signs;
 use nalgebra::Point3;

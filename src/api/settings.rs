@@ -9,12 +9,12 @@
 //! `select = cv`.
 
 use crate::error::{Error, Result};
-use crate::identify::approach::ApproachMode;
-use crate::identify::evidence_choice::DEFAULT_CANDIDATES;
-use crate::identify::gauss_newton::GnOptions;
-use crate::identify::outliers::OutlierMode;
+use crate::identify::checks::outliers::OutlierMode;
+use crate::identify::model_choice::approach::ApproachMode;
+use crate::identify::model_choice::evidence_choice::DEFAULT_CANDIDATES;
+use crate::identify::model_choice::significance::{DEFAULT_K, Plausible, Significance};
 use crate::identify::pipeline::{CalibrateOptions, Select};
-use crate::identify::significance::{DEFAULT_K, Plausible, Significance};
+use crate::identify::solve::gauss_newton::GnOptions;
 use crate::io::measurements::Units;
 use crate::model::params::{GroupSet, TCP_SCALE};
 use serde::{Deserialize, Serialize};

@@ -5,7 +5,7 @@
 
 use crate::api::{Limits, Measurements, Naming, Robot, load_measurements};
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::GnOptions;
+use crate::identify::solve::gauss_newton::GnOptions;
 use crate::io::measurements::Units;
 use crate::io::output_set::{check_writable, commit};
 use crate::model::KinematicModel;
@@ -51,7 +51,7 @@ pub fn verify(
     }
     // Data in another unit than read (as `calibrate` refuses them): the
     // points' spread against the calibrated robot's at the same joints.
-    crate::identify::plausibility::check_scale_in(&model, &obs, &data.units)
+    crate::identify::checks::plausibility::check_scale_in(&model, &obs, &data.units)
         .map_err(|e| Error::within(format!("verifying {} on {source}", calibrated.source), e))?;
     let nominal = match nominal {
         Some(n) => {

@@ -8,7 +8,7 @@
 use crate::cell::Cell;
 use crate::error::Result;
 use crate::identify::pipeline::{Calibration, calibrate};
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::compensate::{compensate, controller_motors};
 use crate::model::params::GroupSet;
 use crate::plan::sets::PoseSets;

@@ -4,7 +4,7 @@
 
 use crate::cell::{Cell, CellSpec};
 use crate::error::{Error, Result};
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::model::KinematicModel;
 use crate::model::configuration::random_configuration;
 use crate::seeds;

@@ -9,7 +9,7 @@
 pub mod dataset;
 
 use crate::error::Result;
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::measure::setup::{MeasurementSpec, MeasuringSetup};
 use crate::model::polygon::Polygon;
 use crate::seeds;

@@ -1,26 +1,25 @@
-//! Identification (docs/DESIGN.md §3): HFTI, line-search Gauss–Newton, registration,
-//! and the identification report.
+//! Identification (docs/DESIGN.md §3), by concept:
+//!
+//! - [`solve`]: the least-squares machinery — the calibration problem and
+//!   its Jacobian, HFTI, the line-search Gauss–Newton, registration of the
+//!   measuring frame, one fit, observability and the structurally dependent
+//!   offsets;
+//! - [`model_choice`]: how much model the data support — statistically
+//!   supported rank (significance), prior-informed identification and the
+//!   evidence (MAP), the evidence's choice of groups, cross-validation, the
+//!   approach-direction terms;
+//! - [`checks`]: what stops or qualifies a fit — plausibility of the
+//!   corrections, warnings and their builders, gross errors, steps in the
+//!   data, residual diagnostics, the noise population;
+//! - the procedures over them: [`pipeline`] (one calibration), [`sessions`]
+//!   (one robot, several measuring sessions), [`verify`] (another day's
+//!   check), and what they report ([`report`], `stats`).
 
-pub mod approach;
-pub mod dependent_offsets;
-pub(crate) mod diagnostics;
-pub(crate) mod evidence_choice;
-pub mod fit;
-pub mod gauss_newton;
-pub mod hfti;
-pub(crate) mod map;
-pub(crate) mod observability;
-pub mod outliers;
+pub mod checks;
+pub mod model_choice;
 pub mod pipeline;
-pub(crate) mod plausibility;
-pub(crate) mod population;
-pub mod problem;
-pub mod registration;
 pub mod report;
-pub mod select;
 pub mod sessions;
-pub mod significance;
+pub mod solve;
 pub(crate) mod stats;
-pub(crate) mod step;
 pub mod verify;
-pub(crate) mod warnings;

@@ -2,21 +2,23 @@
 //! analysis, identification, verification and the report.
 
 use crate::error::{Error, Result};
-use crate::identify::approach::{self, ApproachMode, ApproachSelection};
-use crate::identify::diagnostics::{Diagnostics, diagnose};
-use crate::identify::evidence_choice::{self, EvidenceScore};
-use crate::identify::fit::{Fit, fit_free, fit_free_map};
-use crate::identify::gauss_newton::{GnOptions, GnResult};
-use crate::identify::map::MapSummary;
-use crate::identify::outliers::{Outlier, OutlierMode, flag, studentized, without};
-use crate::identify::plausibility;
-use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
+use crate::identify::checks::diagnostics::{Diagnostics, diagnose};
+use crate::identify::checks::outliers::{Outlier, OutlierMode, flag, studentized, without};
+use crate::identify::checks::plausibility;
+use crate::identify::checks::step::{StepTest, step_test};
+use crate::identify::checks::warnings::{self, WEAK_T, Warning};
+use crate::identify::model_choice::approach::{self, ApproachMode, ApproachSelection};
+use crate::identify::model_choice::cross_validation::{
+    CvOptions, DEFAULT_K_GRID, Selection, cross_validate,
+};
+use crate::identify::model_choice::evidence_choice::{self, EvidenceScore};
+use crate::identify::model_choice::map::MapSummary;
+use crate::identify::model_choice::significance::{Significance, sigma_hat};
 use crate::identify::report::*;
-use crate::identify::select::{CvOptions, DEFAULT_K_GRID, Selection, cross_validate};
-use crate::identify::significance::{Significance, sigma_hat};
+use crate::identify::solve::fit::{Fit, fit_free, fit_free_map};
+use crate::identify::solve::gauss_newton::{GnOptions, GnResult};
+use crate::identify::solve::problem::{CalibrationProblem, Observation, residual_count};
 use crate::identify::stats::ErrorStats;
-use crate::identify::step::{StepTest, step_test};
-use crate::identify::warnings::{self, WEAK_T, Warning};
 use crate::model::KinematicModel;
 use crate::model::chain::JointForm;
 use crate::model::params::{Group, GroupSet, TCP_SCALE};
@@ -33,7 +35,7 @@ pub enum Select {
     /// Cross-validated choice among group codes and significance factors.
     Cv,
     /// Prior-informed identification, the prior's weight from the evidence
-    /// (`crate::identify::map`).
+    /// (`crate::identify::model_choice::map`).
     Map,
 }
 
@@ -77,7 +79,7 @@ pub struct CalibrateOptions {
     /// Codes among which `Select::Cv` chooses (empty: `groups` only).
     pub cv_groups: Vec<GroupSet>,
     /// `--groups auto`: the codes among which the evidence chooses
-    /// (`crate::identify::evidence_choice`); empty: `groups` is used.
+    /// (`crate::identify::model_choice::evidence_choice`); empty: `groups` is used.
     pub auto_groups: Vec<GroupSet>,
     /// Significance factors among which `Select::Cv` chooses.
     pub k_grid: Vec<f64>,
@@ -117,7 +119,7 @@ impl Default for CalibrateOptions {
             folds: 5,
             cv_seed: 0,
             outliers: OutlierMode::Report,
-            outlier_threshold: crate::identify::outliers::OUTLIER_THRESHOLD,
+            outlier_threshold: crate::identify::checks::outliers::OUTLIER_THRESHOLD,
             source: "data".into(),
             verify_files: Vec::new(),
             units: crate::units::Units::default(),
@@ -392,7 +394,7 @@ fn fit_auto(
     // candidate's first step; a step inside the file, its likeliest cause,
     // named as `fit_checked` names it).
     plausibility::check_scale_in(model, ident, &opts.units)?;
-    let (m_before, before) = crate::identify::fit::register_before(model, ident, &opts.gn)?;
+    let (m_before, before) = crate::identify::solve::fit::register_before(model, ident, &opts.gn)?;
     if let Err(e) = plausibility::check_before(&m_before, ident, &before.p) {
         let step = opts
             .diagnostics
@@ -623,7 +625,7 @@ fn fit_checked(
 
 /// The free parameters of the final fit: those of `groups` plus the
 /// approach-direction terms that `opts.approach` chooses
-/// ([`crate::identify::approach`]; every joint's when the approach group is
+/// ([`crate::identify::model_choice::approach`]; every joint's when the approach group is
 /// in `groups`).
 fn free_parameters(
     model: &KinematicModel,
@@ -836,7 +838,10 @@ fn model_warnings(
 
 /// The warning of a step in the data (a bumped robot, a moved instrument),
 /// when the step test flags one.
-fn step_warning(step: Option<&crate::identify::step::StepTest>, source: &str) -> Option<Warning> {
+fn step_warning(
+    step: Option<&crate::identify::checks::step::StepTest>,
+    source: &str,
+) -> Option<Warning> {
     step.filter(|s| s.flagged).map(|s| {
         Warning::new(
             "step",
@@ -900,9 +905,9 @@ fn model_form_warnings(model: &KinematicModel, p: &[f64]) -> Vec<Warning> {
 }
 
 /// Identification residuals that are not one noise population
-/// ([`crate::identify::population`]): named, with the ratio and what to look at.
+/// ([`crate::identify::checks::population`]): named, with the ratio and what to look at.
 fn mixed_residuals_warning(pi: &CalibrationProblem, p: &[f64]) -> Option<Warning> {
-    use crate::identify::population::{MIXED_RATIO, scale_ratio};
+    use crate::identify::checks::population::{MIXED_RATIO, scale_ratio};
     let mut r = Vec::new();
     pi.residuals_m(p, &mut r);
     let (rms, robust, ratio) = scale_ratio(&r)?;

@@ -1,11 +1,11 @@
 //! The identification report (the `report.json` schema, documented in the README).
 
-use crate::identify::diagnostics::Diagnostics;
-use crate::identify::gauss_newton::Termination;
-use crate::identify::outliers::Outlier;
-use crate::identify::select::Selection;
+use crate::identify::checks::diagnostics::Diagnostics;
+use crate::identify::checks::outliers::Outlier;
+use crate::identify::checks::warnings::Warning;
+use crate::identify::model_choice::cross_validation::Selection;
+use crate::identify::solve::gauss_newton::Termination;
 use crate::identify::stats::ErrorStats;
-use crate::identify::warnings::Warning;
 use serde::Serialize;
 
 /// One parameter of the report.
@@ -198,12 +198,12 @@ pub struct Report {
     /// How the model was chosen.
     pub selection: Selection,
     /// Which joints got an approach-direction (lost-motion) term, and why.
-    pub approach: crate::identify::approach::ApproachSelection,
+    pub approach: crate::identify::model_choice::approach::ApproachSelection,
     /// The prior's weight and the determined parameters, with `--select map`.
-    pub map: Option<crate::identify::map::MapSummary>,
+    pub map: Option<crate::identify::model_choice::map::MapSummary>,
     /// The most likely step inside the identification file and whether it
     /// is one (`None` with too few poses).
-    pub step: Option<crate::identify::step::StepTest>,
+    pub step: Option<crate::identify::checks::step::StepTest>,
     /// Flagged measured points (studentized residual above the threshold).
     pub outliers: Vec<Outlier>,
     /// Studentized-residual threshold of the outlier analysis.
@@ -239,7 +239,7 @@ pub struct JointRange {
 /// The joints' ranges over `obs` (motor values as the data give them).
 pub fn joint_ranges(
     names: &[String],
-    obs: &[&[crate::identify::problem::Observation]],
+    obs: &[&[crate::identify::solve::problem::Observation]],
 ) -> Vec<JointRange> {
     names
         .iter()

@@ -14,11 +14,11 @@
 //! stacked problem as on one session.
 
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
-use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
-use crate::identify::registration::register;
+use crate::identify::model_choice::significance::{Significance, SupportedFit, fit_supported};
 use crate::identify::report::BaseFrame;
-use crate::identify::significance::{Significance, SupportedFit, fit_supported};
+use crate::identify::solve::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
+use crate::identify::solve::problem::{CalibrationProblem, Observation, residual_count};
+use crate::identify::solve::registration::register;
 use crate::identify::stats::ErrorStats;
 use crate::model::KinematicModel;
 use crate::model::params::{GroupSet, Param};
@@ -412,7 +412,7 @@ pub fn calibrate_sessions(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::problem::residuals;
+    use crate::identify::solve::problem::residuals;
     use crate::model::params::Group;
     use crate::model::robot_toml::parse_toml;
     use crate::test_support::SIX_R;

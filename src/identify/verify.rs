@@ -17,19 +17,19 @@
 //! joint's zero has moved since the calibration (re-homing, a slipped encoder, a
 //! collision) — "re-master joint 3 by +0.05°". An offset the registration
 //! absorbs exactly — decided from the chain's structure
-//! ([`crate::identify::dependent_offsets`]: the first joint, and any joint
+//! ([`crate::identify::solve::dependent_offsets`]: the first joint, and any joint
 //! whose proximal joints all commute with it or stay, into the base frame;
 //! the last, and any whose distal joints do, into the measured points) —
 //! is not testable and is said so, with what absorbs it.
 
 use crate::error::{Error, Result};
-use crate::identify::dependent_offsets::{AbsorbedBy, absorbed_offset};
-use crate::identify::fit::register_before;
-use crate::identify::gauss_newton::{GnOptions, identify};
-use crate::identify::outliers::{OUTLIER_THRESHOLD, Outlier, flag, studentized, without};
-use crate::identify::problem::{CalibrationProblem, Observation, residual_count};
+use crate::identify::checks::outliers::{OUTLIER_THRESHOLD, Outlier, flag, studentized, without};
+use crate::identify::model_choice::significance::sigma_hat;
 use crate::identify::report::BaseFrame;
-use crate::identify::significance::sigma_hat;
+use crate::identify::solve::dependent_offsets::{AbsorbedBy, absorbed_offset};
+use crate::identify::solve::fit::register_before;
+use crate::identify::solve::gauss_newton::{GnOptions, identify};
+use crate::identify::solve::problem::{CalibrationProblem, Observation, residual_count};
 use crate::identify::stats::ErrorStats;
 use crate::model::KinematicModel;
 use crate::model::params::TCP_SCALE;
@@ -50,7 +50,7 @@ pub struct Drift {
     /// Whether the offset is identifiable beside the registration.
     pub testable: bool,
     /// What the re-registration absorbs it into exactly, by the chain's
-    /// structure ([`crate::identify::dependent_offsets`]): `base.*` (the
+    /// structure ([`crate::identify::solve::dependent_offsets`]): `base.*` (the
     /// base frame) or `tool.*` (the measured points); then not testable.
     pub absorbed_by: Option<String>,
     /// Change of the offset the new data ask for (rad or m).
@@ -130,7 +130,7 @@ fn registered(
 /// The measured points of `obs` that look like gross errors against the
 /// registered `calibrated` model: externally studentized residuals of the
 /// registration fit above [`OUTLIER_THRESHOLD`], as `calibrate` flags them
-/// ([`crate::identify::outliers`]).
+/// ([`crate::identify::checks::outliers`]).
 fn gross_errors(
     calibrated: &KinematicModel,
     obs: &[Observation],

@@ -24,7 +24,7 @@
 //! orders are what it does not fit; only the size is measured.
 
 use crate::error::Result;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use crate::model::polygon::JointKind;

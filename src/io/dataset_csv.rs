@@ -3,7 +3,7 @@
 //! `x{k},y{k},z{k}` per measured point (m, measuring frame; empty where a
 //! point was not measured), and `split` (`ident` or `verif`).
 
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use std::fmt::Write;
 
 /// The CSV text of `identification` and `verification` poses of a robot

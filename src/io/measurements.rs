@@ -11,7 +11,7 @@
 //! (prismatic); points in the length unit.
 
 use crate::error::{Error, Result};
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::model::approach::sequence_signs;
 use crate::model::polygon::{JointKind, Polygon};
 use nalgebra::Point3;

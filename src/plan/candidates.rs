@@ -4,7 +4,7 @@
 //! measured point is seen by the measuring system, and — where backlash is to
 //! be identified — if every loaded joint's load is away from zero.
 
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::measure::Capsule;
 use crate::measure::segment_distance;
 use crate::model::KinematicModel;

@@ -18,7 +18,7 @@
 use crate::cell::Cell;
 use crate::error::{Error, Result};
 use crate::identify::pipeline::calibrate;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::params::GroupSet;
 use crate::plan::candidates::link_capsules;
 use crate::plan::clearance::Clearance;

@@ -8,8 +8,8 @@
 
 use crate::dot::dot;
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::LeastSquares;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::gauss_newton::LeastSquares;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use nalgebra::DMatrix;
 
@@ -410,7 +410,7 @@ pub fn select_d_optimal(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::observability::Observability;
+    use crate::identify::solve::observability::Observability;
     use crate::model::params::GroupSet;
     use crate::model::robot_toml::load_robot;
     use nalgebra::Point3;
@@ -454,7 +454,7 @@ mod tests {
         let mut jac = faer::Mat::zeros(0, 0);
         let mut res = Vec::new();
         pb.jacobian(&p, &all, &mut jac, &mut res);
-        let h = crate::identify::hfti::hfti(jac.as_ref(), &res, 1e-3).unwrap();
+        let h = crate::identify::solve::hfti::hfti(jac.as_ref(), &res, 1e-3).unwrap();
         let cols = h.perm[..h.rank].iter().map(|&j| all[j]).collect();
         (model, p, cand, cols)
     }

@@ -4,10 +4,10 @@
 //! independent pool, never used in identification.
 
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::LeastSquares;
-use crate::identify::hfti::hfti;
-use crate::identify::observability::Observability;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::gauss_newton::LeastSquares;
+use crate::identify::solve::hfti::hfti;
+use crate::identify::solve::observability::Observability;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::measure::Capsule;
 use crate::measure::setup::MeasuringSetup;
 use crate::model::configuration::random_configuration;

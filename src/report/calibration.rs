@@ -4,10 +4,10 @@
 //! partial output.
 
 use crate::error::Result;
+use crate::identify::model_choice::cross_validation::Selection;
 use crate::identify::pipeline::Calibration;
-use crate::identify::problem::CalibrationProblem;
 use crate::identify::report::Report;
-use crate::identify::select::Selection;
+use crate::identify::solve::problem::CalibrationProblem;
 use crate::identify::stats::ErrorStats;
 use crate::model::robot_toml::to_toml_string;
 use crate::model::urdf::to_urdf_string;
@@ -489,8 +489,8 @@ fn selection_and_diagnostics(s: &mut String, r: &Report) {
             s,
             "## Residual diagnostics ({} poses)\n\nPrevious-move effect (a joint stopping behind the direction of the move that reached the pose; flagged above {} standard errors and {} of the residual RMS per coordinate, {:.4} mm):\n",
             d.evaluated,
-            crate::identify::diagnostics::PREVIOUS_MOVE_FACTOR,
-            crate::identify::diagnostics::PREVIOUS_MOVE_SHARE,
+            crate::identify::checks::diagnostics::PREVIOUS_MOVE_FACTOR,
+            crate::identify::checks::diagnostics::PREVIOUS_MOVE_SHARE,
             d.previous_move.first().map_or(0.0, |m| m.residual_mm)
         );
         let mut t = Table::new(&[

@@ -536,7 +536,7 @@ fn md_identifiability(md: &mut String, sc: &Scenario, s: &Study) {
                 .iter()
                 .find(|q| q.name == p.name)
                 .map_or("(SI)", |q| {
-                    crate::identify::plausibility::unit_of(&sc.model, q)
+                    crate::identify::checks::plausibility::unit_of(&sc.model, q)
                 });
             let _ = writeln!(
                 md,

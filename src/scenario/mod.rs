@@ -18,10 +18,10 @@ pub use procedure::{Identify, MAX_CANDIDATES, MAX_POSES, MAX_ROBOTS, PoseSelecti
 
 use crate::cell::CellSpec;
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::GnOptions;
-use crate::identify::outliers::OutlierMode;
+use crate::identify::checks::outliers::OutlierMode;
+use crate::identify::model_choice::significance::Significance;
 use crate::identify::pipeline::{CalibrateOptions, Select};
-use crate::identify::significance::Significance;
+use crate::identify::solve::gauss_newton::GnOptions;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use crate::model::polygon::Polygon;
@@ -93,9 +93,9 @@ impl Scenario {
             // The code decides (approach terms with its approach bit), or
             // with `identify.approach = "auto"` the data.
             approach: if i.approach_auto {
-                crate::identify::approach::ApproachMode::Auto
+                crate::identify::model_choice::approach::ApproachMode::Auto
             } else {
-                crate::identify::approach::ApproachMode::Off
+                crate::identify::model_choice::approach::ApproachMode::Off
             },
             ..CalibrateOptions::default()
         }

@@ -2,8 +2,8 @@
 //! identifies and repeats. Checked before any work starts.
 
 use crate::error::Result;
+use crate::identify::model_choice::significance::SCENARIO_DEFAULT_K;
 use crate::identify::pipeline::Select;
-use crate::identify::significance::SCENARIO_DEFAULT_K;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use crate::scenario::check::{bad, finite};

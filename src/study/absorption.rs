@@ -25,7 +25,7 @@
 
 use crate::cell::Cell;
 use crate::error::Result;
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::model::params::{Group, GroupSet};
 use crate::scenario::Scenario;
 use crate::seeds;

@@ -7,7 +7,7 @@
 
 use crate::cell::{Cell, TruePose};
 use crate::error::Result;
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::measure::setup::MeasuringSetup;
 use crate::plan::sets::Pools;
 use crate::scenario::Scenario;

@@ -7,10 +7,10 @@
 //! identified on sampled true robots.
 
 use crate::error::Result;
-use crate::identify::gauss_newton::LeastSquares;
-use crate::identify::hfti::{hfti_taking_first, inverse_normal};
-use crate::identify::observability::Observability;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::gauss_newton::LeastSquares;
+use crate::identify::solve::hfti::{hfti_taking_first, inverse_normal};
+use crate::identify::solve::observability::Observability;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use crate::scenario::Scenario;

@@ -16,7 +16,7 @@
 //! coefficient).
 
 use crate::error::Result;
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::plan::select::select_d_optimal;
 use crate::plan::sets::Pools;
 use crate::scenario::Scenario;

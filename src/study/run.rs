@@ -4,7 +4,7 @@
 
 use crate::error::Result;
 use crate::identify::pipeline::calibrate;
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::plan::sets::{plan_from, pools};
 use crate::scenario::Scenario;
 use crate::study::data::{RobotStates, simulate_robot, subset};

@@ -11,9 +11,9 @@
 
 use crate::cell::Cell;
 use crate::error::Result;
-use crate::identify::gauss_newton::GnOptions;
 use crate::identify::pipeline::{Calibration, calibrate};
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::gauss_newton::GnOptions;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::params::GroupSet;
 use crate::plan::sets::PoseSets;
 use crate::scenario::Scenario;
@@ -166,7 +166,9 @@ fn effect(obs: &[Observation], a: &Calibration, cols: &[usize], pb_: &[f64]) -> 
     let pb = CalibrationProblem::new(model, obs);
     let mut jac = faer::Mat::zeros(0, 0);
     let mut res = Vec::new();
-    crate::identify::gauss_newton::LeastSquares::jacobian(&pb, &a.p, cols, &mut jac, &mut res);
+    crate::identify::solve::gauss_newton::LeastSquares::jacobian(
+        &pb, &a.p, cols, &mut jac, &mut res,
+    );
     let d = DVector::from_iterator(
         cols.len(),
         cols.iter()
@@ -210,7 +212,8 @@ fn campaign_offsets(
                 rank_tolerance: sc.identify.rank_tolerance,
                 ..GnOptions::default()
             };
-            crate::identify::gauss_newton::identify(&pb, &ref_cal.p, &free, &opts).map(|r| r.p)
+            crate::identify::solve::gauss_newton::identify(&pb, &ref_cal.p, &free, &opts)
+                .map(|r| r.p)
         })
         .collect::<Result<_>>()?;
     Ok((offset_cols, offsets))

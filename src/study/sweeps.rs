@@ -4,7 +4,7 @@
 
 use crate::error::Result;
 use crate::identify::pipeline::calibrate;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::identify::stats::percentile;
 use crate::measure::setup::MeasuringSetup;
 use crate::measure::tracker::LaserTracker;

@@ -71,11 +71,11 @@ pub fn truth_in_gauge_tol(
     model: &calbench::model::KinematicModel,
     p: &[f64],
     identified: &[usize],
-    exact: &[calbench::identify::problem::Observation],
+    exact: &[calbench::identify::solve::problem::Observation],
     tol: f64,
 ) -> Vec<f64> {
-    use calbench::identify::gauss_newton::{GnOptions, identify};
-    use calbench::identify::problem::{CalibrationProblem, error_norms};
+    use calbench::identify::solve::gauss_newton::{GnOptions, identify};
+    use calbench::identify::solve::problem::{CalibrationProblem, error_norms};
     let pb = CalibrationProblem::new(model, exact);
     let opts = GnOptions {
         step_tolerance: 1e-8,
@@ -97,7 +97,7 @@ pub fn truth_in_gauge(
     model: &calbench::model::KinematicModel,
     p: &[f64],
     identified: &[usize],
-    exact: &[calbench::identify::problem::Observation],
+    exact: &[calbench::identify::solve::problem::Observation],
 ) -> Vec<f64> {
     truth_in_gauge_tol(model, p, identified, exact, 1e-9)
 }

@@ -5,7 +5,7 @@
 use crate::common;
 
 use calbench::identify::pipeline::{CalibrateOptions, calibrate};
-use calbench::identify::problem::Observation;
+use calbench::identify::solve::problem::Observation;
 use calbench::model::KinematicModel;
 use calbench::model::params::Quantity;
 use calbench::model::robot_toml::load_robot;

@@ -9,7 +9,7 @@
 use crate::common;
 
 use calbench::identify::pipeline::{CalibrateOptions, calibrate};
-use calbench::identify::problem::{Observation, error_norms};
+use calbench::identify::solve::problem::{Observation, error_norms};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
 use calbench::model::robot_toml::load_robot;
@@ -209,7 +209,7 @@ fn kr150_rows(dir: &std::path::Path) -> (KinematicModel, Vec<Observation>, Vec<O
 
 #[test]
 fn kr150_gross_error_is_flagged_and_rejected() {
-    use calbench::identify::outliers::OutlierMode;
+    use calbench::identify::checks::outliers::OutlierMode;
     let Some(dir) = common::dataset("kr150_synthetic") else {
         return;
     };
@@ -269,7 +269,7 @@ fn kr150_gross_error_is_flagged_and_rejected() {
 /// not one noise population; the clean file is not.
 #[test]
 fn half_the_rows_in_another_frame_is_not_one_population() {
-    use calbench::identify::outliers::OutlierMode;
+    use calbench::identify::checks::outliers::OutlierMode;
     let Some(dir) = common::dataset("kr150_synthetic") else {
         return;
     };

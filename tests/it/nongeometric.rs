@@ -6,7 +6,7 @@
 use crate::common;
 
 use calbench::identify::pipeline::{CalibrateOptions, Calibration, calibrate};
-use calbench::identify::problem::{CalibrationProblem, Observation, error_norms};
+use calbench::identify::solve::problem::{CalibrationProblem, Observation, error_norms};
 use calbench::model::KinematicModel;
 use calbench::model::params::{Group, GroupSet};
 use calbench::model::polygon::JointKind;

@@ -6,9 +6,9 @@
 
 use crate::common;
 
-use calbench::identify::approach::ApproachMode;
+use calbench::identify::model_choice::approach::ApproachMode;
 use calbench::identify::pipeline::{CalibrateOptions, calibrate};
-use calbench::identify::problem::{CalibrationProblem, Observation};
+use calbench::identify::solve::problem::{CalibrationProblem, Observation};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
 use calbench::model::params::{Group, Quantity};

@@ -25,10 +25,10 @@
 //! decide.
 
 use crate::error::Result;
-use crate::identify::fit::register_before;
-use crate::identify::gauss_newton::GnOptions;
-use crate::identify::problem::{CalibrationProblem, Observation};
-use crate::identify::significance::{Significance, fit_supported, sigma_hat};
+use crate::identify::model_choice::significance::{Significance, fit_supported, sigma_hat};
+use crate::identify::solve::fit::register_before;
+use crate::identify::solve::gauss_newton::GnOptions;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use crate::student_t;
 use serde::Serialize;
@@ -231,7 +231,7 @@ pub fn select(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::problem::Observation;
+    use crate::identify::solve::problem::Observation;
     use crate::model::approach::sequence_signs;
     use crate::model::params::GroupSet;
     use crate::model::robot_toml::parse_toml;
@@ -264,7 +264,7 @@ mod tests {
                     approach: d,
                 };
                 let mut r = Vec::new();
-                crate::identify::problem::residuals(
+                crate::identify::solve::problem::residuals(
                     &model,
                     &truth,
                     std::slice::from_ref(&o),

@@ -1,6 +1,6 @@
 //! Statistically supported rank: how much model the data support.
 //!
-//! The numerical rank analysis (HFTI, [`crate::identify::hfti`]) keeps every
+//! The numerical rank analysis (HFTI, [`crate::identify::solve::hfti`]) keeps every
 //! pivoted column whose `|R_jj|` clears an absolute tolerance. That says the
 //! parameter *can* be computed, not that the data determine it. With the
 //! pivoted QR `J_s P = Q R` of the scaled Jacobian, `|R_jj|` is the norm of
@@ -47,7 +47,7 @@
 //! never dropped this way. The numerical tolerance stays as the floor.
 
 use crate::error::Result;
-use crate::identify::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
+use crate::identify::solve::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
 use crate::model::params::{Group, Param, Quantity, TCP_SCALE};
 use serde::Serialize;
 

@@ -4,8 +4,8 @@
 //! that the nominal model cannot follow at all.
 
 use crate::error::{Error, Result};
-use crate::identify::problem::{CalibrationProblem, Observation};
-use crate::identify::significance::Plausible;
+use crate::identify::model_choice::significance::Plausible;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 
 /// The measured points' spread may differ from the nominal model's by at

@@ -4,7 +4,7 @@
 //! algorithm A6.3.1).
 
 use crate::error::{Error, Result};
-use crate::identify::hfti::{Hfti, hfti, hfti_taking_first};
+use crate::identify::solve::hfti::{Hfti, hfti, hfti_taking_first};
 use faer::Mat;
 use serde::Serialize;
 

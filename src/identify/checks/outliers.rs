@@ -17,9 +17,9 @@
 //! flags per point of Gaussian noise).
 
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::{GnResult, LeastSquares};
-use crate::identify::hfti::hfti;
-use crate::identify::problem::Observation;
+use crate::identify::solve::gauss_newton::{GnResult, LeastSquares};
+use crate::identify::solve::hfti::hfti;
+use crate::identify::solve::problem::Observation;
 use faer::Mat;
 use serde::Serialize;
 
@@ -178,7 +178,7 @@ pub fn without(obs: &[Observation], removed: &[Outlier]) -> Vec<Observation> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::gauss_newton::{GnOptions, identify};
+    use crate::identify::solve::gauss_newton::{GnOptions, identify};
     use nalgebra::Point3;
 
     /// A straight line y = a + b x through noisy points.

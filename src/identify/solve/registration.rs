@@ -9,7 +9,7 @@
 //! Gauss–Newton.
 
 use crate::error::{Error, Result};
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::model::KinematicModel;
 use crate::model::transform::Frame;
 use nalgebra::{Matrix3, Point3, Vector3};

@@ -1,7 +1,7 @@
 //! Which parameter groups to identify, chosen from the identification data
 //! by the evidence (`--groups auto`).
 //!
-//! Every candidate code is fitted prior-informed ([`crate::identify::map`]),
+//! Every candidate code is fitted prior-informed ([`crate::identify::model_choice::map`]),
 //! which gives its log evidence `ln p(y | code)`: the probability of the
 //! identification data under the model, its parameters integrated over
 //! their priors (plausible sizes `δ`, weight `α` from the same evidence).

@@ -34,8 +34,8 @@
 //! where the χ² test alone flags). A step smaller than the remaining model
 //! error cannot be told from it.
 
-use crate::identify::gauss_newton::GnResult;
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::gauss_newton::GnResult;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use faer::Mat;
 use nalgebra::{Matrix6, Vector3, Vector6};
 use serde::Serialize;

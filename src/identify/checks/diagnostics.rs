@@ -18,7 +18,7 @@
 //!   thousands of points a lag of a few µm is "significant" but no reason to
 //!   distrust the data; the second bound keeps it unflagged.
 
-use crate::identify::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use serde::Serialize;
 

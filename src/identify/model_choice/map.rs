@@ -4,7 +4,7 @@
 //! Every identifiable model parameter `j` (the columns the numerical rank
 //! analysis keeps: a minimal set, never a redundant component) gets a
 //! Gaussian prior on its correction, standard deviation `δ_j / √α` with
-//! `δ_j` its plausible size ([`crate::identify::significance::Plausible`]);
+//! `δ_j` its plausible size ([`crate::identify::model_choice::significance::Plausible`]);
 //! registration parameters (base frame, measured points) stay flat. In
 //! scale units `x_j = (p_j − p_j⁰)/s_j` the MAP estimate minimises
 //!
@@ -30,9 +30,9 @@
 //! `1 − σ_post² / σ_prior²`.
 
 use crate::error::{Error, Result};
-use crate::identify::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
-use crate::identify::hfti::inverse_normal;
-use crate::identify::significance::{Plausible, sigma_hat};
+use crate::identify::model_choice::significance::{Plausible, sigma_hat};
+use crate::identify::solve::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
+use crate::identify::solve::hfti::inverse_normal;
 use crate::model::params::Param;
 use faer::Mat;
 use nalgebra::DMatrix;

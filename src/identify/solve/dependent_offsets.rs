@@ -26,7 +26,7 @@
 //! lift, which leaves its offset a standard deviation of 4.4° on 62 poses:
 //! what the rank calls testable is the near-dependence, not a test).
 
-use crate::identify::problem::Observation;
+use crate::identify::solve::problem::Observation;
 use crate::model::KinematicModel;
 use crate::model::polygon::JointKind;
 use nalgebra::{Rotation3, Unit, Vector3};
@@ -165,7 +165,7 @@ pub fn absorbed_offset(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::identify::gauss_newton::GnOptions;
+    use crate::identify::solve::gauss_newton::GnOptions;
     use crate::model::robot_toml::parse_toml;
     use rand::RngExt;
 

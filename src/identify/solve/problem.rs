@@ -319,7 +319,7 @@ impl<'a> CalibrationProblem<'a> {
     }
 }
 
-impl crate::identify::gauss_newton::LeastSquares for CalibrationProblem<'_> {
+impl crate::identify::solve::gauss_newton::LeastSquares for CalibrationProblem<'_> {
     fn rows(&self) -> usize {
         residual_count(self.obs)
     }

@@ -1,15 +1,17 @@
 //! One fit of a model to identification poses: registration of the measuring
 //! frame and the measured points (the *before* model), then identification of
 //! the selected groups with the statistically supported rank
-//! ([`crate::identify::significance`]). Shared by `calibrate`, the
+//! ([`crate::identify::model_choice::significance`]). Shared by `calibrate`, the
 //! cross-validation and the outlier refits.
 
 use crate::error::Result;
-use crate::identify::gauss_newton::{GnOptions, GnResult, identify};
-use crate::identify::map::{MapFit, fit_map};
-use crate::identify::problem::{CalibrationProblem, Observation};
-use crate::identify::registration::register;
-use crate::identify::significance::{Plausible, Significance, SupportedFit, fit_supported};
+use crate::identify::model_choice::map::{MapFit, fit_map};
+use crate::identify::model_choice::significance::{
+    Plausible, Significance, SupportedFit, fit_supported,
+};
+use crate::identify::solve::gauss_newton::{GnOptions, GnResult, identify};
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
+use crate::identify::solve::registration::register;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 
@@ -69,7 +71,7 @@ pub fn fit(
 }
 
 /// [`fit_free`] with the prior-informed identification
-/// (`crate::identify::map`) in place of the significance rule.
+/// (`crate::identify::model_choice::map`) in place of the significance rule.
 pub fn fit_free_map(
     model: &KinematicModel,
     ident: &[Observation],

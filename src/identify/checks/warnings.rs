@@ -1,8 +1,8 @@
 //! Plausibility and extrapolation warnings of a calibration (`report.json`
 //! `warnings`): what a user must know before trusting the calibrated robot.
 
-use crate::identify::problem::Observation;
-use crate::identify::significance::Plausible;
+use crate::identify::model_choice::significance::Plausible;
+use crate::identify::solve::problem::Observation;
 use crate::model::params::Param;
 use crate::units::Units;
 use serde::Serialize;

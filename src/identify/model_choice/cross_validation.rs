@@ -9,10 +9,12 @@
 //! candidate).
 
 use crate::error::{Error, Result};
-use crate::identify::fit::register_before;
-use crate::identify::gauss_newton::GnOptions;
-use crate::identify::problem::{CalibrationProblem, Observation};
-use crate::identify::significance::{Significance, continue_supported, fit_supported};
+use crate::identify::model_choice::significance::{
+    Significance, continue_supported, fit_supported,
+};
+use crate::identify::solve::fit::register_before;
+use crate::identify::solve::gauss_newton::GnOptions;
+use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use rand::seq::SliceRandom;
@@ -69,8 +71,8 @@ pub struct Selection {
     /// Every candidate tried (empty unless `cv`).
     pub candidates: Vec<CandidateScore>,
     /// With `--groups auto`: every candidate code's evidence, in the order
-    /// given (`crate::identify::evidence_choice`); empty otherwise.
-    pub evidence: Vec<crate::identify::evidence_choice::EvidenceScore>,
+    /// given (`crate::identify::model_choice::evidence_choice`); empty otherwise.
+    pub evidence: Vec<crate::identify::model_choice::evidence_choice::EvidenceScore>,
 }
 
 /// Settings of a cross-validation.
