@@ -2,7 +2,8 @@
 //! forward kinematics + scaled Jacobian, HFTI, one identification, one full
 //! calibration. Needs `../shared/data/kr150_synthetic`; skips otherwise.
 
-use calbench::identify::pipeline::{CalibrateOptions, calibrate};
+use calbench::identify::options::CalibrateOptions;
+use calbench::identify::pipeline::calibrate;
 use calbench::identify::solve::gauss_newton::{GnOptions, LeastSquares, identify};
 use calbench::identify::solve::hfti::hfti;
 use calbench::identify::solve::problem::{CalibrationProblem, Observation};

@@ -6,7 +6,8 @@
 use crate::api::{CalibrateSettings, Limits, Robot};
 use crate::error::{Error, Result};
 use crate::identify::checks::warnings::Warning;
-use crate::identify::pipeline::{CalibrateOptions, Calibration};
+use crate::identify::options::{CalibrateOptions, DataOrigin};
+use crate::identify::pipeline::{Calibration, calibrate_from};
 use crate::io::measurements::{Measurements, Split};
 use crate::io::output_set::{check_writable, commit};
 use crate::model::urdf::missing_drive;
@@ -40,7 +41,7 @@ pub(crate) fn calibrate_selected(
     settings: &CalibrateSettings,
 ) -> Result<Calibration> {
     settings.one_session()?;
-    let opts = settings.options(Some(&robot.joint_names()), &data.file, false)?;
+    let opts = settings.options(Some(&robot.joint_names()), false)?;
     calibrate_with(robot, data, verify, &opts, settings.limits())
 }
 
@@ -65,7 +66,7 @@ pub(crate) fn selected_points(
 
 /// [`calibrate`] with the procedure's options as they are (a program that
 /// sets what the settings do not: the fold seed, the k grid, no
-/// diagnostics); `opts.source` is replaced by the data's file name.
+/// diagnostics); the data name themselves ([`DataOrigin`]).
 pub fn calibrate_with(
     robot: &Robot,
     data: &Measurements,
@@ -81,15 +82,16 @@ pub fn calibrate_with(
     }
     // Where each verification observation came from, in order, and the
     // units the messages quote joint values in.
-    let mut opts = opts.clone();
-    opts.source = data.file.clone();
-    opts.units = data.units;
-    opts.verify_files = vec![(verif.len(), opts.source.clone())];
+    let mut origin = DataOrigin {
+        source: data.file.clone(),
+        verify_files: vec![(verif.len(), data.file.clone())],
+        units: data.units,
+    };
     if let Some(v) = verify {
         if limits == Limits::Check {
             v.check_limits(poly)?;
         }
-        opts.verify_files.push((v.rows.len(), v.file.clone()));
+        origin.verify_files.push((v.rows.len(), v.file.clone()));
         if v.points != data.points {
             return Err(Error::Input(format!(
                 "{}: {} measured points per pose, {} has {}",
@@ -98,8 +100,8 @@ pub fn calibrate_with(
         }
         verif.extend(v.rows.iter().map(|(_, o)| o.clone()));
     }
-    let r = robot.with_points(&data.point_numbers, &opts.source)?;
-    let mut cal = crate::identify::pipeline::calibrate(r.model, &ident, &verif, &opts)?;
+    let r = robot.with_points(&data.point_numbers, &data.file)?;
+    let mut cal = calibrate_from(r.model, &ident, &verif, opts, &origin)?;
     cal.point_numbers = data.point_numbers.clone();
     for o in &mut cal.report.outliers {
         o.point = cal
@@ -135,7 +137,7 @@ pub fn failed_calibration(
     settings: &CalibrateSettings,
     error: &Error,
 ) -> Result<FailedCalibration> {
-    let opts = settings.options(Some(&robot.joint_names()), &data.file, false)?;
+    let opts = settings.options(Some(&robot.joint_names()), false)?;
     let count = |s: Split| data.rows.iter().filter(|r| r.0 == s).count();
     let groups = if opts.auto_groups.is_empty() {
         opts.groups.code()

@@ -67,7 +67,7 @@ pub fn calibrate_files(
     }
     settings.one_session()?;
     let source = files.data[0].display().to_string();
-    settings.options(None, &source, false)?;
+    settings.options(None, false)?;
     let units = settings.units()?;
     check_writable(out, true)?;
     let robot =

@@ -34,7 +34,8 @@ pub mod simulate;
 pub mod study;
 pub mod verify;
 
-pub use crate::identify::pipeline::{CalibrateOptions, Calibration, Select};
+pub use crate::identify::options::{CalibrateOptions, Select};
+pub use crate::identify::pipeline::Calibration;
 pub use crate::io::measurements::{Measurements, Split, Units};
 pub use crate::plan::preflight::warnings as preflight_warnings;
 pub use crate::scenario::{Scenario, load as load_scenario};

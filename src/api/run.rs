@@ -9,7 +9,7 @@ use crate::bench::merge_group::{CAMPAIGN_SHARD, CampaignShard};
 use crate::bench::shard::Shard;
 use crate::error::{Error, Result};
 use crate::helpers::json;
-use crate::identify::pipeline::Select;
+use crate::identify::options::Select;
 use crate::io::output_lock::{OutputLock, lock_output};
 use crate::io::output_set::{check_writable, commit};
 use crate::report::{grid_table, run_files};

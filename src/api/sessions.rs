@@ -5,7 +5,7 @@
 
 use crate::api::{CalibrateSettings, Robot, load_measurements};
 use crate::error::{Error, Result};
-use crate::identify::pipeline::Select;
+use crate::identify::options::Select;
 use crate::identify::sessions::{Session, SessionCalibration, SessionsReport};
 use crate::io::measurements::{Measurements, Split};
 use crate::io::output_set::{check_writable, commit};
@@ -36,7 +36,7 @@ pub(crate) fn check_settings(settings: &CalibrateSettings, verify: bool) -> Resu
             g = n("groups")
         ));
     }
-    let opts = settings.options(None, "sessions", true)?;
+    let opts = settings.options(None, true)?;
     if matches!(opts.select, Select::Cv | Select::Map) {
         return bad(format!(
             "{} {} is not available with several {} files (sessions)",
@@ -131,7 +131,7 @@ pub fn calibrate_sessions(
     let Some(first) = sessions.first() else {
         return Err(Error::Input("no session".into()));
     };
-    let opts = settings.options(Some(&robot.joint_names()), &first.file, true)?;
+    let opts = settings.options(Some(&robot.joint_names()), true)?;
     let mut picked = Vec::with_capacity(sessions.len());
     let mut points: Option<Vec<usize>> = None;
     for m in sessions {

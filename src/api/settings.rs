@@ -13,7 +13,7 @@ use crate::identify::checks::outliers::OutlierMode;
 use crate::identify::model_choice::approach::ApproachMode;
 use crate::identify::model_choice::evidence_choice::DEFAULT_CANDIDATES;
 use crate::identify::model_choice::significance::{DEFAULT_K, Plausible, Significance};
-use crate::identify::pipeline::{CalibrateOptions, Select};
+use crate::identify::options::{CalibrateOptions, Select};
 use crate::identify::solve::gauss_newton::GnOptions;
 use crate::io::measurements::Units;
 use crate::model::params::{GroupSet, TCP_SCALE};
@@ -215,16 +215,10 @@ impl CalibrateSettings {
         }
     }
 
-    /// The checked options for data named `source`, on one session or
-    /// several; `joints` (the robot's joint names) resolve `approach`, which
+    /// The checked options, on one session or several; `joints` (the robot's joint names) resolve `approach`, which
     /// stays `auto` without them (a front end that checks the settings before
     /// loading the robot parses it later).
-    pub fn options(
-        &self,
-        joints: Option<&[String]>,
-        source: &str,
-        sessions: bool,
-    ) -> Result<CalibrateOptions> {
+    pub fn options(&self, joints: Option<&[String]>, sessions: bool) -> Result<CalibrateOptions> {
         let g = self.group_choice(sessions)?;
         let (select, sigma, plausible) = self.checked_numbers()?;
         let cv_groups = self.cv_choice(&g, select)?;
@@ -249,7 +243,6 @@ impl CalibrateSettings {
             folds: self.folds,
             outliers: OutlierMode::parse(&self.outliers)?,
             outlier_threshold: self.outlier_threshold,
-            source: source.to_string(),
             approach,
             ..CalibrateOptions::default()
         })
@@ -428,26 +421,26 @@ mod tests {
     fn defaults_are_the_command_lines_and_names_follow_the_front_end() {
         let j = vec!["j1".to_string()];
         let o = CalibrateSettings::default()
-            .options(Some(&j), "d.csv", false)
+            .options(Some(&j), false)
             .unwrap();
         assert_eq!(o.auto_groups.len(), DEFAULT_CANDIDATES.len());
         assert_eq!(o.select, Select::Significance);
         assert_eq!(o.folds, DEFAULT_FOLDS);
         let s = CalibrateSettings::default()
-            .options(Some(&j), "d", true)
+            .options(Some(&j), true)
             .unwrap();
         assert!(s.auto_groups.is_empty() && s.groups == GroupSet::KINEMATIC);
         let bad = CalibrateSettings {
             rank_tolerance: -1.0,
             ..CalibrateSettings::default()
         };
-        let e = bad.options(Some(&j), "d", false).unwrap_err().to_string();
+        let e = bad.options(Some(&j), false).unwrap_err().to_string();
         assert_eq!(e, "--rank-tolerance must be a positive number");
         let kw = CalibrateSettings {
             naming: Naming::Keywords,
             ..bad
         };
-        let e = kw.options(Some(&j), "d", false).unwrap_err().to_string();
+        let e = kw.options(Some(&j), false).unwrap_err().to_string();
         assert_eq!(e, "rank_tolerance must be a positive number");
         let parsed: CalibrateSettings =
             serde_json::from_str(r#"{"groups": "00101", "naming": "keywords"}"#).unwrap();

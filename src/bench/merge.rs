@@ -9,7 +9,7 @@ use crate::bench::robot::RobotResult;
 use crate::bench::run::{Run, ShardsMeta};
 use crate::bench::table;
 use crate::error::{Error, Result};
-use crate::identify::pipeline::Select;
+use crate::identify::options::Select;
 use crate::scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

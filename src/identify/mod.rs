@@ -17,8 +17,10 @@
 
 pub mod checks;
 pub mod model_choice;
+pub mod options;
 pub mod pipeline;
 pub mod report;
+pub(crate) mod report_parts;
 pub mod sessions;
 pub mod solve;
 pub(crate) mod stats;

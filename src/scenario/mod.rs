@@ -20,7 +20,7 @@ use crate::cell::CellSpec;
 use crate::error::{Error, Result};
 use crate::identify::checks::outliers::OutlierMode;
 use crate::identify::model_choice::significance::Significance;
-use crate::identify::pipeline::{CalibrateOptions, Select};
+use crate::identify::options::{CalibrateOptions, Select};
 use crate::identify::solve::gauss_newton::GnOptions;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;

@@ -3,7 +3,7 @@
 
 use crate::error::Result;
 use crate::identify::model_choice::significance::SCENARIO_DEFAULT_K;
-use crate::identify::pipeline::Select;
+use crate::identify::options::Select;
 use crate::model::KinematicModel;
 use crate::model::params::GroupSet;
 use crate::scenario::check::{bad, finite};

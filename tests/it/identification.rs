@@ -4,7 +4,8 @@
 
 use crate::common;
 
-use calbench::identify::pipeline::{CalibrateOptions, calibrate};
+use calbench::identify::options::CalibrateOptions;
+use calbench::identify::pipeline::calibrate;
 use calbench::identify::solve::problem::Observation;
 use calbench::model::KinematicModel;
 use calbench::model::params::Quantity;

@@ -8,7 +8,8 @@
 
 use crate::common;
 
-use calbench::identify::pipeline::{CalibrateOptions, calibrate};
+use calbench::identify::options::CalibrateOptions;
+use calbench::identify::pipeline::calibrate;
 use calbench::identify::solve::problem::{Observation, error_norms};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;
@@ -210,14 +211,18 @@ fn kr150_rows(dir: &std::path::Path) -> (KinematicModel, Vec<Observation>, Vec<O
 #[test]
 fn kr150_gross_error_is_flagged_and_rejected() {
     use calbench::identify::checks::outliers::OutlierMode;
+    use calbench::identify::options::DataOrigin;
+    use calbench::identify::pipeline::calibrate_from;
     let Some(dir) = common::dataset("kr150_synthetic") else {
         return;
     };
     let (model, mut ident, verif) = kr150_rows(&dir);
-    let opts = CalibrateOptions {
+    let opts = CalibrateOptions::default();
+    let origin = DataOrigin {
         source: "six_axis_200.csv".into(),
-        ..CalibrateOptions::default()
+        ..DataOrigin::default()
     };
+    let calibrate = |m, i: &[_], v: &[_], o: &CalibrateOptions| calibrate_from(m, i, v, o, &origin);
     let clean = calibrate(model.clone(), &ident, &verif, &opts).unwrap();
     assert!(
         clean.report.outliers.is_empty(),

@@ -5,7 +5,8 @@
 
 use crate::common;
 
-use calbench::identify::pipeline::{CalibrateOptions, Calibration, calibrate};
+use calbench::identify::options::CalibrateOptions;
+use calbench::identify::pipeline::{Calibration, calibrate};
 use calbench::identify::solve::problem::{CalibrationProblem, Observation, error_norms};
 use calbench::model::KinematicModel;
 use calbench::model::params::{Group, GroupSet};

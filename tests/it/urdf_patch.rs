@@ -7,7 +7,8 @@
 use crate::common;
 
 use calbench::identify::model_choice::approach::ApproachMode;
-use calbench::identify::pipeline::{CalibrateOptions, calibrate};
+use calbench::identify::options::CalibrateOptions;
+use calbench::identify::pipeline::calibrate;
 use calbench::identify::solve::problem::{CalibrationProblem, Observation};
 use calbench::io::measurements::{Split, Units, read_csv};
 use calbench::model::KinematicModel;

@@ -271,6 +271,55 @@ fn joint_trend(eval: &[Observation], norms: &[f64], j: usize, name: &str) -> Joi
     }
 }
 
+/// The pose visited before every pose of `eval`: the observations of one file
+/// are visited in line order. When identification and verification lines
+/// are all distinct they are taken as one file (a `split` column); otherwise
+/// each set is its own sequence.
+fn previous_poses(
+    ident: &[Observation],
+    verif: &[Observation],
+    eval: &[Observation],
+) -> Vec<Option<Vec<f64>>> {
+    let mut lines: Vec<usize> = ident.iter().chain(verif).map(|o| o.line).collect();
+    lines.sort_unstable();
+    let distinct = lines.windows(2).all(|w| w[0] != w[1]);
+    let mut seq: Vec<&Observation> = if distinct {
+        ident.iter().chain(verif).collect()
+    } else if std::ptr::eq(eval.as_ptr(), verif.as_ptr()) {
+        verif.iter().collect()
+    } else {
+        ident.iter().collect()
+    };
+    seq.sort_by_key(|o| o.line);
+    eval.iter()
+        .map(|o| {
+            let i = seq.partition_point(|s| s.line < o.line);
+            (i > 0).then(|| seq[i - 1].q.clone())
+        })
+        .collect()
+}
+
+/// The residual diagnostics on the verification poses, else on the
+/// identification poses `used`; empty unless `wanted`.
+pub(crate) fn residual_diagnostics(
+    wanted: bool,
+    model: &KinematicModel,
+    p: &[f64],
+    used: &[Observation],
+    verif: &[Observation],
+) -> Diagnostics {
+    if !wanted {
+        return Diagnostics::default();
+    }
+    let (eval, what) = if verif.is_empty() {
+        (used, "identification")
+    } else {
+        (verif, "verification")
+    };
+    let prev = previous_poses(used, verif, eval);
+    diagnose(model, p, eval, &prev, what)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,6 +4,8 @@
 //! noise population.
 
 pub(crate) mod diagnostics;
+pub(crate) mod fit_warnings;
+pub(crate) mod inputs;
 pub mod outliers;
 pub(crate) mod plausibility;
 pub(crate) mod population;

@@ -7,4 +7,5 @@ pub mod approach;
 pub mod cross_validation;
 pub(crate) mod evidence_choice;
 pub(crate) mod map;
+pub(crate) mod policy;
 pub mod significance;
