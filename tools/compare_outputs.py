@@ -96,6 +96,7 @@ def commands(quick: bool):
         ("error_shared_points", ["calibrate", "--robot", str(k / "kr150_like.urdf"), "--data", str(k / "six_axis_200.csv"), "--shared-points", "--out", "{out}/c"], 1),
         ("error_points", ["calibrate", "--robot", str(a / "irb120.urdf"), "--data", "{work}/irb120.csv", "--length-unit", "mm", "--angle-unit", "deg", "--points", "4", "--out", "{out}/c"], 1),
         ("error_verify_own_dir", ["verify", "--calibrated", "{work}/calibrate_abb/c", "--data", "{work}/irb120.csv", "--length-unit", "mm", "--angle-unit", "deg", "--out", "{work}/calibrate_abb/c"], 1),
+        ("calibrate_refused", ["calibrate", "--robot", "{work}/wrong_six_axis.toml", "--data", "{work}/simulate/sim.csv", "--out", "{out}/c"], 1),
         ("error_unknown_key", ["calibrate", "--robot", "{root}/scenarios/robots/six_axis.toml", "--data", "{root}/README.md", "--out", "{out}/c"], 1),
     ]
     return cases
@@ -121,6 +122,10 @@ def run_all(bench: str, work: Path, quick: bool):
         shutil.rmtree(work)
     work.mkdir(parents=True)
     irb120_csv(work)
+    # A description with a joint 0.15 m off: a refused
+    # calibration (its failed report).
+    six = (ROOT / "scenarios/robots/six_axis.toml").read_text()
+    (work / "wrong_six_axis.toml").write_text(six.replace("point = [1.55, 0.0, 1.866]", "point = [1.70, 0.0, 1.866]", 1))
     env = dict(os.environ, CALBENCH_PLAN_CACHE="off")
     for name, argv, status in commands(quick):
         out = work / name

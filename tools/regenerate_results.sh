@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerates every committed bench output in results/ from a clean tree,
-# with the commands their documents give (README, results/*/README.md):
+# with the commands their documents give (docs/guide, results/*/README.md):
 #
 #     tools/regenerate_results.sh
 #

@@ -127,7 +127,7 @@ pub fn calibrate_with(
     Ok(cal)
 }
 
-/// The report of a calibration that `error` refused (README, "What `bench
+/// The report of a calibration that `error` refused (docs/guide/calibrate.md, "What `bench
 /// calibrate` does"): the robot, the data and the options it was asked
 /// with, and why it stopped.
 pub fn failed_calibration(
@@ -168,7 +168,7 @@ pub fn write_failed_calibration(f: &FailedCalibration, dir: &Path) -> Result<()>
     commit(dir, &files, &CALIBRATE_OUTPUTS)
 }
 
-/// The output files of a calibration (file name, contents; README, "What
+/// The output files of a calibration (file name, contents; docs/guide/calibrate.md, "What
 /// `bench calibrate` does"), rendered without writing.
 pub fn calibration_outputs(cal: &Calibration, robot: &Robot) -> Result<Vec<(String, String)>> {
     render(cal, robot.urdf.as_ref(), robot.measuring_root)

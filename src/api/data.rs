@@ -9,7 +9,7 @@ use crate::model::approach::sequence_signs;
 use nalgebra::Point3;
 use std::path::Path;
 
-/// Reads a measurement CSV (README, "Measurements, CSV") in `units`.
+/// Reads a measurement CSV (docs/reference/file-formats.md, "Measurements, CSV") in `units`.
 pub fn load_measurements(path: &Path, robot: &Robot, units: Units) -> Result<Measurements> {
     read_csv(path, &robot.model.polygon, units)
 }

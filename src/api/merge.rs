@@ -10,10 +10,10 @@ use crate::bench::merge_group::{ShardGroup, group};
 use crate::bench::run::Run;
 use crate::error::{Error, Result};
 use crate::io::output_set::{check_writable, commit};
-use crate::report::grid_table as campaign_table;
+use crate::report::campaign_table;
 use crate::report::run_files;
 use crate::scenario::Scenario;
-use crate::scenario::grid::Grid;
+use crate::scenario::campaign::Campaign;
 use std::path::{Path, PathBuf};
 
 pub use crate::bench::merge_group::is_group;
@@ -142,7 +142,7 @@ pub fn merge_group(dirs: &[PathBuf], out: Option<&Path>) -> Result<MergedGroup> 
 /// shards were given it, if that still resolves to the same file from here
 /// (the tables then name the base scenario as the single-process run does),
 /// else the absolute path.
-fn shards_campaign(g: &ShardGroup) -> Result<Option<Grid>> {
+fn shards_campaign(g: &ShardGroup) -> Result<Option<Campaign>> {
     Ok(match &g.campaign {
         Some(c) => {
             let given = Path::new(&c.campaign_file);
@@ -153,7 +153,7 @@ fn shards_campaign(g: &ShardGroup) -> Result<Option<Grid>> {
             } else {
                 Path::new(&c.campaign_path)
             };
-            let mut camp = crate::scenario::grid::load(path)
+            let mut camp = crate::scenario::campaign::load(path)
                 .map_err(|e| Error::within("the shards' campaign", e))?;
             camp.file = PathBuf::from(&c.campaign_file);
             Some(camp)

@@ -12,8 +12,8 @@ use crate::helpers::json;
 use crate::identify::options::Select;
 use crate::io::output_lock::{OutputLock, lock_output};
 use crate::io::output_set::{check_writable, commit};
-use crate::report::{grid_table, run_files};
-use crate::scenario::grid::{self, Grid, GridCell, Overrides};
+use crate::report::{campaign_table, run_files};
+use crate::scenario::campaign::{self, Campaign, CampaignCell, Overrides};
 use crate::scenario::{MAX_ROBOTS, Scenario};
 use crate::watch::{Unwatched, Watch};
 use std::collections::BTreeSet;
@@ -54,11 +54,11 @@ impl RunSettings {
 
 /// A campaign of a run, with the cells it expanded to (their jobs are
 /// `jobs[first..first + cells.len()]`).
-pub struct GridRun {
+pub struct CampaignRun {
     /// The campaign.
-    pub grid: Grid,
+    pub campaign: Campaign,
     /// Its cells.
-    pub cells: Vec<GridCell>,
+    pub cells: Vec<CampaignCell>,
     /// Its directory.
     pub out: PathBuf,
     /// Index of its first cell's job.
@@ -73,7 +73,7 @@ pub struct RunOutcome {
     /// What each job produced.
     pub done: Vec<Done>,
     /// The campaigns.
-    pub grids: Vec<GridRun>,
+    pub campaigns: Vec<CampaignRun>,
     /// Worker threads used.
     pub threads: usize,
     /// The shard run, if the run was one.
@@ -112,10 +112,10 @@ pub fn robots(requested: Option<usize>, default: usize) -> Result<usize> {
 /// The jobs of `inputs` (scenario or campaign files): every scenario, and
 /// every cell of every campaign, each with its output directory; checked
 /// (names, writable directories) before any work.
-pub fn plan_run(inputs: &[PathBuf], s: &RunSettings) -> Result<(Vec<Job>, Vec<GridRun>)> {
+pub fn plan_run(inputs: &[PathBuf], s: &RunSettings) -> Result<(Vec<Job>, Vec<CampaignRun>)> {
     let several = inputs.len() > 1;
     let mut jobs: Vec<Job> = Vec::new();
-    let mut grids = Vec::new();
+    let mut campaigns = Vec::new();
     let select = s.select.as_deref().map(Select::parse).transpose()?;
     // `out` itself for one scenario or campaign, else a directory in it.
     let out_dir = |name: &str| match (&s.out, several) {
@@ -147,8 +147,8 @@ pub fn plan_run(inputs: &[PathBuf], s: &RunSettings) -> Result<(Vec<Job>, Vec<Gr
             file: path.display().to_string(),
             error,
         })?;
-        if grid::is_campaign(&text) {
-            let c = grid::load(path)?;
+        if campaign::is_campaign(&text) {
+            let c = campaign::load(path)?;
             let out = out_dir(&c.name);
             let cells = c.expand(&out, &s.overrides())?;
             let first = jobs.len();
@@ -161,8 +161,8 @@ pub fn plan_run(inputs: &[PathBuf], s: &RunSettings) -> Result<(Vec<Job>, Vec<Gr
                 let extra = vec![("scenario.toml".into(), cell.text.clone())];
                 jobs.push(finish(sc, dir, &file, extra)?);
             }
-            grids.push(GridRun {
-                grid: c,
+            campaigns.push(CampaignRun {
+                campaign: c,
                 cells,
                 out,
                 first,
@@ -184,14 +184,14 @@ pub fn plan_run(inputs: &[PathBuf], s: &RunSettings) -> Result<(Vec<Job>, Vec<Gr
         }
         check_writable(&j.out, true)?;
     }
-    Ok((jobs, grids))
+    Ok((jobs, campaigns))
 }
 
 /// The locks of every output a run writes (each job's directory, each
 /// campaign's), held until the run ends.
-fn lock_outputs(jobs: &[Job], grids: &[GridRun]) -> Result<Vec<OutputLock>> {
+fn lock_outputs(jobs: &[Job], campaigns: &[CampaignRun]) -> Result<Vec<OutputLock>> {
     let mut dirs: Vec<&Path> = jobs.iter().map(|j| j.out.as_path()).collect();
-    for c in grids {
+    for c in campaigns {
         check_writable(&c.out, true)?;
         dirs.push(&c.out);
     }
@@ -222,7 +222,7 @@ pub fn run_watched(
     watch: &dyn Watch,
 ) -> Result<RunOutcome> {
     let threads = threads(s.threads, note)?;
-    let (jobs, grids) = plan_run(inputs, s)?;
+    let (jobs, campaigns) = plan_run(inputs, s)?;
     let mut said = BTreeSet::new();
     for j in &jobs {
         for w in crate::plan::preflight::warnings(&j.sc) {
@@ -231,7 +231,7 @@ pub fn run_watched(
             }
         }
     }
-    let _locks = lock_outputs(&jobs, &grids)?;
+    let _locks = lock_outputs(&jobs, &campaigns)?;
     let opts = Options {
         threads,
         quiet: s.quiet,
@@ -243,18 +243,18 @@ pub fn run_watched(
     };
     let done = execute(&jobs, &opts, note)?;
     if s.shard.is_some() {
-        for c in &grids {
+        for c in &campaigns {
             write_grid_shard(c, &s.overrides(), note)?;
         }
     } else {
-        for c in &grids {
+        for c in &campaigns {
             write_grid_table(c, &done, &s.overrides())?;
         }
     }
     Ok(RunOutcome {
         jobs,
         done,
-        grids,
+        campaigns,
         threads,
         shard: s.shard.clone(),
     })
@@ -262,11 +262,11 @@ pub fn run_watched(
 
 /// A campaign's shard root names its campaign, so that `bench merge` of the
 /// roots rebuilds the campaign table too.
-fn write_grid_shard(c: &GridRun, overrides: &Overrides, note: &dyn Fn(String)) -> Result<()> {
+fn write_grid_shard(c: &CampaignRun, overrides: &Overrides, note: &dyn Fn(String)) -> Result<()> {
     let m = CampaignShard {
-        campaign_file: c.grid.file.display().to_string(),
-        campaign_path: std::path::absolute(&c.grid.file)
-            .unwrap_or_else(|_| c.grid.file.clone())
+        campaign_file: c.campaign.file.display().to_string(),
+        campaign_path: std::path::absolute(&c.campaign.file)
+            .unwrap_or_else(|_| c.campaign.file.clone())
             .display()
             .to_string(),
         cells: c.cells.iter().map(|x| x.name.clone()).collect(),
@@ -279,14 +279,14 @@ fn write_grid_shard(c: &GridRun, overrides: &Overrides, note: &dyn Fn(String)) -
     )?;
     note(format!(
         "campaign {}: shard written; `bench merge` of every shard's {} rebuilds the cells and the campaign table",
-        c.grid.name,
+        c.campaign.name,
         c.out.display()
     ));
     Ok(())
 }
 
 /// A campaign's table from its cells' summaries.
-fn write_grid_table(c: &GridRun, done: &[Done], overrides: &Overrides) -> Result<()> {
+fn write_grid_table(c: &CampaignRun, done: &[Done], overrides: &Overrides) -> Result<()> {
     let cells: Vec<_> = c
         .cells
         .iter()
@@ -297,6 +297,6 @@ fn write_grid_table(c: &GridRun, done: &[Done], overrides: &Overrides) -> Result
             Done::Shard(_) => None,
         })
         .collect();
-    let files = grid_table::render(&c.grid, &cells, &overrides.flags())?;
-    commit(&c.out, &files, &grid_table::OUTPUTS)
+    let files = campaign_table::render(&c.campaign, &cells, &overrides.flags())?;
+    commit(&c.out, &files, &campaign_table::OUTPUTS)
 }

@@ -50,7 +50,7 @@ pub enum Naming {
     Keywords,
 }
 
-/// The settings of one calibration, as given (README, "What `bench
+/// The settings of one calibration, as given (docs/guide/calibrate.md, "What `bench
 /// calibrate` does"; every field's default is the command line's).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]

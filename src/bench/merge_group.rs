@@ -26,7 +26,7 @@ pub struct CampaignShard {
     /// The run's command-line overrides of every cell (absent in markers
     /// of older runs: none).
     #[serde(default)]
-    pub overrides: crate::scenario::grid::Overrides,
+    pub overrides: crate::scenario::campaign::Overrides,
 }
 
 /// One member of a group: its name (directory) and its shard directories,
@@ -214,7 +214,7 @@ mod tests {
             campaign_file: "c.toml".into(),
             campaign_path: "/x/c.toml".into(),
             cells: vec!["c0".into(), "c1".into()],
-            overrides: crate::scenario::grid::Overrides {
+            overrides: crate::scenario::campaign::Overrides {
                 robots: Some(2),
                 ..Default::default()
             },

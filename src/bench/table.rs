@@ -2,7 +2,7 @@
 //! of every robot pooled (mean, standard deviation, max, p95, fractions under
 //! 0.5 and 1 mm, ratio to the uncalibrated mean, spread of the robot means),
 //! and the off-line compensation figures. `summary.json` is this, serialised;
-//! its keys are documented in the README and stable.
+//! its keys are documented in docs/reference/outputs.md and stable.
 
 use crate::bench::robot::RobotResult;
 use crate::bench::uncertainty::{self, Uncertainty};

@@ -11,7 +11,7 @@ use crate::identify::model_choice::significance::Significance;
 use crate::identify::solve::gauss_newton::GnOptions;
 use crate::model::params::GroupSet;
 
-/// How much model the data support (README, "Model selection").
+/// How much model the data support (docs/guide/calibrate.md, "Model selection").
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Select {
     /// Every numerically identifiable parameter (`--rank-tolerance` only).

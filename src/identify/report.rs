@@ -1,4 +1,4 @@
-//! The identification report (the `report.json` schema, documented in the README).
+//! The identification report (the `report.json` schema, documented in docs/reference/outputs.md).
 
 use crate::identify::checks::diagnostics::Diagnostics;
 use crate::identify::checks::outliers::Outlier;

@@ -124,7 +124,7 @@ pub struct PolyTool {
 
 /// The measured points of a description for data whose points are the
 /// file's numbers `numbers` (1-based: the `x{k}, y{k}, z{k}` columns, after
-/// any `--points` selection). One naming rule (README, "Measured points"):
+/// any `--points` selection). One naming rule (docs/guide/calibrate.md, "Measured points"):
 /// points the description names (`named`: a TOML's `[[tool]]`) keep their
 /// names where their count is the data's; otherwise — a URDF, whose tip
 /// names no point, or one described point standing for several — each

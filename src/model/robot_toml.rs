@@ -24,7 +24,7 @@
 //! ```
 //!
 //! Mass, gear and shape data are optional keys of the joints (`body = { mass,
-//! cog, inertia, beam, radius }`, `ratio`, `stiffness`, `lead`, …), see the README.
+//! cog, inertia, beam, radius }`, `ratio`, `stiffness`, `lead`, …), see docs/reference/file-formats.md.
 
 use crate::error::{Error, Result};
 use crate::model::polygon::{

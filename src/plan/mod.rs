@@ -4,9 +4,9 @@
 pub mod cache;
 pub(crate) mod candidates;
 pub mod clearance;
+pub(crate) mod d_optimal;
 pub mod measurement;
 pub mod preflight;
 pub mod route;
-pub(crate) mod select;
 pub mod sets;
 pub mod spec;

@@ -15,8 +15,8 @@ use crate::model::params::Group;
 use crate::plan::candidates::{
     CandidateRules, Rejection, Rejections, candidates_counted, collision, link_capsules,
 };
+use crate::plan::d_optimal::select_d_optimal;
 use crate::plan::preflight::link_names;
-use crate::plan::select::select_d_optimal;
 use crate::plan::spec::PlanSpec;
 use crate::scenario::PoseSelection;
 use crate::seeds;

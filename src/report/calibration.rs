@@ -338,12 +338,17 @@ pub const CALIBRATE_OUTPUTS: [&str; 10] = [
     "joint_trend.svg",
 ];
 
-fn stats_row(s: &mut String, label: &str, e: &ErrorStats) {
-    let _ = writeln!(
-        s,
-        "| {label} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
-        e.poses, e.points, e.rms_mm, e.mean_mm, e.std_mm, e.max_mm, e.p95_mm
-    );
+fn stats_row(t: &mut Table, label: &str, e: &ErrorStats) {
+    t.row(vec![
+        label.to_string(),
+        e.poses.to_string(),
+        e.points.to_string(),
+        format!("{:.4}", e.rms_mm),
+        format!("{:.4}", e.mean_mm),
+        format!("{:.4}", e.std_mm),
+        format!("{:.4}", e.max_mm),
+        format!("{:.4}", e.p95_mm),
+    ]);
 }
 
 /// The identifiability section: rank, condition, unidentifiable and
@@ -380,19 +385,21 @@ fn identifiability_section(s: &mut String, r: &Report) {
 /// The parameter table.
 fn parameters_section(s: &mut String, r: &Report) {
     let _ = writeln!(s, "## Parameters (m, rad)\n");
-    let _ = writeln!(
-        s,
-        "| name | group | nominal | value | std | t | identified |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let mut t = Table::new(&[
+        "name",
+        "group",
+        "nominal",
+        "value",
+        "std",
+        "t",
+        "identified",
+    ]);
     for p in &r.parameters {
-        let _ = writeln!(
-            s,
-            "| `{}` | {} | {:.9} | {:.9} | {} | {} | {} |",
-            p.name,
-            p.group,
-            p.nominal,
-            p.value,
+        t.row(vec![
+            format!("`{}`", p.name),
+            p.group.to_string(),
+            format!("{:.9}", p.nominal),
+            format!("{:.9}", p.value),
             p.std
                 .map(|v| format!("{v:.3e}"))
                 .unwrap_or_else(|| "–".into()),
@@ -403,8 +410,10 @@ fn parameters_section(s: &mut String, r: &Report) {
                 (false, Some(_)) => "no (numerical rank)",
                 (false, None) => "no",
             }
-        );
+            .to_string(),
+        ]);
     }
+    s.push_str(&t.markdown());
 }
 
 /// The outlier table, when there are outliers.
@@ -455,18 +464,27 @@ fn selection_and_diagnostics(s: &mut String, r: &Report) {
         }
     );
     if !sel.candidates.is_empty() {
-        let _ = writeln!(
-            s,
-            "| candidate | groups | k | parameters | CV RMS (mm) | SE (mm) | failed folds |"
-        );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        let mut t = Table::new(&[
+            "candidate",
+            "groups",
+            "k",
+            "parameters",
+            "CV RMS (mm)",
+            "SE (mm)",
+            "failed folds",
+        ]);
         for c in &sel.candidates {
-            let _ = writeln!(
-                s,
-                "| `{}` | {} | {} | {:.1} | {:.4} | {:.4} | {} |",
-                c.name, c.groups, c.k, c.rank, c.cv_rms_mm, c.cv_se_mm, c.failed_folds
-            );
+            t.row(vec![
+                format!("`{}`", c.name),
+                c.groups.to_string(),
+                c.k.to_string(),
+                format!("{:.1}", c.rank),
+                format!("{:.4}", c.cv_rms_mm),
+                format!("{:.4}", c.cv_se_mm),
+                c.failed_folds.to_string(),
+            ]);
         }
+        s.push_str(&t.markdown());
         let _ = writeln!(s, "\n![cross-validation](selection.svg)\n");
     }
     let dropped: Vec<String> = r
@@ -536,19 +554,24 @@ pub fn markdown(r: &Report) -> String {
         s,
         "## Accuracy (3-D error norm of every measured point, mm)\n"
     );
-    let _ = writeln!(s, "| set | poses | points | RMS | mean | std | max | p95 |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
-    stats_row(&mut s, "identification, before", &r.identification.before);
+    let mut t = Table::new(&["set", "poses", "points", "RMS", "mean", "std", "max", "p95"]);
+    stats_row(&mut t, "identification, before", &r.identification.before);
     let id = &r.identification;
-    let _ = writeln!(
-        s,
-        "| identification, after | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
-        id.poses, id.points, id.rms_mm, id.mean_mm, id.std_mm, id.max_mm, id.p95_mm
-    );
+    t.row(vec![
+        "identification, after".into(),
+        id.poses.to_string(),
+        id.points.to_string(),
+        format!("{:.4}", id.rms_mm),
+        format!("{:.4}", id.mean_mm),
+        format!("{:.4}", id.std_mm),
+        format!("{:.4}", id.max_mm),
+        format!("{:.4}", id.p95_mm),
+    ]);
     if let Some(v) = &r.verification {
-        stats_row(&mut s, "verification, before", &v.before);
-        stats_row(&mut s, "verification, after", &v.after);
+        stats_row(&mut t, "verification, before", &v.before);
+        stats_row(&mut t, "verification, after", &v.after);
     }
+    s.push_str(&t.markdown());
     let _ = writeln!(
         s,
         "\n\"Before\" is the nominal model with only the base frame and the measured points fitted. Estimated measurement noise σ = {:.4} mm per coordinate.\n",

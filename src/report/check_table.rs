@@ -1,6 +1,7 @@
 //! `bench check`'s outcome as a Markdown diff table.
 
 use crate::bench::check::{Comparison, Outcome};
+use crate::report::table::Table;
 use std::fmt::Write;
 
 /// What another sample can find: the range, over the `mean_mm` cells and
@@ -71,38 +72,50 @@ pub fn markdown(o: &Outcome) -> String {
     if let Some(line) = power_line(o) {
         let _ = writeln!(t, "{line}\n");
     }
-    let _ = writeln!(
-        t,
-        "| row | cell | baseline | run | change{} | SE | t | p (Holm) | allowed | detectable (95 % power) | |",
+    let change_header = format!(
+        "change{}",
         if o.comparison == Comparison::Paired {
             " (paired: mean over the robots)"
         } else {
             ""
         }
     );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let mut table = Table::new(&[
+        "row",
+        "cell",
+        "baseline",
+        "run",
+        &change_header,
+        "SE",
+        "t",
+        "p (Holm)",
+        "allowed",
+        "detectable (95 % power)",
+        "",
+    ]);
     for c in &o.cells {
         let change = c.difference;
-        let _ = writeln!(
-            t,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} | {} |",
-            c.row,
-            c.cell,
+        table.row(vec![
+            c.row.to_string(),
+            c.cell.to_string(),
             fmt(c.baseline),
             fmt(c.run),
-            change.map_or("—".into(), |d| if d == 0.0 {
-                "0".into()
-            } else {
-                format!("{d:+.3e}")
+            change.map_or("—".into(), |d| {
+                if d == 0.0 {
+                    "0".into()
+                } else {
+                    format!("{d:+.3e}")
+                }
             }),
             c.combined_se.map_or("—".into(), |v| format!("{v:.3e}")),
             c.statistic.map_or("—".into(), |v| format!("{v:+.2}")),
             c.p_holm.map_or("—".into(), |v| format!("{v:.3}")),
-            c.allowed,
+            format!("{:.3e}", c.allowed),
             c.detectable.map_or("—".into(), |v| format!("{v:.3e}")),
-            if c.regression { "**moved**" } else { "ok" }
-        );
+            if c.regression { "**moved**" } else { "ok" }.to_string(),
+        ]);
     }
+    t.push_str(&table.markdown());
     for n in &o.notes {
         let _ = writeln!(t, "\nnote: {n}");
     }

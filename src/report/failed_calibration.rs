@@ -6,6 +6,7 @@
 
 use crate::error::Result;
 use crate::helpers::json;
+use crate::report::table::Table;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -44,31 +45,25 @@ pub fn render(f: &FailedCalibration) -> Result<Vec<(String, String)>> {
         "No calibrated description was written: the identification refused.\n"
     );
     let _ = writeln!(md, "**Why:** {}\n", f.error);
-    let _ = writeln!(md, "| | |\n|---|---|");
-    let _ = writeln!(md, "| robot | `{}` |", f.robot);
-    let _ = writeln!(
-        md,
-        "| data | `{}` ({} identification poses) |",
-        f.data, f.identification_poses
-    );
-    match &f.verify {
-        Some(v) => {
-            let _ = writeln!(
-                md,
-                "| verification | `{v}` ({} poses) |",
-                f.verification_poses
-            );
-        }
-        None => {
-            let _ = writeln!(
-                md,
-                "| verification | {} poses of the data |",
-                f.verification_poses
-            );
-        }
-    }
-    let _ = writeln!(md, "| groups | {} |", f.groups);
-    let _ = writeln!(md, "| selection | {} |", f.select);
+    let mut t = Table::new(&["", ""]);
+    t.row(vec!["robot".into(), format!("`{}`", f.robot)]);
+    t.row(vec![
+        "data".into(),
+        format!(
+            "`{}` ({} identification poses)",
+            f.data, f.identification_poses
+        ),
+    ]);
+    t.row(vec![
+        "verification".into(),
+        match &f.verify {
+            Some(v) => format!("`{v}` ({} poses)", f.verification_poses),
+            None => format!("{} poses of the data", f.verification_poses),
+        },
+    ]);
+    t.row(vec!["groups".into(), f.groups.clone()]);
+    t.row(vec!["selection".into(), f.select.clone()]);
+    md.push_str(&t.markdown());
     let _ = writeln!(md, "\ncalbench {}", f.version);
     Ok(vec![
         ("report.json".into(), json(f)?),

@@ -8,9 +8,9 @@
 
 pub mod calibration;
 pub mod calibration_yaml;
+pub mod campaign_table;
 pub mod check_table;
 pub mod failed_calibration;
-pub mod grid_table;
 pub mod histogram;
 pub mod init_files;
 pub mod plan_figure;

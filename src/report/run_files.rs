@@ -8,6 +8,7 @@ use crate::bench::table::{self, Summary};
 use crate::error::Result;
 use crate::helpers::{git_commit, json};
 use crate::report::histogram;
+use crate::report::table::Table;
 use crate::scenario::Scenario;
 use serde::Serialize;
 use std::fmt::Write;
@@ -148,26 +149,34 @@ fn table_markdown(sc: &Scenario, s: &Summary) -> String {
 /// of the robots and of the plans and the plans' share of the variance.
 fn plan_level_markdown(s: &Summary) -> String {
     let mut md = format!(
-        "\nThe robots ran on {} independent pose plans (robot r on plan r mod {}; planning seed {}): the intervals contain the plan's scatter. Standard error of the mean over plans and robots, its t interval on plans − 1 degrees of freedom, and its parts:\n\n| code | mean (mm) | SE (mm) | 95 % interval (mm) | robots' part (mm) | plans' part (mm) | plans' share of a robot's variance |\n|---|---|---|---|---|---|---|\n",
+        "\nThe robots ran on {} independent pose plans (robot r on plan r mod {}; planning seed {}): the intervals contain the plan's scatter. Standard error of the mean over plans and robots, its t interval on plans − 1 degrees of freedom, and its parts:\n\n",
         s.plans, s.plans, s.planning_seed
     );
+    let mut t = Table::new(&[
+        "code",
+        "mean (mm)",
+        "SE (mm)",
+        "95 % interval (mm)",
+        "robots' part (mm)",
+        "plans' part (mm)",
+        "plans' share of a robot's variance",
+    ]);
     let f = |v: Option<f64>| v.map_or("—".to_string(), |v| format!("{v:.4}"));
     for r in &s.rows {
         let u = &r.uncertainty;
-        let _ = writeln!(
-            md,
-            "| `{}` | {:.3} | {} | {} | {} | {} | {} |",
-            r.code,
-            r.mean_mm,
+        t.row(vec![
+            format!("`{}`", r.code),
+            format!("{:.3}", r.mean_mm),
             f(u.mean_se_mm),
             u.mean_ci95_mm
                 .map_or("—".into(), |c| format!("{:.3}–{:.3}", c[0], c[1])),
             f(u.mean_se_robots_mm),
             f(u.mean_se_plans_mm),
             u.plan_variance_share
-                .map_or("—".into(), |v| format!("{:.0} %", 100.0 * v))
-        );
+                .map_or("—".into(), |v| format!("{:.0} %", 100.0 * v)),
+        ]);
     }
+    md.push_str(&t.markdown());
     md
 }
 

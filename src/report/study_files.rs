@@ -224,24 +224,27 @@ Each non-kinematic group `G` of the codes: the gain of the final code with `G` o
     );
     let mut header = vec!["group".to_string(), "codes".to_string(), "all".to_string()];
     header.extend(a.effects.iter().map(|e| format!("{} off", e.key())));
-    let _ = writeln!(md, "| {} |", header.join(" | "));
-    let _ = writeln!(md, "|{}", "---|".repeat(header.len()));
+    let mut t = Table::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
     let fmt = |x: &crate::study::absorption::Gain| match x.se_pct {
         Some(se) => format!("{:.1} ± {:.1} %", x.gain_pct, se),
         None => format!("{:.1} %", x.gain_pct),
     };
     for g in &a.groups {
-        let cells: Vec<String> = g.gains.iter().map(fmt).collect();
+        let mut cells = vec![g.group.clone(), format!("`{}` / `{}`", g.with, g.without)];
+        cells.extend(g.gains.iter().map(fmt));
+        // Effects not switched off: nothing to explain (see below).
+        cells.resize(header.len(), "—".into());
+        t.row(cells);
+    }
+    let _ = writeln!(md, "{}", t.markdown());
+    if !a.switched_off && !a.effects.is_empty() {
         let _ = writeln!(
             md,
-            "| {} | `{}` / `{}` | {} |",
-            g.group,
-            g.with,
-            g.without,
-            cells.join(" | ")
+            "No group's gain on the truth as drawn stands out (at least {} % and two standard errors) over these {} robots, so the effects were not switched off (—): there is nothing to explain. A study of more robots (`--robots 12`) can tell a smaller gain apart.\n",
+            crate::study::absorption::MIN_GAIN_PCT,
+            s.robots
         );
     }
-    let _ = writeln!(md);
     for g in &a.groups {
         let _ = writeln!(md, "- {}", g.finding);
     }

@@ -23,9 +23,23 @@ impl Table {
         self.rows.push(cells);
     }
 
-    /// `| a | b |` lines under a `|---|---|` rule, each line ending in `\n`.
+    /// `| a | b |` lines under a `|---|---|` rule, each line ending in `\n`;
+    /// an empty cell is `| |`.
     pub fn markdown(&self) -> String {
-        let line = |cells: &[String]| format!("| {} |\n", cells.join(" | "));
+        let line = |cells: &[String]| {
+            let mut l = String::from("|");
+            for c in cells {
+                if c.is_empty() {
+                    l.push_str(" |");
+                } else {
+                    l.push(' ');
+                    l.push_str(c);
+                    l.push_str(" |");
+                }
+            }
+            l.push('\n');
+            l
+        };
         let mut s = line(&self.header);
         s.push_str(&format!("|{}\n", "---|".repeat(self.header.len())));
         for r in &self.rows {

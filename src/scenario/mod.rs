@@ -6,8 +6,8 @@
 //! Every value is checked before any work starts; every error names the
 //! file and the key.
 
+pub mod campaign;
 pub mod check;
-pub mod grid;
 pub mod procedure;
 pub mod schema;
 #[cfg(test)]
@@ -134,7 +134,7 @@ impl Scenario {
 fn nominal_robot(path: &Path, file: &str, robot: &Path) -> Result<Polygon> {
     // Lexically, so a campaign cell's path resolves before its directory
     // exists.
-    let resolved = grid::normalise(&path.parent().unwrap_or(Path::new(".")).join(robot));
+    let resolved = campaign::normalise(&path.parent().unwrap_or(Path::new(".")).join(robot));
     load_robot(&resolved, None, None).map_err(|e| match e {
         Error::Io { error, .. } => bad(
             file,
@@ -432,14 +432,14 @@ mod tests {
         out
     }
 
-    /// The first cell of every row of the README's "Scenario keys" table.
+    /// The first cell of every row of the reference's scenario keys table
+    /// (`docs/reference/scenario-keys.md`).
     fn readme_keys() -> Vec<String> {
-        let readme = include_str!("../../README.md");
+        let readme = include_str!("../../docs/reference/scenario-keys.md");
         let table = readme
-            .split("### Scenario keys")
+            .split("## The keys")
             .nth(1)
-            .and_then(|t| t.split("\n### ").next())
-            .expect("README has a Scenario keys section");
+            .expect("docs/reference/scenario-keys.md has a keys section");
         table
             .lines()
             .filter_map(|l| l.strip_prefix("| `"))
@@ -448,7 +448,7 @@ mod tests {
             .collect()
     }
 
-    /// Every key of the schema is in the README table exactly once and the
+    /// Every key of the schema is in the reference's table exactly once and the
     /// table names no key the schema does not have; the nested tables' own
     /// fields are the ones the table's "unit" column lists.
     #[test]
@@ -459,13 +459,13 @@ mod tests {
         assert_eq!(listed.len(), readme.len(), "a key listed twice: {readme:?}");
         let missing: Vec<_> = schema.difference(&listed).collect();
         let extra: Vec<_> = listed.difference(&schema).collect();
-        assert!(missing.is_empty(), "not in the README: {missing:?}");
+        assert!(missing.is_empty(), "not in the reference: {missing:?}");
         assert!(
             extra.is_empty(),
-            "in the README, not in the schema: {extra:?}"
+            "in the reference, not in the schema: {extra:?}"
         );
-        // The inline tables' fields, as the README writes them.
-        let text = include_str!("../../README.md");
+        // The inline tables' fields, as the reference writes them.
+        let text = include_str!("../../docs/reference/scenario-keys.md");
         for (key, fields) in [
             ("truth.wrong_ratio", keys::of::<WrongRatio>()),
             ("measurement.base", keys::of::<BaseDegToml>()),

@@ -317,7 +317,11 @@ pub fn poses(
 ) -> Result<Poses> {
     let fixed = match &p.file {
         Some(f) => {
-            let fp = read_pose_file(file, &crate::scenario::grid::normalise(&dir.join(f)), model)?;
+            let fp = read_pose_file(
+                file,
+                &crate::scenario::campaign::normalise(&dir.join(f)),
+                model,
+            )?;
             for (key, want, got) in [
                 (
                     "poses.identification",

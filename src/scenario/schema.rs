@@ -1,6 +1,6 @@
 //! The TOML schema of a scenario file: one schema for `bench run`,
 //! `bench study` and `bench simulate`. Unknown keys are errors. Every key is
-//! listed once, with its unit and default, in the README's "Scenario keys"
+//! listed once, with its unit and default, in docs/reference/scenario-keys.md's
 //! table; a test checks that table against these structs.
 
 use serde::Deserialize;
@@ -164,7 +164,7 @@ pub struct ScenarioToml {
 #[cfg(test)]
 pub(crate) mod keys {
     //! The schema's field names, read from the derived `Deserialize` impls
-    //! (which pass every field name to `deserialize_struct`), so the README
+    //! (which pass every field name to `deserialize_struct`), so the reference
     //! table is checked against the code, not against a second list.
 
     use serde::de::{self, Deserialize, Visitor};

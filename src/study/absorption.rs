@@ -1,7 +1,7 @@
 //! What a parameter group's gain absorbs. A group `G` that lowers the
 //! verification error need not be modelling its own effect: on the
 //! KR-range six-axis robot the eccentricity terms gain as much without any
-//! true eccentricity, because they absorb backlash (README, study). For
+//! true eccentricity, because they absorb backlash (docs/guide/study.md). For
 //! every non-kinematic group of the scenario's codes, the study compares
 //! `F ∪ G` against `F ∖ G` (`F` the final code) on the study robots —
 //! paired per robot, the gain `g_r = 1 − ē_with / ē_without` of the mean
@@ -165,6 +165,10 @@ pub struct GroupAbsorption {
 pub struct Absorption {
     /// The effects the scenario draws (those switched off).
     pub effects: Vec<TrueEffect>,
+    /// Whether the effects were switched off: only when some group's gain
+    /// on the truth as drawn stands out ([`stands_out`]); otherwise there is
+    /// nothing to explain, and each group's `gains` holds that truth only.
+    pub switched_off: bool,
     /// Per group.
     pub groups: Vec<GroupAbsorption>,
 }
@@ -238,7 +242,15 @@ fn mean_se(v: &[f64]) -> (f64, Option<f64>) {
     (m, se)
 }
 
-/// The effect taking most of the gain (module docs), and the sentence.
+/// Whether a gain stands out: at least [`MIN_GAIN_PCT`] and more than two
+/// standard errors. Only such a gain is worth explaining.
+pub fn stands_out(g: &Gain) -> bool {
+    g.gain_pct >= MIN_GAIN_PCT && g.gain_pct > 2.0 * g.se_pct.unwrap_or(f64::INFINITY)
+}
+
+/// The effect taking most of the gain (module docs), and the sentence;
+/// `gains` is the truth as drawn, then (when they were simulated) each of
+/// `effects` switched off.
 fn finding(group: Group, gains: &[Gain], effects: &[TrueEffect]) -> (Option<TrueEffect>, String) {
     let all = &gains[0];
     // The effect's part, paired over the robots with both gains.
@@ -252,14 +264,15 @@ fn finding(group: Group, gains: &[Gain], effects: &[TrueEffect]) -> (Option<True
         let (m, se) = mean_se(&d);
         (m, se.unwrap_or(f64::INFINITY))
     };
+    let switched_off = gains.len() > effects.len();
     let best = (0..effects.len())
+        .filter(|_| switched_off)
         .map(|e| (e, part(e)))
         .max_by(|a, b| a.1.0.total_cmp(&b.1.0));
     let name = group.name();
     // Only a gain that stands out (two standard errors, and at least
     // MIN_GAIN_PCT) is worth explaining.
-    let real =
-        all.gain_pct >= MIN_GAIN_PCT && all.gain_pct > 2.0 * all.se_pct.unwrap_or(f64::INFINITY);
+    let real = stands_out(all);
     let absorbs = best.and_then(|(e, (d, s))| {
         (real && d > 2.0 * s && d >= 0.5 * all.gain_pct).then_some(effects[e])
     });
@@ -321,18 +334,9 @@ pub fn absorption(
     if groups.is_empty() {
         return Ok(Absorption {
             effects,
+            switched_off: false,
             groups: Vec::new(),
         });
-    }
-    let mut truths = vec![(
-        "all".to_string(),
-        measured_on(sc, tol, ident, verif, robots)?,
-    )];
-    for e in &effects {
-        truths.push((
-            format!("no {}", e.key()),
-            measured_on(sc, &e.off(tol), ident, verif, robots)?,
-        ));
     }
     // The codes with and without each group; the final code is among them
     // once per group, so each (truth, code) is identified once.
@@ -350,17 +354,29 @@ pub fn absorption(
     let mut codes: Vec<GroupSet> = pairs.iter().flat_map(|p| [p.1, p.2]).collect();
     codes.sort_by_key(|c| c.0);
     codes.dedup();
-    let means: Vec<Vec<Vec<Option<f64>>>> = truths
-        .iter()
-        .map(|(_, m)| codes.iter().map(|&c| robot_means(sc, m, c)).collect())
-        .collect();
     let at = |c: GroupSet| codes.iter().position(|&x| x == c).unwrap_or(0);
+    let means_on = |t: &Tolerances| -> Result<Vec<Vec<Option<f64>>>> {
+        let m = measured_on(sc, t, ident, verif, robots)?;
+        Ok(codes.iter().map(|&c| robot_means(sc, &m, c)).collect())
+    };
+    // The truth as drawn first: the effects are switched off (one more
+    // simulation of every robot each) only when some gain stands out, as
+    // there is nothing to explain otherwise.
+    let mut means = vec![("all".to_string(), means_on(tol)?)];
+    let switched_off = pairs.iter().any(|&(_, with, without)| {
+        let m = &means[0].1;
+        stands_out(&gain(&m[at(with)], &m[at(without)], "all"))
+    });
+    if switched_off {
+        for e in &effects {
+            means.push((format!("no {}", e.key()), means_on(&e.off(tol))?));
+        }
+    }
     let mut out = Vec::new();
     for (g, with, without) in pairs {
-        let gains: Vec<Gain> = truths
+        let gains: Vec<Gain> = means
             .iter()
-            .zip(&means)
-            .map(|((name, _), m)| gain(&m[at(with)], &m[at(without)], name))
+            .map(|(name, m)| gain(&m[at(with)], &m[at(without)], name))
             .collect();
         let (absorbs, text) = finding(g, &gains, &effects);
         out.push(GroupAbsorption {
@@ -374,6 +390,7 @@ pub fn absorption(
     }
     Ok(Absorption {
         effects,
+        switched_off,
         groups: out,
     })
 }
@@ -397,7 +414,7 @@ mod tests {
         }
     }
 
-    /// The campaign's finding (README, study: KR range, 20 robots): 9.1 %
+    /// The campaign's finding (docs/guide/study.md: KR range, 20 robots): 9.1 %
     /// with everything, 5.0 % without true eccentricity, 2.7 % without
     /// backlash — the eccentricity terms absorb backlash; a gain that only
     /// its own effect's removal takes is its own; one no removal takes is

@@ -17,7 +17,7 @@
 
 use crate::error::Result;
 use crate::identify::solve::problem::Observation;
-use crate::plan::select::select_d_optimal;
+use crate::plan::d_optimal::select_d_optimal;
 use crate::plan::sets::Pools;
 use crate::scenario::Scenario;
 use crate::study::sweeps::{Measured, robot_errors};

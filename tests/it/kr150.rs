@@ -62,7 +62,7 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
     assert_eq!(cal.gn.identified.len(), 27);
     assert!(r.converged, "{:?}", r.termination);
     // Of exactly dependent parameters the registration is identified and
-    // the joint parameter reported (README, rank analysis).
+    // the joint parameter reported (docs/guide/calibrate.md, "What `bench calibrate` does").
     assert_eq!(r.unidentifiable, ["j1.theta", "j1.d", "j6.theta"]);
 
     // Verification RMS 0.0368 mm (independent tools) within 2 %.
@@ -73,7 +73,7 @@ fn kr150_rank_accuracy_and_parameters_within_3_sigma() {
         v.after.rms_mm
     );
 
-    // Against the noise-free verification positions (README: 0.0079 mm RMS).
+    // Against the noise-free verification positions (results/real/kr150.md: 0.0079 mm RMS).
     let truth_xyz = json["verif_noise_free_xyz"].as_array().unwrap();
     let noise_free: Vec<Observation> = verif
         .iter()

@@ -7,6 +7,7 @@ mod campaign;
 mod cli_errors;
 mod committed;
 mod common;
+mod docs;
 mod examples;
 mod faults;
 mod identification;

@@ -257,7 +257,7 @@ fn sessions_of_one_robot() {
 }
 
 /// Robots drawn from the bundled scenarios' tolerances, simulated and
-/// calibrated with `bench calibrate`'s defaults (the README's simulate →
+/// calibrated with `bench calibrate`'s defaults (docs/guide/verify-and-simulate.md: simulate →
 /// calibrate), never get a `large_correction` warning on a non-geometric
 /// parameter: its plausible size covers what the tolerances draw. (A
 /// geometric one can: SCARA's σ 0.8° zero offsets draw beyond the 1°

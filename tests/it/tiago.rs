@@ -130,7 +130,7 @@ fn tiago_kinematic_calibration() {
     // The registration is identified whole; of the parameters exactly
     // dependent on it, the joints' are reported: the torso's and arm_1's
     // offsets along and about the vertical, arm_7's about its axis
-    // (README, rank analysis). The pivoting alone kept arm_1's rotation
+    // (docs/guide/calibrate.md, "What `bench calibrate` does"). The pivoting alone kept arm_1's rotation
     // (`j2.theta`) and reported `base.rz`.
     let unid: Vec<&str> = rk["unidentifiable"]
         .as_array()
@@ -373,7 +373,7 @@ fn a_refused_elasticity_gets_elasticity_advice_and_a_failed_report() {
     assert!(!out.join("calibrated.toml").exists() && !out.join("calibrated.urdf").exists());
 }
 
-/// One naming rule for measured points (README, "Measured points are named
+/// One naming rule for measured points (docs/guide/calibrate.md, "Measured points are named
 /// by one rule"): a URDF names none, so each is `point{k}` after its file
 /// columns, alone or with others — in the parameters, `calibrated.urdf`'s
 /// links and the warnings.

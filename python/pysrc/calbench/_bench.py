@@ -128,7 +128,7 @@ def plan(
     every move clear of ``margin_m`` (m), and what this exact plan predicts
     per code over ``robots`` (≥ 8) simulated robots; written into ``out``
     (``poses.csv``, ``plan.md``, ``plan.svg``, all or nothing) when given
-    (README, "From the bench to the real cell")."""
+    (docs/guide/your-robot.md, "From the bench to the real cell")."""
     n = _count("poses", poses, least=1, optional=True)
     m = _num("margin_m", margin_m)
     if m is not None and m < 0:

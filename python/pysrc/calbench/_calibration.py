@@ -132,7 +132,7 @@ def calibrate(
     split: n booleans, True for a verification pose (default: all identify).
     verify: (q, points) of further verification poses.
     groups: None (the default: chosen by the evidence among ``auto_groups``,
-        README "Which groups"), ``"auto"``, a code (``"00101"``) or names
+        docs/guide/calibrate.md "Which groups"), ``"auto"``, a code (``"00101"``) or names
         (``"kinematic,joint_elasticity"``).
     select, significance, sigma_mm (mm), folds, cv_groups, approach,
     outliers, outlier_threshold, plausible_deg (deg), plausible_mm (mm),
@@ -223,7 +223,7 @@ def load_measurements(
     length_unit: str = "m",
     angle_unit: str = "rad",
 ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Reads a measurement CSV (README, "Measurements, CSV") for ``robot``:
+    """Reads a measurement CSV (docs/reference/file-formats.md, "Measurements, CSV") for ``robot``:
     returns ``(q, points, verification)`` — q (n, dof) in rad / m, points
     (n, count, 3) in m with NaN where a point was not measured, and n
     booleans (True where the ``split`` column says ``verif``). ``length_unit``

@@ -30,7 +30,7 @@ class Robot:
 
     @staticmethod
     def from_toml(path: PathLike) -> "Robot":
-        """A polygon-model TOML (docs/reference/robot-toml.md)."""
+        """A polygon-model TOML (docs/reference/file-formats.md)."""
         return Robot(_call(_calbench.Robot.load, os.fspath(path), None, None))
 
     @staticmethod

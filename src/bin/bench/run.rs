@@ -120,10 +120,10 @@ pub(crate) fn run_bench(a: &RunArgs) -> Result<()> {
     if r.shard.is_some() {
         return Ok(());
     }
-    for c in &r.grids {
+    for c in &r.campaigns {
         out!(
             "campaign {}: {} cells; wrote {}",
-            c.grid.name,
+            c.campaign.name,
             c.cells.len(),
             c.out.join("campaign.md").display()
         );

@@ -98,7 +98,7 @@ pub(crate) fn no_mass_warning(model: &KinematicModel, groups: GroupSet) -> Optio
     Some(Warning::new(
         "no_masses",
         format!(
-            "{} act through the gravity load, and the robot description has no link masses (no <inertial> in the URDF, no body mass in the TOML) nor a payload: their parameters cannot be identified. Add masses: `bench describe --robot FILE --out robot.toml` writes the description as a TOML, then give each joint's link `body = {{ mass, cog }}` (kg, m; README, \"Robot description, TOML\") or a [payload]",
+            "{} act through the gravity load, and the robot description has no link masses (no <inertial> in the URDF, no body mass in the TOML) nor a payload: their parameters cannot be identified. Add masses: `bench describe --robot FILE --out robot.toml` writes the description as a TOML, then give each joint's link `body = {{ mass, cog }}` (kg, m; docs/reference/file-formats.md, \"Robot description, TOML\") or a [payload]",
             asked.join(", ")
         ),
         json!({ "groups": asked }),

@@ -30,7 +30,7 @@
 //! error and noise together. The second bound is what real data need: a
 //! real robot's model error is smooth in the joints and the file's order is
 //! not random, so a six-parameter step "explains" a real share of any real
-//! fit's residuals (measured on the clean files, `README`: TIAGo 0.23–0.38,
+//! fit's residuals (measured on the clean files, results/real/tiago.md: TIAGo 0.23–0.38,
 //! where the χ² test alone flags). A step smaller than the remaining model
 //! error cannot be told from it.
 

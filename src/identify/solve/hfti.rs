@@ -134,7 +134,7 @@ pub fn hfti(a: MatRef<'_, f64>, b: &[f64], tau: f64) -> Result<Hfti> {
 /// (base frame, measured points): of a joint offset and the base rotation
 /// about the same axis, or of the last joint's offset and the points'
 /// rotation about its axis, the registration is identified and the joint
-/// parameter reported, whatever the columns' norms (README, rank analysis).
+/// parameter reported, whatever the columns' norms (docs/guide/calibrate.md, "What `bench calibrate` does": exactly dependent parameters).
 pub fn hfti_taking_first(a: MatRef<'_, f64>, b: &[f64], tau: f64, first: &[bool]) -> Result<Hfti> {
     let (m, n) = (a.nrows(), a.ncols());
     if b.len() == m && n > 0 && m >= 2 * n {

@@ -27,7 +27,7 @@ pub const MAX_CELLS: usize = 10_000;
 
 /// A read campaign.
 #[derive(Debug, Clone)]
-pub struct Grid {
+pub struct Campaign {
     /// Name (`name`, else the file stem): `results/<name>/`.
     pub name: String,
     /// The campaign file.
@@ -40,7 +40,7 @@ pub struct Grid {
 
 /// One cell of a campaign.
 #[derive(Debug, Clone)]
-pub struct GridCell {
+pub struct CampaignCell {
     /// Name: `c<k>_<key>-<value>_…` (the last segment of each key that
     /// takes more than one value).
     pub name: String,
@@ -62,7 +62,7 @@ fn desc(file: &str, m: impl Into<String>) -> Error {
 }
 
 /// Reads a campaign file.
-pub fn load(path: &Path) -> Result<Grid> {
+pub fn load(path: &Path) -> Result<Campaign> {
     let file = path.display().to_string();
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(&file, e))?;
     let t: toml::Table = toml::from_str(&text)
@@ -140,7 +140,7 @@ pub fn load(path: &Path) -> Result<Grid> {
             format!("expands to {cells} cells, more than {MAX_CELLS}"),
         ));
     }
-    Ok(Grid {
+    Ok(Campaign {
         name,
         file: path.to_path_buf(),
         base,
@@ -247,9 +247,9 @@ fn relative(target: &Path, from: &Path) -> PathBuf {
     out
 }
 
-impl Grid {
+impl Campaign {
     /// The cells of the campaign, whose results go to `out/<cell name>/`.
-    pub fn expand(&self, out: &Path, overrides: &Overrides) -> Result<Vec<GridCell>> {
+    pub fn expand(&self, out: &Path, overrides: &Overrides) -> Result<Vec<CampaignCell>> {
         let file = self.file.display().to_string();
         let bfile = self.base.display().to_string();
         let text = std::fs::read_to_string(&self.base).map_err(|e| Error::io(&bfile, e))?;
@@ -343,7 +343,7 @@ impl Grid {
                     format!("cell {name}: cannot write its scenario: {e}"),
                 )
             })?;
-            cells.push(GridCell {
+            cells.push(CampaignCell {
                 name,
                 values,
                 text: header + &body,

@@ -9,7 +9,7 @@ use crate::bench::table::Summary;
 use crate::error::{Error, Result};
 use crate::report::plots;
 use crate::report::table::Table;
-use crate::scenario::grid::{Grid, GridCell};
+use crate::scenario::campaign::{Campaign, CampaignCell};
 use plotters::prelude::*;
 
 /// Every file a campaign writes into its directory (besides the cells').
@@ -33,7 +33,7 @@ fn final_row(s: &Summary) -> Option<&crate::bench::table::Row> {
 }
 
 /// The campaign table (one row per cell).
-fn table(c: &Grid, cells: &[(GridCell, Summary)]) -> Table {
+fn table(c: &Campaign, cells: &[(CampaignCell, Summary)]) -> Table {
     let mut head: Vec<String> = vec!["cell".into()];
     head.extend(c.grid.iter().map(|(k, _)| k.clone()));
     head.extend(
@@ -80,8 +80,8 @@ fn table(c: &Grid, cells: &[(GridCell, Summary)]) -> Table {
 /// `flags` are the command line's overrides (` --robots 2`), part of the
 /// reproduction command.
 pub fn render(
-    c: &Grid,
-    cells: &[(GridCell, Summary)],
+    c: &Campaign,
+    cells: &[(CampaignCell, Summary)],
     flags: &str,
 ) -> Result<Vec<(String, String)>> {
     let t = table(c, cells);
@@ -111,7 +111,7 @@ pub fn render(
 /// The plotted lines: cells sharing the values of keys 1.. (cells are in
 /// grid order, the first key slowest, so line `k` holds cells k, k + m, …),
 /// named by the keys that take more than one value.
-fn series(c: &Grid, cells: &[(GridCell, Summary)], m: usize) -> Vec<(String, Vec<Point>)> {
+fn series(c: &Campaign, cells: &[(CampaignCell, Summary)], m: usize) -> Vec<(String, Vec<Point>)> {
     let nx = c.grid[0].1.len();
     (0..m)
         .map(|k| {
@@ -141,7 +141,7 @@ type Point = (usize, f64, [f64; 2]);
 
 /// The final mean against the first grid key, one line per combination of
 /// the other keys, with the bootstrap 95 % intervals as bars.
-fn svg(c: &Grid, cells: &[(GridCell, Summary)]) -> Result<String> {
+fn svg(c: &Campaign, cells: &[(CampaignCell, Summary)]) -> Result<String> {
     let (key0, xs) = &c.grid[0];
     let nx = xs.len();
     let m = cells.len() / nx.max(1);
