@@ -3,7 +3,7 @@
 detection of regressions injected inside the pipeline, each against a
 baseline of the same seeds (issue "Regression checks that pair robots").
 
-    python3 results/check_calibration/measure_paired.py [--runs 20]
+    python3 tools/check_calibration/measure_paired.py [--runs 20]
 
 For each of `--runs` seed pairs (robot seed 30000 + j, planning seed
 40000 + j) on both bundled scenarios, the baseline is `bench run` of the
@@ -45,7 +45,8 @@ import measure  # noqa: E402  (the scenario copy and the patched build)
 from measure import copy  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[2] / "results" / "check_calibration"  # where it writes
+TOOLS = Path(__file__).resolve().parent  # the patches
 BENCH = Path(os.environ.get("CALBENCH_BIN", ROOT / "target" / "release" / "bench"))
 SCENARIOS = ["six_axis", "scara"]
 # (name, environment per scenario); the regression sizes were found on seed
@@ -154,7 +155,7 @@ def main():
 
 def write_table(runs, out, scenarios, cases, stem, args):
     md = ["# `bench check` robot by robot: false alarms and detection, measured\n",
-          f"`python3 results/check_calibration/measure_paired.py {args}`: for {runs} seed pairs per scenario "
+          f"`python3 tools/check_calibration/measure_paired.py {args}`: for {runs} seed pairs per scenario "
           "(robot seed 30000 + j, planning seed 40000 + j) a baseline run of the program, then each case — a build "
           "with `inject_pipeline.patch`, the change switched on by its environment variable — on the same seeds, "
           "checked with the defaults against the baseline's run directory (`bench check RUN --baseline DIR`: the "

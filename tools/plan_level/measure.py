@@ -7,7 +7,7 @@ row; then runs of the bundled size (20 robots) with fresh robot and planning
 seeds, spread over K plans, are checked for whether their `mean_ci95_mm`
 contains that reference. Writes `coverage.md` and `coverage.csv` here.
 
-    python3 results/plan_level/measure.py [--runs 20] [--ref 200] [--plans 1,2,5,10,20]
+    python3 tools/plan_level/measure.py [--runs 20] [--ref 200] [--plans 1,2,5,10,20]
 
 Needs `cargo build --release` first. Seeds: reference robots 424242 and
 planning 525252; run j robots 10000+j and planning 20000+j (the same for
@@ -80,13 +80,13 @@ def main():
                                          reference_se_mm=ref_se,
                                          covered=int(ci[0] <= ref_m <= ci[1])))
                 print(f"{sc}: run {j} done", file=sys.stderr)
-    here = Path(__file__).resolve().parent
+    here = ROOT / "results" / "plan_level"
     with open(here / "coverage.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         w.writeheader()
         w.writerows(rows)
     md = [f"# Coverage of the tables' 95 % intervals of the mean over re-planned runs\n",
-          f"`python3 results/plan_level/measure.py --runs {a.runs} --ref {a.ref} --plans {a.plans}`: "
+          f"`python3 tools/plan_level/measure.py --runs {a.runs} --ref {a.ref} --plans {a.plans}`: "
           f"per scenario a reference run of {a.ref} robots on {a.ref} plans (one robot per plan) estimates "
           f"each row's mean over plans and robots; {a.runs} runs of {a.robots} robots with fresh robot and "
           f"planning seeds, on K plans, are checked for whether their `mean_ci95_mm` contains it. "

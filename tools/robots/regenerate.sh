@@ -2,7 +2,7 @@
 # Regenerates results/robots/: `bench init` on seven real robot descriptions,
 # then `bench run` and `bench study` on each scenario as written (no edit).
 # Run from the repository root, after `cargo build --release`:
-#   results/robots/regenerate.sh
+#   tools/robots/regenerate.sh
 # The IRB 120 and TIAGo descriptions are read from ../shared/data; the other
 # five from tests/data/robots (their sources and licences: its README.md).
 set -euo pipefail

@@ -2,7 +2,7 @@
 """The false-alarm and detection rates of `bench check` against the committed
 baselines of the bundled scenarios (`results/<scenario>/summary.json`).
 
-    python3 results/check_calibration/measure.py [--runs 20]
+    python3 tools/check_calibration/measure.py [--runs 20]
 
 - False alarms: `--runs` runs of the unchanged program per scenario, each
   with a new robot seed (30000 + j) and a new planning seed (40000 + j),
@@ -25,7 +25,8 @@ import argparse, csv, os, re, subprocess, sys, tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parents[2] / "results" / "check_calibration"  # where it writes
+TOOLS = Path(__file__).resolve().parent  # the patches
 BENCH = Path(os.environ.get("CALBENCH_BIN", ROOT / "target" / "release" / "bench"))
 SCENARIOS = ["six_axis", "scara"]
 READING = "## What the table says"
@@ -65,7 +66,7 @@ def injected_binary(patch="inject.patch", target_dir="inject"):
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "-f", wt, "HEAD"],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
-            subprocess.run(["git", "-C", wt, "apply", str(HERE / patch)], check=True)
+            subprocess.run(["git", "-C", wt, "apply", str(TOOLS / patch)], check=True)
             subprocess.run(["cargo", "build", "--release", "--bin", "bench", "--target-dir", str(target)],
                            cwd=wt, check=True)
         finally:
@@ -121,7 +122,7 @@ def main():
         w.writeheader()
         w.writerows(out)
     md = ["# `bench check`: false alarms and detection, measured\n",
-          f"`python3 results/check_calibration/measure.py --runs {a.runs}` (a few minutes of build, then "
+          f"`python3 tools/check_calibration/measure.py --runs {a.runs}` (a few minutes of build, then "
           f"{a.runs} runs × {len(CASES)} cases × {len(SCENARIOS)} scenarios). Every run has a new robot seed and a new "
           "planning seed and is checked with the defaults (`bench check RUN --baseline results/<scenario>/summary.json`: "
           "Welch t tests on every cell, Holm-adjusted to a family-wise α = 1 %, and the practical tolerance 0.005 mm / 1 %). "

@@ -4,7 +4,7 @@
 the median over fresh calls of the Python call's wall time and of its
 report's timings, and the CLI's report timings (same data, same options).
 
-    python results/python/cost.py [--calls 21]   # in the venv with the wheel
+    python tools/python/cost.py [--calls 21]   # in the venv with the wheel
 """
 import argparse, json, os, statistics, subprocess, tempfile, time
 from pathlib import Path

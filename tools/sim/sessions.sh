@@ -16,7 +16,7 @@ out=results/sim/sessions.md
 {
 echo "# Several sessions on bench-simulated robots"
 echo
-echo "\`results/sim/sessions.sh\`: robots 0–3 of \`scenarios/six_axis.toml\`, 3 sessions each"
+echo "\`tools/sim/sessions.sh\`: robots 0–3 of \`scenarios/six_axis.toml\`, 3 sessions each"
 echo "(the instrument set up anew, other poses and noise), 40 identification and 100"
 echo "verification poses per session. Verification RMS (mm) of each session, calibrated on"
 echo "its own poses (\`--approach off\`, as the pooled fit has no approach selection) and on"
