@@ -380,7 +380,8 @@ impl PyStudy {
 /// thread without the GIL (`progress` hears each stage and simulated robot,
 /// Ctrl-C stops it between them), nothing written.
 #[pyfunction]
-#[pyo3(signature = (scenario, robots, target_mm, threads, use_plan_cache, progress))]
+#[pyo3(signature = (scenario, robots, target_mm, threads, use_plan_cache, absorption, progress))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn study(
     py: Python<'_>,
     scenario: PathBuf,
@@ -388,13 +389,14 @@ pub(crate) fn study(
     target_mm: Option<f64>,
     threads: Option<usize>,
     use_plan_cache: bool,
+    absorption: Option<bool>,
     progress: Option<Py<PyAny>>,
 ) -> PyResult<PyStudy> {
     calbench::plan::cache::enable_from_env(use_plan_cache);
     watched(py, progress, move |watch, note| {
         let threads = api::run::threads(threads, note)?;
         let sc = api::load_scenario(&scenario)?;
-        let study = api::study_watched(&sc, robots, target_mm, threads, watch)?;
+        let study = api::study_watched(&sc, robots, target_mm, threads, absorption, watch)?;
         Ok(PyStudy { sc, study })
     })
 }

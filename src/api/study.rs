@@ -16,14 +16,18 @@ pub const DEFAULT_STUDY_ROBOTS: usize = 4;
 /// and noise sweeps, plan sensitivity, the spread diagnosis) with `robots`
 /// Monte-Carlo robots on `threads` threads; `target_mm` is the mean
 /// verification error the recommended pose count must reach (default:
-/// within 10 % of the best the sweep reaches). Nothing is written.
+/// within 10 % of the best the sweep reaches); `absorption` runs or skips
+/// the absorption analysis (`None`: with at least
+/// [`crate::study::absorption::MIN_ROBOTS`] robots, where it can decide).
+/// Nothing is written.
 pub fn study(
     sc: &Scenario,
     robots: usize,
     target_mm: Option<f64>,
     threads: usize,
+    absorption: Option<bool>,
 ) -> Result<Study> {
-    study_watched(sc, robots, target_mm, threads, &Unwatched)
+    study_watched(sc, robots, target_mm, threads, absorption, &Unwatched)
 }
 
 /// [`study`] with `watch` hearing each stage ([`STAGES`]) and each
@@ -34,11 +38,12 @@ pub fn study_watched(
     robots: usize,
     target_mm: Option<f64>,
     threads: usize,
+    absorption: Option<bool>,
     watch: &dyn Watch,
 ) -> Result<Study> {
     check_target(target_mm)?;
     let robots = crate::api::run::robots(Some(robots), DEFAULT_STUDY_ROBOTS)?;
-    crate::study::run::study(sc, robots, target_mm, threads, watch)
+    crate::study::run::study(sc, robots, target_mm, threads, absorption, watch)
 }
 
 /// A study's target mean error (mm), if given, is a positive number.

@@ -211,6 +211,19 @@ fn absorption_table(s: &Study) -> Table {
 /// The absorption section of `study.md`.
 fn md_absorption(md: &mut String, s: &Study) {
     let a = &s.absorption;
+    if !a.analysed {
+        let _ = writeln!(
+            md,
+            "## What the groups' gains absorb
+
+Not analysed: with {} robots the analysis's verdict (the largest of several paired differences judged at two standard errors) names an effect that has no part in a gain too often to be read (about 25 % of studies at 4 robots, 13 % at 12; `study::absorption::MIN_ROBOTS`). It runs with {} robots or more (`--robots {}`), or when asked (`--absorption`).
+",
+            s.robots,
+            crate::study::absorption::MIN_ROBOTS,
+            crate::study::absorption::MIN_ROBOTS
+        );
+        return;
+    }
     if a.groups.is_empty() {
         return;
     }

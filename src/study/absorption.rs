@@ -104,6 +104,16 @@ impl TrueEffect {
     }
 }
 
+/// The fewest robots with which a study runs the analysis unless asked
+/// (`bench study --absorption`): its verdict is the largest of several
+/// paired differences judged at two standard errors, and on `n − 1`
+/// degrees of freedom one of k = 4 effects with no part in a gain clears
+/// that bar by chance with probability about `1 − (1 − P(t_{n−1} > 2))^k`:
+/// 25 % at 4 robots, 13 % at 12. With fewer robots the stage (each true
+/// effect switched off is one more simulation of every robot: 3.5 of the
+/// 8 s of the bundled six-axis study) is asked for, not run by default.
+pub const MIN_ROBOTS: usize = 12;
+
 /// The smallest gain (%) the analysis explains: below it a group changes
 /// the error by less than the study's robots tell apart from nothing.
 pub const MIN_GAIN_PCT: f64 = 0.5;
@@ -165,6 +175,9 @@ pub struct GroupAbsorption {
 pub struct Absorption {
     /// The effects the scenario draws (those switched off).
     pub effects: Vec<TrueEffect>,
+    /// Whether the analysis ran: with at least [`MIN_ROBOTS`] robots, or
+    /// when asked; otherwise `groups` is empty.
+    pub analysed: bool,
     /// Whether the effects were switched off: only when some group's gain
     /// on the truth as drawn stands out ([`stands_out`]); otherwise there is
     /// nothing to explain, and each group's `gains` holds that truth only.
@@ -334,6 +347,7 @@ pub fn absorption(
     if groups.is_empty() {
         return Ok(Absorption {
             effects,
+            analysed: true,
             switched_off: false,
             groups: Vec::new(),
         });
@@ -390,9 +404,22 @@ pub fn absorption(
     }
     Ok(Absorption {
         effects,
+        analysed: true,
         switched_off,
         groups: out,
     })
+}
+
+/// The analysis not run (fewer than [`MIN_ROBOTS`] robots, not asked for):
+/// the effects the scenario draws, no groups.
+pub fn not_run(sc: &Scenario) -> Absorption {
+    let tol = &sc.cell.tolerances;
+    Absorption {
+        effects: EFFECTS.into_iter().filter(|e| e.present(tol)).collect(),
+        analysed: false,
+        switched_off: false,
+        groups: Vec::new(),
+    }
 }
 
 #[cfg(test)]

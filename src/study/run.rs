@@ -77,16 +77,20 @@ pub struct Study {
 
 /// Runs the study of `sc` with `robots` robots on `threads` threads;
 /// `watch` hears each stage and each simulated robot, and may stop the study
-/// between them ([`crate::error::Error::Cancelled`]).
+/// between them ([`crate::error::Error::Cancelled`]). `absorption`: run the
+/// absorption analysis (`Some(true)`), skip it, or (`None`) run it with at
+/// least [`crate::study::absorption::MIN_ROBOTS`] robots.
 pub fn study(
     sc: &Scenario,
     robots: usize,
     target_mm: Option<f64>,
     threads: usize,
+    absorption: Option<bool>,
     watch: &dyn Watch,
 ) -> Result<Study> {
     let t0 = Instant::now();
-    crate::helpers::thread_pool(threads)?.install(|| run(sc, robots, target_mm, threads, t0, watch))
+    crate::helpers::thread_pool(threads)?
+        .install(|| run(sc, robots, target_mm, threads, absorption, t0, watch))
 }
 
 /// The stages of a study, in order (the `stage` of its [`Step`]s).
@@ -107,6 +111,7 @@ fn run(
     robots: usize,
     target_mm: Option<f64>,
     threads: usize,
+    absorption: Option<bool>,
     t0: Instant,
     watch: &dyn Watch,
 ) -> Result<Study> {
@@ -181,8 +186,12 @@ fn run(
         .iter()
         .map(|o| o.q.clone())
         .collect();
-    let absorption =
-        crate::study::absorption::absorption(sc, &ident_targets, &verif_targets, robots)?;
+    // Run where it can decide, or when asked (absorption::MIN_ROBOTS).
+    let absorption = if absorption.unwrap_or(robots >= crate::study::absorption::MIN_ROBOTS) {
+        crate::study::absorption::absorption(sc, &ident_targets, &verif_targets, robots)?
+    } else {
+        crate::study::absorption::not_run(sc)
+    };
     stage(8)?;
     let (recommended, target, from) = recommend(&pose, target_mm);
     let s = Study {

@@ -196,7 +196,9 @@ fn study_select_and_quiet() {
 }
 
 /// Every table of `bench study` (the absorption analysis's re-simulated
-/// robots included) is the same on one thread as on two, byte for byte.
+/// robots included, asked for at 2 robots) is the same on one thread as on
+/// two, byte for byte; without `--absorption` 2 robots do not run it, and
+/// `study.md` says why.
 #[test]
 fn study_tables_do_not_depend_on_the_thread_count() {
     let tmp = tempfile::tempdir().unwrap();
@@ -210,6 +212,7 @@ fn study_tables_do_not_depend_on_the_thread_count() {
             "2",
             "--threads",
             threads,
+            "--absorption",
             "--quiet",
             "--out",
             out.to_str().unwrap(),
@@ -218,6 +221,26 @@ fn study_tables_do_not_depend_on_the_thread_count() {
         out
     };
     let (one, two) = (run("1"), run("2"));
+    let analysed = std::fs::read_to_string(one.join("absorption.csv")).unwrap();
+    assert!(analysed.lines().count() > 1, "{analysed}");
+    let plain = tmp.path().join("plain");
+    let (ok, _, err) = common::bench(&[
+        "study",
+        sc.to_str().unwrap(),
+        "--robots",
+        "2",
+        "--quiet",
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let csv = std::fs::read_to_string(plain.join("absorption.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1, "{csv}");
+    let md = std::fs::read_to_string(plain.join("study.md")).unwrap();
+    assert!(
+        md.contains("Not analysed: with 2 robots") && md.contains("--absorption"),
+        "{md}"
+    );
     for f in calbench::report::study_files::OUTPUTS
         .iter()
         .filter(|f| f.ends_with(".csv"))

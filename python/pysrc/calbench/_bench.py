@@ -336,6 +336,7 @@ def study(
     out: Optional[PathLike] = None,
     *,
     plan_cache: bool = True,
+    absorption: Optional[bool] = None,
     progress: Union[bool, None, ProgressCallback] = True,
 ) -> StudyResult:
     """Studies a scenario before measuring (``bench study``, the same
@@ -345,6 +346,10 @@ def study(
     smallest whose mean error is within ``target_mm``, default 1.1 × the
     sweep's best). Written into ``out`` when given (all or nothing).
 
+    ``absorption``: run the analysis of what the groups' gains absorb
+    (True), skip it (False), or run it where it can decide (None: with at
+    least 12 robots, as ``bench study``; ``--absorption`` asks for it).
+
     ``progress`` as in :func:`run`, called after each stage
     (:data:`STUDY_STAGES`) and each simulated robot. Runs on a worker thread
     without the GIL; Ctrl-C stops it between stages or robots, raising
@@ -352,6 +357,7 @@ def study(
     r = StudyResult(_watch(
         progress, _calbench.study, os.fspath(scenario), int(robots),
         None if target_mm is None else float(target_mm), threads, bool(plan_cache),
+        None if absorption is None else bool(absorption),
     ))
     if out is not None:
         r.write(out)

@@ -122,6 +122,7 @@ def study(
     target_mm: Optional[float],
     threads: Optional[int],
     use_plan_cache: bool,
+    absorption: Optional[bool],
     progress: Progress,
 ) -> Study: ...
 def study_stages() -> list[str]: ...

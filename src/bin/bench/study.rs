@@ -37,6 +37,13 @@ pub(crate) struct StudyArgs {
     /// stderr.
     #[arg(long)]
     pub(crate) quiet: bool,
+    /// Run the analysis of what the groups' gains absorb (each true effect
+    /// switched off: one more simulation of every robot each) also with
+    /// fewer than 12 robots, where it runs by default (with fewer, one of
+    /// four effects with no part clears its two-standard-error bar by
+    /// chance in about 25 % of studies at 4 robots).
+    #[arg(long)]
+    pub(crate) absorption: bool,
 }
 
 /// A line on stderr per finished stage and simulated robot of a study,
@@ -83,8 +90,15 @@ pub(crate) fn run_study(a: &StudyArgs) -> Result<()> {
     } else {
         &lines
     };
-    let s = api::study_watched(&sc, robots, a.target_mm, threads, watch)
-        .with_context(|| format!("studying {}", a.scenario.display()))?;
+    let s = api::study_watched(
+        &sc,
+        robots,
+        a.target_mm,
+        threads,
+        a.absorption.then_some(true),
+        watch,
+    )
+    .with_context(|| format!("studying {}", a.scenario.display()))?;
     api::write_study(&sc, &s, &out)?;
     out!(
         "{}: {}, {:.1} s on {}",
