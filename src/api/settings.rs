@@ -19,14 +19,11 @@ use crate::io::measurements::Units;
 use crate::model::params::{GroupSet, TCP_SCALE};
 use serde::{Deserialize, Serialize};
 
-/// Default number of cross-validation folds.
-pub const DEFAULT_FOLDS: usize = 5;
-/// Default studentized-residual threshold of the outlier analysis.
-pub const DEFAULT_OUTLIER_THRESHOLD: f64 = 4.0;
-/// Default largest plausible angular correction (deg).
-pub const DEFAULT_PLAUSIBLE_DEG: f64 = 1.0;
-/// Default largest plausible length correction (mm).
-pub const DEFAULT_PLAUSIBLE_MM: f64 = 10.0;
+pub use crate::identify::checks::outliers::OUTLIER_THRESHOLD as DEFAULT_OUTLIER_THRESHOLD;
+pub use crate::identify::model_choice::significance::{
+    DEFAULT_PLAUSIBLE_DEG, DEFAULT_PLAUSIBLE_MM,
+};
+pub use crate::identify::options::DEFAULT_FOLDS;
 
 /// Whether joint values outside the description's limits are an error
 /// (`bench calibrate` without `--allow-outside-limits`) or accepted.

@@ -84,6 +84,14 @@ pub struct CalibrateOptions {
     pub approach: ApproachMode,
 }
 
+/// Default number of cross-validation folds (`--folds`).
+pub const DEFAULT_FOLDS: usize = 5;
+
+/// The procedure's options for the kinematic code with the defaults of
+/// every number (the same constants as `api::CalibrateSettings::default`);
+/// a user's calibration — groups chosen by the evidence on one session —
+/// is `CalibrateSettings::default().options(…)`, whose context rule this
+/// fixed code does not apply.
 impl Default for CalibrateOptions {
     fn default() -> Self {
         CalibrateOptions {
@@ -95,7 +103,7 @@ impl Default for CalibrateOptions {
             cv_groups: Vec::new(),
             auto_groups: Vec::new(),
             k_grid: DEFAULT_K_GRID.to_vec(),
-            folds: 5,
+            folds: DEFAULT_FOLDS,
             cv_seed: 0,
             outliers: OutlierMode::Report,
             outlier_threshold: crate::identify::checks::outliers::OUTLIER_THRESHOLD,

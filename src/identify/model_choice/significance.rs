@@ -62,11 +62,17 @@ pub struct Plausible {
     pub length: f64,
 }
 
+/// Default largest plausible angular correction (deg): the defaults of
+/// `--plausible-deg` and of [`Plausible::default`].
+pub const DEFAULT_PLAUSIBLE_DEG: f64 = 1.0;
+/// Default largest plausible length correction (mm): `--plausible-mm`.
+pub const DEFAULT_PLAUSIBLE_MM: f64 = 10.0;
+
 impl Default for Plausible {
     fn default() -> Self {
         Plausible {
-            angle: 1f64.to_radians(),
-            length: 0.010,
+            angle: DEFAULT_PLAUSIBLE_DEG.to_radians(),
+            length: DEFAULT_PLAUSIBLE_MM * 1e-3,
         }
     }
 }
