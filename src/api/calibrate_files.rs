@@ -43,7 +43,7 @@ impl CalibrationFiles<'_> {
 /// What [`calibrate_files`] calibrated and wrote.
 #[derive(Debug)]
 pub enum Calibrated {
-    /// One session: the calibration (its report) and the robot it started from.
+    /// One session: the calibration (its report).
     One(Box<Calibration>),
     /// Several sessions.
     Sessions(Box<SessionsCalibration>),
@@ -95,8 +95,9 @@ pub fn calibrate_files(
 }
 
 /// `bench calibrate` on several sessions' files: the settings checked,
-/// the robot and the sessions loaded ([`calibrate_sessions`](crate::api::calibrate_sessions)); nothing is
-/// written ([`write_sessions`](crate::api::write_sessions)), but `out` is checked writable first.
+/// the robot and the sessions loaded and calibrated
+/// ([`calibrate_sessions`]); nothing is written ([`write_sessions`]), but
+/// `out` is checked writable first.
 fn calibrate_session_files(
     files: &CalibrationFiles<'_>,
     settings: &CalibrateSettings,
