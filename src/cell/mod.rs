@@ -1,5 +1,5 @@
 //! The virtual cell: one sampled true robot, its simulated multibody, the
-//! controller's encoder and the measuring campaign, behind
+//! controller's encoder and the measuring set-up, behind
 //! [`Cell::measure`] and [`Cell::position`]. `bench simulate`, the bench,
 //! the study and the spread diagnosis all move and measure robots through it.
 //!
@@ -59,13 +59,13 @@ impl CellSpec {
             .collect()
     }
 
-    /// The measuring campaign of robot `robot` (its own set-up error).
-    pub fn campaign(&self, robot: u64) -> MeasuringSetup {
+    /// The measuring set-up of robot `robot` (its own set-up error).
+    pub fn measuring_setup(&self, robot: u64) -> MeasuringSetup {
         MeasuringSetup::new(&self.measurement, self.seed, robot, self.radii())
     }
 
-    /// The measuring campaign of `robot`'s session `session` (1-based).
-    pub fn campaign_of_session(&self, robot: u64, session: u32) -> MeasuringSetup {
+    /// The measuring set-up of `robot`'s session `session` (1-based).
+    pub fn measuring_setup_of_session(&self, robot: u64, session: u32) -> MeasuringSetup {
         MeasuringSetup::for_session(&self.measurement, self.seed, robot, self.radii(), session)
     }
 
@@ -103,7 +103,7 @@ pub struct Cell<'a> {
     /// Monte-Carlo index of the robot.
     pub index: u64,
     sim: SimRobot,
-    campaign: MeasuringSetup,
+    setup: MeasuringSetup,
     noise: ChaCha8Rng,
     simulated: usize,
     /// The last commanded motor values and every joint's last move sign.
@@ -113,7 +113,7 @@ pub struct Cell<'a> {
 
 impl<'a> Cell<'a> {
     /// Robot `index` of `spec`: its truth drawn from (seed, index), its
-    /// campaign's set-up error, and the measurement noise stream
+    /// set-up error, and the measurement noise stream
     /// (seed, index, `measure.noise`).
     pub fn new(spec: &'a CellSpec, index: u64) -> Result<Cell<'a>> {
         Cell::with_noise(spec, index, "measure.noise")
@@ -127,7 +127,7 @@ impl<'a> Cell<'a> {
             return Cell::new(spec, index);
         }
         let mut c = Cell::with_noise(spec, index, &format!("measure.noise.s{session}"))?;
-        c.campaign = spec.campaign_of_session(index, session);
+        c.setup = spec.measuring_setup_of_session(index, session);
         Ok(c)
     }
 
@@ -140,13 +140,13 @@ impl<'a> Cell<'a> {
             spec.seed,
             index,
         );
-        let campaign = spec.campaign(index);
-        let truth_hash = fingerprint(&truth, &campaign);
+        let setup = spec.measuring_setup(index);
+        let truth_hash = fingerprint(&truth, &setup);
         Ok(Cell {
             spec,
             index,
             sim: SimRobot::new(truth.spec)?,
-            campaign,
+            setup,
             noise: seeds::rng(spec.seed, index, purpose),
             simulated: 0,
             last: None,
@@ -154,7 +154,7 @@ impl<'a> Cell<'a> {
         })
     }
 
-    /// A hash of this robot's drawn truth and its campaign's set-up error
+    /// A hash of this robot's drawn truth and its measuring set-up's error
     /// (the first 16 hex digits of the SHA-256 of their `Debug` text, which
     /// writes every `f64` in its shortest round-trip form): equal in two runs
     /// exactly when they drew the same robot in the same cell, so a
@@ -164,9 +164,9 @@ impl<'a> Cell<'a> {
         &self.truth_hash
     }
 
-    /// The measuring campaign.
-    pub fn campaign(&self) -> &MeasuringSetup {
-        &self.campaign
+    /// The measuring set-up.
+    pub fn measuring_setup(&self) -> &MeasuringSetup {
+        &self.setup
     }
 
     /// Moves and settles simulated so far.
@@ -196,7 +196,7 @@ impl<'a> Cell<'a> {
     /// instrument sees none of its points. `line` numbers the observation.
     pub fn observe(&mut self, pose: &TruePose, line: usize) -> Option<Observation> {
         let points = self
-            .campaign
+            .setup
             .measure_points(&pose.links, &pose.tools, &mut self.noise);
         points.iter().any(|p| p.is_some()).then(|| Observation {
             q: pose.h.clone(),
@@ -229,13 +229,13 @@ impl<'a> Cell<'a> {
 
     /// Where point `k` of a settled state truly is (measuring frame).
     pub fn true_point(&self, pose: &TruePose, k: usize) -> Point3<f64> {
-        self.campaign.base.transform_point(&pose.tools[k])
+        self.setup.base.transform_point(&pose.tools[k])
     }
 }
 
-/// The first 16 hex digits of the SHA-256 of the truth's and the campaign's
+/// The first 16 hex digits of the SHA-256 of the truth's and the set-up's
 /// `Debug` text ([`Cell::truth_hash`]).
-fn fingerprint(truth: &crate::truth::sampler::TrueRobot, campaign: &MeasuringSetup) -> String {
-    let text = format!("{truth:?}\n{campaign:?}");
+fn fingerprint(truth: &crate::truth::sampler::TrueRobot, setup: &MeasuringSetup) -> String {
+    let text = format!("{truth:?}\n{setup:?}");
     crate::helpers::sha256_hex(&[text.as_bytes()])[..16].to_string()
 }

@@ -245,7 +245,7 @@ pub fn plan_measurement(sc: &Scenario, o: &PlanOptions) -> Result<MeasurementPla
         .collect();
     let dirs = approach_signs(&start, &safe);
     let approach = approach_counts(&start, &safe);
-    let campaign = sc.cell.campaign(0);
+    let campaign = sc.cell.measuring_setup(0);
     let plan_rows: Vec<PlanRow> = safe
         .iter()
         .zip(dirs)

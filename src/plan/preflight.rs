@@ -163,7 +163,7 @@ pub fn warnings<'a>(spec: impl Into<PlanSpec<'a>>) -> Vec<String> {
         }
     }
     // 3. What the instrument sees, of the collision-free configurations.
-    let campaign = sc.cell.campaign(0);
+    let campaign = sc.cell.measuring_setup(0);
     let mut counts = Rejections::default();
     let mut pf = PoseFrames::default();
     for h in &drawn {

@@ -80,7 +80,7 @@ pub fn pools<'a>(spec: impl Into<PlanSpec<'a>>) -> Result<Pools> {
     let p = model.params.nominal();
     let file = sc.file.display().to_string();
     // The planner sees the instrument as surveyed (no set-up error).
-    let campaign = sc.cell.campaign(0);
+    let campaign = sc.cell.measuring_setup(0);
     check_stations(sc, &campaign)?;
     let visible = |_k: usize, x: &Point3<f64>, caps: &[Capsule]| campaign.visible(x, caps);
     let radius = sc.cell.measurement.link_radius;

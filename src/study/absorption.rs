@@ -204,7 +204,7 @@ fn measured_on(
             let mut cell = Cell::new(&spec, r)?;
             let pool_states = visit(&mut cell, ident);
             let verif_states = visit(&mut cell, verif);
-            let campaign = sc.cell.campaign(r);
+            let campaign = sc.cell.measuring_setup(r);
             let mut rng = seeds::rng(sc.cell.seed, r, "study.absorption.noise");
             let pool = measure_all(&campaign, &pool_states, &mut rng);
             let verification: Vec<Observation> = measure_all(&campaign, &verif_states, &mut rng)

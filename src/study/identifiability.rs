@@ -260,7 +260,7 @@ pub fn at_robots(code: GroupSet, per: &[CodeIdentifiability], failed: usize) -> 
 /// theodolites' predicted covariance (or the tracker's σ) averaged over the
 /// points of `obs`.
 pub fn measuring_sigma_um(sc: &Scenario, obs: &[Observation]) -> f64 {
-    let c = sc.cell.campaign(0);
+    let c = sc.cell.measuring_setup(0);
     if let Some(m) = &c.mocap {
         return m.sigma * 1e6;
     }

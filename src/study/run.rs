@@ -164,7 +164,14 @@ fn run(
     go_on(watch, &format!("{}: {}", sc.name, STAGES[3]))?;
     let measured: Vec<Measured> = states
         .par_iter()
-        .map(|st| measure_robot(sc, st, &sc.cell.campaign(st.index), "study.noise.default"))
+        .map(|st| {
+            measure_robot(
+                sc,
+                st,
+                &sc.cell.measuring_setup(st.index),
+                "study.noise.default",
+            )
+        })
         .collect();
     // 3. Identifiability at the identified parameters of each robot.
     let codes = robots_identifiability(sc, &measured, &chosen, nominal, sigma);

@@ -189,7 +189,7 @@ pub fn noise_sweep(sc: &Scenario, states: &[RobotStates], chosen: &[usize]) -> V
             let measured: Vec<Measured> = states
                 .par_iter()
                 .map(|st| {
-                    let mut c = sc.cell.campaign(st.index);
+                    let mut c = sc.cell.measuring_setup(st.index);
                     let rad = (sigma / 3600.0).to_radians();
                     c.system.sigma_angle = rad;
                     if let (Some(mc), Some(d)) = (&mut c.mocap, dist) {
@@ -216,7 +216,7 @@ pub fn noise_sweep(sc: &Scenario, states: &[RobotStates], chosen: &[usize]) -> V
             // The measuring error itself, at the verification points.
             let mut err = Vec::new();
             for (st, me) in states.iter().zip(&measured) {
-                let c = sc.cell.campaign(st.index);
+                let c = sc.cell.measuring_setup(st.index);
                 for o in &me.verification {
                     let Some(s) = st.verification[o.line - 1].as_ref() else {
                         continue;
