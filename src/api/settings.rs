@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::identify::checks::outliers::OutlierMode;
 use crate::identify::model_choice::approach::ApproachMode;
 use crate::identify::model_choice::evidence_choice::DEFAULT_CANDIDATES;
-use crate::identify::model_choice::significance::{DEFAULT_K, Plausible, Significance};
+use crate::identify::model_choice::significance::{DEFAULT_K, Significance, ToleranceSize};
 use crate::identify::options::{CalibrateOptions, Select};
 use crate::identify::solve::gauss_newton::GnOptions;
 use crate::io::measurements::Units;
@@ -233,7 +233,7 @@ impl CalibrateSettings {
             significance: Significance {
                 k: self.significance,
                 sigma,
-                plausible,
+                tolerance: plausible,
             },
             cv_groups,
             auto_groups: g.auto_groups,
@@ -281,7 +281,7 @@ impl CalibrateSettings {
 
     /// The numeric settings checked: the selection method, the known noise
     /// (in TCP-scaled units) and the plausible corrections (SI).
-    fn checked_numbers(&self) -> Result<(Select, Option<f64>, Plausible)> {
+    fn checked_numbers(&self) -> Result<(Select, Option<f64>, ToleranceSize)> {
         if !(self.rank_tolerance.is_finite() && self.rank_tolerance > 0.0) {
             return bad(format!(
                 "{} must be a positive number",
@@ -310,7 +310,7 @@ impl CalibrateSettings {
             Some(v) => Some(positive(v, "sigma_mm")? * 1e-3 / TCP_SCALE),
             None => None,
         };
-        let plausible = Plausible {
+        let plausible = ToleranceSize {
             angle: positive(self.plausible_deg, "plausible_deg")?.to_radians(),
             length: positive(self.plausible_mm, "plausible_mm")? * 1e-3,
         };

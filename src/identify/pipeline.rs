@@ -243,7 +243,7 @@ fn evidence_of(
 ) -> EvidenceScore {
     let sig = &opts.significance;
     let fit = free_parameters(model, ident, groups, sig, opts)
-        .and_then(|(free, _)| fit_free_map(model, ident, &free, &opts.gn, &sig.plausible));
+        .and_then(|(free, _)| fit_free_map(model, ident, &free, &opts.gn, &sig.tolerance));
     match fit {
         Ok((_, m)) => EvidenceScore {
             groups: groups.code(),
@@ -284,8 +284,8 @@ fn fit_checked(
     };
     let (free, approach) = free_parameters(model, ident, groups, &sig, opts)?;
     let (f, map) = if opts.select == Select::Map {
-        let (f, m) = fit_free_map(model, ident, &free, &opts.gn, &sig.plausible)?;
-        let summary = m.summary(&f.model.params.params, &sig.plausible);
+        let (f, m) = fit_free_map(model, ident, &free, &opts.gn, &sig.tolerance)?;
+        let summary = m.summary(&f.model.params.params, &sig.tolerance);
         (f, Some((summary, m.sigma)))
     } else {
         (fit_free(model, ident, &free, &opts.gn, &sig)?, None)
@@ -330,7 +330,7 @@ fn fit_checked(
         (_, e) => e,
     };
     plausibility::check_before(&f.model, ident, f.p_before()).map_err(with_step)?;
-    plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.plausible)
+    plausibility::check_corrections(&f.model, f.p(), &f.supported.gn.identified, &sig.tolerance)
         .map_err(with_step)?;
     let t1 = Instant::now();
     // The MAP fit's QR holds the prior rows: the leverage-based outlier

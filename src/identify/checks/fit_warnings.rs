@@ -124,7 +124,7 @@ pub(crate) fn plausibility_warnings(
         &model.params.params,
         p,
         &gn.identified,
-        &sig.plausible,
+        &sig.tolerance,
     ));
     let weak: Vec<(String, f64)> = parameters
         .iter()

@@ -4,7 +4,7 @@
 //! that the nominal model cannot follow at all.
 
 use crate::error::{Error, Result};
-use crate::identify::model_choice::significance::Plausible;
+use crate::identify::model_choice::significance::ToleranceSize;
 use crate::identify::solve::problem::{CalibrationProblem, Observation};
 use crate::model::KinematicModel;
 
@@ -26,9 +26,9 @@ pub fn check_corrections(
     model: &KinematicModel,
     p: &[f64],
     identified: &[usize],
-    plausible: &Plausible,
+    plausible: &ToleranceSize,
 ) -> Result<()> {
-    let limit = Plausible {
+    let limit = ToleranceSize {
         angle: plausible.angle * ABSURD_FACTOR,
         length: plausible.length * ABSURD_FACTOR,
     };

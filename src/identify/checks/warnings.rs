@@ -1,7 +1,7 @@
 //! Plausibility and extrapolation warnings of a calibration (`report.json`
 //! `warnings`): what a user must know before trusting the calibrated robot.
 
-use crate::identify::model_choice::significance::Plausible;
+use crate::identify::model_choice::significance::ToleranceSize;
 use crate::identify::solve::problem::Observation;
 use crate::model::params::Param;
 use crate::units::Units;
@@ -48,7 +48,7 @@ pub fn large_corrections(
     params: &[Param],
     p: &[f64],
     identified: &[usize],
-    plausible: &Plausible,
+    plausible: &ToleranceSize,
 ) -> Option<Warning> {
     let big: Vec<Value> = identified
         .iter()
@@ -274,7 +274,7 @@ mod tests {
             param("base.x", Quantity::Length, true),
             param("j3.alpha", Quantity::Angle, false),
         ];
-        let pl = Plausible::default();
+        let pl = ToleranceSize::default();
         // 1.2° and 12 mm too large; the base frame may move anywhere; 0.5° fine.
         let p = [
             0.1 + 1.2f64.to_radians(),

@@ -4,7 +4,7 @@
 //! Every identifiable model parameter `j` (the columns the numerical rank
 //! analysis keeps: a minimal set, never a redundant component) gets a
 //! Gaussian prior on its correction, standard deviation `δ_j / √α` with
-//! `δ_j` its plausible size ([`crate::identify::model_choice::significance::Plausible`]);
+//! `δ_j` its plausible size ([`crate::identify::model_choice::significance::ToleranceSize`]);
 //! registration parameters (base frame, measured points) stay flat. In
 //! scale units `x_j = (p_j − p_j⁰)/s_j` the MAP estimate minimises
 //!
@@ -30,7 +30,7 @@
 //! `1 − σ_post² / σ_prior²`.
 
 use crate::error::{Error, Result};
-use crate::identify::model_choice::significance::{Plausible, sigma_hat};
+use crate::identify::model_choice::significance::{ToleranceSize, sigma_hat};
 use crate::identify::solve::gauss_newton::{GnOptions, GnResult, LeastSquares, identify};
 use crate::identify::solve::hfti::inverse_normal;
 use crate::model::params::Param;
@@ -143,7 +143,7 @@ pub struct MapParameter {
 
 impl MapFit {
     /// The summary of the fit for the report.
-    pub fn summary(&self, params: &[Param], plausible: &Plausible) -> MapSummary {
+    pub fn summary(&self, params: &[Param], plausible: &ToleranceSize) -> MapSummary {
         let parameters = self
             .prior
             .iter()
@@ -178,7 +178,7 @@ pub fn fit_map(
     free: &[usize],
     params: &[Param],
     gn_opts: &GnOptions,
-    plausible: &Plausible,
+    plausible: &ToleranceSize,
 ) -> Result<MapFit> {
     let first = identify(problem, p0, free, gn_opts)?;
     let cols = first.identified.clone();
@@ -441,7 +441,7 @@ mod tests {
                 registration: false,
             })
             .collect();
-        let plausible = Plausible {
+        let plausible = ToleranceSize {
             angle: 1.0,
             length: 1.0,
         };

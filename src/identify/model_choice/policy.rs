@@ -40,8 +40,8 @@ pub(crate) fn choose(
                 chosen: format!("{} k={}", opts.groups.code(), sig.k),
                 reason: format!(
                     "statistically supported rank: a parameter is kept if a tolerance-sized error of it (angle {:.3}°, length {:.1} mm) moves the residuals by at least k = {} times the noise, |R_jj| δ ≥ k σ",
-                    sig.plausible.angle.to_degrees(),
-                    sig.plausible.length * 1e3,
+                    sig.tolerance.angle.to_degrees(),
+                    sig.tolerance.length * 1e3,
                     sig.k
                 ),
                 candidates: Vec::new(),

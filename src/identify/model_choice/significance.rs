@@ -51,10 +51,13 @@ use crate::identify::solve::gauss_newton::{GnOptions, GnResult, LeastSquares, id
 use crate::model::params::{Group, Param, Quantity, TCP_SCALE};
 use serde::Serialize;
 
-/// Plausible size of a correction: the tolerance of the description. Used
-/// by the significance rule (`δ_j`) and by the large-correction warning.
+/// The size `δ` of a tolerance-sized correction: the tolerance of the
+/// description (the flags `--plausible-deg`, `--plausible-mm`: the largest
+/// plausible correction). Used by the significance rule (`δ_j`) and by the
+/// large-correction warning; "plausibility" names the checks that stop a
+/// fit (`checks::plausibility`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Plausible {
+pub struct ToleranceSize {
     /// Largest plausible angular correction (rad); default 1°.
     pub angle: f64,
     /// Largest plausible length correction (m), also the TCP effect of a
@@ -63,21 +66,21 @@ pub struct Plausible {
 }
 
 /// Default largest plausible angular correction (deg): the defaults of
-/// `--plausible-deg` and of [`Plausible::default`].
+/// `--plausible-deg` and of [`ToleranceSize::default`].
 pub const DEFAULT_PLAUSIBLE_DEG: f64 = 1.0;
 /// Default largest plausible length correction (mm): `--plausible-mm`.
 pub const DEFAULT_PLAUSIBLE_MM: f64 = 10.0;
 
-impl Default for Plausible {
+impl Default for ToleranceSize {
     fn default() -> Self {
-        Plausible {
+        ToleranceSize {
             angle: DEFAULT_PLAUSIBLE_DEG.to_radians(),
             length: DEFAULT_PLAUSIBLE_MM * 1e-3,
         }
     }
 }
 
-impl Plausible {
+impl ToleranceSize {
     /// `δ_j` of a parameter in its scale units: the plausible correction
     /// divided by the parameter's scale (for a non-geometric parameter, whose
     /// scale unit moves the TCP by [`TCP_SCALE`], a TCP effect of `length`).
@@ -118,8 +121,8 @@ pub struct Significance {
     /// Known noise of one measured coordinate, in scale units (µm); `None`:
     /// `σ̂` from the residuals.
     pub sigma: Option<f64>,
-    /// Plausible correction sizes `δ`.
-    pub plausible: Plausible,
+    /// The tolerance-sized corrections `δ`.
+    pub tolerance: ToleranceSize,
 }
 
 impl Default for Significance {
@@ -127,7 +130,7 @@ impl Default for Significance {
         Significance {
             k: DEFAULT_K,
             sigma: None,
-            plausible: Plausible::default(),
+            tolerance: ToleranceSize::default(),
         }
     }
 }
@@ -211,7 +214,7 @@ pub fn continue_supported(
             pivots(&state.gn)
                 .into_iter()
                 .filter(|&(i, _)| !params[i].registration)
-                .map(|(i, r)| (i, r * sig.plausible.units(&params[i]) / (sig.k * sigma)))
+                .map(|(i, r)| (i, r * sig.tolerance.units(&params[i]) / (sig.k * sigma)))
                 .filter(|&(_, ratio)| ratio < 1.0)
                 .min_by(|a, b| a.1.total_cmp(&b.1))
         } else {
@@ -305,7 +308,7 @@ mod tests {
         let sig = Significance {
             k,
             sigma: Some(sigma),
-            plausible: Plausible {
+            tolerance: ToleranceSize {
                 angle: delta,
                 length: delta,
             },

@@ -7,7 +7,7 @@
 use crate::error::Result;
 use crate::identify::model_choice::map::{MapFit, fit_map};
 use crate::identify::model_choice::significance::{
-    Plausible, Significance, SupportedFit, fit_supported,
+    Significance, SupportedFit, ToleranceSize, fit_supported,
 };
 use crate::identify::solve::gauss_newton::{GnOptions, GnResult, identify};
 use crate::identify::solve::problem::{CalibrationProblem, Observation};
@@ -77,7 +77,7 @@ pub fn fit_free_map(
     ident: &[Observation],
     free: &[usize],
     gn: &GnOptions,
-    plausible: &Plausible,
+    plausible: &ToleranceSize,
 ) -> Result<(Fit, MapFit)> {
     let t0 = std::time::Instant::now();
     let (model, before) = register_before(model, ident, gn)?;
